@@ -1,0 +1,134 @@
+//! Speed of the model and the metrics: ns per Euler step, a whole 5.5 s
+//! fixed-anvil run with and without the streaming metrics, the metrics
+//! pipeline alone, and a small study. `cargo bench` prints the numbers;
+//! `target/criterion` keeps them for comparison between nights.
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use mitigate::metrics::{MetricsConfig, MetricsStream};
+use mitigate::model::{simulate, Model, Observer, StepRecord};
+use mitigate::presets::{hand, preset};
+use mitigate::simulation;
+use std::hint::black_box;
+
+fn fixed_anvil() -> mitigate::params::Params {
+    let mut p = preset("fixed-anvil").unwrap();
+    hand("sample-1").unwrap().apply(&mut p);
+    p
+}
+
+fn step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("step");
+    const N: u64 = 100_000;
+    g.throughput(Throughput::Elements(N));
+    for name in ["fixed-anvil", "appendix"] {
+        let p = if name == "fixed-anvil" {
+            fixed_anvil()
+        } else {
+            preset(name).unwrap()
+        };
+        let model = Model::new(&p).unwrap();
+        // start from a state well into the run so that strikes happen
+        let mut warm = model.initial_state();
+        for _ in 0..200_000 {
+            model.step(&mut warm);
+        }
+        g.bench_function(format!("{name}/100k-steps"), |b| {
+            b.iter_batched(
+                || warm.clone(),
+                |mut s| {
+                    let mut acc = 0.0;
+                    for _ in 0..N {
+                        acc += model.step(&mut s).accel[2];
+                    }
+                    black_box(acc)
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+fn whole_run(c: &mut Criterion) {
+    let mut g = c.benchmark_group("run-5.5s");
+    g.sample_size(10);
+    let p = fixed_anvil();
+    let model = Model::new(&p).unwrap();
+    g.bench_function("fixed-anvil/model-only", |b| {
+        b.iter(|| black_box(simulate(&model, &mut ()).unwrap()))
+    });
+    // the model with its sensor outputs consumed (the fair reference for the
+    // metrics' cost: without a consumer the compiler drops the outputs)
+    struct Sum(f64);
+    impl Observer for Sum {
+        #[inline(always)]
+        fn observe(&mut self, _: u64, r: &StepRecord) {
+            self.0 += r.accel[0] + r.accel[1] + r.accel[2];
+        }
+    }
+    g.bench_function("fixed-anvil/model-outputs", |b| {
+        b.iter(|| {
+            let mut s = Sum(0.0);
+            black_box(simulate(&model, &mut s).unwrap());
+            black_box(s.0)
+        })
+    });
+    let cfg = MetricsConfig::default();
+    g.bench_function("fixed-anvil/with-metrics", |b| {
+        b.iter(|| black_box(simulation::run(&p, &cfg, 1.0).unwrap().metrics.a_hv))
+    });
+    g.finish();
+}
+
+fn metrics_pipeline(c: &mut Criterion) {
+    let mut g = c.benchmark_group("metrics");
+    const N: u64 = 1_000_000;
+    g.throughput(Throughput::Elements(N));
+    let signal: Vec<[f64; 3]> = (0..N)
+        .map(|i| {
+            let t = i as f64 * 1e-6;
+            let v = (2.0 * std::f64::consts::PI * 43.7 * t).sin() * 100.0 + ((i * 7919) % 1000) as f64 * 0.01;
+            [v, 0.5 * v, -v]
+        })
+        .collect();
+    g.bench_function("stream-1MHz/1M-samples", |b| {
+        b.iter(|| {
+            let mut s = MetricsStream::new(1e6, N, N / 2, MetricsConfig::default()).unwrap();
+            for (i, a) in signal.iter().enumerate() {
+                s.push(i as u64, *a);
+            }
+            black_box(s.finish(1.0).unwrap().0.a_hv)
+        })
+    });
+    g.finish();
+}
+
+fn small_study(c: &mut Criterion) {
+    use mitigate::study::exec::{execute, ExecOptions, RunSettings};
+    use mitigate::study::expand::{parse_study, plan};
+    let src = r#"Study(title: "bench", baseline: Baseline(preset: "fixed-anvil"), duration_s: 0.1, window_s: 0.08,
+        variants: [Variant(name: "no-z", transforms: [RemoveAxialImpact]),
+                   Variant(name: "iso", sweep: Some(Values(path: "mitigation.axial_isolator_hz", values: [20, 40, 80])))])"#;
+    let plan = plan(parse_study(std::path::Path::new("bench.ron"), src.into()).unwrap()).unwrap();
+    let settings = RunSettings {
+        metrics: MetricsConfig::default(),
+        daily_hours: 1.0,
+    };
+    let mut g = c.benchmark_group("study");
+    g.sample_size(10);
+    for threads in [1usize, 2] {
+        g.bench_function(format!("25-runs-0.1s/{threads}-threads"), |b| {
+            b.iter(|| {
+                let opts = ExecOptions {
+                    threads: Some(threads),
+                    ..ExecOptions::default()
+                };
+                black_box(execute(&plan.runs, &settings, &opts).0.len())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, step, whole_run, metrics_pipeline, small_study);
+criterion_main!(benches);

@@ -1,0 +1,12 @@
+//! `mitigate`: hand-arm vibration mitigation studies on the low-order
+//! bond-graph impact-wrench model. See ARCHITECTURE.md for the layers.
+
+pub mod error;
+pub mod metrics;
+pub mod model;
+pub mod params;
+pub mod presets;
+pub mod record;
+pub mod simulation;
+pub mod study;
+pub mod trajectory;

@@ -1,0 +1,524 @@
+//! The `mitigate` command line: a thin layer over the library.
+//!
+//! Exit codes: 0 success; 1 `diff` found changes; 2 bad input (usage, study
+//! file, parameters, record); 3 some runs of a study failed (the report is
+//! written); 4 failure while running or writing; 5 the simulation diverged.
+
+use anyhow::{anyhow, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use mitigate::error::{MetricsError, ParamError, SimError};
+use mitigate::metrics::{analyze_record, Metrics, MetricsConfig};
+use mitigate::model::SimSummary;
+use mitigate::params::Params;
+use mitigate::presets::{self, HandModel, PRESETS};
+use mitigate::record::{Record, RecordError};
+use mitigate::study::expand::{plan, read_study};
+use mitigate::study::report::{merge, run_study, CacheMode, RunOptions, StudyOutcome};
+use mitigate::study::StudyError;
+use mitigate::trajectory::TrajectoryWriter;
+use serde_json::{json, Value};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+const EXIT_CHANGED: u8 = 1;
+const EXIT_INPUT: u8 = 2;
+const EXIT_RUNS_FAILED: u8 = 3;
+const EXIT_RUNTIME: u8 = 4;
+const EXIT_DIVERGED: u8 = 5;
+
+#[derive(Parser)]
+#[command(
+    name = "mitigate",
+    version,
+    about = "Hand-arm vibration mitigation studies on a low-order impact-wrench model"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one configuration and report its metrics.
+    Simulate(SimulateArgs),
+    /// List the presets, hand models and (with --paths) all parameter paths.
+    Presets {
+        /// Also list every parameter path with its default.
+        #[arg(long)]
+        paths: bool,
+    },
+    /// Metrics of a measured (or simulated) three-axis record.
+    Analyze(AnalyzeArgs),
+    /// Run a study file and write its report.
+    Run(RunArgs),
+    /// Validate a study file without running it.
+    Check { study: PathBuf },
+    /// Compare two reports; exit 1 when anything moved beyond the tolerance.
+    Diff {
+        report: PathBuf,
+        baseline: PathBuf,
+        /// Relative tolerance.
+        #[arg(long, default_value_t = 0.01)]
+        rel_tol: f64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Combine partial (sharded) reports into the full report.
+    Merge {
+        #[arg(required = true)]
+        partials: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Args)]
+struct MetricArgs {
+    /// Daily trigger time for A(8) and exposure points, h.
+    #[arg(long, default_value_t = 1.0)]
+    daily_hours: f64,
+    /// Low-pass before spectra and `lowpass_rms`, Hz.
+    #[arg(long, default_value_t = 1000.0)]
+    lowpass_hz: f64,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// Preset (see `mitigate presets`).
+    #[arg(long, default_value = "appendix")]
+    preset: String,
+    /// Hand model sample-1 … sample-5 (Table 3).
+    #[arg(long, conflicts_with = "grip_hz")]
+    hand: Option<String>,
+    /// Grip frequencies x,y,z in Hz.
+    #[arg(long, value_delimiter = ',', num_args = 3)]
+    grip_hz: Option<Vec<f64>>,
+    /// Parameter override group.field=value (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    sets: Vec<String>,
+    /// Simulated time, s (default 5.5).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Analysis window at the end, s (default 5).
+    #[arg(long)]
+    window: Option<f64>,
+    /// Stream a time history to FILE.csv or FILE.parquet.
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// Write one trajectory row every N steps.
+    #[arg(long, default_value_t = 1)]
+    every: u64,
+    #[command(flatten)]
+    metrics: MetricArgs,
+}
+
+#[derive(Args)]
+struct AnalyzeArgs {
+    /// Record with columns t, accel_x, accel_y, accel_z (CSV or Parquet).
+    file: PathBuf,
+    /// Window at the end of the record, s.
+    #[arg(long, default_value_t = 5.0)]
+    window: f64,
+    #[command(flatten)]
+    metrics: MetricArgs,
+}
+
+#[derive(Args)]
+struct RunArgs {
+    study: PathBuf,
+    /// Report directory (default reports/<study stem>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Recompute every run.
+    #[arg(long)]
+    no_cache: bool,
+    /// Cache folder (default reports/.cache).
+    #[arg(long, conflicts_with = "no_cache")]
+    cache: Option<PathBuf>,
+    /// Run only slice I of N, e.g. 2/4, and write a partial report.
+    #[arg(long, value_parser = parse_shard)]
+    shard: Option<(usize, usize)>,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = s.split_once('/').ok_or("give I/N, e.g. 1/3")?;
+    let i: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard index `{i}` is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("shard count `{n}` is not a number"))?;
+    if n == 0 || i == 0 || i > n {
+        return Err(format!("shard {i}/{n}: need 1 ≤ I ≤ N"));
+    }
+    Ok((i, n))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(classify(&e))
+        }
+    }
+}
+
+fn classify(e: &anyhow::Error) -> u8 {
+    for cause in e.chain() {
+        if let Some(s) = cause.downcast_ref::<StudyError>() {
+            return if s.is_input() { EXIT_INPUT } else { EXIT_RUNTIME };
+        }
+        if let Some(s) = cause.downcast_ref::<SimError>() {
+            return match s {
+                SimError::Params(_) => EXIT_INPUT,
+                SimError::Diverged { .. } => EXIT_DIVERGED,
+            };
+        }
+        if cause.downcast_ref::<ParamError>().is_some()
+            || cause.downcast_ref::<RecordError>().is_some()
+            || cause.downcast_ref::<MetricsError>().is_some()
+            || cause.downcast_ref::<InputError>().is_some()
+        {
+            return EXIT_INPUT;
+        }
+    }
+    EXIT_RUNTIME
+}
+
+/// A bad command-line value.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct InputError(String);
+
+fn dispatch(cmd: Command) -> Result<u8> {
+    match cmd {
+        Command::Simulate(a) => simulate(a),
+        Command::Presets { paths } => {
+            list_presets(paths);
+            Ok(0)
+        }
+        Command::Analyze(a) => analyze(a),
+        Command::Run(a) => run(a),
+        Command::Check { study } => check(study),
+        Command::Diff {
+            report,
+            baseline,
+            rel_tol,
+            json,
+        } => diff(report, baseline, rel_tol, json),
+        Command::Merge { partials, out } => {
+            let o = merge(&partials, &out).context("merging partial reports")?;
+            print_outcome(&o, true);
+            Ok(if o.failed > 0 { EXIT_RUNS_FAILED } else { 0 })
+        }
+    }
+}
+
+fn metrics_config(a: &MetricArgs) -> Result<MetricsConfig> {
+    if !(a.daily_hours > 0.0 && a.daily_hours.is_finite()) {
+        return Err(InputError(format!(
+            "--daily-hours {}: give a positive number of hours",
+            a.daily_hours
+        ))
+        .into());
+    }
+    let cfg = MetricsConfig {
+        lowpass_hz: a.lowpass_hz,
+        ..MetricsConfig::default()
+    };
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+fn build_params(a: &SimulateArgs) -> Result<(Params, String)> {
+    let mut p = presets::preset(&a.preset)?;
+    let mut hand = "preset-grip".to_string();
+    if let Some(h) = &a.hand {
+        presets::hand(h)?.apply(&mut p);
+        hand = h.clone();
+    }
+    if let Some(g) = &a.grip_hz {
+        HandModel {
+            name: "custom".into(),
+            x_hz: g[0],
+            y_hz: g[1],
+            z_hz: g[2],
+            damping_ratio: None,
+        }
+        .apply(&mut p);
+        hand = format!("grip {}/{}/{} Hz", g[0], g[1], g[2]);
+    }
+    for s in &a.sets {
+        let (path, value) = s
+            .split_once('=')
+            .ok_or_else(|| InputError(format!("--set {s}: write group.field=value, e.g. --set grip.z_hz=60")))?;
+        let v: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| InputError(format!("--set {s}: `{value}` is not a number")))?;
+        p.set(path.trim(), v)?;
+    }
+    if let Some(d) = a.duration {
+        p.integration.duration_s = d;
+        if a.window.is_none() {
+            p.integration.window_s = p.integration.window_s.min(d * 10.0 / 11.0);
+        }
+    }
+    if let Some(w) = a.window {
+        p.integration.window_s = w;
+    }
+    p.validate()?;
+    Ok((p, hand))
+}
+
+fn metrics_json(m: &Metrics) -> Value {
+    serde_json::to_value(m).expect("metrics serialise")
+}
+
+fn simulate(a: SimulateArgs) -> Result<u8> {
+    let cfg = metrics_config(&a.metrics)?;
+    let (p, hand) = build_params(&a)?;
+    if a.every == 0 {
+        return Err(InputError("--every 0: give a positive step count".into()).into());
+    }
+    let t0 = Instant::now();
+    let outcome = match &a.trajectory {
+        Some(path) => {
+            let mut w =
+                TrajectoryWriter::create(path, a.every).with_context(|| format!("creating {}", path.display()))?;
+            let o = mitigate::simulation::run_with(&p, &cfg, a.metrics.daily_hours, &mut w);
+            let rows = w.finish().map_err(|e| anyhow!("writing the trajectory {e}"))?;
+            let o = o?;
+            if !a.metrics.json {
+                eprintln!("trajectory: {rows} rows written to {}", path.display());
+            }
+            o
+        }
+        None => mitigate::simulation::run(&p, &cfg, a.metrics.daily_hours)?,
+    };
+    let wall_s = t0.elapsed().as_secs_f64();
+    let s: SimSummary = outcome.summary;
+    let m = &outcome.metrics;
+    if a.metrics.json {
+        let mut v = json!({
+            "preset": a.preset,
+            "hand": hand,
+            "steps": s.steps,
+            "wall_s": wall_s,
+            "ns_per_step": wall_s / s.steps as f64 * 1e9,
+            "duration_s": p.integration.duration_s,
+            "blow_rate_hz": s.blow_rate_hz,
+            "blows_in_window": s.blows_in_window,
+            "anvil_impulse": s.anvil_impulse,
+            "mean_motor_rpm": s.mean_motor_rpm,
+            "max_hammer_lift_m": s.max_hammer_lift_m,
+            "max_floor_penetration_m": s.max_floor_penetration_m,
+            "max_impact_penetration_m": s.max_impact_penetration_m,
+        });
+        if let (Value::Object(o), Value::Object(mj)) = (&mut v, metrics_json(m)) {
+            o.extend(mj);
+        }
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        println!(
+            "{} with {hand}: {} steps in {wall_s:.3} s ({:.1} ns/step)",
+            a.preset,
+            s.steps,
+            wall_s / s.steps as f64 * 1e9
+        );
+        println!(
+            "  blow rate {:.2} Hz, anvil impulse {:.3} N m, motor {:.0} RPM, hammer lift up to {:.2} mm",
+            s.blow_rate_hz,
+            s.anvil_impulse,
+            s.mean_motor_rpm,
+            s.max_hammer_lift_m * 1e3
+        );
+        print_metrics(m);
+    }
+    Ok(0)
+}
+
+fn print_metrics(m: &Metrics) {
+    println!(
+        "  Wh RMS over {:.2} s: x {:.3} g, y {:.3} g, z {:.3} g (a_hv {:.2} m/s²)",
+        m.window_s, m.wh_rms_g.x, m.wh_rms_g.y, m.wh_rms_g.z, m.a_hv
+    );
+    println!(
+        "  exposure for {} h/day: A(8) {:.2} m/s², {:.0} points; EAV reached after {:.2} h, ELV after {:.2} h",
+        m.exposure.daily_hours, m.exposure.a8, m.exposure.points, m.exposure.time_to_eav_h, m.exposure.time_to_elv_h
+    );
+    let f = |v: &[f64]| v.iter().map(|x| format!("{x:.1}")).collect::<Vec<_>>().join(", ");
+    println!(
+        "  spectral peaks (Hz): x [{}], y [{}], z [{}]",
+        f(&m.peaks_hz.x),
+        f(&m.peaks_hz.y),
+        f(&m.peaks_hz.z)
+    );
+}
+
+fn analyze(a: AnalyzeArgs) -> Result<u8> {
+    let cfg = metrics_config(&a.metrics)?;
+    let rec = Record::read(&a.file)?;
+    let fs = rec.sample_rate();
+    let (m, _) = analyze_record(&rec.x, &rec.y, &rec.z, fs, a.window, a.metrics.daily_hours, cfg)?;
+    if a.metrics.json {
+        let mut v = json!({ "file": a.file.display().to_string(), "samples": rec.t.len() });
+        if let (Value::Object(o), Value::Object(mj)) = (&mut v, metrics_json(&m)) {
+            o.extend(mj);
+        }
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        println!("{}: {} samples at {:.0} Hz", a.file.display(), rec.t.len(), fs);
+        print_metrics(&m);
+    }
+    Ok(0)
+}
+
+fn list_presets(paths: bool) {
+    println!("presets:");
+    for p in PRESETS {
+        println!("  {:<12} {}", p.name, p.description);
+    }
+    println!("hand models (grip x/y/z Hz, Table 3):");
+    for (n, x, y, z) in presets::TABLE3 {
+        println!("  {n:<12} {x}/{y}/{z}");
+    }
+    if paths {
+        println!("parameter paths (default, appendix preset):");
+        let p = Params::default();
+        for path in Params::paths() {
+            let v = p
+                .get(&path)
+                .ok()
+                .flatten()
+                .map(|v| v.to_string())
+                .unwrap_or_else(|| "none".into());
+            println!("  {path} = {v}");
+        }
+    }
+}
+
+fn load_plan(study: &std::path::Path) -> Result<mitigate::study::expand::Plan> {
+    let file = read_study(study)?;
+    let plan = plan(file)?;
+    // measurements and records are checked before anything runs
+    mitigate::study::calibrate::check_measurements(&plan)?;
+    Ok(plan)
+}
+
+fn run(a: RunArgs) -> Result<u8> {
+    let plan = load_plan(&a.study)?;
+    let abort_after = std::env::var("MITIGATE_ABORT_AFTER").ok().and_then(|v| v.parse().ok());
+    if a.threads == Some(0) {
+        return Err(InputError("--threads 0: give at least one thread".into()).into());
+    }
+    let opts = RunOptions {
+        out: a.out.clone(),
+        threads: a.threads,
+        progress: !a.quiet,
+        cache: if a.no_cache {
+            CacheMode::Off
+        } else if let Some(d) = &a.cache {
+            CacheMode::Dir(d.clone())
+        } else {
+            CacheMode::Default
+        },
+        shard: a.shard,
+        abort_after,
+    };
+    let o = run_study(plan, &opts).with_context(|| format!("running {}", a.study.display()))?;
+    print_outcome(&o, !a.quiet);
+    Ok(if o.failed > 0 { EXIT_RUNS_FAILED } else { 0 })
+}
+
+fn print_outcome(o: &StudyOutcome, verbose: bool) {
+    println!(
+        "{} runs ({} computed, {} from cache, {} failed) in {:.1} s; report in {}",
+        o.runs,
+        o.stats.computed,
+        o.stats.cached,
+        o.failed,
+        o.wall_s,
+        o.report_dir.display()
+    );
+    if verbose {
+        for (rank, name, a, red, flag) in o.top.iter().take(10) {
+            println!(
+                "  {:>3}  {:<40} a_hv {:>7} m/s²  {:>7} %{}",
+                rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
+                name,
+                a.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into()),
+                red.map(|v| format!("{v:+.1}")).unwrap_or_else(|| "-".into()),
+                if *flag { "  ⚠ tightening" } else { "" }
+            );
+        }
+    }
+}
+
+fn check(study: PathBuf) -> Result<u8> {
+    let plan = load_plan(&study)?;
+    let steps: u64 = plan.runs.iter().map(|r| r.params.steps()).sum();
+    println!(
+        "{}: ok; {} variants × {} hands = {} runs ({:.2e} Euler steps)",
+        study.display(),
+        plan.variants.len(),
+        plan.hands.len(),
+        plan.runs.len(),
+        steps as f64
+    );
+    Ok(0)
+}
+
+fn diff(report: PathBuf, baseline: PathBuf, rel_tol: f64, json: bool) -> Result<u8> {
+    if !(rel_tol >= 0.0 && rel_tol.is_finite()) {
+        return Err(InputError(format!("--rel-tol {rel_tol}: give a non-negative number")).into());
+    }
+    let changes = mitigate::study::diff::diff(&report, &baseline, rel_tol)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(&json!({ "changed": !changes.is_empty(), "rel_tol": rel_tol, "changes": changes }))?
+        );
+    } else if changes.is_empty() {
+        println!(
+            "no change beyond {rel_tol} between {} and {}",
+            report.display(),
+            baseline.display()
+        );
+    } else {
+        println!("{} changes beyond {rel_tol}:", changes.len());
+        for c in &changes {
+            let v = |x: Option<f64>| x.map(|v| format!("{v:.6}")).unwrap_or_else(|| "-".into());
+            println!(
+                "  {:<7} {:<36} {:<12} {:<18} {:>12} → {:<12} {}{}",
+                c.level,
+                c.variant,
+                c.hand,
+                c.metric,
+                v(c.old),
+                v(c.new),
+                c.change_pct.map(|p| format!("{p:+.2} %")).unwrap_or_default(),
+                if c.note.is_empty() {
+                    String::new()
+                } else {
+                    format!("  ({})", c.note)
+                }
+            );
+        }
+    }
+    Ok(if changes.is_empty() { 0 } else { EXIT_CHANGED })
+}

@@ -1,0 +1,535 @@
+//! Hand-arm vibration metrics as ISO 5349-1 / ISO 8041 define them: Wh
+//! weighting, per-axis RMS, vibration total value a_hv, daily exposure A(8),
+//! HSE exposure points, amplitude spectra and their dominant peaks.
+//!
+//! [`MetricsStream`] takes one three-axis sample at a time (from a running
+//! simulation or a measured record), so no full-rate history is ever kept:
+//! from 80 kHz up the signal is decimated (CIC-2 anti-aliasing with a droop
+//! equaliser) into the 40-80 kHz band where the weighting runs; below 40 kHz
+//! it is interpolated into it, so that the bilinear Wh filter stays within
+//! 0.5 % of its analog definition up to 1250 Hz at any input rate. Only the low-passed spectral
+//! channel of the window is stored, at a few kHz.
+//!
+//! Units: m/s² inside; g = 9.81 m/s² only in the `*_g` fields.
+
+pub mod filters;
+pub mod spectrum;
+
+use crate::error::MetricsError;
+use filters::{Butterworth4, Cic2, DroopCompensator, Interpolator, RateChange, WhFilter, MAX_BLOCK};
+use serde::{Deserialize, Serialize};
+pub use spectrum::{amplitude_spectrum, dominant_peaks, Peak, Spectrum};
+
+/// Standard gravity used where results are given in g, m/s².
+pub const G: f64 = 9.81;
+/// Exposure action value of Directive 2002/44/EC, m/s² A(8).
+pub const EAV: f64 = 2.5;
+/// Exposure limit value, m/s² A(8).
+pub const ELV: f64 = 5.0;
+
+/// Settings of the metrics pipeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsConfig {
+    /// Low-pass applied before spectra and for `lowpass_rms`, Hz (4th-order Butterworth). Default 1000.
+    pub lowpass_hz: f64,
+    /// Peaks are searched below this frequency, Hz. Default 200.
+    pub peak_max_hz: f64,
+    /// Peaks are searched above this frequency (excludes the DC region), Hz. Default 2.
+    pub peak_min_hz: f64,
+    /// Number of dominant peaks reported per axis. Default 6.
+    pub n_peaks: usize,
+    /// Spectra are kept up to this frequency, Hz. Default 250.
+    pub spectrum_max_hz: f64,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            lowpass_hz: 1000.0,
+            peak_max_hz: 200.0,
+            peak_min_hz: 2.0,
+            n_peaks: 6,
+            spectrum_max_hz: 250.0,
+        }
+    }
+}
+
+impl MetricsConfig {
+    pub fn validate(&self) -> Result<(), MetricsError> {
+        let bad = |field: &str, value: f64, fix: &str| {
+            Err(MetricsError::Invalid {
+                field: field.into(),
+                value,
+                fix: fix.into(),
+            })
+        };
+        if !(self.lowpass_hz > 0.0 && self.lowpass_hz <= 20_000.0) {
+            return bad(
+                "metrics.lowpass_hz",
+                self.lowpass_hz,
+                "give a cut-off between 0 and 20 000 Hz",
+            );
+        }
+        if !(self.peak_max_hz > self.peak_min_hz && self.peak_min_hz >= 0.0) {
+            return bad(
+                "metrics.peak_max_hz",
+                self.peak_max_hz,
+                "must exceed metrics.peak_min_hz (≥ 0)",
+            );
+        }
+        if !(self.spectrum_max_hz > 0.0 && self.spectrum_max_hz.is_finite()) {
+            return bad("metrics.spectrum_max_hz", self.spectrum_max_hz, "must be positive");
+        }
+        Ok(())
+    }
+}
+
+/// A value per axis: x = transverse, y = vertical, z = longitudinal.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Xyz {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+impl Xyz {
+    pub fn from_array(a: [f64; 3]) -> Self {
+        Self {
+            x: a[0],
+            y: a[1],
+            z: a[2],
+        }
+    }
+    pub fn to_array(self) -> [f64; 3] {
+        [self.x, self.y, self.z]
+    }
+    pub fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        Self::from_array(self.to_array().map(f))
+    }
+}
+
+/// Daily exposure figures for one a_hv.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Exposure {
+    /// Daily trigger time, h.
+    pub daily_hours: f64,
+    /// A(8) = a_hv·√(T/8 h), m/s².
+    pub a8: f64,
+    /// HSE exposure points 2·a_hv²·T (100 = EAV, 400 = ELV).
+    pub points: f64,
+    /// Trigger time to reach the action value 2.5 m/s² A(8), h.
+    pub time_to_eav_h: f64,
+    /// Trigger time to reach the limit value 5 m/s² A(8), h.
+    pub time_to_elv_h: f64,
+}
+
+/// Exposure of an operator using a tool of vibration total value `a_hv` (m/s²)
+/// for `daily_hours` hours a day.
+pub fn exposure(a_hv: f64, daily_hours: f64) -> Exposure {
+    let to_reach = |limit: f64| {
+        if a_hv > 0.0 {
+            8.0 * (limit / a_hv).powi(2)
+        } else {
+            f64::INFINITY
+        }
+    };
+    Exposure {
+        daily_hours,
+        a8: a_hv * (daily_hours / 8.0).sqrt(),
+        points: 2.0 * a_hv * a_hv * daily_hours,
+        time_to_eav_h: to_reach(EAV),
+        time_to_elv_h: to_reach(ELV),
+    }
+}
+
+/// Vibration total value a_hv = √(a_hwx² + a_hwy² + a_hwz²).
+pub fn vibration_total_value(wh: Xyz) -> f64 {
+    (wh.x * wh.x + wh.y * wh.y + wh.z * wh.z).sqrt()
+}
+
+/// The metrics of one record, in the JSON layout of `simulate --json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Wh-weighted RMS per axis over the window, m/s².
+    pub wh_rms: Xyz,
+    /// The same in g.
+    pub wh_rms_g: Xyz,
+    /// Unweighted RMS per axis over the processing band (0 to at least
+    /// 20 kHz, after anti-aliasing, like a lab record), m/s².
+    pub unweighted_rms: Xyz,
+    /// RMS after the low-pass of `lowpass_hz`, m/s².
+    pub lowpass_rms: Xyz,
+    /// Largest |a| per axis in the window (processing band), m/s².
+    pub peak: Xyz,
+    /// Vibration total value, m/s².
+    pub a_hv: f64,
+    /// Vibration total value, g.
+    pub a_hv_g: f64,
+    /// Dominant spectral peaks per axis (frequency, Hz), strongest first.
+    pub peaks_hz: PeaksXyz,
+    /// Daily exposure.
+    pub exposure: Exposure,
+    /// Input sampling rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Window length, s.
+    pub window_s: f64,
+    /// Low-pass before spectra, Hz.
+    pub lowpass_hz: f64,
+}
+
+/// Peak frequencies per axis.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PeaksXyz {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+}
+
+/// Amplitude spectra per axis (low-passed signal, Hann window).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Spectra {
+    pub x: Spectrum,
+    pub y: Spectrum,
+    pub z: Spectrum,
+}
+
+impl Spectra {
+    pub fn axis(&self, k: usize) -> &Spectrum {
+        [&self.x, &self.y, &self.z][k]
+    }
+}
+
+/// Streaming metrics of a three-axis record.
+#[derive(Debug, Clone)]
+pub struct MetricsStream {
+    cfg: MetricsConfig,
+    fs: f64,
+    proc_fs: f64,
+    window_start: u64,
+    window_len: u64,
+    rate: RateChange,
+    block: usize,
+    fill: usize,
+    blk: Box<[[f64; MAX_BLOCK]; 3]>,
+    cic: Option<Cic2>,
+    droop: DroopCompensator,
+    interp: Option<Interpolator>,
+    wh: [WhFilter; 3],
+    lp: [Butterworth4; 3],
+    spec_decim: usize,
+    spec_phase: usize,
+    spec: [Vec<f64>; 3],
+    raw_sumsq: [f64; 3],
+    raw_peak: [f64; 3],
+    wh_sumsq: [f64; 3],
+    lp_sumsq: [f64; 3],
+    proc_n: u64,
+}
+
+impl MetricsStream {
+    /// A stream for a record of `total` samples at `fs` Hz whose window is the
+    /// last `window_len` samples.
+    pub fn new(fs: f64, total: u64, window_len: u64, cfg: MetricsConfig) -> Result<Self, MetricsError> {
+        cfg.validate()?;
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(MetricsError::Invalid {
+                field: "sample rate".into(),
+                value: fs,
+                fix: "the time column must increase".into(),
+            });
+        }
+        if window_len < 2 || window_len > total {
+            return Err(MetricsError::TooShort {
+                have: total as usize,
+                need: window_len.max(2) as usize,
+            });
+        }
+        let rate = RateChange::for_rate(fs);
+        let proc_fs = rate.output_rate(fs);
+        if cfg.lowpass_hz >= 0.4 * proc_fs {
+            return Err(MetricsError::Invalid {
+                field: "metrics.lowpass_hz".into(),
+                value: cfg.lowpass_hz,
+                fix: format!("must stay below 40 % of the processing rate {proc_fs:.0} Hz"),
+            });
+        }
+        let spec_decim = ((proc_fs / (8.0 * cfg.lowpass_hz)).floor() as usize).max(1);
+        let proc_per_input = proc_fs / fs;
+        let cap = (window_len as f64 * proc_per_input / spec_decim as f64).ceil() as usize + 8;
+        Ok(Self {
+            fs,
+            proc_fs,
+            window_start: total - window_len,
+            window_len,
+            rate,
+            block: match rate {
+                RateChange::Decimate(m) => m,
+                _ => 1,
+            },
+            fill: 0,
+            blk: Box::new([[0.0; MAX_BLOCK]; 3]),
+            cic: match rate {
+                RateChange::Decimate(m) => Some(Cic2::new(m)),
+                _ => None,
+            },
+            droop: DroopCompensator::new(),
+            interp: match rate {
+                RateChange::Interpolate(l) => Some(Interpolator::new(l)),
+                _ => None,
+            },
+            wh: std::array::from_fn(|_| WhFilter::new(proc_fs)),
+            lp: std::array::from_fn(|_| Butterworth4::new(cfg.lowpass_hz, proc_fs)),
+            spec_decim,
+            spec_phase: 0,
+            spec: std::array::from_fn(|_| Vec::with_capacity(cap)),
+            raw_sumsq: [0.0; 3],
+            raw_peak: [0.0; 3],
+            wh_sumsq: [0.0; 3],
+            lp_sumsq: [0.0; 3],
+            proc_n: 0,
+            cfg,
+        })
+    }
+
+    /// Rate at which the weighting runs, Hz.
+    pub fn processing_rate(&self) -> f64 {
+        self.proc_fs
+    }
+
+    /// Feeds sample `i` (0-based) of the record. Samples are gathered in
+    /// blocks of the decimation factor and reduced block by block, which
+    /// keeps the per-sample cost to three stores.
+    #[inline(always)]
+    pub fn push(&mut self, i: u64, a: [f64; 3]) {
+        let k = self.fill;
+        self.blk[0][k] = a[0];
+        self.blk[1][k] = a[1];
+        self.blk[2][k] = a[2];
+        self.fill = k + 1;
+        if self.fill == self.block {
+            self.flush_block(i);
+        }
+    }
+
+    #[inline(never)]
+    fn flush_block(&mut self, last: u64) {
+        let n = self.fill;
+        self.fill = 0;
+        let in_window = last >= self.window_start;
+        let first = [self.blk[0][0], self.blk[1][0], self.blk[2][0]];
+        match self.rate {
+            RateChange::Decimate(_) => {
+                let y = self.cic.as_mut().expect("decimator").push_block(&self.blk, n);
+                let y = self.droop.process(y);
+                self.process(y, in_window);
+            }
+            RateChange::None => self.process(first, in_window),
+            RateChange::Interpolate(_) => {
+                let mut ip = self.interp.take().expect("interpolator");
+                ip.push(first, |y| self.process(y, in_window));
+                self.interp = Some(ip);
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn process(&mut self, y: [f64; 3], in_window: bool) {
+        let mut lp = [0.0; 3];
+        for c in 0..3 {
+            let w = self.wh[c].process(y[c]);
+            lp[c] = self.lp[c].process(y[c]);
+            if in_window {
+                self.wh_sumsq[c] += w * w;
+                self.lp_sumsq[c] += lp[c] * lp[c];
+                self.raw_sumsq[c] += y[c] * y[c];
+                self.raw_peak[c] = self.raw_peak[c].max(y[c].abs());
+            }
+        }
+        if in_window {
+            self.proc_n += 1;
+            if self.spec_phase == 0 {
+                for (c, v) in lp.iter().enumerate() {
+                    self.spec[c].push(*v);
+                }
+            }
+            self.spec_phase += 1;
+            if self.spec_phase == self.spec_decim {
+                self.spec_phase = 0;
+            }
+        }
+    }
+
+    /// Closes the record: RMS values, a_hv, exposure for `daily_hours`,
+    /// spectra and peaks.
+    pub fn finish(self, daily_hours: f64) -> Result<(Metrics, Spectra), MetricsError> {
+        let expected = (self.window_len as f64 * self.proc_fs / self.fs).floor() as u64;
+        if self.proc_n + 2 < expected || self.proc_n < 2 {
+            return Err(MetricsError::TooShort {
+                have: (self.proc_n as f64 * self.fs / self.proc_fs) as usize,
+                need: self.window_len as usize,
+            });
+        }
+        let rms = |s: [f64; 3], n: u64| Xyz::from_array(s.map(|v| (v / n as f64).sqrt()));
+        let wh_rms = rms(self.wh_sumsq, self.proc_n);
+        let a_hv = vibration_total_value(wh_rms);
+        let spec_fs = self.proc_fs / self.spec_decim as f64;
+        let cfg = &self.cfg;
+        let spectra: [Spectrum; 3] = std::array::from_fn(|c| {
+            amplitude_spectrum(&self.spec[c], spec_fs, cfg.spectrum_max_hz.max(cfg.peak_max_hz))
+        });
+        let peaks: [Vec<f64>; 3] = std::array::from_fn(|c| {
+            dominant_peaks(&spectra[c], cfg.peak_min_hz, cfg.peak_max_hz, cfg.n_peaks)
+                .into_iter()
+                .map(|p| p.frequency_hz)
+                .collect()
+        });
+        let [sx, sy, sz] = spectra;
+        let [px, py, pz] = peaks;
+        Ok((
+            Metrics {
+                wh_rms,
+                wh_rms_g: wh_rms.map(|v| v / G),
+                unweighted_rms: rms(self.raw_sumsq, self.proc_n),
+                lowpass_rms: rms(self.lp_sumsq, self.proc_n),
+                peak: Xyz::from_array(self.raw_peak),
+                a_hv,
+                a_hv_g: a_hv / G,
+                peaks_hz: PeaksXyz { x: px, y: py, z: pz },
+                exposure: exposure(a_hv, daily_hours),
+                sample_rate_hz: self.fs,
+                window_s: self.window_len as f64 / self.fs,
+                lowpass_hz: self.cfg.lowpass_hz,
+            },
+            Spectra { x: sx, y: sy, z: sz },
+        ))
+    }
+}
+
+/// Metrics of a whole in-memory record (columns x, y, z at `fs`), window =
+/// the last `window_s` seconds.
+pub fn analyze_record(
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    fs: f64,
+    window_s: f64,
+    daily_hours: f64,
+    cfg: MetricsConfig,
+) -> Result<(Metrics, Spectra), MetricsError> {
+    let n = x.len();
+    let window = (window_s * fs).round() as u64;
+    if window as usize > n {
+        return Err(MetricsError::TooShort {
+            have: n,
+            need: window as usize,
+        });
+    }
+    let mut s = MetricsStream::new(fs, n as u64, window, cfg)?;
+    for i in 0..n {
+        s.push(i as u64, [x[i], y[i], z[i]]);
+    }
+    s.finish(daily_hours)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn sine_ratio(f: f64, fs: f64) -> f64 {
+        // a whole number of periods in the window, 2 s of settling first
+        let periods = (4.0 * f).ceil().max(40.0);
+        let window_s = periods / f;
+        let total_s = window_s + 2.0;
+        let n = (total_s * fs).round() as u64;
+        let w = (window_s * fs).round() as u64;
+        let mut s = MetricsStream::new(fs, n, w, MetricsConfig::default()).unwrap();
+        for i in 0..n {
+            let v = (2.0 * PI * f * i as f64 / fs).sin();
+            s.push(i, [v, 0.5 * v, 2.0 * v]);
+        }
+        let (m, _) = s.finish(1.0).unwrap();
+        assert!((m.wh_rms.y / m.wh_rms.x - 0.5).abs() < 1e-9);
+        m.wh_rms.x / m.unweighted_rms.x
+    }
+
+    #[test]
+    fn weighted_to_unweighted_ratio_of_a_sine_is_wh() {
+        for fs in [10_000.0, 48_000.0, 100_000.0, 500_000.0, 1_000_000.0] {
+            for f in [6.3, 8.0, 16.0, 31.5, 79.577, 160.0, 400.0, 800.0, 1000.0, 1250.0] {
+                if f > 0.2 * fs {
+                    continue;
+                }
+                let r = sine_ratio(f, fs);
+                let a = filters::wh::analog_magnitude(f);
+                assert!(
+                    (r / a - 1.0).abs() < 0.01,
+                    "fs {fs} Hz, f {f} Hz: ratio {r} vs |Wh| {a}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn rms_and_a_hv_of_hand_computed_cases() {
+        // constant accelerations: unweighted RMS is the value itself
+        let fs = 100_000.0;
+        let n = 20_000;
+        let mut s = MetricsStream::new(fs, n, 10_000, MetricsConfig::default()).unwrap();
+        for i in 0..n {
+            s.push(i, [3.0, -4.0, 0.0]);
+        }
+        let (m, _) = s.finish(8.0).unwrap();
+        assert!((m.unweighted_rms.x - 3.0).abs() < 1e-12 && (m.unweighted_rms.y - 4.0).abs() < 1e-12);
+        assert!((m.peak.y - 4.0).abs() < 1e-12);
+        // Wh blocks DC
+        assert!(m.wh_rms.x < 0.05 * 3.0);
+        assert_eq!(vibration_total_value(Xyz { x: 1.0, y: 2.0, z: 2.0 }), 3.0);
+    }
+
+    #[test]
+    fn exposure_matches_the_hse_examples() {
+        let e = exposure(2.5, 8.0);
+        assert!((e.points - 100.0).abs() < 1e-12 && (e.a8 - 2.5).abs() < 1e-12);
+        assert!((e.time_to_eav_h - 8.0).abs() < 1e-12 && (e.time_to_elv_h - 32.0).abs() < 1e-12);
+        let e = exposure(5.0, 3.0);
+        assert!((e.points - 150.0).abs() < 1e-12);
+        assert!((e.a8 - 5.0 * (3.0f64 / 8.0).sqrt()).abs() < 1e-12);
+        assert!((exposure(10.0, 1.0).time_to_elv_h - 2.0).abs() < 1e-12);
+        assert_eq!(exposure(0.0, 1.0).time_to_eav_h, f64::INFINITY);
+    }
+
+    #[test]
+    fn spectrum_of_a_sine_peaks_at_its_frequency_and_amplitude() {
+        let fs = 200_000.0;
+        let n = 400_000u64;
+        let mut s = MetricsStream::new(fs, n, 300_000, MetricsConfig::default()).unwrap();
+        for i in 0..n {
+            let t = i as f64 / fs;
+            // on-bin frequencies of the 1.5 s window (df = 2/3 Hz)
+            let v = 2.0 * (2.0 * PI * 44.0 * t).sin() + 0.5 * (2.0 * PI * 88.0 * t).sin();
+            s.push(i, [v, v, v]);
+        }
+        let (m, sp) = s.finish(1.0).unwrap();
+        assert!((m.peaks_hz.z[0] - 44.0).abs() < 0.05, "{:?}", m.peaks_hz.z);
+        assert!((m.peaks_hz.z[1] - 88.0).abs() < 0.05, "{:?}", m.peaks_hz.z);
+        let top = sp.z.amplitude.iter().cloned().fold(0.0, f64::max);
+        assert!((top - 2.0).abs() < 0.01, "amplitude {top}");
+    }
+
+    #[test]
+    fn short_records_are_rejected() {
+        assert!(MetricsStream::new(1000.0, 10, 20, MetricsConfig::default()).is_err());
+        let e = analyze_record(
+            &[0.0; 5],
+            &[0.0; 5],
+            &[0.0; 5],
+            1000.0,
+            1.0,
+            1.0,
+            MetricsConfig::default(),
+        );
+        assert!(matches!(e, Err(MetricsError::TooShort { .. })));
+    }
+}

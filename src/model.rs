@@ -1,0 +1,694 @@
+//! The low-order bond-graph impact-wrench model of the article, Appendix A,
+//! translated step for step, and its explicit Euler integrator.
+//!
+//! [`Model`] holds the coefficients derived once from [`Params`]; [`State`]
+//! holds the states of Figure 8 plus the code's book-keeping; [`Model::step`]
+//! computes what the published loop body computes at step `i` and applies
+//! its Euler update. The loop allocates nothing; [`simulate`] streams each
+//! step's [`StepRecord`] to an [`Observer`] and keeps nothing else.
+//!
+//! Axes: x = transverse, y = vertical, z = longitudinal (the tool axis).
+//! Names of the published code are given in brackets.
+
+use crate::error::{ParamError, SimError};
+use crate::params::Params;
+use nalgebra::Matrix2;
+use std::f64::consts::PI;
+
+/// Coefficients of one configuration, derived from [`Params`] exactly the way
+/// the published script derives them.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub dt: f64,
+    pub steps: u64,
+    pub window_start: u64,
+    m_cg: f64,
+    inv_m_cg: f64,
+    j_roll: f64,
+    inv_j_roll: f64,
+    j_pitch: f64,
+    inv_j_pitch: f64,
+    j_yaw: f64,
+    inv_j_yaw: f64,
+    inv_j_mot: f64,
+    inv_j_ham: f64,
+    inv_j_anv: f64,
+    g_p: f64,
+    g_p_m_theta: f64,
+    m_theta: f64,
+    r_ham: f64,
+    y_ham_max: f64,
+    l_cg: f64,
+    lag_h: f64,
+    lg_h: f64,
+    lg_v: f64,
+    ls_h: f64,
+    ls_v: f64,
+    k_long: f64,
+    b_long: f64,
+    k_tran: f64,
+    b_tran: f64,
+    k_vert: f64,
+    b_vert: f64,
+    kttau_xyz: f64,
+    bttau_xyz: f64,
+    kttau_grip: f64,
+    bttau_grip: f64,
+    k_tip: f64,
+    b_tip: f64,
+    k_ham: f64,
+    b_ham: f64,
+    kp_ham: f64,
+    bp_ham: f64,
+    kp_hi: f64,
+    bp_hi: f64,
+    bttau_load: f64,
+    bttau_fric: f64,
+    mu: f64,
+    w_mot_0: f64,
+    kp_wshaft: f64,
+    kp_wcg: f64,
+    kp_dwcg: f64,
+    motor_control: bool,
+    engage_rad: f64,
+    inv: [[f64; 2]; 2],
+    axial_transmission: f64,
+    roll_damping: f64,
+    isolator: Option<Isolator>,
+    q_ham_0: f64,
+    qp_ham_0: f64,
+    j_mot: f64,
+    j_ham: f64,
+    phi_ham_0: f64,
+    phi_anv_0: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Isolator {
+    k: f64,
+    b: f64,
+    inv_m: f64,
+}
+
+/// The states of Figure 8 (and the code's book-keeping for the strike logic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Transverse (x) momentum of the CG, kg m/s [`pcg_y`].
+    pub p_x: f64,
+    /// Vertical (y) momentum of the CG, kg m/s [`pcg_v`].
+    pub p_y: f64,
+    /// Longitudinal (z) momentum of the CG, kg m/s [`pm_cg`].
+    pub p_z: f64,
+    /// Roll angular momentum (about z), N m s [`pJ_cg`].
+    pub h_roll: f64,
+    /// Pitch angular momentum (about x), N m s [`pJ_y`].
+    pub h_pitch: f64,
+    /// Yaw angular momentum (about y), N m s [`pJ_z`].
+    pub h_yaw: f64,
+    /// Motor angular momentum, N m s [`pJ_mot`].
+    pub h_mot: f64,
+    /// Hammer angular momentum, N m s [`pJ_ham`].
+    pub h_ham: f64,
+    /// Anvil angular momentum, N m s [`pJ_anv`].
+    pub h_anv: f64,
+    /// Hammer return spring compression, m [`q_ham`].
+    pub q_ham: f64,
+    /// Floor spring compression, m [`qp_ham`].
+    pub q_floor: f64,
+    /// Hammer lift, m [`y_ham`].
+    pub y_ham: f64,
+    /// Impact spring compressions at the two anvil teeth, m [`q_p1`, `q_p2`].
+    pub q_impact: [f64; 2],
+    /// Hammer angle, rad [`phi_ham`].
+    pub phi_ham: f64,
+    /// Anvil angle, rad [`phi_anv`].
+    pub phi_anv: f64,
+    /// Extra roll restraint twist at the grip, rad [`qtau_grip`].
+    pub q_roll_grip: f64,
+    /// Grip restraint displacements x, y, z, m [`q_tran`, `q_vert`, `q_long`].
+    pub q_grip: [f64; 3],
+    /// Grip torsional restraint twists about x, y, z, rad [`qtau_tran`, `qtau_vert`, `qtau_long`].
+    pub qtau_grip: [f64; 3],
+    /// Tip restraint displacements x, y, z, m [`q_tran_T`, `q_vert_T`, `q_long_T`].
+    pub q_tip: [f64; 3],
+    /// Axial isolator deflection, m (0 without isolator).
+    pub q_iso: f64,
+    /// Axial momentum of the isolated seat, kg m/s (0 without isolator).
+    pub p_seat: f64,
+    /// Revolution counters of the code [`n_ham`, `n_anv`, `n_anv2`].
+    pub n_rev: [f64; 3],
+    /// Strike events in progress at the two teeth [`imp_event1`, `imp_event2`].
+    pub impact_event: [bool; 2],
+    /// Housing roll acceleration of the previous step, rad/s² (for `Kp_dwcg`).
+    pub roll_accel_prev: f64,
+    /// Step index (0 for the code's `i = 1`).
+    pub i: u64,
+}
+
+/// What the published loop computes at one step, before the Euler update.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepRecord {
+    /// Time of the step, s.
+    pub t: f64,
+    /// Sensor accelerations x, y, z, m/s² [`accel_tran`, `accel_vert`, `accel_long`].
+    pub accel: [f64; 3],
+    /// Hammer lift, m.
+    pub y_ham: f64,
+    /// Impact forces at the two teeth, N [`F_p1`, `F_p2`].
+    pub f_impact: [f64; 2],
+    /// Hammer and anvil angles, rad.
+    pub phi_ham: f64,
+    pub phi_anv: f64,
+    /// Floor spring force, N [`Fp_ham_spring`].
+    pub f_floor: f64,
+    /// Hammer return spring force, N [`F_ham_spring`].
+    pub f_spring: f64,
+    /// Motor speed, rad/s [`w_mot`].
+    pub w_mot: f64,
+    /// Strike events in progress.
+    pub impact_event: [bool; 2],
+}
+
+/// Receives every step of a simulation.
+pub trait Observer {
+    fn observe(&mut self, i: u64, rec: &StepRecord);
+}
+
+impl Observer for () {
+    #[inline(always)]
+    fn observe(&mut self, _: u64, _: &StepRecord) {}
+}
+
+impl<A: Observer, B: Observer> Observer for (A, B) {
+    #[inline(always)]
+    fn observe(&mut self, i: u64, rec: &StepRecord) {
+        self.0.observe(i, rec);
+        self.1.observe(i, rec);
+    }
+}
+
+impl<O: Observer + ?Sized> Observer for &mut O {
+    #[inline(always)]
+    fn observe(&mut self, i: u64, rec: &StepRecord) {
+        (**self).observe(i, rec);
+    }
+}
+
+impl Model {
+    /// Derives the coefficients; validates the parameters first.
+    pub fn new(p: &Params) -> Result<Self, ParamError> {
+        p.validate()?;
+        let m_cg = p.total_mass_kg();
+        let j_cg = p.body.roll_inertia_kgm2;
+        let j_y = p.body.pitch_inertia_kgm2;
+        let j_z = p.body.yaw_inertia_kgm2;
+        let j_mot = p.motor.inertia_kgm2;
+        let j_ham = p.hammer.inertia_kgm2;
+        let j_anv = p.anvil.inertia_kgm2;
+        let g_p = 1.0 / p.gear.reduction;
+        let m_theta = p.hammer.cam_lead_m_per_rad;
+        let m_ham = p.hammer.mass_kg;
+        let r_ham = p.hammer.radius_m;
+        let two_pi = 2.0 * PI;
+
+        let wttau_grip = 2.0 * PI * p.grip.roll_hz;
+        let kttau_grip = j_cg * wttau_grip * wttau_grip;
+        let bttau_grip = 2.0 * p.grip.roll_damping_ratio * wttau_grip * j_cg;
+
+        let w_long = 2.0 * PI * p.grip.z_hz;
+        let w_tran = 2.0 * PI * p.grip.x_hz;
+        let w_vert = 2.0 * PI * p.grip.y_hz;
+        let zg = p.grip.damping_ratio;
+        let k_long = m_cg * w_long * w_long * p.grip.stiffness_scale_z;
+        let b_long = 2.0 * zg * w_long * m_cg * p.grip.damping_scale_z;
+        let k_tran = m_cg * w_tran * w_tran * p.grip.stiffness_scale_x;
+        let b_tran = 2.0 * zg * w_tran * m_cg * p.grip.damping_scale_x;
+        let k_vert = m_cg * w_vert * w_vert * p.grip.stiffness_scale_y;
+        let b_vert = 2.0 * zg * w_vert * m_cg * p.grip.damping_scale_y;
+
+        let w_tors = p.grip.torsional_hz.map(|f| 2.0 * PI * f).unwrap_or(w_long);
+        let kttau_xyz = j_cg * w_tors * w_tors;
+        let bttau_xyz = 2.0 * p.grip.torsional_damping_ratio * w_tors * j_cg;
+
+        let w_tip = 2.0 * PI * p.tip.hz;
+        let k_tip = m_cg * w_tip * w_tip;
+        let b_tip = 2.0 * p.tip.damping_ratio * w_tip * m_cg;
+
+        let k_ham = p.hammer.spring_stiffness_n_per_m;
+        let b_ham = 2.0 * p.hammer.spring_damping_ratio * (k_ham * m_ham).sqrt();
+        let preload = p.hammer.spring_preload_n;
+        let kp_ham = preload / p.hammer.floor_penetration_m;
+        let bp_ham = 2.0 * p.hammer.floor_damping_ratio * (kp_ham * m_ham).sqrt();
+        let q_ham_0 = preload / k_ham;
+        let qp_ham_0 = preload / kp_ham;
+
+        let w_ham_imp = 2.0 * PI * p.impact.frequency_hz;
+        let kp_hi = j_ham * w_ham_imp * w_ham_imp / (r_ham * r_ham);
+        let bp_hi = 2.0 * p.impact.damping_ratio * w_ham_imp * j_ham / (r_ham * r_ham);
+
+        // Hammer mass in derivative causality: the 2×2 system of the code.
+        let a_11 = 1.0 + g_p * g_p * m_theta * m_theta * m_ham / j_mot;
+        let a_12 = g_p * m_theta * m_theta * m_ham / j_ham;
+        let a_21 = -m_ham * m_theta * m_theta * g_p / j_mot;
+        let a_22 = 1.0 + m_ham * m_theta * m_theta / j_ham;
+        let inv_m = Matrix2::new(a_11, a_12, a_21, a_22)
+            .try_inverse()
+            .ok_or_else(|| ParamError::Invalid {
+                field: "hammer.cam_lead_m_per_rad".into(),
+                value: m_theta,
+                fix: "the motor/hammer mass matrix is singular; check the cam lead and inertias".into(),
+            })?;
+
+        let isolator = (p.mitigation.axial_isolator_hz > 0.0).then(|| {
+            let w = two_pi * p.mitigation.axial_isolator_hz;
+            let m = p.mitigation.axial_isolator_mass_kg;
+            Isolator {
+                k: m * w * w,
+                b: 2.0 * p.mitigation.axial_isolator_zeta * w * m,
+                inv_m: 1.0 / m,
+            }
+        });
+
+        let steps = p.steps();
+        Ok(Self {
+            dt: p.integration.dt_s,
+            steps,
+            window_start: steps - p.window_steps(),
+            m_cg,
+            inv_m_cg: 1.0 / m_cg,
+            j_roll: j_cg,
+            inv_j_roll: 1.0 / j_cg,
+            j_pitch: j_y,
+            inv_j_pitch: 1.0 / j_y,
+            j_yaw: j_z,
+            inv_j_yaw: 1.0 / j_z,
+            inv_j_mot: 1.0 / j_mot,
+            inv_j_ham: 1.0 / j_ham,
+            inv_j_anv: 1.0 / j_anv,
+            g_p,
+            g_p_m_theta: g_p * m_theta,
+            m_theta,
+            r_ham,
+            y_ham_max: p.anvil.height_m,
+            l_cg: p.body.cg_to_centerline_m,
+            lag_h: p.body.cg_to_tip_m,
+            lg_h: p.grip.horizontal_m,
+            lg_v: p.grip.vertical_m,
+            ls_h: p.sensor.horizontal_m,
+            ls_v: p.sensor.vertical_m,
+            k_long,
+            b_long,
+            k_tran,
+            b_tran,
+            k_vert,
+            b_vert,
+            kttau_xyz,
+            bttau_xyz,
+            kttau_grip,
+            bttau_grip,
+            k_tip,
+            b_tip,
+            k_ham,
+            b_ham,
+            kp_ham,
+            bp_ham,
+            kp_hi,
+            bp_hi,
+            bttau_load: j_anv / p.anvil.load_time_constant_s,
+            bttau_fric: p.motor.friction_nms,
+            mu: p.hammer.friction_coefficient,
+            w_mot_0: p.motor.speed_rpm * 2.0 * PI / 60.0,
+            kp_wshaft: p.control.speed_gain_nms,
+            kp_wcg: p.control.kp_wcg,
+            kp_dwcg: p.control.kp_dwcg,
+            motor_control: p.control.kp_wcg != 0.0 || p.control.kp_dwcg != 0.0,
+            engage_rad: p.impact.engage_deg * PI / 180.0,
+            inv: [[inv_m[(0, 0)], inv_m[(0, 1)]], [inv_m[(1, 0)], inv_m[(1, 1)]]],
+            axial_transmission: p.mitigation.axial_transmission,
+            roll_damping: p.mitigation.roll_damping_nms,
+            isolator,
+            q_ham_0,
+            qp_ham_0,
+            j_mot,
+            j_ham,
+            phi_ham_0: p.hammer.initial_angle_deg * PI / 180.0,
+            phi_anv_0: p.anvil.initial_angle_deg * PI / 180.0,
+        })
+    }
+
+    /// The code's initial conditions.
+    pub fn initial_state(&self) -> State {
+        State {
+            p_x: 0.0,
+            p_y: 0.0,
+            p_z: 0.0,
+            h_roll: 0.0,
+            h_pitch: 0.0,
+            h_yaw: 0.0,
+            h_mot: self.j_mot * self.w_mot_0,
+            h_ham: self.j_ham * self.g_p * self.w_mot_0,
+            h_anv: 0.0,
+            q_ham: self.q_ham_0,
+            q_floor: self.qp_ham_0,
+            y_ham: 0.0,
+            q_impact: [0.0; 2],
+            phi_ham: self.phi_ham_0,
+            phi_anv: self.phi_anv_0,
+            q_roll_grip: 0.0,
+            q_grip: [0.0; 3],
+            qtau_grip: [0.0; 3],
+            q_tip: [0.0; 3],
+            q_iso: 0.0,
+            p_seat: 0.0,
+            n_rev: [1.0; 3],
+            impact_event: [false; 2],
+            roll_accel_prev: 0.0,
+            i: 0,
+        }
+    }
+
+    /// Hammer-to-anvil angular impulse arm, m [`r_ham`].
+    pub fn hammer_radius(&self) -> f64 {
+        self.r_ham
+    }
+
+    /// Total tool mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.m_cg
+    }
+
+    /// Roll, pitch and yaw inertias, kg m².
+    pub fn body_inertias(&self) -> [f64; 3] {
+        [self.j_roll, self.j_pitch, self.j_yaw]
+    }
+
+    /// One pass of the published loop body: computes the step's outputs from
+    /// `s` (resetting the impact springs as the code does) and advances `s`
+    /// by one explicit Euler step.
+    #[inline(always)]
+    pub fn step(&self, s: &mut State) -> StepRecord {
+        let dt = self.dt;
+        // velocities
+        let v_cg = s.p_z * self.inv_m_cg;
+        let w_cg = s.h_roll * self.inv_j_roll;
+        let w_y = s.h_pitch * self.inv_j_pitch;
+        let vtran_cg = s.p_x * self.inv_m_cg;
+        let vvert_cg = s.p_y * self.inv_m_cg;
+        let w_vert = s.h_yaw * self.inv_j_yaw;
+        let w_mot = s.h_mot * self.inv_j_mot;
+        let w_shaft = self.g_p * w_mot;
+        let w_ham = s.h_ham * self.inv_j_ham;
+        let w_anv = s.h_anv * self.inv_j_anv;
+
+        // angles of hammer and anvil teeth, wrapped by the code's counters
+        let [n_ham, n_anv, n_anv2] = s.n_rev;
+        let phiham_2pi = s.phi_ham - (n_ham - 1.0) * 2.0 * PI;
+        let phianv_2pi = s.phi_anv - (n_anv - 1.0) * 2.0 * PI;
+        let phi_anv2 = s.phi_anv + PI;
+        let phianv2_2pi = phi_anv2 - (n_anv2 - 1.0) * 2.0 * PI;
+        if s.phi_ham >= n_ham * 2.0 * PI {
+            s.n_rev[0] += 1.0;
+        }
+        if s.phi_anv >= n_anv * 2.0 * PI {
+            s.n_rev[1] += 1.0;
+        }
+        if phi_anv2 >= n_anv2 * 2.0 * PI {
+            s.n_rev[2] += 1.0;
+        }
+        let phi_rel = [phiham_2pi - phianv_2pi, phiham_2pi - phianv2_2pi];
+
+        // strike logic for the two teeth
+        let below_anvil = s.y_ham / self.y_ham_max <= 1.0;
+        let dq_contact = self.r_ham * (w_ham - w_anv + w_cg);
+        let mut f_p = [0.0f64; 2];
+        let mut dq_p = [0.0f64; 2];
+        for k in 0..2 {
+            if s.i > 0 {
+                s.impact_event[k] =
+                    (phi_rel[k].abs() <= self.engage_rad && below_anvil) || (s.impact_event[k] && below_anvil);
+            }
+            if s.impact_event[k] {
+                dq_p[k] = dq_contact;
+                if s.q_impact[k] > 0.0 {
+                    f_p[k] = self.kp_hi * s.q_impact[k] + self.bp_hi * dq_p[k];
+                }
+            } else {
+                s.q_impact[k] = 0.0;
+            }
+        }
+        let f_p_sum = f_p[0] + f_p[1];
+        // cos(φ+π) = -cos φ, sin(φ+π) = -sin φ: two transcendental calls, not
+        // four (differs from the code's cos(phi_anv2) by rounding only)
+        let (fp_hor, fp_ver) = if f_p_sum != 0.0 || f_p[0] != 0.0 {
+            let (sin_a, cos_a) = s.phi_anv.sin_cos();
+            (f_p[0] * cos_a - f_p[1] * cos_a, f_p[0] * sin_a - f_p[1] * sin_a)
+        } else {
+            (0.0, 0.0)
+        };
+
+        // motor speed controller (+ the additive housing-roll feedback)
+        let er_wmot = self.w_mot_0 - w_mot;
+        let mut tau_mot = self.kp_wshaft * er_wmot;
+        if self.motor_control {
+            tau_mot += self.kp_wcg * w_cg + self.kp_dwcg * s.roll_accel_prev;
+        }
+        let tau_fric = self.bttau_fric * w_mot;
+
+        // torque from the grip onto the tool (roll)
+        let tau_grip = self.kttau_grip * s.q_roll_grip + self.bttau_grip * w_cg;
+
+        // xyz restraints at the handle
+        let dq_long = v_cg + self.lg_v * w_y;
+        let dq_tran = -self.lg_v * w_cg - self.lg_h * w_vert + vtran_cg;
+        let dq_vert = self.lg_h * w_y + vvert_cg;
+        let f_long = self.k_long * s.q_grip[2] + self.b_long * dq_long;
+        let f_tran = self.k_tran * s.q_grip[0] + self.b_tran * dq_tran;
+        let f_vert = self.k_vert * s.q_grip[1] + self.b_vert * dq_vert;
+        let tau_long = self.kttau_xyz * s.qtau_grip[2] + self.bttau_xyz * w_cg;
+        let tau_tran = self.kttau_xyz * s.qtau_grip[0] + self.bttau_xyz * w_y;
+        let tau_vert = self.kttau_xyz * s.qtau_grip[1] + self.bttau_xyz * w_vert;
+
+        // tip restraints (translational only)
+        let dq_long_t = v_cg + self.l_cg * w_y;
+        let dq_tran_t = vtran_cg + self.lag_h * w_vert - self.l_cg * w_cg;
+        let dq_vert_t = vvert_cg - self.lag_h * w_y;
+        let f_long_t = self.k_tip * s.q_tip[2] + self.b_tip * dq_long_t;
+        let f_tran_t = self.k_tip * s.q_tip[0] + self.b_tip * dq_tran_t;
+        let f_vert_t = self.k_tip * s.q_tip[1] + self.b_tip * dq_vert_t;
+
+        // hammer spring, floor and (optional) isolated seat
+        let v_axis = v_cg + self.l_cg * w_y;
+        let v_seat = match self.isolator {
+            Some(iso) => s.p_seat * iso.inv_m,
+            None => v_axis,
+        };
+        let dq_ham = self.m_theta * (w_shaft - w_ham + w_cg) - v_seat;
+        let dqp_ham = -dq_ham;
+        let f_fric = self.mu * f_p_sum * sign(dq_ham);
+        let f_ham_spring = self.k_ham * s.q_ham + self.b_ham * dq_ham;
+        let fp_ham_spring = if s.q_floor <= 0.0 {
+            0.0
+        } else {
+            self.kp_ham * s.q_floor + self.bp_ham * dqp_ham
+        };
+        let f_axial = f_ham_spring - fp_ham_spring + f_fric;
+        let (f_axial_housing, dq_iso, dp_seat) = match self.isolator {
+            Some(iso) => {
+                let dq_iso = v_seat - v_axis;
+                let f_iso = iso.k * s.q_iso + iso.b * dq_iso;
+                (f_iso, dq_iso, f_axial - f_iso)
+            }
+            None if self.axial_transmission != 1.0 => (self.axial_transmission * f_axial, 0.0, 0.0),
+            None => (f_axial, 0.0, 0.0),
+        };
+
+        // rigid body
+        let dpm_cg = f_axial_housing - f_long - f_long_t;
+        let mut dpj_cg = -self.m_theta * (f_ham_spring - fp_ham_spring)
+            - self.l_cg * fp_hor
+            - tau_mot
+            - tau_grip
+            - self.lg_v * f_tran
+            - tau_long
+            + self.l_cg * f_tran_t;
+        if self.roll_damping != 0.0 {
+            dpj_cg -= self.roll_damping * w_cg;
+        }
+        let dpj_y = -self.lg_h * f_vert - self.lg_v * f_long + self.l_cg * f_axial_housing + self.lag_h * fp_ver
+            - tau_tran
+            + self.lag_h * f_vert_t
+            - self.l_cg * f_long_t;
+
+        // hammer mass in derivative causality
+        let rhs_11 = tau_mot - self.g_p_m_theta * f_axial - tau_fric;
+        let rhs_21 = self.m_theta * f_axial - self.r_ham * f_p_sum;
+        let dpj_mot = self.inv[0][0] * rhs_11 + self.inv[0][1] * rhs_21;
+        let dpj_ham = self.inv[1][0] * rhs_11 + self.inv[1][1] * rhs_21;
+
+        let dpj_anv = -self.bttau_load * w_anv + self.r_ham * f_p_sum;
+        let dpcg_y = fp_hor - f_tran - f_tran_t;
+        let dpcg_v = -fp_ver - f_vert - f_vert_t;
+        let dpj_z = self.lag_h * fp_hor - tau_vert - self.lag_h * f_tran_t;
+
+        // sensor accelerations
+        let accel_long = dpm_cg * self.inv_m_cg + self.ls_v * dpj_y * self.inv_j_pitch;
+        let accel_tran =
+            dpcg_y * self.inv_m_cg - self.ls_v * dpj_cg * self.inv_j_roll - self.ls_h * dpj_z * self.inv_j_yaw;
+        let accel_vert = -dpcg_v * self.inv_m_cg - self.ls_h * dpj_y * self.inv_j_pitch;
+
+        let rec = StepRecord {
+            t: s.i as f64 * dt,
+            accel: [accel_tran, accel_vert, accel_long],
+            y_ham: s.y_ham,
+            f_impact: f_p,
+            phi_ham: s.phi_ham,
+            phi_anv: s.phi_anv,
+            f_floor: fp_ham_spring,
+            f_spring: f_ham_spring,
+            w_mot,
+            impact_event: s.impact_event,
+        };
+
+        // explicit Euler update
+        s.phi_ham += w_ham * dt;
+        s.phi_anv += w_anv * dt;
+        s.q_ham += dq_ham * dt;
+        s.q_floor += dqp_ham * dt;
+        s.y_ham += dq_ham * dt;
+        s.q_impact[0] += dq_p[0] * dt;
+        s.q_impact[1] += dq_p[1] * dt;
+        s.p_z += dpm_cg * dt;
+        s.h_roll += dpj_cg * dt;
+        s.h_mot += dpj_mot * dt;
+        s.h_ham += dpj_ham * dt;
+        s.h_anv += dpj_anv * dt;
+        s.q_roll_grip += w_cg * dt;
+        s.q_grip[2] += dq_long * dt;
+        s.q_grip[0] += dq_tran * dt;
+        s.q_grip[1] += dq_vert * dt;
+        s.q_tip[2] += dq_long_t * dt;
+        s.q_tip[0] += dq_tran_t * dt;
+        s.q_tip[1] += dq_vert_t * dt;
+        s.h_pitch += dpj_y * dt;
+        s.h_yaw += dpj_z * dt;
+        s.p_y += dpcg_v * dt;
+        s.p_x += dpcg_y * dt;
+        s.qtau_grip[2] += w_cg * dt;
+        s.qtau_grip[0] += w_y * dt;
+        s.qtau_grip[1] += w_vert * dt;
+        if self.isolator.is_some() {
+            s.q_iso += dq_iso * dt;
+            s.p_seat += dp_seat * dt;
+        }
+        s.roll_accel_prev = dpj_cg * self.inv_j_roll;
+        s.i += 1;
+        rec
+    }
+}
+
+/// MATLAB's `sign`: -1, 0 or 1.
+#[inline(always)]
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// What a simulation returns besides what its observer recorded.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimSummary {
+    /// Euler steps taken.
+    pub steps: u64,
+    /// Strikes whose first contact falls in the window.
+    pub blows_in_window: u64,
+    /// Blow rate in the window, Hz.
+    pub blow_rate_hz: f64,
+    /// Mean angular impulse delivered to the anvil per second in the window,
+    /// r_ham·∫(F_p1+F_p2)dt / T, N m.
+    pub anvil_impulse: f64,
+    /// Largest floor and impact spring penetrations seen, m.
+    pub max_floor_penetration_m: f64,
+    pub max_impact_penetration_m: f64,
+    /// Largest hammer lift, m.
+    pub max_hammer_lift_m: f64,
+    /// Mean motor speed in the window, RPM.
+    pub mean_motor_rpm: f64,
+}
+
+/// How often the state is checked for divergence, in steps.
+const DIVERGENCE_CHECK_EVERY: u64 = 1000;
+/// A body velocity beyond this (m/s or rad/s) is taken as divergence.
+const DIVERGENCE_LIMIT: f64 = 1.0e6;
+
+/// Runs one configuration from the code's initial state to the end, streaming
+/// every step to `obs`.
+pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, SimError> {
+    let mut s = model.initial_state();
+    let mut blows = 0u64;
+    let mut counted = [false; 2];
+    let mut impulse = 0.0;
+    let mut speed_sum = 0.0;
+    let mut max_floor = 0.0f64;
+    let mut max_impact = 0.0f64;
+    let mut max_lift = 0.0f64;
+    for i in 0..model.steps {
+        let rec = model.step(&mut s);
+        obs.observe(i, &rec);
+        let in_window = i >= model.window_start;
+        for k in 0..2 {
+            if !rec.impact_event[k] {
+                counted[k] = false;
+            } else if rec.f_impact[k] > 0.0 && !counted[k] {
+                counted[k] = true;
+                if in_window {
+                    blows += 1;
+                }
+            }
+        }
+        max_lift = max_lift.max(rec.y_ham);
+        max_floor = max_floor.max(s.q_floor);
+        max_impact = max_impact.max(s.q_impact[0].max(s.q_impact[1]));
+        if in_window {
+            impulse += rec.f_impact[0] + rec.f_impact[1];
+            speed_sum += rec.w_mot;
+        }
+        if i % DIVERGENCE_CHECK_EVERY == 0 {
+            check_finite(&s, rec.t)?;
+        }
+    }
+    check_finite(&s, model.steps as f64 * model.dt)?;
+    let n_win = (model.steps - model.window_start) as f64;
+    let t_win = n_win * model.dt;
+    Ok(SimSummary {
+        steps: model.steps,
+        blows_in_window: blows,
+        blow_rate_hz: blows as f64 / t_win,
+        anvil_impulse: model.r_ham * impulse * model.dt / t_win,
+        max_floor_penetration_m: max_floor,
+        max_impact_penetration_m: max_impact,
+        max_hammer_lift_m: max_lift,
+        mean_motor_rpm: speed_sum / n_win * 60.0 / (2.0 * PI),
+    })
+}
+
+fn check_finite(s: &State, t_s: f64) -> Result<(), SimError> {
+    let checks: [(&'static str, f64); 7] = [
+        ("longitudinal momentum", s.p_z),
+        ("roll momentum", s.h_roll),
+        ("motor momentum", s.h_mot),
+        ("hammer momentum", s.h_ham),
+        ("hammer lift", s.y_ham),
+        ("transverse momentum", s.p_x),
+        ("vertical momentum", s.p_y),
+    ];
+    for (what, value) in checks {
+        if !value.is_finite() || value.abs() > DIVERGENCE_LIMIT {
+            return Err(SimError::Diverged { t_s, what, value });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,709 @@
+//! The model's physical parameters: one typed structure, grouped the way an
+//! engineer thinks about the tool, every field in SI units with its unit in
+//! its name and its default taken from the article's Appendix A code.
+//!
+//! Parameters are addressed by dotted paths (`grip.z_hz`, `motor.speed_rpm`)
+//! in `--set`, in study files (`Set`, `Scale`) and in error messages; the
+//! paths are exactly the serde field names below, so the list of valid paths
+//! is derived from the structure itself ([`Params::paths`]).
+//!
+//! Names of the published code are given in brackets, e.g. [`J_mot`].
+
+use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// Motor and its speed controller's set point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Motor {
+    /// Rotor inertia, kg m² [`J_mot`]. Default 15e-6.
+    pub inertia_kgm2: f64,
+    /// Speed set point, RPM [`w_mot_0` = RPM·2π/60]. Default 18 000 (13 500 in the test).
+    pub speed_rpm: f64,
+    /// Viscous motor friction, N m s/rad [`bttau_fric`]. Default 0 (as published).
+    pub friction_nms: f64,
+}
+
+/// Planetary gear between motor and shaft.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Gear {
+    /// Reduction, motor turns per shaft turn [`g_p` = 1/reduction]. Default 10.29.
+    pub reduction: f64,
+}
+
+/// Hammer, its ball-cam, return spring and "floor" contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Hammer {
+    /// Hammer mass, kg [`m_ham`]. Default 0.18.
+    pub mass_kg: f64,
+    /// Hammer inertia about the tool axis, kg m² [`J_ham`]. Default 70e-6.
+    pub inertia_kgm2: f64,
+    /// Radius of the striking tine, m [`r_ham`]. Default 0.027.
+    pub radius_m: f64,
+    /// Ball-cam lead: hammer rise per radian of shaft-hammer twist, m/rad [`m_theta`]. Default 0.0133/2.359.
+    pub cam_lead_m_per_rad: f64,
+    /// Return spring stiffness, N/m [`k_ham_spring`]. Default 70 000.
+    pub spring_stiffness_n_per_m: f64,
+    /// Return spring damping ratio, - [`zeta`]. Default 4.
+    pub spring_damping_ratio: f64,
+    /// Return spring preload, N [`ham_spring_preload`]. Default 200.
+    pub spring_preload_n: f64,
+    /// Floor penetration under the preload, m (sets the floor stiffness preload/penetration). Default 1e-6.
+    pub floor_penetration_m: f64,
+    /// Floor contact damping ratio, - [`bp_ham_spring` = 2·ratio·√(k m)]. Default 0.5.
+    pub floor_damping_ratio: f64,
+    /// Hammer/anvil friction coefficient, - [`mu`]. Default 0 (as published).
+    pub friction_coefficient: f64,
+    /// Initial hammer angle, degrees [`phi_ham(1)`]. Default 1.
+    pub initial_angle_deg: f64,
+}
+
+/// Anvil (output) and the load on it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Anvil {
+    /// Anvil inertia including the load, kg m² [`J_anv`]. Default 1.5·10.5e-6; 1e20 holds the anvil.
+    pub inertia_kgm2: f64,
+    /// Load decay time constant, s [`bttau_load` = J_anv/τ]. Default 0.005.
+    pub load_time_constant_s: f64,
+    /// Anvil tooth height the hammer must clear, m [`y_ham_max`]. Default 0.004.
+    pub height_m: f64,
+    /// Initial anvil angle, degrees [`phi_anv(1)`]. Default 20.
+    pub initial_angle_deg: f64,
+}
+
+/// Rigid tool body (housing + battery).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Body {
+    /// Tool mass without battery, kg [`m_tot`]. Default 2.0.
+    pub tool_mass_kg: f64,
+    /// Battery mass, kg [`m_bat`]. Default 1.5.
+    pub battery_mass_kg: f64,
+    /// Distance from CG to the tool centre line, m [`l_cg`]. Default 0.0743.
+    pub cg_to_centerline_m: f64,
+    /// Longitudinal distance from CG to the anvil/tip, m [`lag_h`]. Default 0.101.
+    pub cg_to_tip_m: f64,
+    /// Roll inertia (about z, longitudinal), kg m² [`J_cg`]. Default 0.026.
+    pub roll_inertia_kgm2: f64,
+    /// Pitch inertia (about x, transverse), kg m² [`J_y`]. Default 0.032.
+    pub pitch_inertia_kgm2: f64,
+    /// Yaw inertia (about y, vertical), kg m² [`J_z`]. Default 0.076.
+    pub yaw_inertia_kgm2: f64,
+}
+
+/// Hand restraint at the grip: translational and torsional spring-dampers
+/// defined by frequencies on the whole tool mass/roll inertia (eq. 1-4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Grip {
+    /// Transverse (x) restraint frequency, Hz [`w_xyz_tran`]. Default 70.
+    pub x_hz: f64,
+    /// Vertical (y) restraint frequency, Hz [`w_xyz_vert`]. Default 55.
+    pub y_hz: f64,
+    /// Longitudinal (z) restraint frequency, Hz [`w_xyz_long`]. Default 120.
+    pub z_hz: f64,
+    /// Translational damping ratio, - (the code's 0.7). Default 0.7.
+    pub damping_ratio: f64,
+    /// Torsional restraint frequency, Hz [`kttau_xyz` = J_cg·ω²]; `None` follows `z_hz` as published. Default None.
+    pub torsional_hz: Option<f64>,
+    /// Torsional damping ratio, - [`bttau_xyz`, the code's 0.01]. Default 0.01.
+    pub torsional_damping_ratio: f64,
+    /// Extra roll restraint frequency, Hz [`wttau_grip`]. Default 60.
+    pub roll_hz: f64,
+    /// Extra roll restraint damping ratio, - [`bttau_grip`, the code's 0.5]. Default 0.5.
+    pub roll_damping_ratio: f64,
+    /// Multiplier on the transverse grip stiffness (handle compliance), -. Default 1.
+    pub stiffness_scale_x: f64,
+    /// Multiplier on the vertical grip stiffness, -. Default 1.
+    pub stiffness_scale_y: f64,
+    /// Multiplier on the longitudinal grip stiffness, -. Default 1.
+    pub stiffness_scale_z: f64,
+    /// Multiplier on the transverse grip damping, -. Default 1.
+    pub damping_scale_x: f64,
+    /// Multiplier on the vertical grip damping, -. Default 1.
+    pub damping_scale_y: f64,
+    /// Multiplier on the longitudinal grip damping, -. Default 1.
+    pub damping_scale_z: f64,
+    /// Longitudinal distance from CG to the grip point, m [`lg_h`]. Default 0.054.
+    pub horizontal_m: f64,
+    /// Vertical distance from CG to the grip point, m [`lg_v`]. Default 0.
+    pub vertical_m: f64,
+}
+
+/// Translational restraint at the tool tip (the bolt head).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tip {
+    /// Restraint frequency, Hz [`w_xyz_T`]; 0 = free. Default 0.
+    pub hz: f64,
+    /// Damping ratio, - (the code's 0.005). Default 0.005.
+    pub damping_ratio: f64,
+}
+
+/// Accelerometer position relative to the CG.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sensor {
+    /// Longitudinal distance from the CG, m [`ls_h`]. Default 0.054.
+    pub horizontal_m: f64,
+    /// Vertical distance from the CG, m [`ls_v`]. Default 0.0193.
+    pub vertical_m: f64,
+}
+
+/// Hammer/anvil impact spring.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Impact {
+    /// Frequency that sets the impact stiffness J_ham·ω²/r², Hz [`w_ham_imp`]. Default 1200.
+    pub frequency_hz: f64,
+    /// Impact damping ratio, - [`bp_hi`, the code's 0.03]. Default 0.03.
+    pub damping_ratio: f64,
+    /// Angular separation at which a strike starts, degrees (code 2°, text 1°). Default 2.
+    pub engage_deg: f64,
+}
+
+/// Motor torque control.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Control {
+    /// Speed loop gain, N m s/rad [`Kp_wshaft`]. Default 2.
+    pub speed_gain_nms: f64,
+    /// Additive housing roll-rate feedback, N m s/rad [`Kp_wcg`]. Default 0.
+    pub kp_wcg: f64,
+    /// Additive housing roll-acceleration feedback (one step delayed), N m s²/rad [`Kp_dwcg`]. Default 0.
+    pub kp_dwcg: f64,
+}
+
+/// Mitigation hooks that are not in the published code; the defaults give
+/// the published behaviour bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Mitigation {
+    /// Share of the axial (z) hammer-spring + floor force that reaches the housing, - (1 = published, 0 = removed). Default 1.
+    pub axial_transmission: f64,
+    /// Axial isolator frequency (seat mass on its mount), Hz; 0 = rigid seat, as published. Default 0.
+    pub axial_isolator_hz: f64,
+    /// Axial isolator damping ratio, -. Default 0.2.
+    pub axial_isolator_zeta: f64,
+    /// Mass of the isolated spring seat / striking-mechanism case, kg. Default 0.25.
+    pub axial_isolator_mass_kg: f64,
+    /// Extra viscous damping on the housing roll, N m s/rad. Default 0.
+    pub roll_damping_nms: f64,
+}
+
+/// Time integration (explicit Euler) and the analysis window.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Integration {
+    /// Euler step, s [`dt`]. Default 1e-6.
+    pub dt_s: f64,
+    /// Simulated time, s [`t_final`]. Default 5.5.
+    pub duration_s: f64,
+    /// Analysis window at the end of the run, s. Default 5.
+    pub window_s: f64,
+}
+
+/// All parameters of one simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    pub motor: Motor,
+    pub gear: Gear,
+    pub hammer: Hammer,
+    pub anvil: Anvil,
+    pub body: Body,
+    pub grip: Grip,
+    pub tip: Tip,
+    pub sensor: Sensor,
+    pub impact: Impact,
+    pub control: Control,
+    pub mitigation: Mitigation,
+    pub integration: Integration,
+}
+
+impl Default for Motor {
+    fn default() -> Self {
+        Self {
+            inertia_kgm2: 15.0e-6,
+            speed_rpm: 18000.0,
+            friction_nms: 0.0,
+        }
+    }
+}
+impl Default for Gear {
+    fn default() -> Self {
+        Self { reduction: 10.29 }
+    }
+}
+impl Default for Hammer {
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.18,
+            inertia_kgm2: 70.0e-6,
+            radius_m: 27.0 / 1000.0,
+            cam_lead_m_per_rad: 0.0133 / 2.359,
+            spring_stiffness_n_per_m: 70.0 * 1000.0,
+            spring_damping_ratio: 4.0,
+            spring_preload_n: 200.0,
+            floor_penetration_m: 0.001 / 1000.0,
+            floor_damping_ratio: 0.5,
+            friction_coefficient: 0.0,
+            initial_angle_deg: 1.0,
+        }
+    }
+}
+impl Default for Anvil {
+    fn default() -> Self {
+        Self {
+            inertia_kgm2: 1.5 * 10.5e-6,
+            load_time_constant_s: 0.005,
+            height_m: 4.0 / 1000.0,
+            initial_angle_deg: 20.0,
+        }
+    }
+}
+impl Default for Body {
+    fn default() -> Self {
+        Self {
+            tool_mass_kg: 2.0,
+            battery_mass_kg: 1.5,
+            cg_to_centerline_m: 74.3 / 1000.0,
+            cg_to_tip_m: 101.0 / 1000.0,
+            roll_inertia_kgm2: 0.026,
+            pitch_inertia_kgm2: 0.032,
+            yaw_inertia_kgm2: 0.076,
+        }
+    }
+}
+impl Default for Grip {
+    fn default() -> Self {
+        Self {
+            x_hz: 70.0,
+            y_hz: 55.0,
+            z_hz: 120.0,
+            damping_ratio: 0.7,
+            torsional_hz: None,
+            torsional_damping_ratio: 0.01,
+            roll_hz: 60.0,
+            roll_damping_ratio: 0.5,
+            stiffness_scale_x: 1.0,
+            stiffness_scale_y: 1.0,
+            stiffness_scale_z: 1.0,
+            damping_scale_x: 1.0,
+            damping_scale_y: 1.0,
+            damping_scale_z: 1.0,
+            horizontal_m: 54.0 / 1000.0,
+            vertical_m: 0.0 / 1000.0,
+        }
+    }
+}
+impl Default for Tip {
+    fn default() -> Self {
+        Self {
+            hz: 0.0,
+            damping_ratio: 0.005,
+        }
+    }
+}
+impl Default for Sensor {
+    fn default() -> Self {
+        Self {
+            horizontal_m: 54.0 / 1000.0,
+            vertical_m: 19.3 / 1000.0,
+        }
+    }
+}
+impl Default for Impact {
+    fn default() -> Self {
+        Self {
+            frequency_hz: 1200.0,
+            damping_ratio: 0.03,
+            engage_deg: 2.0,
+        }
+    }
+}
+impl Default for Control {
+    fn default() -> Self {
+        Self {
+            speed_gain_nms: 2.0,
+            kp_wcg: 0.0,
+            kp_dwcg: 0.0,
+        }
+    }
+}
+impl Default for Mitigation {
+    fn default() -> Self {
+        Self {
+            axial_transmission: 1.0,
+            axial_isolator_hz: 0.0,
+            axial_isolator_zeta: 0.2,
+            axial_isolator_mass_kg: 0.25,
+            roll_damping_nms: 0.0,
+        }
+    }
+}
+impl Default for Integration {
+    fn default() -> Self {
+        Self {
+            dt_s: 1.0e-6,
+            duration_s: 5.5,
+            window_s: 5.0,
+        }
+    }
+}
+
+/// Bound on ω·dt for the stiffest spring of the model: explicit Euler on a
+/// lightly damped oscillator loses accuracy (and then stability) beyond it.
+pub const MAX_OMEGA_DT: f64 = 0.2;
+
+impl Params {
+    /// All dotted parameter paths, in declaration order.
+    pub fn paths() -> Vec<String> {
+        let mut out = Vec::new();
+        collect_paths(
+            &serde_json::to_value(Params::default()).expect("params serialise"),
+            "",
+            &mut out,
+        );
+        out
+    }
+
+    /// Value of a parameter by path (`None` for an unset optional).
+    pub fn get(&self, path: &str) -> Result<Option<f64>, ParamError> {
+        let v = serde_json::to_value(self).expect("params serialise");
+        let leaf = lookup(&v, path).ok_or_else(|| unknown_path(path))?;
+        Ok(leaf.as_f64())
+    }
+
+    /// Sets a parameter by path.
+    pub fn set(&mut self, path: &str, value: f64) -> Result<(), ParamError> {
+        if !value.is_finite() {
+            return Err(ParamError::Invalid {
+                field: path.to_string(),
+                value,
+                fix: "give a finite number".into(),
+            });
+        }
+        let mut v = serde_json::to_value(&*self).expect("params serialise");
+        let leaf = lookup_mut(&mut v, path).ok_or_else(|| unknown_path(path))?;
+        *leaf = serde_json::json!(value);
+        *self = serde_json::from_value(v).expect("a numeric leaf keeps the structure valid");
+        Ok(())
+    }
+
+    /// Multiplies a parameter by a factor (an unset optional is resolved first).
+    pub fn scale(&mut self, path: &str, factor: f64) -> Result<(), ParamError> {
+        let current = match self.get(path)? {
+            Some(v) => v,
+            None => self.resolved_optional(path).ok_or_else(|| unknown_path(path))?,
+        };
+        self.set(path, current * factor)
+    }
+
+    fn resolved_optional(&self, path: &str) -> Option<f64> {
+        match path {
+            "grip.torsional_hz" => Some(self.grip.z_hz),
+            _ => None,
+        }
+    }
+
+    /// Total mass of the tool, kg [`m_cg`].
+    pub fn total_mass_kg(&self) -> f64 {
+        self.body.tool_mass_kg + self.body.battery_mass_kg
+    }
+
+    /// Number of Euler steps of the run (the code's `0:dt:t_final`).
+    pub fn steps(&self) -> u64 {
+        (self.integration.duration_s / self.integration.dt_s).round() as u64 + 1
+    }
+
+    /// Number of steps in the analysis window (the last `window_s`).
+    pub fn window_steps(&self) -> u64 {
+        ((self.integration.window_s / self.integration.dt_s).round() as u64).min(self.steps())
+    }
+
+    /// Rejects impossible values, naming the field, the value and the fix.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive = [
+            ("motor.inertia_kgm2", self.motor.inertia_kgm2),
+            ("motor.speed_rpm", self.motor.speed_rpm),
+            ("gear.reduction", self.gear.reduction),
+            ("hammer.mass_kg", self.hammer.mass_kg),
+            ("hammer.inertia_kgm2", self.hammer.inertia_kgm2),
+            ("hammer.radius_m", self.hammer.radius_m),
+            ("hammer.cam_lead_m_per_rad", self.hammer.cam_lead_m_per_rad),
+            ("hammer.spring_stiffness_n_per_m", self.hammer.spring_stiffness_n_per_m),
+            ("hammer.floor_penetration_m", self.hammer.floor_penetration_m),
+            ("anvil.inertia_kgm2", self.anvil.inertia_kgm2),
+            ("anvil.load_time_constant_s", self.anvil.load_time_constant_s),
+            ("anvil.height_m", self.anvil.height_m),
+            ("body.tool_mass_kg", self.body.tool_mass_kg),
+            ("body.roll_inertia_kgm2", self.body.roll_inertia_kgm2),
+            ("body.pitch_inertia_kgm2", self.body.pitch_inertia_kgm2),
+            ("body.yaw_inertia_kgm2", self.body.yaw_inertia_kgm2),
+            ("impact.frequency_hz", self.impact.frequency_hz),
+            ("impact.engage_deg", self.impact.engage_deg),
+            ("integration.dt_s", self.integration.dt_s),
+            ("integration.duration_s", self.integration.duration_s),
+            ("integration.window_s", self.integration.window_s),
+            (
+                "mitigation.axial_isolator_mass_kg",
+                self.mitigation.axial_isolator_mass_kg,
+            ),
+        ];
+        let non_negative = [
+            ("motor.friction_nms", self.motor.friction_nms),
+            ("hammer.spring_damping_ratio", self.hammer.spring_damping_ratio),
+            ("hammer.spring_preload_n", self.hammer.spring_preload_n),
+            ("hammer.floor_damping_ratio", self.hammer.floor_damping_ratio),
+            ("hammer.friction_coefficient", self.hammer.friction_coefficient),
+            ("body.battery_mass_kg", self.body.battery_mass_kg),
+            ("grip.x_hz", self.grip.x_hz),
+            ("grip.y_hz", self.grip.y_hz),
+            ("grip.z_hz", self.grip.z_hz),
+            ("grip.damping_ratio", self.grip.damping_ratio),
+            ("grip.torsional_hz", self.grip.torsional_hz.unwrap_or(0.0)),
+            ("grip.torsional_damping_ratio", self.grip.torsional_damping_ratio),
+            ("grip.roll_hz", self.grip.roll_hz),
+            ("grip.roll_damping_ratio", self.grip.roll_damping_ratio),
+            ("grip.stiffness_scale_x", self.grip.stiffness_scale_x),
+            ("grip.stiffness_scale_y", self.grip.stiffness_scale_y),
+            ("grip.stiffness_scale_z", self.grip.stiffness_scale_z),
+            ("grip.damping_scale_x", self.grip.damping_scale_x),
+            ("grip.damping_scale_y", self.grip.damping_scale_y),
+            ("grip.damping_scale_z", self.grip.damping_scale_z),
+            ("tip.hz", self.tip.hz),
+            ("tip.damping_ratio", self.tip.damping_ratio),
+            ("impact.damping_ratio", self.impact.damping_ratio),
+            ("control.speed_gain_nms", self.control.speed_gain_nms),
+            ("mitigation.axial_transmission", self.mitigation.axial_transmission),
+            ("mitigation.axial_isolator_hz", self.mitigation.axial_isolator_hz),
+            ("mitigation.axial_isolator_zeta", self.mitigation.axial_isolator_zeta),
+            ("mitigation.roll_damping_nms", self.mitigation.roll_damping_nms),
+        ];
+        let all_finite = serde_json::to_value(self).expect("params serialise");
+        let mut leaves = Vec::new();
+        collect_leaves(&all_finite, "", &mut leaves);
+        for (field, value) in leaves {
+            if !value.is_finite() {
+                return Err(ParamError::Invalid {
+                    field,
+                    value,
+                    fix: "give a finite number".into(),
+                });
+            }
+        }
+        for (field, value) in positive {
+            if value <= 0.0 {
+                return Err(ParamError::Invalid {
+                    field: field.into(),
+                    value,
+                    fix: "must be greater than zero".into(),
+                });
+            }
+        }
+        for (field, value) in non_negative {
+            if value < 0.0 {
+                return Err(ParamError::Invalid {
+                    field: field.into(),
+                    value,
+                    fix: "must be zero or positive".into(),
+                });
+            }
+        }
+        if self.mitigation.axial_transmission > 1.0 {
+            return Err(ParamError::Invalid {
+                field: "mitigation.axial_transmission".into(),
+                value: self.mitigation.axial_transmission,
+                fix: "a transmission share lies between 0 (removed) and 1 (as published)".into(),
+            });
+        }
+        if self.impact.engage_deg >= 90.0 {
+            return Err(ParamError::Invalid {
+                field: "impact.engage_deg".into(),
+                value: self.impact.engage_deg,
+                fix: "the strike window must be narrower than 90° (the code uses 2°)".into(),
+            });
+        }
+        if self.integration.window_s > self.integration.duration_s {
+            return Err(ParamError::Invalid {
+                field: "integration.window_s".into(),
+                value: self.integration.window_s,
+                fix: format!(
+                    "the window cannot be longer than the run (integration.duration_s = {} s); shorten the window or lengthen the run",
+                    self.integration.duration_s
+                ),
+            });
+        }
+        if self.window_steps() < 2 {
+            return Err(ParamError::Invalid {
+                field: "integration.window_s".into(),
+                value: self.integration.window_s,
+                fix: "the window must hold at least two steps".into(),
+            });
+        }
+        let (omega, which) = self.stiffest_spring();
+        let dt = self.integration.dt_s;
+        if omega * dt > MAX_OMEGA_DT {
+            return Err(ParamError::Invalid {
+                field: "integration.dt_s".into(),
+                value: dt,
+                fix: format!(
+                    "too large for the stiffest spring ({which}, ω = {omega:.0} rad/s): explicit Euler needs dt ≤ {:.3e} s; the published value is 1e-6",
+                    MAX_OMEGA_DT / omega
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Highest natural frequency (rad/s) among the model's springs, and its name.
+    pub fn stiffest_spring(&self) -> (f64, &'static str) {
+        let m_cg = self.total_mass_kg();
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let k_floor = self.hammer.spring_preload_n / self.hammer.floor_penetration_m;
+        let mut cands = vec![
+            ((k_floor / self.hammer.mass_kg).sqrt(), "hammer floor spring"),
+            (two_pi * self.impact.frequency_hz, "hammer/anvil impact spring"),
+            (
+                (self.hammer.spring_stiffness_n_per_m / self.hammer.mass_kg).sqrt(),
+                "hammer return spring",
+            ),
+            (two_pi * self.tip.hz, "tip restraint"),
+            (two_pi * self.mitigation.axial_isolator_hz, "axial isolator"),
+        ];
+        let grip_scale = [
+            (self.grip.x_hz, self.grip.stiffness_scale_x),
+            (self.grip.y_hz, self.grip.stiffness_scale_y),
+            (self.grip.z_hz, self.grip.stiffness_scale_z),
+        ];
+        for (hz, s) in grip_scale {
+            cands.push((two_pi * hz * s.sqrt(), "grip restraint"));
+        }
+        let _ = m_cg;
+        cands
+            .into_iter()
+            .fold((0.0, "none"), |a, b| if b.0 > a.0 { b } else { a })
+    }
+}
+
+fn unknown_path(path: &str) -> ParamError {
+    let paths = Params::paths();
+    let suggestion = crate::error::closest(path, paths.iter().map(String::as_str));
+    ParamError::UnknownPath {
+        path: path.to_string(),
+        suggestion: suggestion
+            .map(|s| format!(" (did you mean `{s}`?)"))
+            .unwrap_or_default(),
+    }
+}
+
+fn collect_paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
+    match v {
+        Value::Object(map) => {
+            for (k, child) in map {
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                collect_paths(child, &p, out);
+            }
+        }
+        _ => out.push(prefix.to_string()),
+    }
+}
+
+fn collect_leaves(v: &Value, prefix: &str, out: &mut Vec<(String, f64)>) {
+    match v {
+        Value::Object(map) => {
+            for (k, child) in map {
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                collect_leaves(child, &p, out);
+            }
+        }
+        Value::Number(n) => out.push((prefix.to_string(), n.as_f64().unwrap_or(f64::NAN))),
+        // serde_json writes non-finite floats as null; an Option that is None is also null.
+        Value::Null if prefix != "grip.torsional_hz" => out.push((prefix.to_string(), f64::NAN)),
+        _ => {}
+    }
+}
+
+fn lookup<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
+    let mut cur = v;
+    for part in path.split('.') {
+        cur = cur.as_object()?.get(part)?;
+    }
+    (!cur.is_object()).then_some(cur)
+}
+
+fn lookup_mut<'a>(v: &'a mut Value, path: &str) -> Option<&'a mut Value> {
+    let mut cur = v;
+    for part in path.split('.') {
+        cur = cur.as_object_mut()?.get_mut(part)?;
+    }
+    (!cur.is_object()).then_some(cur)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_appendix_values() {
+        let p = Params::default();
+        assert_eq!(p.total_mass_kg(), 3.5);
+        assert_eq!(p.hammer.cam_lead_m_per_rad, 0.0133 / 2.359);
+        assert_eq!(p.anvil.inertia_kgm2, 1.5 * 10.5e-6);
+        assert_eq!(p.steps(), 5_500_001);
+        assert_eq!(p.window_steps(), 5_000_000);
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn paths_cover_every_field_and_set_scale_work() {
+        let paths = Params::paths();
+        assert!(paths.contains(&"grip.z_hz".to_string()));
+        assert!(paths.contains(&"integration.dt_s".to_string()));
+        assert!(paths.contains(&"grip.torsional_hz".to_string()));
+        let mut p = Params::default();
+        p.set("grip.z_hz", 60.0).unwrap();
+        assert_eq!(p.grip.z_hz, 60.0);
+        p.scale("motor.speed_rpm", 0.75).unwrap();
+        assert_eq!(p.motor.speed_rpm, 13500.0);
+        p.scale("grip.torsional_hz", 2.0).unwrap();
+        assert_eq!(p.grip.torsional_hz, Some(120.0));
+        let err = p.set("grip.zhz", 1.0).unwrap_err().to_string();
+        assert!(err.contains("grip.zhz") && err.contains("grip.z_hz"), "{err}");
+        assert!(p.set("grip", 1.0).is_err());
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let mut p = Params::default();
+        p.hammer.mass_kg = 0.0;
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains("hammer.mass_kg") && e.contains('0'), "{e}");
+        let mut p = Params::default();
+        p.integration.dt_s = 1e-4;
+        let e = p.validate().unwrap_err().to_string();
+        assert!(e.contains("integration.dt_s") && e.contains("floor"), "{e}");
+        let mut p = Params::default();
+        p.integration.window_s = 6.0;
+        assert!(p.validate().unwrap_err().to_string().contains("integration.window_s"));
+        let mut p = Params::default();
+        p.grip.damping_ratio = -0.1;
+        assert!(p.validate().unwrap_err().to_string().contains("grip.damping_ratio"));
+        let mut p = Params::default();
+        p.integration.dt_s = 0.0;
+        assert!(p.validate().unwrap_err().to_string().contains("integration.dt_s"));
+    }
+}

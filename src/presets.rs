@@ -1,0 +1,161 @@
+//! Named configurations of the article and the tuned hand models of Table 3.
+
+use crate::error::ParamError;
+use crate::params::Params;
+use serde::{Deserialize, Serialize};
+
+/// A named configuration.
+pub struct Preset {
+    pub name: &'static str,
+    pub description: &'static str,
+    build: fn() -> Params,
+}
+
+impl Preset {
+    pub fn params(&self) -> Params {
+        (self.build)()
+    }
+}
+
+/// Anvil inertia standing for "held" (J_anv → ∞), as the code's comment `J_anv=1.e20`.
+pub const HELD_ANVIL_INERTIA: f64 = 1.0e20;
+
+fn appendix() -> Params {
+    Params::default()
+}
+
+fn fixed_anvil() -> Params {
+    let mut p = Params::default();
+    p.motor.speed_rpm = 13500.0;
+    p.anvil.inertia_kgm2 = HELD_ANVIL_INERTIA;
+    p.tip.hz = 100.0;
+    p
+}
+
+fn free_spin() -> Params {
+    let mut p = Params::default();
+    p.anvil.inertia_kgm2 = 10.5e-6;
+    p
+}
+
+/// The presets, in the order `mitigate presets` lists them.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "appendix",
+        description: "Appendix A exactly as published: 18 000 RPM, loaded anvil (J_anv = 1.5·10.5e-6 kg m², τ_load = 5 ms), tip free, grip 70/55/120 Hz",
+        build: appendix,
+    },
+    Preset {
+        name: "fixed-anvil",
+        description: "test condition of §5: as appendix, 13 500 RPM, anvil held (J_anv = 1e20 kg m²), tip restrained at 100 Hz (free in rotation)",
+        build: fixed_anvil,
+    },
+    Preset {
+        name: "free-spin",
+        description: "no load: as appendix, J_anv = 10.5e-6 kg m², τ_load = 5 ms",
+        build: free_spin,
+    },
+];
+
+/// Looks up a preset by name.
+pub fn preset(name: &str) -> Result<Params, ParamError> {
+    PRESETS
+        .iter()
+        .find(|p| p.name == name)
+        .map(Preset::params)
+        .ok_or_else(|| ParamError::UnknownPreset {
+            name: name.to_string(),
+            known: PRESETS.iter().map(|p| p.name).collect::<Vec<_>>().join(", "),
+        })
+}
+
+/// A hand (grip restraint) model: the frequencies of eq. (1)-(4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandModel {
+    pub name: String,
+    /// Transverse (x) grip frequency, Hz.
+    pub x_hz: f64,
+    /// Vertical (y) grip frequency, Hz.
+    pub y_hz: f64,
+    /// Longitudinal (z) grip frequency, Hz.
+    pub z_hz: f64,
+    /// Translational damping ratio, -; `None` keeps the configuration's (0.7).
+    #[serde(default)]
+    pub damping_ratio: Option<f64>,
+}
+
+impl HandModel {
+    /// Applies the hand to a configuration's grip.
+    pub fn apply(&self, p: &mut Params) {
+        p.grip.x_hz = self.x_hz;
+        p.grip.y_hz = self.y_hz;
+        p.grip.z_hz = self.z_hz;
+        if let Some(z) = self.damping_ratio {
+            p.grip.damping_ratio = z;
+        }
+    }
+}
+
+/// Table 3 of the article: grip frequencies (x, y, z) tuned to the five operators.
+pub const TABLE3: [(&str, f64, f64, f64); 5] = [
+    ("sample-1", 17.0, 30.0, 60.0),
+    ("sample-2", 2.0, 42.0, 90.0),
+    ("sample-3", 2.0, 34.0, 95.0),
+    ("sample-4", 9.0, 38.0, 132.0),
+    ("sample-5", 17.0, 38.0, 132.0),
+];
+
+/// The five tuned hand models of Table 3.
+pub fn table3_hands() -> Vec<HandModel> {
+    TABLE3
+        .iter()
+        .map(|&(name, x_hz, y_hz, z_hz)| HandModel {
+            name: name.to_string(),
+            x_hz,
+            y_hz,
+            z_hz,
+            damping_ratio: None,
+        })
+        .collect()
+}
+
+/// Looks up a built-in hand model by name.
+pub fn hand(name: &str) -> Result<HandModel, ParamError> {
+    table3_hands()
+        .into_iter()
+        .find(|h| h.name == name)
+        .ok_or_else(|| ParamError::UnknownHand {
+            name: name.to_string(),
+            known: TABLE3.iter().map(|h| h.0).collect::<Vec<_>>().join(", "),
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_differ_where_the_article_says() {
+        let a = preset("appendix").unwrap();
+        let f = preset("fixed-anvil").unwrap();
+        let s = preset("free-spin").unwrap();
+        assert_eq!(a, Params::default());
+        assert_eq!(f.motor.speed_rpm, 13500.0);
+        assert_eq!(f.tip.hz, 100.0);
+        assert_eq!(f.anvil.inertia_kgm2, 1e20);
+        assert_eq!(s.anvil.inertia_kgm2, 10.5e-6);
+        for p in PRESETS {
+            p.params().validate().unwrap();
+        }
+        assert!(preset("nope").unwrap_err().to_string().contains("fixed-anvil"));
+    }
+
+    #[test]
+    fn hands_apply_table3() {
+        let mut p = preset("fixed-anvil").unwrap();
+        hand("sample-4").unwrap().apply(&mut p);
+        assert_eq!((p.grip.x_hz, p.grip.y_hz, p.grip.z_hz), (9.0, 38.0, 132.0));
+        assert!(hand("sample-9").is_err());
+    }
+}

@@ -1,0 +1,221 @@
+//! The executor: every (variant, hand) run in parallel on a rayon pool, in a
+//! deterministic order, with an optional cache and progress bar.
+
+use super::cache::{Cache, Lookup};
+use super::expand::RunSpec;
+use crate::metrics::{Metrics, MetricsConfig, Spectra};
+use crate::model::SimSummary;
+use crate::simulation::{self, Tightening};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// Version of the model equations; part of every run's hash, bumped whenever
+/// a change of the physics or metrics would change a number.
+pub const MODEL_VERSION: &str = "mitigate-model-1";
+
+/// Outcome of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum RunStatus {
+    Ok,
+    Failed { reason: String },
+}
+
+impl RunStatus {
+    pub fn label(&self) -> &'static str {
+        match self {
+            RunStatus::Ok => "ok",
+            RunStatus::Failed { .. } => "failed",
+        }
+    }
+    pub fn reason(&self) -> Option<&str> {
+        match self {
+            RunStatus::Ok => None,
+            RunStatus::Failed { reason } => Some(reason),
+        }
+    }
+}
+
+/// Everything a study keeps of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub index: usize,
+    pub variant: String,
+    pub concept: String,
+    pub hand: String,
+    pub swept: Vec<(String, f64)>,
+    /// Content hash of the resolved parameters, metric settings and model version.
+    pub hash: String,
+    pub status: RunStatus,
+    pub metrics: Option<Metrics>,
+    pub spectra: Option<Spectra>,
+    pub tightening: Option<Tightening>,
+    pub summary: Option<SimSummary>,
+    /// Wall time of the computation, s (not part of the results' identity).
+    pub wall_s: f64,
+    /// True when taken from the cache.
+    #[serde(default)]
+    pub cached: bool,
+}
+
+/// How the runs of a study are computed.
+#[derive(Debug, Clone)]
+pub struct RunSettings {
+    pub metrics: MetricsConfig,
+    pub daily_hours: f64,
+}
+
+/// Content hash of one run: model version, resolved parameters, metric settings.
+pub fn run_hash(spec: &RunSpec, settings: &RunSettings) -> String {
+    let mut h = Sha256::new();
+    h.update(MODEL_VERSION.as_bytes());
+    h.update(serde_json::to_vec(&spec.params).expect("params serialise"));
+    h.update(serde_json::to_vec(&settings.metrics).expect("config serialises"));
+    h.update(settings.daily_hours.to_bits().to_le_bytes());
+    super::expand::hex(&h.finalize())
+}
+
+/// Computes one run (pure apart from the clock).
+pub fn compute(spec: &RunSpec, settings: &RunSettings) -> RunResult {
+    let t0 = Instant::now();
+    let hash = run_hash(spec, settings);
+    let outcome = simulation::run(&spec.params, &settings.metrics, settings.daily_hours);
+    let wall_s = t0.elapsed().as_secs_f64();
+    let base = RunResult {
+        index: spec.index,
+        variant: spec.variant.clone(),
+        concept: spec.concept.clone(),
+        hand: spec.hand.clone(),
+        swept: spec.swept.clone(),
+        hash,
+        status: RunStatus::Ok,
+        metrics: None,
+        spectra: None,
+        tightening: None,
+        summary: None,
+        wall_s,
+        cached: false,
+    };
+    match outcome {
+        Ok(o) => RunResult {
+            tightening: Some(o.tightening()),
+            summary: Some(o.summary),
+            metrics: Some(o.metrics),
+            spectra: Some(o.spectra),
+            ..base
+        },
+        Err(e) => RunResult {
+            status: RunStatus::Failed { reason: e.to_string() },
+            ..base
+        },
+    }
+}
+
+/// Options of an execution.
+#[derive(Debug, Clone, Default)]
+pub struct ExecOptions {
+    /// Worker threads; `None` = all cores.
+    pub threads: Option<usize>,
+    /// Show a progress bar (only on a terminal).
+    pub progress: bool,
+    /// Where finished runs are persisted and looked up.
+    pub cache: Option<Cache>,
+    /// Test hook: abort the process (as a kill would) after this many computed runs.
+    pub abort_after: Option<usize>,
+}
+
+/// Counts of an execution.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExecStats {
+    pub computed: usize,
+    pub cached: usize,
+    pub corrupt_cache_records: usize,
+}
+
+/// Runs `specs` and returns their results in the order of `specs`; the
+/// numbers do not depend on the thread count.
+pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) -> (Vec<RunResult>, ExecStats) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.unwrap_or(0))
+        .build()
+        .expect("thread pool");
+    let bar = if opts.progress && std::io::stderr().is_terminal() {
+        let b = ProgressBar::new(specs.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs, ETA {eta}")
+                .expect("progress template"),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let computed = AtomicUsize::new(0);
+    let cached = AtomicUsize::new(0);
+    let corrupt = AtomicUsize::new(0);
+    let results = pool.install(|| {
+        specs
+            .par_iter()
+            .with_max_len(1)
+            .map(|spec| {
+                let r = run_one(spec, settings, opts, &computed, &cached, &corrupt);
+                bar.inc(1);
+                r
+            })
+            .collect::<Vec<_>>()
+    });
+    bar.finish_and_clear();
+    (
+        results,
+        ExecStats {
+            computed: computed.into_inner(),
+            cached: cached.into_inner(),
+            corrupt_cache_records: corrupt.into_inner(),
+        },
+    )
+}
+
+fn run_one(
+    spec: &RunSpec,
+    settings: &RunSettings,
+    opts: &ExecOptions,
+    computed: &AtomicUsize,
+    cached: &AtomicUsize,
+    corrupt: &AtomicUsize,
+) -> RunResult {
+    if let Some(cache) = &opts.cache {
+        let hash = run_hash(spec, settings);
+        match cache.load(&hash) {
+            Lookup::Hit(mut r) => {
+                cached.fetch_add(1, Ordering::Relaxed);
+                r.index = spec.index;
+                r.variant = spec.variant.clone();
+                r.concept = spec.concept.clone();
+                r.hand = spec.hand.clone();
+                r.swept = spec.swept.clone();
+                r.cached = true;
+                return *r;
+            }
+            Lookup::Corrupt(why) => {
+                corrupt.fetch_add(1, Ordering::Relaxed);
+                eprintln!("warning: cache record {hash} is corrupt ({why}); recomputing");
+            }
+            Lookup::Miss => {}
+        }
+    }
+    let r = compute(spec, settings);
+    if let Some(cache) = &opts.cache {
+        if let Err(e) = cache.store(&r) {
+            eprintln!("warning: cannot write cache record {}: {e}", r.hash);
+        }
+    }
+    let n = computed.fetch_add(1, Ordering::SeqCst) + 1;
+    if opts.abort_after == Some(n) {
+        eprintln!("MITIGATE_ABORT_AFTER={n} reached: aborting as a kill would");
+        std::process::abort();
+    }
+    r
+}

@@ -1,0 +1,574 @@
+//! From a study file to the list of runs: parsing with positions, checks of
+//! everything that can be checked before a simulation starts, sweep
+//! expansion (values, linear, log, full factorial, Latin hypercube), and the
+//! resolved parameters of every (variant, hand) pair.
+
+use super::spec::{HandRef, LhsDim, Study, Sweep, Transform};
+use super::StudyError;
+use crate::params::Params;
+use crate::presets::{self, HandModel};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// Name of the implicit baseline variant.
+pub const BASELINE: &str = "baseline";
+
+/// A study file as read.
+#[derive(Debug, Clone)]
+pub struct StudyFile {
+    pub path: PathBuf,
+    pub source: String,
+    /// SHA-256 of the file's bytes, hex.
+    pub hash: String,
+    pub study: Study,
+}
+
+/// One expanded variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantInfo {
+    /// Unique name (with the swept values for a sweep point).
+    pub name: String,
+    /// Name of the variant in the study file.
+    pub concept: String,
+    pub description: String,
+    /// Swept parameter values of this point.
+    pub swept: Vec<(String, f64)>,
+}
+
+/// One run: a variant with a hand, fully resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// Position in the study's deterministic run order.
+    pub index: usize,
+    pub variant: String,
+    pub concept: String,
+    pub hand: String,
+    pub swept: Vec<(String, f64)>,
+    pub params: Params,
+}
+
+/// Everything a study will run.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub file: StudyFile,
+    pub hands: Vec<String>,
+    pub variants: Vec<VariantInfo>,
+    pub runs: Vec<RunSpec>,
+    /// Paths of all swept parameters, in first-seen order.
+    pub swept_paths: Vec<String>,
+}
+
+/// Reads and parses a study file.
+pub fn read_study(path: &Path) -> Result<StudyFile, StudyError> {
+    let source = std::fs::read_to_string(path).map_err(|e| StudyError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    parse_study(path, source)
+}
+
+/// Parses a study from its text (`path` is used in messages and for relative files).
+pub fn parse_study(path: &Path, source: String) -> Result<StudyFile, StudyError> {
+    let study: Study = ron::Options::default().from_str(&source).map_err(|e| StudyError::At {
+        file: path.display().to_string(),
+        line: e.span.start.line,
+        col: e.span.start.col,
+        message: e.code.to_string(),
+    })?;
+    let hash = hex(&Sha256::digest(source.as_bytes()));
+    Ok(StudyFile {
+        path: path.to_path_buf(),
+        source,
+        hash,
+        study,
+    })
+}
+
+pub(crate) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+impl StudyFile {
+    /// An error located at the `nth` occurrence of `needle` in the file.
+    pub fn error_at(&self, needle: &str, nth: usize, message: String) -> StudyError {
+        let (line, col) = locate(&self.source, needle, nth).unwrap_or((1, 1));
+        StudyError::At {
+            file: self.path.display().to_string(),
+            line,
+            col,
+            message,
+        }
+    }
+
+    fn dir(&self) -> PathBuf {
+        self.path.parent().map(Path::to_path_buf).unwrap_or_default()
+    }
+}
+
+/// Line and column (1-based) of the `nth` (0-based) occurrence of `needle`.
+fn locate(source: &str, needle: &str, nth: usize) -> Option<(usize, usize)> {
+    let quoted = format!("\"{needle}\"");
+    let pos = source
+        .match_indices(&quoted)
+        .nth(nth)
+        .map(|(p, _)| p)
+        .or_else(|| source.match_indices(needle).nth(nth).map(|(p, _)| p))?;
+    let before = &source[..pos];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+    Some((line, col))
+}
+
+/// Expands a study into its runs, checking everything before any simulation.
+pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
+    let s = &file.study;
+    let at = |needle: &str, msg: String| file.error_at(needle, 0, msg);
+
+    // the baseline
+    let mut base = presets::preset(&s.baseline.preset).map_err(|e| at(&s.baseline.preset, e.to_string()))?;
+    for t in &s.baseline.overrides {
+        apply_located(&file, t, &mut base)?;
+    }
+    base.integration.duration_s = s.duration_s;
+    base.integration.window_s = s.window_s;
+    check_positive(&file, "duration_s", s.duration_s)?;
+    check_positive(&file, "window_s", s.window_s)?;
+    check_positive(&file, "daily_hours", s.daily_hours)?;
+    if !(s.tightening_tolerance_pct >= 0.0 && s.tightening_tolerance_pct < 100.0) {
+        return Err(at(
+            "tightening_tolerance_pct",
+            format!(
+                "tightening_tolerance_pct = {}: give a percentage in [0, 100)",
+                s.tightening_tolerance_pct
+            ),
+        ));
+    }
+    s.metrics.validate().map_err(|e| at("metrics", e.to_string()))?;
+
+    // the hands
+    let hands = resolve_hands(&file)?;
+    if hands.is_empty() {
+        return Err(at(
+            "hands",
+            "the hand population is empty; list at least one hand model".into(),
+        ));
+    }
+    let mut hand_names: Vec<String> = Vec::new();
+    for h in &hands {
+        let name = h
+            .as_ref()
+            .map(|h| h.name.clone())
+            .unwrap_or_else(|| "preset-grip".into());
+        if hand_names.contains(&name) {
+            return Err(at(
+                &name,
+                format!("hand model `{name}` appears twice in the population"),
+            ));
+        }
+        hand_names.push(name);
+    }
+
+    // the variants
+    let mut variants = vec![VariantInfo {
+        name: BASELINE.into(),
+        concept: BASELINE.into(),
+        description: "the baseline configuration, no mitigation".into(),
+        swept: vec![],
+    }];
+    let mut transforms: Vec<Vec<Transform>> = vec![vec![]];
+    let mut seen: Vec<&str> = vec![];
+    for v in &s.variants {
+        if v.name.trim().is_empty() {
+            return Err(at("name", "a variant has an empty name".into()));
+        }
+        if v.name == BASELINE {
+            return Err(at(
+                &v.name,
+                "the variant name `baseline` is reserved for the implicit baseline; rename the variant".into(),
+            ));
+        }
+        if seen.contains(&v.name.as_str()) {
+            return Err(file.error_at(
+                &v.name,
+                1,
+                format!("duplicate variant name `{}`; variant names must be unique", v.name),
+            ));
+        }
+        seen.push(&v.name);
+        // check the transforms once on the baseline, with their location
+        let mut probe = base.clone();
+        for t in &v.transforms {
+            apply_located(&file, t, &mut probe)?;
+        }
+        let points = match &v.sweep {
+            None => vec![vec![]],
+            Some(sw) => {
+                let pts = expand_sweep(&file, sw)?;
+                if pts.is_empty() {
+                    return Err(at(&v.name, format!("the sweep of variant `{}` is empty", v.name)));
+                }
+                pts
+            }
+        };
+        for point in points {
+            let name = if point.is_empty() {
+                v.name.clone()
+            } else {
+                let args: Vec<String> = point
+                    .iter()
+                    .map(|(p, x)| format!("{}={}", short(p), fmt_value(*x)))
+                    .collect();
+                format!("{}[{}]", v.name, args.join(","))
+            };
+            let mut ts = v.transforms.clone();
+            ts.extend(point.iter().map(|(path, value)| Transform::Set {
+                path: path.clone(),
+                value: *value,
+            }));
+            variants.push(VariantInfo {
+                name,
+                concept: v.name.clone(),
+                description: v.description.clone(),
+                swept: point,
+            });
+            transforms.push(ts);
+        }
+    }
+
+    // runs: variant-major, hand-minor
+    let mut runs = Vec::new();
+    for (vi, v) in variants.iter().enumerate() {
+        for (hand, hand_name) in hands.iter().zip(&hand_names) {
+            let mut p = base.clone();
+            if let Some(h) = hand {
+                h.apply(&mut p);
+            }
+            for t in &transforms[vi] {
+                t.apply(&mut p).map_err(|e| at(&v.concept, e.to_string()))?;
+            }
+            p.validate().map_err(|e| {
+                at(
+                    if v.concept == BASELINE {
+                        &s.baseline.preset
+                    } else {
+                        &v.concept
+                    },
+                    format!("variant `{}` with hand `{hand_name}`: {e}", v.name),
+                )
+            })?;
+            runs.push(RunSpec {
+                index: runs.len(),
+                variant: v.name.clone(),
+                concept: v.concept.clone(),
+                hand: hand_name.clone(),
+                swept: v.swept.clone(),
+                params: p,
+            });
+        }
+    }
+    let mut swept_paths: Vec<String> = Vec::new();
+    for v in &variants {
+        for (p, _) in &v.swept {
+            if !swept_paths.contains(p) {
+                swept_paths.push(p.clone());
+            }
+        }
+    }
+    Ok(Plan {
+        file,
+        hands: hand_names,
+        variants,
+        runs,
+        swept_paths,
+    })
+}
+
+fn check_positive(file: &StudyFile, field: &str, v: f64) -> Result<(), StudyError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(file.error_at(field, 0, format!("{field} = {v}: must be a positive number")))
+    }
+}
+
+fn apply_located(file: &StudyFile, t: &Transform, p: &mut Params) -> Result<(), StudyError> {
+    t.apply(p).map_err(|e| {
+        let needle = t
+            .paths()
+            .first()
+            .map(|s| s.to_string())
+            .unwrap_or_else(|| variant_tag(t));
+        file.error_at(&needle, 0, e.to_string())
+    })
+}
+
+fn variant_tag(t: &Transform) -> String {
+    let dbg = format!("{t:?}");
+    dbg.split([' ', '{', '(']).next().unwrap_or_default().to_string()
+}
+
+fn short(path: &str) -> &str {
+    path.rsplit('.').next().unwrap_or(path)
+}
+
+fn fmt_value(x: f64) -> String {
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+fn resolve_hands(file: &StudyFile) -> Result<Vec<Option<HandModel>>, StudyError> {
+    let mut out = Vec::new();
+    for h in &file.study.hands {
+        match h {
+            HandRef::Preset(name) => out.push(Some(
+                presets::hand(name).map_err(|e| file.error_at(name, 0, e.to_string()))?,
+            )),
+            HandRef::Custom(hm) => {
+                for (f, v) in [("x_hz", hm.x_hz), ("y_hz", hm.y_hz), ("z_hz", hm.z_hz)] {
+                    if !(v >= 0.0 && v.is_finite()) {
+                        return Err(file.error_at(&hm.name, 0, format!("hand `{}`: {f} = {v} must be ≥ 0", hm.name)));
+                    }
+                }
+                out.push(Some(hm.clone()));
+            }
+            HandRef::File(rel) => {
+                let path = file.dir().join(rel);
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    file.error_at(rel, 0, format!("cannot read hand models from {}: {e}", path.display()))
+                })?;
+                let list: Vec<HandModel> = ron::from_str(&text).map_err(|e| StudyError::At {
+                    file: path.display().to_string(),
+                    line: e.span.start.line,
+                    col: e.span.start.col,
+                    message: e.code.to_string(),
+                })?;
+                out.extend(list.into_iter().map(Some));
+            }
+            HandRef::PresetGrip => out.push(None),
+        }
+    }
+    Ok(out)
+}
+
+/// Points of a sweep: each a list of (path, value) assignments.
+fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>, StudyError> {
+    let check_path = |path: &str| -> Result<(), StudyError> {
+        Params::default()
+            .get(path)
+            .map(|_| ())
+            .map_err(|e| file.error_at(path, 0, e.to_string()))
+    };
+    let one = |path: &str, values: Vec<f64>| -> Result<Vec<Vec<(String, f64)>>, StudyError> {
+        check_path(path)?;
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(file.error_at(path, 0, format!("sweep of `{path}` has a non-finite value {v}")));
+        }
+        Ok(values.into_iter().map(|v| vec![(path.to_string(), v)]).collect())
+    };
+    match sw {
+        Sweep::Values { path, values } => one(path, values.clone()),
+        Sweep::Linear { path, from, to, steps } => {
+            let n = *steps;
+            let vals = match n {
+                0 => vec![],
+                1 => vec![*from],
+                _ => (0..n).map(|i| from + (to - from) * i as f64 / (n - 1) as f64).collect(),
+            };
+            one(path, vals)
+        }
+        Sweep::Log { path, from, to, steps } => {
+            if !(*from > 0.0 && *to > 0.0) {
+                return Err(file.error_at(
+                    path,
+                    0,
+                    format!("log sweep of `{path}` needs from and to > 0 (got {from} … {to}); use Linear"),
+                ));
+            }
+            let n = *steps;
+            let (a, b) = (from.ln(), to.ln());
+            let vals = match n {
+                0 => vec![],
+                1 => vec![*from],
+                _ => (0..n)
+                    .map(|i| (a + (b - a) * i as f64 / (n - 1) as f64).exp())
+                    .collect(),
+            };
+            one(path, vals)
+        }
+        Sweep::Grid(axes) => {
+            let mut points: Vec<Vec<(String, f64)>> = vec![vec![]];
+            for axis in axes {
+                let axis_points = expand_sweep(file, axis)?;
+                let mut next = Vec::with_capacity(points.len() * axis_points.len());
+                for p in &points {
+                    for q in &axis_points {
+                        let mut r = p.clone();
+                        r.extend(q.iter().cloned());
+                        next.push(r);
+                    }
+                }
+                points = next;
+            }
+            if axes.is_empty() {
+                points.clear();
+            }
+            Ok(points)
+        }
+        Sweep::LatinHypercube { dims, samples, seed } => {
+            for d in dims {
+                check_path(&d.path)?;
+                if !(d.low < d.high) || (d.log && d.low <= 0.0) {
+                    return Err(file.error_at(
+                        &d.path,
+                        0,
+                        format!(
+                            "Latin hypercube dimension `{}` needs low < high{} (got {} … {})",
+                            d.path,
+                            if d.log { " and low > 0 for log" } else { "" },
+                            d.low,
+                            d.high
+                        ),
+                    ));
+                }
+            }
+            if dims.is_empty() {
+                return Ok(vec![]);
+            }
+            Ok(latin_hypercube(dims, *samples, *seed))
+        }
+    }
+}
+
+/// A Latin hypercube: each dimension's range cut into `n` equal strata, one
+/// sample per stratum at a random position, strata shuffled per dimension.
+/// Deterministic for a given seed (ChaCha8).
+pub fn latin_hypercube(dims: &[LhsDim], n: usize, seed: u64) -> Vec<Vec<(String, f64)>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    for d in dims {
+        let mut strata: Vec<usize> = (0..n).collect();
+        strata.shuffle(&mut rng);
+        let col = strata
+            .into_iter()
+            .map(|k| {
+                let u = (k as f64 + rng.random::<f64>()) / n as f64;
+                if d.log {
+                    (d.low.ln() + u * (d.high.ln() - d.low.ln())).exp()
+                } else {
+                    d.low + u * (d.high - d.low)
+                }
+            })
+            .collect();
+        columns.push(col);
+    }
+    (0..n)
+        .map(|i| dims.iter().zip(&columns).map(|(d, c)| (d.path.clone(), c[i])).collect())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(src: &str) -> Result<Plan, StudyError> {
+        plan(parse_study(Path::new("t.ron"), src.to_string())?)
+    }
+
+    const BASE: &str = r#"Study(title: "t", baseline: Baseline(preset: "fixed-anvil"), duration_s: 0.02, window_s: 0.01, hands: [Preset("sample-1"), Preset("sample-2")],"#;
+
+    #[test]
+    fn expands_variants_times_hands() {
+        let p = parse(&format!(
+            r#"{BASE} variants: [
+                Variant(name: "no-z", transforms: [RemoveAxialImpact]),
+                Variant(name: "iso", transforms: [], sweep: Some(Values(path: "mitigation.axial_isolator_hz", values: [20, 40]))),
+                Variant(name: "grid", sweep: Some(Grid([Linear(path: "control.kp_wcg", from: 0, to: 1, steps: 3), Log(path: "grip.roll_hz", from: 10, to: 1000, steps: 3)]))),
+            ])"#
+        ))
+        .unwrap();
+        assert_eq!(p.variants.len(), 1 + 1 + 2 + 9);
+        assert_eq!(p.runs.len(), p.variants.len() * 2);
+        assert_eq!(p.variants[2].name, "iso[axial_isolator_hz=20]");
+        assert_eq!(p.runs[2].params.mitigation.axial_transmission, 0.0);
+        assert_eq!(p.runs[4].params.mitigation.axial_isolator_hz, 20.0);
+        let g = &p.variants[4 + 4].swept;
+        assert_eq!(g[0], ("control.kp_wcg".to_string(), 0.5));
+        assert!((g[1].1 - 100.0).abs() < 1e-9);
+        assert_eq!(p.swept_paths.len(), 3);
+        // hands are applied, baseline duration overrides the preset
+        assert_eq!(p.runs[1].params.grip.x_hz, 2.0);
+        assert_eq!(p.runs[0].params.integration.duration_s, 0.02);
+    }
+
+    #[test]
+    fn latin_hypercube_is_stratified_and_reproducible() {
+        let dims = vec![
+            LhsDim {
+                path: "a".into(),
+                low: 0.0,
+                high: 1.0,
+                log: false,
+            },
+            LhsDim {
+                path: "b".into(),
+                low: 1.0,
+                high: 100.0,
+                log: true,
+            },
+        ];
+        let a = latin_hypercube(&dims, 10, 7);
+        assert_eq!(a, latin_hypercube(&dims, 10, 7));
+        assert_ne!(a, latin_hypercube(&dims, 10, 8));
+        let mut strata: Vec<usize> = a.iter().map(|p| (p[0].1 * 10.0) as usize).collect();
+        strata.sort();
+        assert_eq!(strata, (0..10).collect::<Vec<_>>());
+        let mut log_strata: Vec<usize> = a.iter().map(|p| (p[1].1.log10() / 2.0 * 10.0) as usize).collect();
+        log_strata.sort();
+        assert_eq!(log_strata, (0..10).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn bad_inputs_are_located() {
+        let e = parse(&format!(
+            r#"{BASE} variants: [Variant(name: "a", transforms: [Set(path: "grip.zhz", value: 1)])])"#
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("t.ron:1:") && e.contains("grip.z_hz"), "{e}");
+        let e = parse(&format!(
+            "{BASE}\n variants: [Variant(name: \"a\"),\n Variant(name: \"a\")])"
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("t.ron:3:") && e.contains("duplicate"), "{e}");
+        let e = parse(&format!(
+            r#"{BASE} variants: [Variant(name: "a", sweep: Some(Values(path: "grip.z_hz", values: [])))])"#
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("empty"), "{e}");
+        let e = parse(&format!(
+            r#"{BASE} variants: [Variant(name: "a", transforms: [Explode])])"#
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("Explode") && e.contains("RemoveAxialImpact"), "{e}");
+        let e = parse(&format!(r#"{BASE} colour: "red")"#)).unwrap_err().to_string();
+        assert!(e.contains("colour"), "{e}");
+        let e = parse(&format!(
+            r#"{BASE} variants: [Variant(name: "a", transforms: [Set(path: "hammer.mass_kg", value: -1)])])"#
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("hammer.mass_kg") && e.contains("-1"), "{e}");
+    }
+}

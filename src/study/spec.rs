@@ -1,0 +1,370 @@
+//! The study file (RON): a baseline, a hand population and mitigation
+//! variants declared as transformations of the baseline model, optionally
+//! swept. Unknown fields are rejected everywhere.
+
+use crate::metrics::MetricsConfig;
+use crate::params::Params;
+use crate::presets::HandModel;
+use serde::{Deserialize, Serialize};
+
+/// A study: what question, on which baseline, for which hands, which variants.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// Short title of the report.
+    pub title: String,
+    /// The question the study answers.
+    #[serde(default)]
+    pub purpose: String,
+    /// The configuration every variant starts from.
+    pub baseline: Baseline,
+    /// Hand population; every variant runs with every hand. Default: `sample-1` … `sample-5`.
+    #[serde(default = "default_hands")]
+    pub hands: Vec<HandRef>,
+    /// Simulated time per run, s (overrides the preset). Default 5.5.
+    #[serde(default = "default_duration")]
+    pub duration_s: f64,
+    /// Analysis window at the end of each run, s. Default 5.
+    #[serde(default = "default_window")]
+    pub window_s: f64,
+    /// Daily trigger time for A(8) and exposure points, h. Default 1.
+    #[serde(default = "default_daily_hours")]
+    pub daily_hours: f64,
+    /// Metric the ranking sorts by (lower is better). Default `AHv`.
+    #[serde(default)]
+    pub rank_by: RankBy,
+    /// Signal processing settings.
+    #[serde(default)]
+    pub metrics: MetricsConfig,
+    /// How many of the best variants are overlaid on the baseline's spectra. Default 3.
+    #[serde(default = "default_top")]
+    pub top_spectra: usize,
+    /// Largest tolerated drop of the tightening proxy vs the baseline, %. Default 5.
+    #[serde(default = "default_tightening_tolerance")]
+    pub tightening_tolerance_pct: f64,
+    /// The mitigation concepts.
+    #[serde(default)]
+    pub variants: Vec<Variant>,
+    /// Measured per-axis Wh RMS to compare with (validation) or to calibrate against.
+    #[serde(default)]
+    pub measurements: Vec<Measurement>,
+    /// Calibration of hand models against `measurements`, instead of a comparison.
+    #[serde(default)]
+    pub calibration: Option<Calibration>,
+}
+
+fn default_hands() -> Vec<HandRef> {
+    crate::presets::TABLE3
+        .iter()
+        .map(|h| HandRef::Preset(h.0.to_string()))
+        .collect()
+}
+fn default_duration() -> f64 {
+    5.5
+}
+fn default_window() -> f64 {
+    5.0
+}
+fn default_daily_hours() -> f64 {
+    1.0
+}
+fn default_top() -> usize {
+    3
+}
+fn default_tightening_tolerance() -> f64 {
+    5.0
+}
+
+/// The baseline: a named preset plus transformations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Baseline {
+    /// Preset name (`mitigate presets`).
+    pub preset: String,
+    /// Applied in order to the preset before the hand model.
+    #[serde(default)]
+    pub overrides: Vec<Transform>,
+}
+
+/// A hand model of the population.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum HandRef {
+    /// A built-in hand model (`sample-1` … `sample-5`, Table 3).
+    Preset(String),
+    /// A hand model given inline.
+    Custom(HandModel),
+    /// All hand models of a RON file (a list of `HandModel`), relative to the study file.
+    File(String),
+    /// The baseline's own grip, unchanged (named `preset-grip`).
+    PresetGrip,
+}
+
+/// What the ranking sorts by; lower is better.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum RankBy {
+    /// Vibration total value a_hv.
+    #[default]
+    AHv,
+    /// Wh-weighted RMS on one axis.
+    WhX,
+    WhY,
+    WhZ,
+}
+
+impl RankBy {
+    pub fn column(self) -> &'static str {
+        match self {
+            RankBy::AHv => "a_hv",
+            RankBy::WhX => "wh_rms_x",
+            RankBy::WhY => "wh_rms_y",
+            RankBy::WhZ => "wh_rms_z",
+        }
+    }
+}
+
+/// A mitigation concept: transformations of the baseline, optionally swept.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Applied in order after the hand model.
+    #[serde(default)]
+    pub transforms: Vec<Transform>,
+    /// Expands the variant into one variant per point.
+    #[serde(default)]
+    pub sweep: Option<Sweep>,
+}
+
+/// A transformation of the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Transform {
+    /// Cuts the axial (z) force path from hammer spring and floor into the
+    /// housing (`mitigation.axial_transmission = 0`): the article's main
+    /// recommendation, since the z impact does not tighten the bolt.
+    RemoveAxialImpact,
+    /// Mounts the spring seat / striking mechanism (mass `seat_mass_kg`,
+    /// default 0.25 kg) on an axial spring-damper of natural frequency `hz`
+    /// and damping ratio `zeta`; the housing then feels only the mount force.
+    AxialIsolator {
+        hz: f64,
+        zeta: f64,
+        #[serde(default)]
+        seat_mass_kg: Option<f64>,
+    },
+    /// Extra viscous damping on the housing roll (`roll_nms`, N m s/rad, e.g.
+    /// a damped handle sleeve) and/or a new hammer/anvil contact damping
+    /// ratio (`contact_damping_ratio`, published 0.03).
+    RotationalDamping {
+        #[serde(default)]
+        roll_nms: Option<f64>,
+        #[serde(default)]
+        contact_damping_ratio: Option<f64>,
+    },
+    /// Additive motor torque from the housing roll rate (`kp_wcg`, N m s/rad)
+    /// and roll acceleration (`kp_dwcg`, N m s²/rad): the motor reacts
+    /// against the housing to cancel its roll.
+    MotorTorqueControl { kp_wcg: f64, kp_dwcg: f64 },
+    /// Handle impedance: per-axis multipliers (x, y, z) on the grip stiffness
+    /// and damping (a compliant or damped handle interface) and the grip and
+    /// sensor positions relative to the CG, m.
+    HandleImpedance {
+        #[serde(default)]
+        stiffness_scale: Option<(f64, f64, f64)>,
+        #[serde(default)]
+        damping_scale: Option<(f64, f64, f64)>,
+        #[serde(default)]
+        grip_horizontal_m: Option<f64>,
+        #[serde(default)]
+        grip_vertical_m: Option<f64>,
+        #[serde(default)]
+        sensor_horizontal_m: Option<f64>,
+        #[serde(default)]
+        sensor_vertical_m: Option<f64>,
+    },
+    /// Sets any parameter by its documented path.
+    Set { path: String, value: f64 },
+    /// Multiplies any parameter by a factor.
+    Scale { path: String, factor: f64 },
+}
+
+/// Expansion of one variant into many.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Sweep {
+    /// The listed values of one parameter.
+    Values { path: String, values: Vec<f64> },
+    /// `steps` evenly spaced values from `from` to `to` (inclusive).
+    Linear {
+        path: String,
+        from: f64,
+        to: f64,
+        steps: usize,
+    },
+    /// `steps` logarithmically spaced values from `from` to `to` (inclusive, both > 0).
+    Log {
+        path: String,
+        from: f64,
+        to: f64,
+        steps: usize,
+    },
+    /// Full factorial grid over one-dimensional sweeps.
+    Grid(Vec<Sweep>),
+    /// Latin hypercube sample of `samples` points over the dimensions, with a fixed seed.
+    LatinHypercube {
+        dims: Vec<LhsDim>,
+        samples: usize,
+        seed: u64,
+    },
+}
+
+/// One dimension of a Latin hypercube.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LhsDim {
+    pub path: String,
+    pub low: f64,
+    pub high: f64,
+    /// Sample uniformly in log space.
+    #[serde(default)]
+    pub log: bool,
+}
+
+/// Measured per-axis Wh-weighted RMS of one operator or record, g.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Measurement {
+    /// Name of the sample; in a validation the hand model of the same name
+    /// (or the `hand` given) is compared with it.
+    pub name: String,
+    /// Hand model that models this operator (validation). Default: `name`.
+    #[serde(default)]
+    pub hand: Option<String>,
+    /// Measured Wh RMS per axis, g (as Table 2).
+    #[serde(default)]
+    pub x_g: Option<f64>,
+    #[serde(default)]
+    pub y_g: Option<f64>,
+    #[serde(default)]
+    pub z_g: Option<f64>,
+    /// A measured record (CSV/Parquet with `t, accel_x, accel_y, accel_z`),
+    /// relative to the study file; its metrics and spectra are used.
+    #[serde(default)]
+    pub record: Option<String>,
+}
+
+/// Calibration settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    /// Target error per axis, %. Default 5.
+    #[serde(default = "default_target")]
+    pub target_pct: f64,
+    /// Largest number of runs per measurement. Default 200.
+    #[serde(default = "default_budget")]
+    pub budget_runs: usize,
+    /// Starting grid per axis, Hz. Default: the article's sweep (§5.2).
+    #[serde(default = "default_start_x")]
+    pub x_hz: Vec<f64>,
+    #[serde(default = "default_start_y")]
+    pub y_hz: Vec<f64>,
+    #[serde(default = "default_start_z")]
+    pub z_hz: Vec<f64>,
+    /// Write the calibrated hand models (RON) to this file, relative to the report directory.
+    #[serde(default = "default_hands_file")]
+    pub write_hands: String,
+}
+
+fn default_target() -> f64 {
+    5.0
+}
+fn default_budget() -> usize {
+    200
+}
+fn default_start_x() -> Vec<f64> {
+    vec![1.0, 9.0, 17.0, 25.0]
+}
+fn default_start_y() -> Vec<f64> {
+    vec![30.0, 34.0, 38.0, 42.0]
+}
+fn default_start_z() -> Vec<f64> {
+    vec![60.0, 84.0, 108.0, 132.0]
+}
+fn default_hands_file() -> String {
+    "calibrated-hands.ron".into()
+}
+
+impl Transform {
+    /// Applies the transformation to `p`.
+    pub fn apply(&self, p: &mut Params) -> Result<(), crate::error::ParamError> {
+        match self {
+            Transform::RemoveAxialImpact => p.mitigation.axial_transmission = 0.0,
+            Transform::AxialIsolator { hz, zeta, seat_mass_kg } => {
+                p.mitigation.axial_isolator_hz = *hz;
+                p.mitigation.axial_isolator_zeta = *zeta;
+                if let Some(m) = seat_mass_kg {
+                    p.mitigation.axial_isolator_mass_kg = *m;
+                }
+            }
+            Transform::RotationalDamping {
+                roll_nms,
+                contact_damping_ratio,
+            } => {
+                if let Some(b) = roll_nms {
+                    p.mitigation.roll_damping_nms = *b;
+                }
+                if let Some(z) = contact_damping_ratio {
+                    p.impact.damping_ratio = *z;
+                }
+            }
+            Transform::MotorTorqueControl { kp_wcg, kp_dwcg } => {
+                p.control.kp_wcg = *kp_wcg;
+                p.control.kp_dwcg = *kp_dwcg;
+            }
+            Transform::HandleImpedance {
+                stiffness_scale,
+                damping_scale,
+                grip_horizontal_m,
+                grip_vertical_m,
+                sensor_horizontal_m,
+                sensor_vertical_m,
+            } => {
+                if let Some((x, y, z)) = stiffness_scale {
+                    p.grip.stiffness_scale_x = *x;
+                    p.grip.stiffness_scale_y = *y;
+                    p.grip.stiffness_scale_z = *z;
+                }
+                if let Some((x, y, z)) = damping_scale {
+                    p.grip.damping_scale_x = *x;
+                    p.grip.damping_scale_y = *y;
+                    p.grip.damping_scale_z = *z;
+                }
+                if let Some(v) = grip_horizontal_m {
+                    p.grip.horizontal_m = *v;
+                }
+                if let Some(v) = grip_vertical_m {
+                    p.grip.vertical_m = *v;
+                }
+                if let Some(v) = sensor_horizontal_m {
+                    p.sensor.horizontal_m = *v;
+                }
+                if let Some(v) = sensor_vertical_m {
+                    p.sensor.vertical_m = *v;
+                }
+            }
+            Transform::Set { path, value } => p.set(path, *value)?,
+            Transform::Scale { path, factor } => p.scale(path, *factor)?,
+        }
+        Ok(())
+    }
+
+    /// Parameter paths the transformation names (for error locations).
+    pub fn paths(&self) -> Vec<&str> {
+        match self {
+            Transform::Set { path, .. } | Transform::Scale { path, .. } => vec![path.as_str()],
+            _ => vec![],
+        }
+    }
+}

@@ -1,0 +1,167 @@
+//! Streaming trajectory files (`simulate --trajectory`): one row every N
+//! steps, written as the simulation runs (CSV directly, Parquet in row
+//! groups), so a long run never holds its history in memory.
+
+use crate::model::{Observer, StepRecord};
+use polars::prelude::*;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Column names of a trajectory, SI units.
+pub const COLUMNS: [&str; 11] = [
+    "t",
+    "accel_x",
+    "accel_y",
+    "accel_z",
+    "y_ham",
+    "f_impact_1",
+    "f_impact_2",
+    "phi_ham",
+    "phi_anv",
+    "f_floor",
+    "w_mot",
+];
+
+/// Rows buffered per Parquet row group.
+const PARQUET_BATCH: usize = 65_536;
+
+fn values(r: &StepRecord) -> [f64; 11] {
+    [
+        r.t,
+        r.accel[0],
+        r.accel[1],
+        r.accel[2],
+        r.y_ham,
+        r.f_impact[0],
+        r.f_impact[1],
+        r.phi_ham,
+        r.phi_anv,
+        r.f_floor,
+        r.w_mot,
+    ]
+}
+
+enum Sink {
+    Csv(BufWriter<File>),
+    Parquet {
+        writer: Box<polars::io::parquet::write::BatchedWriter<File>>,
+        cols: [Vec<f64>; 11],
+    },
+}
+
+/// An [`Observer`] that writes every `every`-th step.
+pub struct TrajectoryWriter {
+    path: PathBuf,
+    every: u64,
+    sink: Sink,
+    rows: u64,
+    error: Option<String>,
+}
+
+fn schema() -> Schema {
+    Schema::from_iter(COLUMNS.iter().map(|c| Field::new((*c).into(), DataType::Float64)))
+}
+
+impl TrajectoryWriter {
+    /// Creates the file; `.parquet` writes Parquet, anything else CSV.
+    pub fn create(path: &Path, every: u64) -> std::io::Result<Self> {
+        let f = File::create(path)?;
+        let parquet = path
+            .extension()
+            .map(|e| e.eq_ignore_ascii_case("parquet"))
+            .unwrap_or(false);
+        let sink = if parquet {
+            let writer = ParquetWriter::new(f)
+                .batched(&schema())
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
+            Sink::Parquet {
+                writer: Box::new(writer),
+                cols: std::array::from_fn(|_| Vec::with_capacity(PARQUET_BATCH)),
+            }
+        } else {
+            let mut w = BufWriter::with_capacity(1 << 20, f);
+            writeln!(w, "{}", COLUMNS.join(","))?;
+            Sink::Csv(w)
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            every: every.max(1),
+            sink,
+            rows: 0,
+            error: None,
+        })
+    }
+
+    fn flush_parquet(&mut self) {
+        if let Sink::Parquet { writer, cols } = &mut self.sink {
+            if cols[0].is_empty() {
+                return;
+            }
+            let height = cols[0].len();
+            let columns: Vec<Column> = COLUMNS
+                .iter()
+                .zip(cols.iter_mut())
+                .map(|(n, v)| Column::new((*n).into(), std::mem::take(v)))
+                .collect();
+            let res = DataFrame::new(height, columns).and_then(|df| writer.write_batch(&df));
+            if let Err(e) = res {
+                self.error.get_or_insert(e.to_string());
+            }
+            for v in cols.iter_mut() {
+                v.reserve(PARQUET_BATCH);
+            }
+        }
+    }
+
+    /// Flushes and closes the file; returns the number of rows written.
+    pub fn finish(mut self) -> Result<u64, String> {
+        self.flush_parquet();
+        match &mut self.sink {
+            Sink::Csv(w) => {
+                if let Err(e) = w.flush() {
+                    self.error.get_or_insert(e.to_string());
+                }
+            }
+            Sink::Parquet { writer, .. } => {
+                if let Err(e) = writer.finish() {
+                    self.error.get_or_insert(e.to_string());
+                }
+            }
+        }
+        match self.error {
+            Some(e) => Err(format!("{}: {e}", self.path.display())),
+            None => Ok(self.rows),
+        }
+    }
+}
+
+impl Observer for TrajectoryWriter {
+    #[inline]
+    fn observe(&mut self, i: u64, rec: &StepRecord) {
+        if i % self.every != 0 || self.error.is_some() {
+            return;
+        }
+        let v = values(rec);
+        self.rows += 1;
+        match &mut self.sink {
+            Sink::Csv(w) => {
+                let mut res = Ok(());
+                for (k, x) in v.iter().enumerate() {
+                    res = res.and_then(|_| if k == 0 { write!(w, "{x}") } else { write!(w, ",{x}") });
+                }
+                if let Err(e) = res.and_then(|_| writeln!(w)) {
+                    self.error = Some(e.to_string());
+                }
+            }
+            Sink::Parquet { cols, .. } => {
+                for (c, x) in cols.iter_mut().zip(v) {
+                    c.push(x);
+                }
+                if cols[0].len() >= PARQUET_BATCH {
+                    self.flush_parquet();
+                }
+            }
+        }
+    }
+}
