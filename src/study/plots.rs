@@ -8,6 +8,7 @@ use super::StudyError;
 use crate::metrics::Spectrum;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 use std::sync::Once;
 
@@ -34,7 +35,7 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(227, 119, 194),
 ];
 
-const SIZE: (u32, u32) = (900, 520);
+const SIZE: (u32, u32) = (900, 600);
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> StudyError {
     StudyError::Write {
@@ -165,31 +166,16 @@ pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Resu
             let mut chart = ChartBuilder::on(root)
                 .caption(self.title, ("sans-serif", 22))
                 .margin(12)
-                .x_label_area_size(110)
+                .x_label_area_size(210)
                 .y_label_area_size(70)
                 .build_cartesian_2d(0.0..n as f64, self.lo..self.hi)
                 .map_err(|e| e.to_string())?;
-            let rows = self.rows;
             chart
                 .configure_mesh()
                 .disable_x_mesh()
-                .x_labels(n + 1)
-                .x_label_formatter(&|x| {
-                    let k = (x - 0.5).round();
-                    if (x - 0.5 - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < rows.len() {
-                        let name = &rows[k as usize].0;
-                        if name.chars().count() > 22 {
-                            format!("{}…", name.chars().take(21).collect::<String>())
-                        } else {
-                            name.clone()
-                        }
-                    } else {
-                        String::new()
-                    }
-                })
+                .x_labels(0)
                 .y_desc("Wh RMS reduction vs baseline (%)")
                 .label_style(("sans-serif", 13))
-                .x_label_style(("sans-serif", 12).into_font().transform(FontTransform::Rotate90))
                 .axis_desc_style(("sans-serif", 16))
                 .draw()
                 .map_err(|e| e.to_string())?;
@@ -210,6 +196,22 @@ pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Resu
             chart
                 .draw_series(LineSeries::new(vec![(0.0, 0.0), (n as f64, 0.0)], BLACK))
                 .map_err(|e| e.to_string())?;
+            // variant names under their groups, turned to read upwards
+            let label_style = ("sans-serif", 12)
+                .into_font()
+                .transform(FontTransform::Rotate270)
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Right, VPos::Center));
+            for (i, r) in self.rows.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(i as f64 + 0.5, self.lo));
+                let name = if r.0.chars().count() > 36 {
+                    format!("{}…", r.0.chars().take(35).collect::<String>())
+                } else {
+                    r.0.clone()
+                };
+                root.draw(&Text::new(name, (px, py + 6), label_style.clone()))
+                    .map_err(|e| e.to_string())?;
+            }
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))
