@@ -95,7 +95,7 @@ struct SimulateArgs {
     #[arg(long, conflicts_with = "grip_hz")]
     hand: Option<String>,
     /// Grip frequencies x,y,z in Hz.
-    #[arg(long, value_delimiter = ',', num_args = 3)]
+    #[arg(long, value_delimiter = ',', value_name = "X,Y,Z")]
     grip_hz: Option<Vec<f64>>,
     /// Parameter override group.field=value (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
@@ -252,6 +252,13 @@ fn build_params(a: &SimulateArgs) -> Result<(Params, String)> {
         hand = h.clone();
     }
     if let Some(g) = &a.grip_hz {
+        if g.len() != 3 {
+            return Err(InputError(format!(
+                "--grip-hz needs three frequencies x,y,z in Hz, got {}",
+                g.len()
+            ))
+            .into());
+        }
         HandModel {
             name: "custom".into(),
             x_hz: g[0],

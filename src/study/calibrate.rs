@@ -33,6 +33,29 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 /// Lowest grip frequency the search may propose, Hz.
 const MIN_HZ: f64 = 0.5;
 const MAX_ROUNDS: usize = 12;
+/// Points refined around per sample and round.
+const SEEDS: usize = 3;
+/// Lowest damping ratio the search may propose.
+const MIN_DAMPING: f64 = 0.05;
+
+/// The 3^4 (or 3^3 without damping steps) grid of half-spacing neighbours.
+fn neighbours(p: [f64; 4], step: [f64; 4], out: &mut Vec<[f64; 4]>) {
+    let dampings: &[f64] = if step[3] > 0.0 { &[-1.0, 0.0, 1.0] } else { &[0.0] };
+    for &dd in dampings {
+        for dx in [-1.0, 0.0, 1.0] {
+            for dy in [-1.0, 0.0, 1.0] {
+                for dz in [-1.0, 0.0, 1.0] {
+                    out.push([
+                        (p[0] + dx * step[0]).max(MIN_HZ),
+                        (p[1] + dy * step[1]).max(MIN_HZ),
+                        (p[2] + dz * step[2]).max(MIN_HZ),
+                        (p[3] + dd * step[3]).max(MIN_DAMPING),
+                    ]);
+                }
+            }
+        }
+    }
+}
 
 fn record_path(plan: &Plan, rel: &str) -> PathBuf {
     plan.file
@@ -227,9 +250,9 @@ pub fn validation_markdown(v: &DataFrame) -> Result<String, StudyError> {
     Ok(md)
 }
 
-type Key = [u64; 3];
+type Key = [u64; 4];
 
-fn key(hz: [f64; 3]) -> Key {
+fn key(hz: [f64; 4]) -> Key {
     hz.map(|v| ((v * 1e6).round()) as u64)
 }
 
@@ -237,7 +260,8 @@ fn key(hz: [f64; 3]) -> Key {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibrated {
     pub name: String,
-    pub hz: [f64; 3],
+    /// Grip frequencies x, y, z (Hz) and translational damping ratio.
+    pub hz: [f64; 4],
     pub measured_g: [f64; 3],
     pub model_g: [f64; 3],
     pub error_pct: [f64; 3],
@@ -256,9 +280,50 @@ fn score(model: [f64; 3], meas: [f64; 3]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn hz_of(r: &RunResult) -> Option<[f64; 3]> {
+fn hz_of(r: &RunResult) -> Option<[f64; 4]> {
     let get = |p: &str| r.swept.iter().find(|(q, _)| q == p).map(|(_, v)| *v);
-    Some([get("grip.x_hz")?, get("grip.y_hz")?, get("grip.z_hz")?])
+    Some([
+        get("grip.x_hz")?,
+        get("grip.y_hz")?,
+        get("grip.z_hz")?,
+        get("grip.damping_ratio")?,
+    ])
+}
+
+/// The `k` best distinct evaluated points for one measurement, best first.
+fn ranked_points(results: &[RunResult], meas: [f64; 3], k: usize) -> Vec<([f64; 4], [f64; 3])> {
+    let mut pts: Vec<([f64; 4], [f64; 3])> = results
+        .iter()
+        .filter(|r| r.status == RunStatus::Ok)
+        .filter_map(|r| Some((hz_of(r)?, r.metrics.as_ref()?.wh_rms.to_array().map(|v| v / G))))
+        .collect();
+    pts.sort_by(|a, b| {
+        score(a.1, meas)
+            .total_cmp(&score(b.1, meas))
+            .then(a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal))
+    });
+    pts.truncate(k);
+    pts
+}
+
+/// Axes are nearly independent (each grip frequency mostly sets its own
+/// axis): per axis, the frequency of the evaluated point (at the best
+/// point's damping) that matches that axis best.
+fn per_axis_combination(results: &[RunResult], meas: [f64; 3], damping: f64) -> Option<[f64; 4]> {
+    let pts: Vec<([f64; 4], [f64; 3])> = results
+        .iter()
+        .filter(|r| r.status == RunStatus::Ok)
+        .filter_map(|r| Some((hz_of(r)?, r.metrics.as_ref()?.wh_rms.to_array().map(|v| v / G))))
+        .filter(|(p, _)| p[3] == damping)
+        .collect();
+    let mut out = [0.0, 0.0, 0.0, damping];
+    for k in 0..3 {
+        let best = pts
+            .iter()
+            .min_by(|a, b| ((a.1[k] - meas[k]).abs()).total_cmp(&(b.1[k] - meas[k]).abs()))?;
+        out[k] = best.0[k];
+    }
+    Some(out)
 }
 
 /// The best evaluated point for every measurement.
@@ -267,15 +332,9 @@ pub fn best_points(results: &[RunResult], measured: &[[f64; 3]], names: &[String
         .iter()
         .zip(names)
         .map(|(meas, name)| {
-            results
-                .iter()
-                .filter(|r| r.status == RunStatus::Ok)
-                .filter_map(|r| Some((hz_of(r)?, r.metrics.as_ref()?.wh_rms.to_array().map(|v| v / G))))
-                .min_by(|a, b| {
-                    score(a.1, *meas)
-                        .total_cmp(&score(b.1, *meas))
-                        .then(a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal))
-                })
+            ranked_points(results, *meas, 1)
+                .into_iter()
+                .next()
                 .map(|(hz, model)| Calibrated {
                     name: name.clone(),
                     hz,
@@ -288,15 +347,22 @@ pub fn best_points(results: &[RunResult], measured: &[[f64; 3]], names: &[String
         .collect()
 }
 
-fn grid_variant(hz: [f64; 3]) -> VariantInfo {
+fn grid_variant(hz: [f64; 4]) -> VariantInfo {
     VariantInfo {
-        name: format!("grip[x={},y={},z={}]", trim(hz[0]), trim(hz[1]), trim(hz[2])),
+        name: format!(
+            "grip[x={},y={},z={},zeta={}]",
+            trim(hz[0]),
+            trim(hz[1]),
+            trim(hz[2]),
+            trim(hz[3])
+        ),
         concept: "calibration".into(),
         description: "grip restraint frequencies of the calibration search".into(),
         swept: vec![
             ("grip.x_hz".into(), hz[0]),
             ("grip.y_hz".into(), hz[1]),
             ("grip.z_hz".into(), hz[2]),
+            ("grip.damping_ratio".into(), hz[3]),
         ],
     }
 }
@@ -315,7 +381,12 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
             .file
             .error_at("calibration", 0, "a calibration needs at least one measurement".into()));
     }
-    for (field, grid) in [("x_hz", &cal.x_hz), ("y_hz", &cal.y_hz), ("z_hz", &cal.z_hz)] {
+    for (field, grid) in [
+        ("x_hz", &cal.x_hz),
+        ("y_hz", &cal.y_hz),
+        ("z_hz", &cal.z_hz),
+        ("damping_ratios", &cal.damping_ratios),
+    ] {
         if grid.is_empty() || grid.iter().any(|v| !(*v > 0.0)) {
             return Err(plan.file.error_at(
                 field,
@@ -329,7 +400,6 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
             .file
             .error_at("calibration", 0, "target_pct must be > 0 and budget_runs ≥ 1".into()));
     }
-    let names: Vec<String> = plan.file.study.measurements.iter().map(|m| m.name.clone()).collect();
     let template = plan.runs[0].params.clone();
     let settings = RunSettings {
         metrics: plan.file.study.metrics.clone(),
@@ -366,19 +436,26 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
             .fold(f64::INFINITY, f64::min)
             .min(s[0].max(1.0))
     };
-    let mut step = [spacing(&cal.x_hz), spacing(&cal.y_hz), spacing(&cal.z_hz)];
+    let damping_step = if cal.damping_ratios.len() > 1 {
+        spacing(&cal.damping_ratios)
+    } else {
+        0.0
+    };
+    let mut step = [spacing(&cal.x_hz), spacing(&cal.y_hz), spacing(&cal.z_hz), damping_step];
     let mut evaluated: HashMap<Key, usize> = HashMap::new();
     let mut results: Vec<RunResult> = Vec::new();
     let mut variants: Vec<VariantInfo> = Vec::new();
     let mut runs: Vec<RunSpec> = Vec::new();
     let mut used = vec![0usize; measured.len()];
     let mut stats = super::exec::ExecStats::default();
-    let mut candidates: Vec<Vec<[f64; 3]>> = vec![{
+    let mut candidates: Vec<Vec<[f64; 4]>> = vec![{
         let mut g = vec![];
-        for &x in &cal.x_hz {
-            for &y in &cal.y_hz {
-                for &z in &cal.z_hz {
-                    g.push([x, y, z]);
+        for &d in &cal.damping_ratios {
+            for &x in &cal.x_hz {
+                for &y in &cal.y_hz {
+                    for &z in &cal.z_hz {
+                        g.push([x, y, z, d]);
+                    }
                 }
             }
         }
@@ -402,6 +479,7 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
                 p.grip.x_hz = hz[0];
                 p.grip.y_hz = hz[1];
                 p.grip.z_hz = hz[2];
+                p.grip.damping_ratio = hz[3];
                 p.validate()
                     .map_err(|e| plan.file.error_at("calibration", 0, e.to_string()))?;
                 let spec = RunSpec {
@@ -426,35 +504,38 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
         stats.corrupt_cache_records += st.corrupt_cache_records;
         runs.extend(new_specs);
         results.append(&mut res);
-        // next candidates: a finer grid around each unfinished sample's best
+        // next candidates, for each unfinished sample: the per-axis best
+        // combination, then finer grids around its three best points
         step = step.map(|s| s / 2.0);
-        let best = best_points(&results, &measured, &names);
-        candidates = best
+        candidates = measured
             .iter()
-            .map(|b| match b {
-                Some(b) if b.worst_pct() > cal.target_pct => {
-                    let mut c = vec![];
-                    for dx in [-1.0, 0.0, 1.0] {
-                        for dy in [-1.0, 0.0, 1.0] {
-                            for dz in [-1.0, 0.0, 1.0] {
-                                c.push([
-                                    (b.hz[0] + dx * step[0]).max(MIN_HZ),
-                                    (b.hz[1] + dy * step[1]).max(MIN_HZ),
-                                    (b.hz[2] + dz * step[2]).max(MIN_HZ),
-                                ]);
-                            }
+            .map(|meas| {
+                let ranked = ranked_points(&results, *meas, SEEDS);
+                match ranked.first() {
+                    Some((_, model)) if score(*model, *meas) * 100.0 > cal.target_pct => {
+                        let mut c = vec![];
+                        if let Some(p) = per_axis_combination(&results, *meas, ranked[0].0[3]) {
+                            c.push(p);
                         }
+                        for (seed, _) in &ranked {
+                            neighbours(*seed, step, &mut c);
+                        }
+                        c
                     }
-                    c
+                    _ => vec![],
                 }
-                _ => vec![],
             })
             .collect();
     }
     plan.variants = variants;
     plan.runs = runs;
     plan.hands = vec!["calibrated".into()];
-    plan.swept_paths = vec!["grip.x_hz".into(), "grip.y_hz".into(), "grip.z_hz".into()];
+    plan.swept_paths = vec![
+        "grip.x_hz".into(),
+        "grip.y_hz".into(),
+        "grip.z_hz".into(),
+        "grip.damping_ratio".into(),
+    ];
     let out = opts
         .out
         .clone()
@@ -486,6 +567,7 @@ pub fn calibration_table(
     for (k, a) in AXES.iter().enumerate() {
         cols.push(Column::new(format!("{a}_hz").into(), col(&|b| b.hz[k])));
     }
+    cols.push(Column::new("damping_ratio".into(), col(&|b| b.hz[3])));
     for (k, a) in AXES.iter().enumerate() {
         cols.push(Column::new(format!("measured_{a}_g").into(), col(&|b| b.measured_g[k])));
         cols.push(Column::new(format!("model_{a}_g").into(), col(&|b| b.model_g[k])));
@@ -507,7 +589,7 @@ pub fn calibration_table(
             x_hz: b.hz[0],
             y_hz: b.hz[1],
             z_hz: b.hz[2],
-            damping_ratio: None,
+            damping_ratio: Some(b.hz[3]),
         })
         .collect();
     let n = best.len();
@@ -528,15 +610,16 @@ pub fn calibration_markdown(plan: &Plan, best: &[Calibrated], runs: usize, hands
         md,
         "{runs} runs evaluated (the article's grid first, then grids of half the spacing around each sample's best point). Target: every axis within ±{target} %.\n"
     );
-    md.push_str("| sample | x Hz | y Hz | z Hz | measured x/y/z (g) | model x/y/z (g) | error x/y/z (%) | worst % | |\n|---|---:|---:|---:|---|---|---|---:|---|\n");
+    md.push_str("| sample | x Hz | y Hz | z Hz | damping ratio | measured x/y/z (g) | model x/y/z (g) | error x/y/z (%) | worst % | |\n|---|---:|---:|---:|---:|---|---|---|---:|---|\n");
     for b in best {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.2} / {:.2} / {:.2} | {:.3} / {:.3} / {:.3} | {:+.1} / {:+.1} / {:+.1} | {:.1} | {} |",
+            "| {} | {} | {} | {} | {} | {:.2} / {:.2} / {:.2} | {:.3} / {:.3} / {:.3} | {:+.1} / {:+.1} / {:+.1} | {:.1} | {} |",
             b.name,
             trim(b.hz[0]),
             trim(b.hz[1]),
             trim(b.hz[2]),
+            trim(b.hz[3]),
             b.measured_g[0],
             b.measured_g[1],
             b.measured_g[2],

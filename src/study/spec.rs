@@ -272,6 +272,10 @@ pub struct Calibration {
     pub y_hz: Vec<f64>,
     #[serde(default = "default_start_z")]
     pub z_hz: Vec<f64>,
+    /// Translational grip damping ratios to start from (the article's 0.7 only by default);
+    /// with more than one value the damping ratio is calibrated too.
+    #[serde(default = "default_start_damping")]
+    pub damping_ratios: Vec<f64>,
     /// Write the calibrated hand models (RON) to this file, relative to the report directory.
     #[serde(default = "default_hands_file")]
     pub write_hands: String,
@@ -291,6 +295,9 @@ fn default_start_y() -> Vec<f64> {
 }
 fn default_start_z() -> Vec<f64> {
     vec![60.0, 84.0, 108.0, 132.0]
+}
+fn default_start_damping() -> Vec<f64> {
+    vec![0.7]
 }
 fn default_hands_file() -> String {
     "calibrated-hands.ron".into()
