@@ -431,10 +431,17 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
     let spacing = |g: &[f64]| {
         let mut s = g.to_vec();
         s.sort_by(f64::total_cmp);
-        s.windows(2)
+        let d = s
+            .windows(2)
             .map(|w| w[1] - w[0])
-            .fold(f64::INFINITY, f64::min)
-            .min(s[0].max(1.0))
+            .filter(|d| *d > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        // a single starting value: steps of half its size
+        if d.is_finite() {
+            d
+        } else {
+            0.5 * s[0]
+        }
     };
     let damping_step = if cal.damping_ratios.len() > 1 {
         spacing(&cal.damping_ratios)

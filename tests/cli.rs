@@ -1,0 +1,744 @@
+//! End-to-end tests of the `mitigate` binary: simulate, analyze, studies,
+//! bad input, cache and resume, diff, shards and merge, calibration.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn mitigate() -> Command {
+    Command::cargo_bin("mitigate").unwrap()
+}
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+fn json_of(out: &[u8]) -> Value {
+    serde_json::from_slice(out).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(out)))
+}
+
+fn stderr_of(a: &assert_cmd::assert::Assert) -> String {
+    String::from_utf8_lossy(&a.get_output().stderr).to_string()
+}
+
+fn read(p: &Path) -> String {
+    fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+// ---------------------------------------------------------------- simulate
+
+#[test]
+fn simulate_json_reports_steps_blow_rate_and_metrics() {
+    let out = mitigate()
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--hand",
+            "sample-1",
+            "--duration",
+            "0.5",
+            "--window",
+            "0.4",
+            "--json",
+        ])
+        .assert()
+        .success();
+    let v = json_of(&out.get_output().stdout);
+    assert_eq!(v["steps"], 500_001);
+    let blow = v["blow_rate_hz"].as_f64().unwrap();
+    assert!((blow - 43.7).abs() < 2.0, "blow rate {blow}");
+    for k in ["wall_s", "a_hv", "anvil_impulse"] {
+        assert!(v[k].as_f64().unwrap() > 0.0, "{k}");
+    }
+    for axis in ["x", "y", "z"] {
+        let wh = v["wh_rms"][axis].as_f64().unwrap();
+        let g = v["wh_rms_g"][axis].as_f64().unwrap();
+        assert!((wh / 9.81 - g).abs() < 1e-12);
+        // of the order of the article's measurements (0.4-1.2 g)
+        assert!(g > 0.3 && g < 1.5, "{axis}: {g} g");
+        assert!(v["unweighted_rms"][axis].as_f64().unwrap() > wh);
+        assert!(!v["peaks_hz"][axis].as_array().unwrap().is_empty());
+    }
+    // the dominant z peaks sit at multiples (and halves) of the strike rate,
+    // two strikes per shaft revolution
+    let strike = 13500.0 / 10.29 / 60.0 * 2.0;
+    let z: Vec<f64> = v["peaks_hz"]["z"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_f64().unwrap())
+        .collect();
+    for f in &z[..3] {
+        let ratio = f / strike;
+        assert!(
+            (ratio - ratio.round()).abs() < 0.02 || (2.0 * ratio - (2.0 * ratio).round()).abs() < 0.02,
+            "{f} Hz vs {strike}"
+        );
+    }
+    assert_eq!(v["exposure"]["daily_hours"], 1.0);
+}
+
+#[test]
+fn simulate_trajectory_csv_rows_and_analyze_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = dir.path().join("t.csv");
+    let sim = mitigate()
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--hand",
+            "sample-2",
+            "--duration",
+            "0.05",
+            "--window",
+            "0.04",
+            "--json",
+            "--trajectory",
+        ])
+        .arg(&traj)
+        .assert()
+        .success();
+    let sim = json_of(&sim.get_output().stdout);
+    let text = read(&traj);
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,accel_x,accel_y,accel_z,y_ham,f_impact_1,f_impact_2,phi_ham,phi_anv,f_floor,w_mot"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 50_001);
+    let row10: Vec<f64> = rows[10].split(',').map(|c| c.parse().unwrap()).collect();
+    assert!((row10[0] - 10e-6).abs() < 1e-15);
+    // the anvil is held: its angle stays at 20°
+    assert!((row10[8] - 20f64.to_radians()).abs() < 1e-12);
+    // analyze the written record: same pipeline, same numbers
+    let an = mitigate()
+        .arg("analyze")
+        .arg(&traj)
+        .args(["--window", "0.04", "--json"])
+        .assert()
+        .success();
+    let an = json_of(&an.get_output().stdout);
+    for axis in ["x", "y", "z"] {
+        let (a, b) = (
+            an["wh_rms"][axis].as_f64().unwrap(),
+            sim["wh_rms"][axis].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() / b < 1e-6, "{axis}: analyze {a} vs simulate {b}");
+    }
+    assert_eq!(an["a_hv"].as_f64().is_some(), true);
+    // every 10th step
+    let traj10 = dir.path().join("t10.parquet");
+    mitigate()
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--duration",
+            "0.02",
+            "--window",
+            "0.01",
+            "--every",
+            "10",
+            "--trajectory",
+        ])
+        .arg(&traj10)
+        .assert()
+        .success();
+    let an = mitigate()
+        .arg("analyze")
+        .arg(&traj10)
+        .args(["--window", "0.01", "--json"])
+        .assert()
+        .success();
+    let an = json_of(&an.get_output().stdout);
+    assert_eq!(an["samples"], 2001);
+    assert!((an["sample_rate_hz"].as_f64().unwrap() - 1e5).abs() < 1e-3);
+}
+
+#[test]
+fn simulate_rejects_bad_parameters_before_running() {
+    let a = mitigate()
+        .args(["simulate", "--set", "hammer.mass_kg=0"])
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("hammer.mass_kg"), "{}", stderr_of(&a));
+    let a = mitigate().args(["simulate", "--set", "grip.zhz=60"]).assert().code(2);
+    assert!(stderr_of(&a).contains("grip.z_hz"), "{}", stderr_of(&a));
+    let a = mitigate()
+        .args(["simulate", "--set", "integration.dt_s=1e-4"])
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("integration.dt_s"));
+    let a = mitigate().args(["simulate", "--preset", "nope"]).assert().code(2);
+    assert!(stderr_of(&a).contains("fixed-anvil"));
+    mitigate().args(["simulate", "--grip-hz", "1,2"]).assert().code(2);
+    let a = mitigate()
+        .args(["simulate", "--duration", "1", "--window", "2"])
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("integration.window_s"));
+}
+
+#[test]
+fn presets_are_listed() {
+    let a = mitigate().args(["presets", "--paths"]).assert().success();
+    let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    for name in [
+        "appendix",
+        "fixed-anvil",
+        "free-spin",
+        "sample-5",
+        "grip.z_hz = 120",
+        "control.kp_wcg = 0",
+    ] {
+        assert!(out.contains(name), "{name} missing from\n{out}");
+    }
+}
+
+// ----------------------------------------------------------------- analyze
+
+#[test]
+fn analyze_names_the_defect_and_its_line() {
+    let cases = [
+        ("bad_cell.csv", "bad_cell.csv:3"),
+        ("bad_time.csv", "bad_time.csv:4"),
+        ("nan.csv", "nan.csv:3"),
+        ("missing_col.csv", "accel_y"),
+        ("short.csv", "window"),
+    ];
+    for (file, expect) in cases {
+        let a = mitigate().arg("analyze").arg(data(file)).assert().code(2);
+        let err = stderr_of(&a);
+        assert!(err.contains(expect), "{file}: {err}");
+    }
+    mitigate().arg("analyze").arg(data("absent.csv")).assert().code(2);
+}
+
+// ----------------------------------------------------------------- studies
+
+fn run_small(out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
+    mitigate()
+        .arg("run")
+        .arg(data("small.ron"))
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .assert()
+}
+
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = read(path);
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_string).collect();
+    let rows = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
+    (header, rows)
+}
+
+fn cell<'a>(header: &[String], row: &'a [String], col: &str) -> &'a str {
+    &row[header
+        .iter()
+        .position(|h| h == col)
+        .unwrap_or_else(|| panic!("no column {col}"))]
+}
+
+#[test]
+fn a_small_study_writes_the_whole_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("small");
+    run_small(&out, &["--no-cache"]).success();
+    for f in [
+        "runs.csv",
+        "runs.parquet",
+        "ranking.csv",
+        "results.json",
+        "manifest.json",
+        "report.md",
+        "report.html",
+        "spectra_x.png",
+        "spectra_y.svg",
+        "spectra_z.png",
+        "reductions.png",
+        "reductions.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let (h, rows) = csv_rows(&out.join("runs.csv"));
+    for c in [
+        "variant",
+        "hand",
+        "status",
+        "wh_rms_x",
+        "wh_rms_y",
+        "wh_rms_z",
+        "a_hv",
+        "wh_rms_x_g",
+        "wh_rms_y_g",
+        "wh_rms_z_g",
+        "a8",
+        "points",
+        "blow_rate_hz",
+        "anvil_impulse",
+        "mitigation.axial_isolator_hz",
+    ] {
+        assert!(h.contains(&c.to_string()), "runs.csv lacks {c}: {h:?}");
+    }
+    assert_eq!(rows.len(), 4 * 2);
+    for r in &rows {
+        assert_eq!(cell(&h, r, "status"), "ok");
+        let x: f64 = cell(&h, r, "wh_rms_x").parse().unwrap();
+        let xg: f64 = cell(&h, r, "wh_rms_x_g").parse().unwrap();
+        assert!((x / 9.81 - xg).abs() < 1e-12);
+    }
+    let iso90 = rows
+        .iter()
+        .find(|r| cell(&h, r, "variant") == "iso[axial_isolator_hz=90]")
+        .unwrap();
+    assert_eq!(cell(&h, iso90, "mitigation.axial_isolator_hz"), "90.0");
+    let (h, rows) = csv_rows(&out.join("ranking.csv"));
+    for c in [
+        "rank",
+        "variant",
+        "a_hv_mean",
+        "a_hv_reduction_pct",
+        "a_hv_reduction_min_pct",
+        "a_hv_reduction_max_pct",
+        "reduction_x_pct",
+        "reduction_y_pct",
+        "reduction_z_pct",
+        "tightening_ratio",
+        "tightening_flag",
+    ] {
+        assert!(h.contains(&c.to_string()), "ranking.csv lacks {c}");
+    }
+    assert_eq!(rows.len(), 4);
+    let top = &rows[0];
+    assert_eq!(cell(&h, top, "rank"), "1");
+    assert_eq!(cell(&h, top, "variant"), "no-axial-impact");
+    let red_z: f64 = cell(&h, top, "reduction_z_pct").parse().unwrap();
+    assert!(red_z > 50.0, "z reduction {red_z}");
+    let tr: f64 = cell(&h, top, "tightening_ratio").parse().unwrap();
+    assert!(
+        (tr - 1.0).abs() < 0.05 && cell(&h, top, "tightening_flag") == "false",
+        "tightening {tr}"
+    );
+    let base = rows.iter().find(|r| cell(&h, r, "variant") == "baseline").unwrap();
+    assert_eq!(cell(&h, base, "a_hv_reduction_pct"), "0.0");
+    // the report tells how to rerun and embeds its plots
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("mitigate run") && md.contains("no-axial-impact"));
+    let html = read(&out.join("report.html"));
+    assert!(html.contains("data:image/png;base64,") && !html.contains("src=\"spectra"));
+    let m: Value = serde_json::from_str(&read(&out.join("manifest.json"))).unwrap();
+    assert_eq!(m["runs"].as_array().unwrap().len(), 8);
+    assert!(m["runs"][0]["params"]["grip"]["z_hz"].as_f64().is_some());
+    assert_eq!(m["study_hash"].as_str().unwrap().len(), 64);
+}
+
+#[test]
+fn serial_and_parallel_runs_give_identical_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("one"), dir.path().join("two"));
+    run_small(&a, &["--no-cache", "--threads", "1"]).success();
+    run_small(&b, &["--no-cache", "--threads", "2"]).success();
+    for f in ["runs.csv", "ranking.csv", "results.json"] {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&b.join(f)),
+            "{f} differs between 1 and 2 threads"
+        );
+    }
+}
+
+#[test]
+fn failed_runs_are_reported_and_the_others_go_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("u");
+    mitigate()
+        .arg("run")
+        .arg(data("unstable.ron"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-cache"])
+        .assert()
+        .code(3);
+    let (h, rows) = csv_rows(&out.join("runs.csv"));
+    let unstable = rows.iter().find(|r| cell(&h, r, "variant") == "unstable").unwrap();
+    assert_eq!(cell(&h, unstable, "status"), "failed");
+    assert!(cell(&h, unstable, "reason").contains("diverged"));
+    let stable = rows.iter().find(|r| cell(&h, r, "variant") == "stable").unwrap();
+    assert_eq!(cell(&h, stable, "status"), "ok");
+    assert!(read(&out.join("report.md")).contains("diverged"));
+}
+
+fn study_with(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let p = dir.join(name);
+    fs::write(&p, body).unwrap();
+    p
+}
+
+const HEAD: &str =
+    "Study(title: \"t\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01,\n";
+
+#[test]
+fn bad_studies_fail_with_location_and_exit_2_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, String, &[&str]); 7] = [
+        ("malformed", format!("{HEAD} variants: [Variant(name: \"a\"\n)"), &["malformed.ron:"]),
+        ("unknown-field", format!("{HEAD} colour: 3)"), &["unknown-field.ron:2:", "colour"]),
+        (
+            "unknown-transform",
+            format!("{HEAD} variants: [Variant(name: \"a\", transforms: [Explode])])"),
+            &["Explode", "RemoveAxialImpact"],
+        ),
+        (
+            "unknown-path",
+            format!("{HEAD} variants: [Variant(name: \"a\", transforms: [Set(path: \"grip.zhz\", value: 1)])])"),
+            &["unknown-path.ron:2:", "grip.zhz", "grip.z_hz"],
+        ),
+        (
+            "empty-sweep",
+            format!("{HEAD} variants: [Variant(name: \"a\", sweep: Some(Values(path: \"grip.z_hz\", values: [])))])"),
+            &["empty"],
+        ),
+        (
+            "duplicate",
+            format!("{HEAD} variants: [Variant(name: \"a\"),\nVariant(name: \"a\")])"),
+            &["duplicate.ron:3:", "duplicate variant name"],
+        ),
+        (
+            "impossible",
+            format!("{HEAD} variants: [Variant(name: \"a\", transforms: [Set(path: \"body.roll_inertia_kgm2\", value: -2)])])"),
+            &["body.roll_inertia_kgm2", "-2"],
+        ),
+    ];
+    for (name, body, expects) in cases {
+        let study = study_with(dir.path(), &format!("{name}.ron"), &body);
+        let out = dir.path().join(format!("out-{name}"));
+        let a = mitigate().arg("check").arg(&study).assert().code(2);
+        let err = stderr_of(&a);
+        for e in expects {
+            assert!(err.contains(e), "{name}: `{e}` not in: {err}");
+        }
+        mitigate()
+            .arg("run")
+            .arg(&study)
+            .arg("--out")
+            .arg(&out)
+            .arg("--quiet")
+            .assert()
+            .code(2);
+        assert!(!out.exists(), "{name}: a report was written for bad input");
+    }
+}
+
+#[test]
+fn a_bad_rerun_keeps_the_previous_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = study_with(dir.path(), "s.ron", &format!("{HEAD} hands: [Preset(\"sample-1\")])"));
+    let out = dir.path().join("rep");
+    mitigate()
+        .arg("run")
+        .arg(&good)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-cache"])
+        .assert()
+        .success();
+    let before = read(&out.join("results.json"));
+    fs::write(&good, format!("{HEAD} hands: [Preset(\"sample-9\")])")).unwrap();
+    let a = mitigate()
+        .arg("run")
+        .arg(&good)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("sample-9"));
+    assert_eq!(read(&out.join("results.json")), before);
+    let leftovers: Vec<_> = fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".rep"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary report directories left behind");
+}
+
+#[test]
+fn check_counts_the_runs() {
+    let a = mitigate().arg("check").arg(data("small.ron")).assert().success();
+    assert!(String::from_utf8_lossy(&a.get_output().stdout).contains("4 variants × 2 hands = 8 runs"));
+    for s in [
+        "z-decoupling",
+        "rotational-damping",
+        "motor-control",
+        "handle-impedance",
+        "all-concepts",
+        "paper-validation",
+        "paper-calibration",
+    ] {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies")
+            .join(format!("{s}.ron"));
+        mitigate().arg("check").arg(&p).assert().success();
+    }
+}
+
+// ------------------------------------------------- cache, resume, diff, shards
+
+fn computed_cached(a: &assert_cmd::assert::Assert) -> (usize, usize) {
+    let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    let num = |key: &str| -> usize {
+        let i = out.find(key).unwrap_or_else(|| panic!("`{key}` not in {out}"));
+        out[..i]
+            .trim_end()
+            .rsplit(|c: char| !c.is_ascii_digit())
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    (num(" computed"), num(" from cache"))
+}
+
+#[test]
+fn an_interrupted_study_resumes_and_a_corrupt_record_is_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let full = dir.path().join("full");
+    run_small(&full, &["--no-cache"]).success();
+
+    // killed after 3 runs (abort, as kill -9 would): no report, 3 records kept
+    let out = dir.path().join("resumed");
+    let mut cmd = mitigate();
+    cmd.arg("run")
+        .arg(data("small.ron"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .arg("--threads")
+        .arg("1")
+        .arg("--cache")
+        .arg(&cache);
+    cmd.env("MITIGATE_ABORT_AFTER", "3").assert().failure();
+    assert!(!out.exists());
+    let records = fs::read_dir(&cache)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "json"))
+        .count();
+    assert_eq!(records, 3);
+
+    // resume: only the 5 missing runs are computed, the report is identical
+    let a = run_small(&out, &["--cache", cache.to_str().unwrap()]).success();
+    assert_eq!(computed_cached(&a), (5, 3));
+    for f in ["runs.csv", "ranking.csv", "results.json"] {
+        assert_eq!(read(&out.join(f)), read(&full.join(f)), "{f} differs after resume");
+    }
+
+    // a rerun computes nothing
+    let a = run_small(&out, &["--cache", cache.to_str().unwrap()]).success();
+    assert_eq!(computed_cached(&a), (0, 8));
+
+    // corrupt one record (truncate) and flip a digit in another: both recomputed
+    let mut files: Vec<PathBuf> = fs::read_dir(&cache).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let t = read(&files[0]);
+    fs::write(&files[0], &t[..t.len() / 2]).unwrap();
+    let t = read(&files[1]);
+    let pos = t.find("\\\"a_hv\\\":").expect("a_hv in payload") + 12;
+    let mut bytes = t.into_bytes();
+    bytes[pos] = if bytes[pos] == b'1' { b'2' } else { b'1' };
+    fs::write(&files[1], bytes).unwrap();
+    let a = run_small(&out, &["--cache", cache.to_str().unwrap()]).success();
+    assert_eq!(computed_cached(&a), (2, 6));
+    assert!(stderr_of(&a).contains("corrupt"));
+    assert_eq!(read(&out.join("results.json")), read(&full.join("results.json")));
+
+    // --no-cache recomputes everything
+    let a = run_small(&out, &["--no-cache"]).success();
+    assert_eq!(computed_cached(&a), (8, 0));
+}
+
+#[test]
+fn diff_is_silent_on_a_rerun_and_detects_a_changed_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    run_small(&a, &["--no-cache"]).success();
+    run_small(&b, &["--no-cache"]).success();
+    let d = mitigate().arg("diff").arg(&b).arg(&a).assert().code(0);
+    assert!(String::from_utf8_lossy(&d.get_output().stdout).contains("no change"));
+
+    let src = read(&data("small.ron")).replace(
+        "preset: \"fixed-anvil\")",
+        "preset: \"fixed-anvil\", overrides: [Set(path: \"motor.speed_rpm\", value: 12000)])",
+    );
+    let changed = study_with(dir.path(), "small.ron", &src);
+    let c = dir.path().join("c");
+    mitigate()
+        .arg("run")
+        .arg(&changed)
+        .arg("--out")
+        .arg(&c)
+        .args(["--quiet", "--no-cache"])
+        .assert()
+        .success();
+    let d = mitigate().arg("diff").arg(&c).arg(&a).assert().code(1);
+    let text = String::from_utf8_lossy(&d.get_output().stdout).to_string();
+    assert!(text.contains("blow_rate_hz") && text.contains("parameters"), "{text}");
+    let d = mitigate().arg("diff").arg(&c).arg(&a).arg("--json").assert().code(1);
+    let v = json_of(&d.get_output().stdout);
+    assert_eq!(v["changed"], true);
+    assert!(v["changes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|c| c["metric"] == "blow_rate_hz" && c["change_pct"].as_f64().unwrap() < -5.0));
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full");
+    run_small(&full, &["--no-cache"]).success();
+    for n in 1..=3usize {
+        let parts: Vec<PathBuf> = (1..=n).map(|i| dir.path().join(format!("part-{n}-{i}"))).collect();
+        for (i, p) in parts.iter().enumerate() {
+            run_small(p, &["--no-cache", "--shard", &format!("{}/{n}", i + 1)]).success();
+            assert!(!p.join("ranking.csv").exists(), "a partial report has no ranking");
+        }
+        let merged = dir.path().join(format!("merged-{n}"));
+        let mut cmd = mitigate();
+        cmd.arg("merge");
+        for p in &parts {
+            cmd.arg(p);
+        }
+        cmd.arg("--out").arg(&merged).assert().success();
+        for f in ["runs.csv", "ranking.csv", "results.json", "report.md"] {
+            let (a, b) = (read(&merged.join(f)), read(&full.join(f)));
+            assert_eq!(a, b, "{f} of {n} merged shards differs");
+        }
+    }
+    // a missing shard is refused
+    let a = mitigate()
+        .arg("merge")
+        .arg(dir.path().join("part-3-1"))
+        .arg("--out")
+        .arg(dir.path().join("m"))
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("miss"));
+    mitigate()
+        .arg("run")
+        .arg(data("small.ron"))
+        .args(["--shard", "4/3"])
+        .assert()
+        .code(2);
+}
+
+// ------------------------------------------------------------- calibration
+
+#[test]
+fn calibration_recovers_known_grip_frequencies_and_its_hands_load_elsewhere() {
+    let dir = tempfile::tempdir().unwrap();
+    // metrics the model itself produces for an off-grid hand
+    let truth = [13.0, 36.0, 96.0];
+    let sim = mitigate()
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--duration",
+            "0.3",
+            "--window",
+            "0.25",
+            "--json",
+            "--grip-hz",
+        ])
+        .arg(format!("{},{},{}", truth[0], truth[1], truth[2]))
+        .assert()
+        .success();
+    let v = json_of(&sim.get_output().stdout);
+    let g: Vec<f64> = ["x", "y", "z"]
+        .iter()
+        .map(|a| v["wh_rms_g"][*a].as_f64().unwrap())
+        .collect();
+    let study = study_with(
+        dir.path(),
+        "cal.ron",
+        &format!(
+            "Study(title: \"cal\", baseline: Baseline(preset: \"fixed-anvil\"), hands: [PresetGrip], duration_s: 0.3, window_s: 0.25,
+             measurements: [Measurement(name: \"op\", x_g: Some({:?}), y_g: Some({:?}), z_g: Some({:?}))],
+             calibration: Some(Calibration(target_pct: 0.001, budget_runs: 150)))",
+            g[0], g[1], g[2]
+        ),
+    );
+    let out = dir.path().join("cal");
+    mitigate()
+        .arg("run")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .assert()
+        .success();
+    let (h, rows) = csv_rows(&out.join("calibration.csv"));
+    let row = &rows[0];
+    for (k, a) in ["x_hz", "y_hz", "z_hz"].iter().enumerate() {
+        let f: f64 = cell(&h, row, a).parse().unwrap();
+        assert!((f - truth[k]).abs() < 1e-9, "{a}: found {f}, truth {}", truth[k]);
+    }
+    let worst: f64 = cell(&h, row, "worst_error_pct").parse().unwrap();
+    assert!(worst < 1e-6, "worst error {worst} %");
+    let hands = out.join("calibrated-hands.ron");
+    assert!(read(&hands).contains("cal-op"));
+    // the calibrated hands form the population of another study
+    let other = study_with(
+        dir.path(),
+        "uses.ron",
+        &format!(
+            "{HEAD} hands: [File({:?}), Preset(\"sample-1\")])",
+            hands.display().to_string()
+        ),
+    );
+    let a = mitigate().arg("check").arg(&other).assert().success();
+    assert!(String::from_utf8_lossy(&a.get_output().stdout).contains("1 variants × 2 hands"));
+}
+
+#[test]
+fn validation_study_reports_errors_per_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = study_with(
+        dir.path(),
+        "val.ron",
+        "Study(title: \"v\", baseline: Baseline(preset: \"fixed-anvil\"), hands: [Preset(\"sample-1\")], duration_s: 0.12, window_s: 0.1,
+         measurements: [Measurement(name: \"sample-1\", x_g: Some(0.58), y_g: Some(0.51), z_g: Some(0.88))])",
+    );
+    let out = dir.path().join("val");
+    mitigate()
+        .arg("run")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-cache"])
+        .assert()
+        .success();
+    let (h, rows) = csv_rows(&out.join("validation.csv"));
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        let (m, e, p): (f64, f64, f64) = (
+            cell(&h, r, "model_g").parse().unwrap(),
+            cell(&h, r, "error_g").parse().unwrap(),
+            cell(&h, r, "error_pct").parse().unwrap(),
+        );
+        let meas: f64 = cell(&h, r, "measured_g").parse().unwrap();
+        assert!((m - meas - e).abs() < 1e-12 && (100.0 * e / meas - p).abs() < 1e-9);
+        assert_eq!(cell(&h, r, "within_15pct") == "true", p.abs() <= 15.0);
+    }
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("as Table 5") && md.contains("±15 %"));
+}
