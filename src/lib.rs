@@ -1,6 +1,10 @@
 //! `mitigate`: hand-arm vibration mitigation studies on the low-order
 //! bond-graph impact-wrench model. See ARCHITECTURE.md for the layers.
 
+// Index loops over the three axes (and two anvil teeth) read like the
+// equations they implement; iterator chains over zipped arrays would not.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod metrics;
 pub mod model;

@@ -463,14 +463,21 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
         o.report_dir.display()
     );
     if verbose {
-        for (rank, name, a, red, flag) in o.top.iter().take(10) {
+        for row in o.top.iter().take(10) {
+            let (rank, name, a, red, flag) = (
+                row.rank,
+                &row.variant,
+                row.a_hv_mean,
+                row.reduction_pct,
+                row.tightening_flag,
+            );
             println!(
                 "  {:>3}  {:<40} a_hv {:>7} m/s²  {:>7} %{}",
                 rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
                 name,
                 a.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into()),
                 red.map(|v| format!("{v:+.1}")).unwrap_or_else(|| "-".into()),
-                if *flag { "  ⚠ tightening" } else { "" }
+                if flag { "  ⚠ tightening" } else { "" }
             );
         }
     }

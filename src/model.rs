@@ -424,8 +424,9 @@ impl Model {
         let mut dq_p = [0.0f64; 2];
         for k in 0..2 {
             if s.i > 0 {
-                s.impact_event[k] =
-                    (phi_rel[k].abs() <= self.engage_rad && below_anvil) || (s.impact_event[k] && below_anvil);
+                // starts within the engage angle, continues while engaged,
+                // both only while the hammer is not above the anvil height
+                s.impact_event[k] = below_anvil && (phi_rel[k].abs() <= self.engage_rad || s.impact_event[k]);
             }
             if s.impact_event[k] {
                 dq_p[k] = dq_contact;

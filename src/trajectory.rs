@@ -46,7 +46,7 @@ enum Sink {
     Csv(BufWriter<File>),
     Parquet {
         writer: Box<polars::io::parquet::write::BatchedWriter<File>>,
-        cols: [Vec<f64>; 11],
+        cols: Box<[Vec<f64>; 11]>,
     },
 }
 
@@ -77,7 +77,7 @@ impl TrajectoryWriter {
                 .map_err(|e| std::io::Error::other(e.to_string()))?;
             Sink::Parquet {
                 writer: Box::new(writer),
-                cols: std::array::from_fn(|_| Vec::with_capacity(PARQUET_BATCH)),
+                cols: Box::new(std::array::from_fn(|_| Vec::with_capacity(PARQUET_BATCH))),
             }
         } else {
             let mut w = BufWriter::with_capacity(1 << 20, f);

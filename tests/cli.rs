@@ -129,7 +129,7 @@ fn simulate_trajectory_csv_rows_and_analyze_agree() {
         );
         assert!((a - b).abs() / b < 1e-6, "{axis}: analyze {a} vs simulate {b}");
     }
-    assert_eq!(an["a_hv"].as_f64().is_some(), true);
+    assert!(an["a_hv"].as_f64().is_some());
     // every 10th step
     let traj10 = dir.path().join("t10.parquet");
     mitigate()

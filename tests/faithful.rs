@@ -3,6 +3,17 @@
 //! operations, its parameters typed in from the article, not from
 //! `mitigate::params`).
 
+// The translation is literal on purpose: it keeps the code's `1*`, `0*`,
+// duplicated branches and casts, so clippy's style advice does not apply.
+#![allow(
+    clippy::unnecessary_cast,
+    clippy::if_same_then_else,
+    clippy::neg_multiply,
+    clippy::identity_op,
+    clippy::erasing_op,
+    clippy::needless_range_loop
+)]
+
 use mitigate::model::{simulate, Model, StepRecord};
 use mitigate::presets::{hand, preset};
 use std::f64::consts::PI;
@@ -18,7 +29,7 @@ struct Cfg {
 /// Channels of the trajectory: accel x, y, z, y_ham, F_p1, F_p2, phi_ham, phi_anv, Fp_ham_spring, w_mot.
 type Row = [f64; 10];
 
-#[allow(non_snake_case, clippy::too_many_lines)]
+#[allow(non_snake_case)]
 fn appendix_a(cfg: &Cfg, n_steps: usize) -> Vec<Row> {
     let m_tot = 2.0;
     let J_mot = 15.0e-6;

@@ -107,7 +107,7 @@ pub fn check_measurements(plan: &Plan) -> Result<Vec<[f64; 3]>, StudyError> {
         .iter()
         .map(|m| {
             let g = measured_g(plan, m)?;
-            if let Some(v) = g.iter().find(|v| !(**v > 0.0)) {
+            if let Some(v) = g.iter().find(|v| v.is_nan() || **v <= 0.0) {
                 return Err(plan.file.error_at(
                     &m.name,
                     0,
@@ -316,14 +316,12 @@ fn per_axis_combination(results: &[RunResult], meas: [f64; 3], damping: f64) -> 
         .filter_map(|r| Some((hz_of(r)?, r.metrics.as_ref()?.wh_rms.to_array().map(|v| v / G))))
         .filter(|(p, _)| p[3] == damping)
         .collect();
-    let mut out = [0.0, 0.0, 0.0, damping];
-    for k in 0..3 {
-        let best = pts
-            .iter()
-            .min_by(|a, b| ((a.1[k] - meas[k]).abs()).total_cmp(&(b.1[k] - meas[k]).abs()))?;
-        out[k] = best.0[k];
-    }
-    Some(out)
+    let best_for = |k: usize| {
+        pts.iter()
+            .min_by(|a, b| ((a.1[k] - meas[k]).abs()).total_cmp(&(b.1[k] - meas[k]).abs()))
+            .map(|p| p.0[k])
+    };
+    Some([best_for(0)?, best_for(1)?, best_for(2)?, damping])
 }
 
 /// The best evaluated point for every measurement.
@@ -387,7 +385,7 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
         ("z_hz", &cal.z_hz),
         ("damping_ratios", &cal.damping_ratios),
     ] {
-        if grid.is_empty() || grid.iter().any(|v| !(*v > 0.0)) {
+        if grid.is_empty() || grid.iter().any(|v| v.is_nan() || *v <= 0.0) {
             return Err(plan.file.error_at(
                 field,
                 0,
@@ -395,7 +393,7 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
             ));
         }
     }
-    if !(cal.target_pct > 0.0) || cal.budget_runs == 0 {
+    if cal.target_pct.is_nan() || cal.target_pct <= 0.0 || cal.budget_runs == 0 {
         return Err(plan
             .file
             .error_at("calibration", 0, "target_pct must be > 0 and budget_runs ≥ 1".into()));

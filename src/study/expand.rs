@@ -426,7 +426,7 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>,
         Sweep::LatinHypercube { dims, samples, seed } => {
             for d in dims {
                 check_path(&d.path)?;
-                if !(d.low < d.high) || (d.log && d.low <= 0.0) {
+                if d.low.is_nan() || d.high.is_nan() || d.low >= d.high || (d.log && d.low <= 0.0) {
                     return Err(file.error_at(
                         &d.path,
                         0,

@@ -127,6 +127,7 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
 }
 
 /// Draws into `stem.png` and `stem.svg`.
+#[allow(clippy::type_complexity)]
 fn both_dyn(
     stem: &Path,
     png: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,

@@ -64,8 +64,18 @@ pub struct StudyOutcome {
     pub failed: usize,
     pub stats: ExecStats,
     pub wall_s: f64,
-    /// (rank, variant, a_hv_mean, reduction %, tightening flag) of the top rows.
-    pub top: Vec<(Option<u32>, String, Option<f64>, Option<f64>, bool)>,
+    /// The ranking's rows, best first.
+    pub top: Vec<TopRow>,
+}
+
+/// One row of the ranking as printed by `mitigate run`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopRow {
+    pub rank: Option<u32>,
+    pub variant: String,
+    pub a_hv_mean: Option<f64>,
+    pub reduction_pct: Option<f64>,
+    pub tightening_flag: bool,
 }
 
 /// Per-run entry of the manifest.
@@ -398,7 +408,7 @@ fn fill_report(
     })
 }
 
-fn top_rows(ranking: &DataFrame) -> Result<Vec<(Option<u32>, String, Option<f64>, Option<f64>, bool)>, StudyError> {
+fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
     let ranks: Vec<Option<u32>> = ranking.column("rank")?.u32()?.iter().collect();
     let names = str_column(ranking, "variant")?;
     let a = f64_column(ranking, "a_hv_mean")?;
@@ -410,7 +420,13 @@ fn top_rows(ranking: &DataFrame) -> Result<Vec<(Option<u32>, String, Option<f64>
         .map(|b| b.unwrap_or(false))
         .collect();
     Ok((0..names.len())
-        .map(|i| (ranks[i], names[i].clone(), a[i], red[i], flag[i]))
+        .map(|i| TopRow {
+            rank: ranks[i],
+            variant: names[i].clone(),
+            a_hv_mean: a[i],
+            reduction_pct: red[i],
+            tightening_flag: flag[i],
+        })
         .collect())
 }
 
