@@ -742,3 +742,33 @@ fn validation_study_reports_errors_per_axis() {
     let md = read(&out.join("report.md"));
     assert!(md.contains("as Table 5") && md.contains("±15 %"));
 }
+
+// ------------------------------------------------------------ Slurm script
+
+#[test]
+fn slurm_array_script_shards_and_merges_like_an_unsharded_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full");
+    run_small(&full, &["--no-cache"]).success();
+    let out = dir.path().join("array");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm-array.sh");
+    let bin = assert_cmd::cargo::cargo_bin("mitigate");
+    // the array tasks as Slurm would start them (here one after the other)
+    for i in 1..=3 {
+        let status = std::process::Command::new("bash")
+            .arg(&script)
+            .arg(data("small.ron"))
+            .arg(&out)
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .env("MITIGATE", &bin)
+            .status()
+            .unwrap();
+        assert!(status.success(), "array task {i}");
+        assert_eq!(out.join("report").exists(), i == 3, "merged only by the task that completes the set");
+    }
+    for f in ["runs.csv", "ranking.csv", "results.json"] {
+        assert_eq!(read(&out.join("report").join(f)), read(&full.join(f)), "{f}");
+    }
+}
