@@ -30,7 +30,7 @@ struct Cfg {
 type Row = [f64; 10];
 
 #[allow(non_snake_case)]
-fn appendix_a(cfg: &Cfg, n_steps: usize) -> Vec<Row> {
+fn appendix_a(cfg: &Cfg, n_steps: usize, mut emit: impl FnMut(&Row)) {
     let m_tot = 2.0;
     let J_mot = 15.0e-6;
     let w_mot_0 = cfg.rpm * 2.0 * PI / 60.0;
@@ -104,7 +104,6 @@ fn appendix_a(cfg: &Cfg, n_steps: usize) -> Vec<Row> {
     let mut phi_anv = 20.0 * PI / 180.0;
     let (mut imp_event1, mut imp_event2) = (0, 0);
     let (mut n_ham, mut n_anv, mut n_anv2) = (1.0, 1.0, 1.0);
-    let mut out = Vec::with_capacity(n_steps);
     for i in 1..=n_steps {
         let v_cg = pm_cg / m_cg;
         let w_cg = pJ_cg / J_cg;
@@ -227,7 +226,7 @@ fn appendix_a(cfg: &Cfg, n_steps: usize) -> Vec<Row> {
         let accel_long = dpm_cg / m_cg + ls_v * dpJ_y / J_y;
         let accel_tran = dpcg_y / m_cg - ls_v * dpJ_cg / J_cg - ls_h * dpJ_z / J_z;
         let accel_vert = -dpcg_v / m_cg - ls_h * dpJ_y / J_y;
-        out.push([
+        emit(&[
             accel_tran,
             accel_vert,
             accel_long,
@@ -267,6 +266,11 @@ fn appendix_a(cfg: &Cfg, n_steps: usize) -> Vec<Row> {
         qtau_tran += w_y * dt;
         qtau_vert += w_vert * dt;
     }
+}
+
+fn reference_rows(cfg: &Cfg, n: usize) -> Vec<Row> {
+    let mut out = Vec::with_capacity(n);
+    appendix_a(cfg, n, |r| out.push(*r));
     out
 }
 
@@ -303,19 +307,58 @@ fn worst_relative_error(a: &[Row], b: &[Row]) -> f64 {
 
 const STEPS_100_MS: usize = 100_000;
 
+const APPENDIX: Cfg = Cfg {
+    rpm: 18000.0,
+    j_anv: 1.5 * 10.5e-6,
+    tip_hz: 0.0,
+    grip_hz: [70.0, 55.0, 120.0],
+};
+
+const FIXED_SAMPLE_1: Cfg = Cfg {
+    rpm: 13500.0,
+    j_anv: 1.0e20,
+    tip_hz: 100.0,
+    grip_hz: [17.0, 30.0, 60.0],
+};
+
+/// Streams the library and the reference side by side over the whole
+/// 5.5 s (5 500 001 steps) and returns the worst channel deviation relative
+/// to the channel's peak.
+fn whole_run_deviation(cfg: &Cfg, p: &mitigate::params::Params) -> f64 {
+    let model = Model::new(p).unwrap();
+    let n = model.steps as usize;
+    assert_eq!(n, 5_500_001);
+    let mut s = model.initial_state();
+    let mut peak = [0.0f64; 10];
+    let mut dev = [0.0f64; 10];
+    appendix_a(cfg, n, |r| {
+        let mine = row(&model.step(&mut s));
+        for c in 0..10 {
+            peak[c] = peak[c].max(r[c].abs());
+            dev[c] = dev[c].max((r[c] - mine[c]).abs());
+        }
+    });
+    (0..10).map(|c| dev[c] / peak[c].max(1e-300)).fold(0.0, f64::max)
+}
+
+#[test]
+fn faithful_presets_agree_with_the_published_code_over_the_whole_run() {
+    let err = whole_run_deviation(&APPENDIX, &preset("appendix").unwrap());
+    eprintln!("appendix, 5.5 s: worst channel deviation {err:e} of its peak");
+    assert!(err < 1e-6, "appendix: worst channel deviation {err:e} of its peak over 5.5 s");
+    let mut p = preset("fixed-anvil").unwrap();
+    hand("sample-1").unwrap().apply(&mut p);
+    let err = whole_run_deviation(&FIXED_SAMPLE_1, &p);
+    eprintln!("fixed-anvil sample-1, 5.5 s: worst channel deviation {err:e} of its peak");
+    assert!(err < 1e-6, "fixed-anvil sample-1: worst channel deviation {err:e} of its peak over 5.5 s");
+}
+
 #[test]
 fn appendix_preset_follows_the_published_code_step_for_step() {
-    let reference = appendix_a(
-        &Cfg {
-            rpm: 18000.0,
-            j_anv: 1.5 * 10.5e-6,
-            tip_hz: 0.0,
-            grip_hz: [70.0, 55.0, 120.0],
-        },
-        STEPS_100_MS,
-    );
+    let reference = reference_rows(&APPENDIX, STEPS_100_MS);
     let mine = library_rows(&preset("appendix").unwrap(), STEPS_100_MS);
     let err = worst_relative_error(&reference, &mine);
+    eprintln!("appendix, 0.1 s: worst channel deviation {err:e} of its peak");
     assert!(err < 1e-9, "worst channel deviation {err:e} of its peak");
     // the strikes really happened in this span
     assert!(reference.iter().any(|r| r[4] > 100.0));
@@ -323,15 +366,7 @@ fn appendix_preset_follows_the_published_code_step_for_step() {
 
 #[test]
 fn fixed_anvil_sample_1_follows_the_published_code_step_for_step() {
-    let reference = appendix_a(
-        &Cfg {
-            rpm: 13500.0,
-            j_anv: 1.0e20,
-            tip_hz: 100.0,
-            grip_hz: [17.0, 30.0, 60.0],
-        },
-        STEPS_100_MS,
-    );
+    let reference = reference_rows(&FIXED_SAMPLE_1, STEPS_100_MS);
     let mut p = preset("fixed-anvil").unwrap();
     hand("sample-1").unwrap().apply(&mut p);
     let mine = library_rows(&p, STEPS_100_MS);
