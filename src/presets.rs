@@ -32,6 +32,12 @@ fn fixed_anvil() -> Params {
     p
 }
 
+fn appendix_loaded() -> Params {
+    let mut p = Params::default();
+    p.anvil.load_time_constant_s = 0.0005;
+    p
+}
+
 fn free_spin() -> Params {
     let mut p = Params::default();
     p.anvil.inertia_kgm2 = 10.5e-6;
@@ -49,6 +55,11 @@ pub const PRESETS: &[Preset] = &[
         name: "fixed-anvil",
         description: "test condition of §5: as appendix, 13 500 RPM, anvil held (J_anv = 1e20 kg m²), tip restrained at 100 Hz (free in rotation)",
         build: fixed_anvil,
+    },
+    Preset {
+        name: "appendix-loaded",
+        description: "as appendix with the code's commented load bttau_load = J_anv/0.0005: the load torque exceeds the cam's breakaway and the hammer strikes (Figs. 9-13)",
+        build: appendix_loaded,
     },
     Preset {
         name: "free-spin",
@@ -145,6 +156,7 @@ mod tests {
         assert_eq!(f.tip.hz, 100.0);
         assert_eq!(f.anvil.inertia_kgm2, 1e20);
         assert_eq!(s.anvil.inertia_kgm2, 10.5e-6);
+        assert_eq!(preset("appendix-loaded").unwrap().anvil.load_time_constant_s, 0.0005);
         for p in PRESETS {
             p.params().validate().unwrap();
         }

@@ -766,9 +766,85 @@ fn slurm_array_script_shards_and_merges_like_an_unsharded_run() {
             .status()
             .unwrap();
         assert!(status.success(), "array task {i}");
-        assert_eq!(out.join("report").exists(), i == 3, "merged only by the task that completes the set");
+        assert_eq!(
+            out.join("report").exists(),
+            i == 3,
+            "merged only by the task that completes the set"
+        );
     }
     for f in ["runs.csv", "ranking.csv", "results.json"] {
         assert_eq!(read(&out.join("report").join(f)), read(&full.join(f)), "{f}");
     }
+}
+
+#[test]
+fn a_measured_record_feeds_validation_and_its_spectra_are_overlaid() {
+    let dir = tempfile::tempdir().unwrap();
+    // a "measured" record: the model itself, written at 100 kHz
+    let rec = dir.path().join("op1.csv");
+    mitigate()
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--hand",
+            "sample-1",
+            "--duration",
+            "0.12",
+            "--window",
+            "0.1",
+            "--every",
+            "10",
+            "--trajectory",
+        ])
+        .arg(&rec)
+        .assert()
+        .success();
+    let an = mitigate()
+        .arg("analyze")
+        .arg(&rec)
+        .args(["--window", "0.1", "--json"])
+        .assert()
+        .success();
+    let an = json_of(&an.get_output().stdout);
+    let study = study_with(
+        dir.path(),
+        "val.ron",
+        "Study(title: \"v\", baseline: Baseline(preset: \"fixed-anvil\"), hands: [Preset(\"sample-1\")], duration_s: 0.12, window_s: 0.1,
+         measurements: [Measurement(name: \"op1\", hand: Some(\"sample-1\"), record: Some(\"op1.csv\"))])",
+    );
+    let out = dir.path().join("val");
+    mitigate()
+        .arg("run")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-cache"])
+        .assert()
+        .success();
+    let (h, rows) = csv_rows(&out.join("validation.csv"));
+    for (r, axis) in rows.iter().zip(["x", "y", "z"]) {
+        let measured: f64 = cell(&h, r, "measured_g").parse().unwrap();
+        let from_record = an["wh_rms_g"][axis].as_f64().unwrap();
+        assert!(
+            (measured - from_record).abs() < 1e-12,
+            "{axis}: {measured} vs {from_record}"
+        );
+        // the record is the model at a tenth of its rate: close, not equal
+        let pct: f64 = cell(&h, r, "error_pct").parse().unwrap();
+        assert!(pct.abs() < 15.0, "{axis}: {pct} %");
+    }
+    let svg = read(&out.join("spectra_z.svg"));
+    assert!(svg.contains("measured op1"), "measured spectrum not in the legend");
+    // a missing record is bad input, found before anything runs
+    fs::remove_file(&rec).unwrap();
+    let a = mitigate()
+        .arg("run")
+        .arg(&study)
+        .arg("--out")
+        .arg(dir.path().join("v2"))
+        .arg("--quiet")
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("op1.csv"));
 }

@@ -345,12 +345,18 @@ fn whole_run_deviation(cfg: &Cfg, p: &mitigate::params::Params) -> f64 {
 fn faithful_presets_agree_with_the_published_code_over_the_whole_run() {
     let err = whole_run_deviation(&APPENDIX, &preset("appendix").unwrap());
     eprintln!("appendix, 5.5 s: worst channel deviation {err:e} of its peak");
-    assert!(err < 1e-6, "appendix: worst channel deviation {err:e} of its peak over 5.5 s");
+    assert!(
+        err < 1e-6,
+        "appendix: worst channel deviation {err:e} of its peak over 5.5 s"
+    );
     let mut p = preset("fixed-anvil").unwrap();
     hand("sample-1").unwrap().apply(&mut p);
     let err = whole_run_deviation(&FIXED_SAMPLE_1, &p);
     eprintln!("fixed-anvil sample-1, 5.5 s: worst channel deviation {err:e} of its peak");
-    assert!(err < 1e-6, "fixed-anvil sample-1: worst channel deviation {err:e} of its peak over 5.5 s");
+    assert!(
+        err < 1e-6,
+        "fixed-anvil sample-1: worst channel deviation {err:e} of its peak over 5.5 s"
+    );
 }
 
 #[test]
