@@ -602,7 +602,8 @@ fn unknown_path(path: &str) -> ParamError {
     }
 }
 
-fn collect_paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
+/// Calls `f` with the dotted path of every leaf (non-object value) of `v`.
+fn walk_leaves(v: &Value, prefix: &str, f: &mut dyn FnMut(String, &Value)) {
     match v {
         Value::Object(map) => {
             for (k, child) in map {
@@ -611,30 +612,24 @@ fn collect_paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
                 } else {
                     format!("{prefix}.{k}")
                 };
-                collect_paths(child, &p, out);
+                walk_leaves(child, &p, f);
             }
         }
-        _ => out.push(prefix.to_string()),
+        leaf => f(prefix.to_string(), leaf),
     }
 }
 
+fn collect_paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
+    walk_leaves(v, prefix, &mut |p, _| out.push(p));
+}
+
 fn collect_leaves(v: &Value, prefix: &str, out: &mut Vec<(String, f64)>) {
-    match v {
-        Value::Object(map) => {
-            for (k, child) in map {
-                let p = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                collect_leaves(child, &p, out);
-            }
-        }
-        Value::Number(n) => out.push((prefix.to_string(), n.as_f64().unwrap_or(f64::NAN))),
+    walk_leaves(v, prefix, &mut |p, leaf| match leaf {
+        Value::Number(n) => out.push((p, n.as_f64().unwrap_or(f64::NAN))),
         // serde_json writes non-finite floats as null; an Option that is None is also null.
-        Value::Null if prefix != "grip.torsional_hz" => out.push((prefix.to_string(), f64::NAN)),
+        Value::Null if p != "grip.torsional_hz" => out.push((p, f64::NAN)),
         _ => {}
-    }
+    });
 }
 
 fn lookup<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {

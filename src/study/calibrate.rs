@@ -549,6 +549,16 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
     write_report(&plan, &results, &out, None, threads, stats, t0.elapsed().as_secs_f64())
 }
 
+/// The study's calibration target, % (5 when not a calibration).
+fn target_pct(plan: &Plan) -> f64 {
+    plan.file
+        .study
+        .calibration
+        .as_ref()
+        .map(|c| c.target_pct)
+        .unwrap_or(5.0)
+}
+
 /// The calibration table and the calibrated hand models.
 pub fn calibration_table(
     plan: &Plan,
@@ -557,13 +567,7 @@ pub fn calibration_table(
     let measured = check_measurements(plan)?;
     let names: Vec<String> = plan.file.study.measurements.iter().map(|m| m.name.clone()).collect();
     let best: Vec<Calibrated> = best_points(results, &measured, &names).into_iter().flatten().collect();
-    let target = plan
-        .file
-        .study
-        .calibration
-        .as_ref()
-        .map(|c| c.target_pct)
-        .unwrap_or(5.0);
+    let target = target_pct(plan);
     let col = |f: &dyn Fn(&Calibrated) -> f64| best.iter().map(f).collect::<Vec<f64>>();
     let mut cols = vec![Column::new(
         "sample".into(),
@@ -603,13 +607,7 @@ pub fn calibration_table(
 
 /// The calibration section of the report.
 pub fn calibration_markdown(plan: &Plan, best: &[Calibrated], runs: usize, hands_file: &str) -> String {
-    let target = plan
-        .file
-        .study
-        .calibration
-        .as_ref()
-        .map(|c| c.target_pct)
-        .unwrap_or(5.0);
+    let target = target_pct(plan);
     let mut md = String::from("## Calibrated hand models\n\n");
     let _ = writeln!(
         md,

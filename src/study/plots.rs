@@ -6,7 +6,7 @@
 
 use super::StudyError;
 use crate::metrics::Spectrum;
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
@@ -42,6 +42,20 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> StudyError {
         path: path.display().to_string(),
         message: format!("plot: {e}"),
     }
+}
+
+/// The legend box of a chart, upper right.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())
 }
 
 /// A spectrum to overlay, with its legend label.
@@ -106,15 +120,7 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
                     .label(s.label.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(|e| e.to_string())?;
-            Ok(())
+            draw_legend(&mut chart)
         }
     }
     let d = Draw {
@@ -213,15 +219,7 @@ pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Resu
                 root.draw(&Text::new(name, (px, py + 6), label_style.clone()))
                     .map_err(|e| e.to_string())?;
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(|e| e.to_string())?;
-            Ok(())
+            draw_legend(&mut chart)
         }
     }
     let d = Draw {

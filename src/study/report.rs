@@ -827,26 +827,25 @@ figcaption{{font-style:italic;color:#555}}pre{{background:#f4f4f4;padding:0.6em}
     ))
 }
 
-/// Reads a report's `results.json`.
-pub fn read_results(dir: &Path) -> Result<StoredResults, StudyError> {
-    let path = dir.join("results.json");
+/// Reads one JSON file of a report directory.
+fn read_report_json<T: serde::de::DeserializeOwned>(dir: &Path, file: &str, what: &str) -> Result<T, StudyError> {
+    let path = dir.join(file);
     let text = std::fs::read_to_string(&path).map_err(|e| StudyError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
     })?;
     serde_json::from_str(&text)
-        .map_err(|e| StudyError::Merge(format!("{} is not a mitigate results file: {e}", path.display())))
+        .map_err(|e| StudyError::Merge(format!("{} is not a mitigate {what}: {e}", path.display())))
+}
+
+/// Reads a report's `results.json`.
+pub fn read_results(dir: &Path) -> Result<StoredResults, StudyError> {
+    read_report_json(dir, "results.json", "results file")
 }
 
 /// Reads a report's `manifest.json`.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, StudyError> {
-    let path = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| StudyError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    serde_json::from_str(&text)
-        .map_err(|e| StudyError::Merge(format!("{} is not a mitigate manifest: {e}", path.display())))
+    read_report_json(dir, "manifest.json", "manifest")
 }
 
 /// Combines partial (sharded) reports into the full report.
