@@ -103,7 +103,7 @@ struct SimulateArgs {
     /// Simulated time, s (default 5.5).
     #[arg(long)]
     duration: Option<f64>,
-    /// Analysis window at the end, s (default 5).
+    /// Analysis window at the end, s (default 5 s, or 10/11 of a shorter --duration).
     #[arg(long)]
     window: Option<f64>,
     /// Stream a time history to FILE.csv or FILE.parquet.
@@ -422,8 +422,11 @@ fn list_presets(paths: bool) {
 fn load_plan(study: &std::path::Path) -> Result<mitigate::study::expand::Plan> {
     let file = read_study(study)?;
     let plan = plan(file)?;
-    // measurements and records are checked before anything runs
+    // measurements, records and calibration settings are checked before anything runs
     mitigate::study::calibrate::check_measurements(&plan)?;
+    if let Some(cal) = &plan.file.study.calibration {
+        mitigate::study::calibrate::check_calibration(&plan, cal)?;
+    }
     Ok(plan)
 }
 
@@ -485,6 +488,17 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
 
 fn check(study: PathBuf) -> Result<u8> {
     let plan = load_plan(&study)?;
+    if let Some(cal) = &plan.file.study.calibration {
+        let n = plan.file.study.measurements.len();
+        println!(
+            "{}: ok; calibration of {n} measured samples, at most {} runs ({} per sample), {} s each",
+            study.display(),
+            n * cal.budget_runs,
+            cal.budget_runs,
+            plan.file.study.duration_s
+        );
+        return Ok(0);
+    }
     let steps: u64 = plan.runs.iter().map(|r| r.params.steps()).sum();
     println!(
         "{}: ok; {} variants × {} hands = {} runs ({:.2e} Euler steps)",

@@ -370,10 +370,10 @@ fn trim(v: f64) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
-/// Runs a calibration study and writes its report.
-pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> Result<StudyOutcome, StudyError> {
-    let t0 = Instant::now();
-    let measured = check_measurements(&plan)?;
+/// Checks a calibration study before anything runs; returns the measured
+/// targets.
+pub fn check_calibration(plan: &Plan, cal: &Calibration) -> Result<Vec<[f64; 3]>, StudyError> {
+    let measured = check_measurements(plan)?;
     if measured.is_empty() {
         return Err(plan
             .file
@@ -386,11 +386,9 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
         ("damping_ratios", &cal.damping_ratios),
     ] {
         if grid.is_empty() || grid.iter().any(|v| v.is_nan() || *v <= 0.0) {
-            return Err(plan.file.error_at(
-                field,
-                0,
-                format!("calibration {field} needs positive starting frequencies"),
-            ));
+            return Err(plan
+                .file
+                .error_at(field, 0, format!("calibration {field} needs positive starting values")));
         }
     }
     if cal.target_pct.is_nan() || cal.target_pct <= 0.0 || cal.budget_runs == 0 {
@@ -398,6 +396,13 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
             .file
             .error_at("calibration", 0, "target_pct must be > 0 and budget_runs ≥ 1".into()));
     }
+    Ok(measured)
+}
+
+/// Runs a calibration study and writes its report.
+pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> Result<StudyOutcome, StudyError> {
+    let t0 = Instant::now();
+    let measured = check_calibration(&plan, cal)?;
     let template = plan.runs[0].params.clone();
     let settings = RunSettings {
         metrics: plan.file.study.metrics.clone(),
