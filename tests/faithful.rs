@@ -436,15 +436,26 @@ fn fixed_anvil_invariants_over_half_a_second() {
 }
 
 #[test]
-fn hooks_at_their_defaults_are_bit_identical() {
+fn each_hook_changes_the_run_and_its_default_restores_it_bit_for_bit() {
     let p = preset("fixed-anvil").unwrap();
-    let mut q = p.clone();
-    q.mitigation.axial_transmission = 1.0;
-    q.mitigation.roll_damping_nms = 0.0;
-    q.control.kp_wcg = 0.0;
-    q.control.kp_dwcg = 0.0;
-    assert_eq!(library_rows(&p, 30_000), library_rows(&q, 30_000));
-    // and a hook that is switched on changes the result
-    q.mitigation.axial_transmission = 0.0;
-    assert_ne!(library_rows(&p, 30_000), library_rows(&q, 30_000));
+    let published = library_rows(&p, 30_000);
+    let hooks: [(&str, f64, f64); 5] = [
+        ("mitigation.axial_transmission", 0.0, 1.0),
+        ("mitigation.axial_isolator_hz", 40.0, 0.0),
+        ("mitigation.roll_damping_nms", 5.0, 0.0),
+        ("control.kp_wcg", 100.0, 0.0),
+        ("control.kp_dwcg", 0.01, 0.0),
+    ];
+    for (path, on, default) in hooks {
+        let mut q = p.clone();
+        q.set(path, on).unwrap();
+        assert_ne!(library_rows(&q, 30_000), published, "{path} = {on} has no effect");
+        q.set(path, default).unwrap();
+        assert_eq!(q, p);
+        assert_eq!(
+            library_rows(&q, 30_000),
+            published,
+            "{path} back at {default} is not the published run"
+        );
+    }
 }
