@@ -106,7 +106,7 @@ fn metrics_pipeline(c: &mut Criterion) {
 fn small_study(c: &mut Criterion) {
     use mitigate::study::exec::{execute, ExecOptions, RunSettings};
     use mitigate::study::expand::{parse_study, plan};
-    let src = r#"Study(title: "bench", baseline: Baseline(preset: "fixed-anvil"), duration_s: 0.1, window_s: 0.08,
+    let src = r#"Study(title: "bench", baseline: Baseline(preset: "fixed-anvil"), duration_s: 0.5, window_s: 0.4,
         variants: [Variant(name: "no-z", transforms: [RemoveAxialImpact]),
                    Variant(name: "iso", sweep: Some(Values(path: "mitigation.axial_isolator_hz", values: [20, 40, 80])))])"#;
     let plan = plan(parse_study(std::path::Path::new("bench.ron"), src.into()).unwrap()).unwrap();
@@ -117,7 +117,7 @@ fn small_study(c: &mut Criterion) {
     let mut g = c.benchmark_group("study");
     g.sample_size(10);
     for threads in [1usize, 2] {
-        g.bench_function(format!("25-runs-0.1s/{threads}-threads"), |b| {
+        g.bench_function(format!("25-runs-0.5s/{threads}-threads"), |b| {
             b.iter(|| {
                 let opts = ExecOptions {
                     threads: Some(threads),
