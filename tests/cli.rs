@@ -358,14 +358,7 @@ fn serial_and_parallel_runs_give_identical_numbers() {
 fn failed_runs_are_reported_and_the_others_go_on() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("u");
-    mitigate()
-        .arg("run")
-        .arg(data("unstable.ron"))
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
-        .code(3);
+    run_fresh(data("unstable.ron"), &out).code(3);
     let (h, rows) = csv_rows(&out.join("runs.csv"));
     let unstable = rows.iter().find(|r| cell(&h, r, "variant") == "unstable").unwrap();
     assert_eq!(cell(&h, unstable, "status"), "failed");
@@ -373,6 +366,17 @@ fn failed_runs_are_reported_and_the_others_go_on() {
     let stable = rows.iter().find(|r| cell(&h, r, "variant") == "stable").unwrap();
     assert_eq!(cell(&h, stable, "status"), "ok");
     assert!(read(&out.join("report.md")).contains("diverged"));
+}
+
+/// `mitigate run STUDY --out OUT --quiet --no-cache`.
+fn run_fresh(study: impl AsRef<std::ffi::OsStr>, out: impl AsRef<std::ffi::OsStr>) -> assert_cmd::assert::Assert {
+    mitigate()
+        .arg("run")
+        .arg(study)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--no-cache"])
+        .assert()
 }
 
 fn study_with(dir: &Path, name: &str, body: &str) -> PathBuf {
@@ -441,14 +445,7 @@ fn a_bad_rerun_keeps_the_previous_report() {
     let dir = tempfile::tempdir().unwrap();
     let good = study_with(dir.path(), "s.ron", &format!("{HEAD} hands: [Preset(\"sample-1\")])"));
     let out = dir.path().join("rep");
-    mitigate()
-        .arg("run")
-        .arg(&good)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
-        .success();
+    run_fresh(&good, &out).success();
     let before = read(&out.join("results.json"));
     fs::write(&good, format!("{HEAD} hands: [Preset(\"sample-9\")])")).unwrap();
     let a = mitigate()
@@ -579,14 +576,7 @@ fn diff_is_silent_on_a_rerun_and_detects_a_changed_parameter() {
     );
     let changed = study_with(dir.path(), "small.ron", &src);
     let c = dir.path().join("c");
-    mitigate()
-        .arg("run")
-        .arg(&changed)
-        .arg("--out")
-        .arg(&c)
-        .args(["--quiet", "--no-cache"])
-        .assert()
-        .success();
+    run_fresh(&changed, &c).success();
     let d = mitigate().arg("diff").arg(&c).arg(&a).assert().code(1);
     let text = String::from_utf8_lossy(&d.get_output().stdout).to_string();
     assert!(text.contains("blow_rate_hz") && text.contains("parameters"), "{text}");
@@ -719,14 +709,7 @@ fn validation_study_reports_errors_per_axis() {
          measurements: [Measurement(name: \"sample-1\", x_g: Some(0.58), y_g: Some(0.51), z_g: Some(0.88))])",
     );
     let out = dir.path().join("val");
-    mitigate()
-        .arg("run")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
-        .success();
+    run_fresh(&study, &out).success();
     let (h, rows) = csv_rows(&out.join("validation.csv"));
     assert_eq!(rows.len(), 3);
     for r in &rows {
@@ -814,14 +797,7 @@ fn a_measured_record_feeds_validation_and_its_spectra_are_overlaid() {
          measurements: [Measurement(name: \"op1\", hand: Some(\"sample-1\"), record: Some(\"op1.csv\"))])",
     );
     let out = dir.path().join("val");
-    mitigate()
-        .arg("run")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
-        .success();
+    run_fresh(&study, &out).success();
     let (h, rows) = csv_rows(&out.join("validation.csv"));
     for (r, axis) in rows.iter().zip(["x", "y", "z"]) {
         let measured: f64 = cell(&h, r, "measured_g").parse().unwrap();
