@@ -148,6 +148,10 @@ pub enum Transform {
     /// Mounts the spring seat / striking mechanism (mass `seat_mass_kg`,
     /// default 0.25 kg) on an axial spring-damper of natural frequency `hz`
     /// and damping ratio `zeta`; the housing then feels only the mount force.
+    /// The hammer's axial motion stays prescribed by the cam (derivative
+    /// causality, as published), so a yielding seat also softens the floor
+    /// impact that brakes the hammer: in this model isolators raise the
+    /// anvil impulse and the transverse vibration while lowering y and z.
     AxialIsolator {
         hz: f64,
         zeta: f64,
