@@ -59,6 +59,68 @@ impl Biquad {
     }
 }
 
+/// One biquad applied to four channels at once (same coefficients, a
+/// state per lane): the lanes vectorise, and each lane computes exactly
+/// what [`Biquad::process`] computes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BiquadBank {
+    b: [f64; 3],
+    a: [f64; 2],
+    z0: [f64; LANES],
+    z1: [f64; LANES],
+}
+
+/// Lanes of a [`BiquadBank`]: the three axes and one padding lane.
+pub const LANES: usize = 4;
+
+impl BiquadBank {
+    pub fn new(q: &Biquad) -> Self {
+        Self {
+            b: q.b,
+            a: q.a,
+            z0: [0.0; LANES],
+            z1: [0.0; LANES],
+        }
+    }
+
+    #[inline(always)]
+    pub fn process(&mut self, x: [f64; LANES]) -> [f64; LANES] {
+        let mut y = [0.0; LANES];
+        for l in 0..LANES {
+            y[l] = self.b[0] * x[l] + self.z0[l];
+        }
+        for l in 0..LANES {
+            self.z0[l] = self.b[1] * x[l] - self.a[0] * y[l] + self.z1[l];
+        }
+        for l in 0..LANES {
+            self.z1[l] = self.b[2] * x[l] - self.a[1] * y[l];
+        }
+        y
+    }
+}
+
+/// A cascade of biquads applied to four channels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cascade<const N: usize> {
+    sections: [BiquadBank; N],
+}
+
+impl<const N: usize> Cascade<N> {
+    pub fn new(sections: &[Biquad; N]) -> Self {
+        Self {
+            sections: std::array::from_fn(|k| BiquadBank::new(&sections[k])),
+        }
+    }
+
+    #[inline(always)]
+    pub fn process(&mut self, mut x: [f64; LANES]) -> [f64; LANES] {
+        for s in self.sections.iter_mut() {
+            x = s.process(x);
+        }
+        x
+    }
+}
+
 /// ISO 8041 / ISO 5349-1 Wh: band limits and a-v transition.
 pub mod wh {
     /// High-pass band limit f1 = 10^0.8 Hz.
@@ -160,6 +222,11 @@ impl WhFilter {
     pub fn magnitude(&self, f: f64, fs: f64) -> f64 {
         self.sections.iter().map(|s| s.magnitude(f, fs)).product()
     }
+
+    /// The same filter for four channels.
+    pub fn bank(&self) -> Cascade<3> {
+        Cascade::new(&self.sections)
+    }
 }
 
 /// A 4th-order Butterworth low-pass (two biquads) at `fc` Hz.
@@ -183,6 +250,11 @@ impl Butterworth4 {
     pub fn process(&mut self, x: f64) -> f64 {
         let y = self.sections[0].process(x);
         self.sections[1].process(y)
+    }
+
+    /// The same filter for four channels.
+    pub fn bank(&self) -> Cascade<2> {
+        Cascade::new(&self.sections)
     }
 }
 
@@ -511,6 +583,21 @@ mod tests {
         assert!((m - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-9);
         let m = b.sections.iter().map(|s| s.magnitude(200.0, fs)).product::<f64>();
         assert!((m - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_bank_computes_what_the_scalar_filter_computes() {
+        let fs = 40_000.0;
+        let mut scalar = [WhFilter::new(fs), WhFilter::new(fs), WhFilter::new(fs)];
+        let mut bank = WhFilter::new(fs).bank();
+        for i in 0..5000 {
+            let t = i as f64 / fs;
+            let x = [(300.0 * t).sin(), (31.0 * t).cos(), ((i * 7919) % 97) as f64];
+            let y = bank.process([x[0], x[1], x[2], 0.0]);
+            for c in 0..3 {
+                assert_eq!(y[c], scalar[c].process(x[c]));
+            }
+        }
     }
 
     #[test]

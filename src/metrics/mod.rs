@@ -16,7 +16,7 @@ pub mod filters;
 pub mod spectrum;
 
 use crate::error::MetricsError;
-use filters::{Butterworth4, Cic2, DroopCompensator, Interpolator, RateChange, WhFilter, MAX_BLOCK};
+use filters::{Butterworth4, Cascade, Cic2, DroopCompensator, Interpolator, RateChange, WhFilter, MAX_BLOCK};
 use serde::{Deserialize, Serialize};
 pub use spectrum::{amplitude_spectrum, dominant_peaks, Peak, Spectrum};
 
@@ -215,8 +215,8 @@ pub struct MetricsStream {
     cic: Option<Cic2>,
     droop: DroopCompensator,
     interp: Option<Interpolator>,
-    wh: [WhFilter; 3],
-    lp: [Butterworth4; 3],
+    wh: Cascade<3>,
+    lp: Cascade<2>,
     spec_decim: usize,
     spec_phase: usize,
     spec: [Vec<f64>; 3],
@@ -278,8 +278,8 @@ impl MetricsStream {
                 RateChange::Interpolate(l) => Some(Interpolator::new(l)),
                 _ => None,
             },
-            wh: std::array::from_fn(|_| WhFilter::new(proc_fs)),
-            lp: std::array::from_fn(|_| Butterworth4::new(cfg.lowpass_hz, proc_fs)),
+            wh: WhFilter::new(proc_fs).bank(),
+            lp: Butterworth4::new(cfg.lowpass_hz, proc_fs).bank(),
             spec_decim,
             spec_phase: 0,
             spec: std::array::from_fn(|_| Vec::with_capacity(cap)),
@@ -335,10 +335,12 @@ impl MetricsStream {
 
     #[inline(always)]
     fn process(&mut self, y: [f64; 3], in_window: bool) {
-        let mut lp = [0.0; 3];
+        let x = [y[0], y[1], y[2], 0.0];
+        let w4 = self.wh.process(x);
+        let lp4 = self.lp.process(x);
+        let lp = [lp4[0], lp4[1], lp4[2]];
         for c in 0..3 {
-            let w = self.wh[c].process(y[c]);
-            lp[c] = self.lp[c].process(y[c]);
+            let w = w4[c];
             if in_window {
                 self.wh_sumsq[c] += w * w;
                 self.lp_sumsq[c] += lp[c] * lp[c];
