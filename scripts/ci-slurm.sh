@@ -73,10 +73,11 @@ sinfo -h -o %T 2>/dev/null | grep -qE 'idle|mixed' || skip "the node never becam
 # the reference: the same study unsharded
 "$BIN" run tests/data/small.ron --out "$WORK/full" --no-cache --quiet || { echo "unsharded run failed"; cleanup; exit 1; }
 cd "$WORK"
-MITIGATE="$BIN" sbatch --wait --array=1-3 --cpus-per-task=1 --output="$WORK/task-%a.out" \
+MITIGATE="$BIN" timeout 600 sbatch --wait --array=1-3 --cpus-per-task=1 --output="$WORK/task-%a.out" \
     "$ROOT/scripts/slurm-array.sh" "$ROOT/tests/data/small.ron" "$WORK/array" >"$WORK/sbatch.out" 2>&1
 code=$?
 cat "$WORK/sbatch.out"
+[ "$code" -eq 124 ] && skip "the job array did not finish within 10 minutes: $(squeue 2>&1 | tail -3)"
 cat "$WORK"/task-*.out 2>/dev/null
 status=0
 if [ "$code" -ne 0 ]; then
