@@ -563,7 +563,6 @@ impl Params {
 
     /// Highest natural frequency (rad/s) among the model's springs, and its name.
     pub fn stiffest_spring(&self) -> (f64, &'static str) {
-        let m_cg = self.total_mass_kg();
         let two_pi = 2.0 * std::f64::consts::PI;
         let k_floor = self.hammer.spring_preload_n / self.hammer.floor_penetration_m;
         let mut cands = vec![
@@ -584,7 +583,6 @@ impl Params {
         for (hz, s) in grip_scale {
             cands.push((two_pi * hz * s.sqrt(), "grip restraint"));
         }
-        let _ = m_cg;
         cands
             .into_iter()
             .fold((0.0, "none"), |a, b| if b.0 > a.0 { b } else { a })

@@ -850,7 +850,6 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, StudyError> {
 
 /// Combines partial (sharded) reports into the full report.
 pub fn merge(partials: &[PathBuf], out: &Path) -> Result<StudyOutcome, StudyError> {
-    let t0 = Instant::now();
     let first = partials
         .first()
         .ok_or_else(|| StudyError::Merge("give at least one partial report directory".into()))?;
@@ -915,7 +914,6 @@ pub fn merge(partials: &[PathBuf], out: &Path) -> Result<StudyOutcome, StudyErro
         )));
     }
     let results: Vec<RunResult> = slots.into_iter().map(|s| s.expect("checked")).collect();
-    let _ = t0;
     write_report(&plan, &results, out, None, manifest.threads, stats, wall)
 }
 
