@@ -18,7 +18,7 @@ use super::report::{write_report, RunOptions, StudyOutcome};
 use super::spec::{Calibration, Measurement};
 use super::tables::{f64_column, str_column};
 use super::StudyError;
-use crate::metrics::{analyze_record, Spectrum, G};
+use crate::metrics::{analyze_record, Spectra, Spectrum, G};
 use crate::presets::HandModel;
 use crate::record::Record;
 use polars::prelude::*;
@@ -81,54 +81,78 @@ fn analyzed(plan: &Plan, rel: &str) -> Result<(crate::metrics::Metrics, crate::m
     .map_err(|e| plan.file.error_at(rel, 0, e.to_string()))
 }
 
-/// Measured Wh RMS per axis of a sample, g (numbers given, else from its record).
-pub fn measured_g(plan: &Plan, m: &Measurement) -> Result<[f64; 3], StudyError> {
-    let given = [m.x_g, m.y_g, m.z_g];
-    if given.iter().all(Option::is_some) {
-        return Ok(given.map(|v| v.expect("checked")));
-    }
-    let rel = m.record.as_ref().ok_or_else(|| {
-        plan.file.error_at(
-            &m.name,
-            0,
-            format!("measurement `{}` needs x_g, y_g and z_g, or a record", m.name),
-        )
-    })?;
-    let (metrics, _) = analyzed(plan, rel)?;
-    let w = metrics.wh_rms_g.to_array();
-    Ok([0, 1, 2].map(|k| given[k].unwrap_or(w[k])))
+/// A measured sample: its Wh RMS per axis (g, given or from its record) and,
+/// when it has a record, the record's spectra.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measured {
+    pub g: [f64; 3],
+    pub spectra: Option<Spectra>,
 }
 
-/// Checks the measurements before anything runs.
+fn measure(plan: &Plan, m: &Measurement) -> Result<Measured, StudyError> {
+    let given = [m.x_g, m.y_g, m.z_g];
+    let analysed = m.record.as_ref().map(|rel| analyzed(plan, rel)).transpose()?;
+    let g = match &analysed {
+        Some((metrics, _)) => {
+            let w = metrics.wh_rms_g.to_array();
+            [0, 1, 2].map(|k| given[k].unwrap_or(w[k]))
+        }
+        None if given.iter().all(Option::is_some) => given.map(|v| v.expect("checked")),
+        None => {
+            return Err(plan.file.error_at(
+                &m.name,
+                0,
+                format!("measurement `{}` needs x_g, y_g and z_g, or a record", m.name),
+            ))
+        }
+    };
+    if let Some(v) = g.iter().find(|v| v.is_nan() || **v <= 0.0) {
+        return Err(plan.file.error_at(
+            &m.name,
+            0,
+            format!("measurement `{}` has a non-positive RMS {v} g", m.name),
+        ));
+    }
+    Ok(Measured {
+        g,
+        spectra: analysed.map(|(_, s)| s),
+    })
+}
+
+/// The study's measurements; each record is read and analysed once per plan.
+pub fn measurements(plan: &Plan) -> Result<&[Measured], StudyError> {
+    if plan.measured.get().is_none() {
+        let all = plan
+            .file
+            .study
+            .measurements
+            .iter()
+            .map(|m| measure(plan, m))
+            .collect::<Result<Vec<_>, _>>()?;
+        let _ = plan.measured.set(all);
+    }
+    Ok(plan.measured.get().expect("set above"))
+}
+
+/// Checks the measurements before anything runs; returns their Wh RMS per axis, g.
 pub fn check_measurements(plan: &Plan) -> Result<Vec<[f64; 3]>, StudyError> {
-    plan.file
-        .study
-        .measurements
-        .iter()
-        .map(|m| {
-            let g = measured_g(plan, m)?;
-            if let Some(v) = g.iter().find(|v| v.is_nan() || **v <= 0.0) {
-                return Err(plan.file.error_at(
-                    &m.name,
-                    0,
-                    format!("measurement `{}` has a non-positive RMS {v} g", m.name),
-                ));
-            }
-            Ok(g)
-        })
-        .collect()
+    Ok(measurements(plan)?.iter().map(|m| m.g).collect())
 }
 
 /// Measured spectra (records only) for axis `k`, labelled.
 pub fn measured_spectra(plan: &Plan, k: usize) -> Result<Vec<(String, Spectrum)>, StudyError> {
-    let mut out = Vec::new();
-    for m in &plan.file.study.measurements {
-        if let Some(rel) = &m.record {
-            let (_, spectra) = analyzed(plan, rel)?;
-            out.push((format!("measured {}", m.name), spectra.axis(k).clone()));
-        }
-    }
-    Ok(out)
+    Ok(plan
+        .file
+        .study
+        .measurements
+        .iter()
+        .zip(measurements(plan)?)
+        .filter_map(|(m, d)| {
+            d.spectra
+                .as_ref()
+                .map(|s| (format!("measured {}", m.name), s.axis(k).clone()))
+        })
+        .collect())
 }
 
 /// Validation table: per measured sample and axis, measured vs model.

@@ -81,8 +81,12 @@ pub fn run_hash(spec: &RunSpec, settings: &RunSettings) -> String {
 
 /// Computes one run (pure apart from the clock).
 pub fn compute(spec: &RunSpec, settings: &RunSettings) -> RunResult {
+    compute_hashed(spec, settings, run_hash(spec, settings))
+}
+
+/// Computes one run whose hash is already known.
+fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunResult {
     let t0 = Instant::now();
-    let hash = run_hash(spec, settings);
     let outcome = simulation::run(&spec.params, &settings.metrics, settings.daily_hours);
     let wall_s = t0.elapsed().as_secs_f64();
     let base = RunResult {
@@ -186,8 +190,8 @@ fn run_one(
     cached: &AtomicUsize,
     corrupt: &AtomicUsize,
 ) -> RunResult {
+    let hash = run_hash(spec, settings);
     if let Some(cache) = &opts.cache {
-        let hash = run_hash(spec, settings);
         match cache.load(&hash) {
             Lookup::Hit(mut r) => {
                 cached.fetch_add(1, Ordering::Relaxed);
@@ -206,7 +210,7 @@ fn run_one(
             Lookup::Miss => {}
         }
     }
-    let r = compute(spec, settings);
+    let r = compute_hashed(spec, settings, hash);
     if let Some(cache) = &opts.cache {
         if let Err(e) = cache.store(&r) {
             eprintln!("warning: cannot write cache record {}: {e}", r.hash);

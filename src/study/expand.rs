@@ -60,6 +60,8 @@ pub struct Plan {
     pub runs: Vec<RunSpec>,
     /// Paths of all swept parameters, in first-seen order.
     pub swept_paths: Vec<String>,
+    /// The study's measurements once read and analysed (see `calibrate::measurements`).
+    pub measured: std::sync::OnceLock<Vec<super::calibrate::Measured>>,
 }
 
 /// Reads and parses a study file.
@@ -284,6 +286,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         variants,
         runs,
         swept_paths,
+        measured: std::sync::OnceLock::new(),
     })
 }
 
