@@ -18,6 +18,17 @@ fn json_of(out: &[u8]) -> Value {
     serde_json::from_slice(out).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(out)))
 }
 
+/// `mitigate analyze FILE --window W --json`, parsed.
+fn analyze_json(file: &Path, window: &str) -> Value {
+    let a = mitigate()
+        .arg("analyze")
+        .arg(file)
+        .args(["--window", window, "--json"])
+        .assert()
+        .success();
+    json_of(&a.get_output().stdout)
+}
+
 fn stderr_of(a: &assert_cmd::assert::Assert) -> String {
     String::from_utf8_lossy(&a.get_output().stderr).to_string()
 }
@@ -115,13 +126,7 @@ fn simulate_trajectory_csv_rows_and_analyze_agree() {
     // the anvil is held: its angle stays at 20°
     assert!((row10[8] - 20f64.to_radians()).abs() < 1e-12);
     // analyze the written record: same pipeline, same numbers
-    let an = mitigate()
-        .arg("analyze")
-        .arg(&traj)
-        .args(["--window", "0.04", "--json"])
-        .assert()
-        .success();
-    let an = json_of(&an.get_output().stdout);
+    let an = analyze_json(&traj, "0.04");
     for axis in ["x", "y", "z"] {
         let (a, b) = (
             an["wh_rms"][axis].as_f64().unwrap(),
@@ -148,13 +153,7 @@ fn simulate_trajectory_csv_rows_and_analyze_agree() {
         .arg(&traj10)
         .assert()
         .success();
-    let an = mitigate()
-        .arg("analyze")
-        .arg(&traj10)
-        .args(["--window", "0.01", "--json"])
-        .assert()
-        .success();
-    let an = json_of(&an.get_output().stdout);
+    let an = analyze_json(&traj10, "0.01");
     assert_eq!(an["samples"], 2001);
     assert!((an["sample_rate_hz"].as_f64().unwrap() - 1e5).abs() < 1e-3);
 }
@@ -783,13 +782,7 @@ fn a_measured_record_feeds_validation_and_its_spectra_are_overlaid() {
         .arg(&rec)
         .assert()
         .success();
-    let an = mitigate()
-        .arg("analyze")
-        .arg(&rec)
-        .args(["--window", "0.1", "--json"])
-        .assert()
-        .success();
-    let an = json_of(&an.get_output().stdout);
+    let an = analyze_json(&rec, "0.1");
     let study = study_with(
         dir.path(),
         "val.ron",
