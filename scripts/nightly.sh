@@ -7,16 +7,28 @@
 #   scripts/nightly.sh                 # rerun and compare
 #   scripts/nightly.sh --accept        # rerun and accept tonight's reports
 #
-# Runs interrupted during the night resume from tonight's cache
-# (reports/.cache-YYYY-MM-DD); every night starts from a fresh cache, so a
-# code change is always recomputed.
+# The cache is keyed by the binary: reports/.cache-nightly-<first 16 hex of
+# the binary's SHA-256>. A night interrupted part-way resumes from it; a new
+# build (any code change) starts a fresh one, so a change is always
+# recomputed. After a complete night every other nightly cache is removed
+# (only folders that hold nothing but cache records), so the disk holds one.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet || exit 2
 BIN=target/release/mitigate
 TOL=${REL_TOL:-0.01}
-CACHE="reports/.cache-$(date +%F)"
+KEY=$(sha256sum "$BIN" | cut -c1-16)
+CACHE="reports/.cache-nightly-$KEY"
 status=0
+complete=1
+
+# a folder is a cache this script may remove when it holds only cache records
+only_records() {
+    local d=$1
+    [ -d "$d" ] || return 1
+    [ -z "$(find "$d" -mindepth 1 \( -type d -o \( -type f ! -regex '.*/[0-9a-f]\{64\}\.json\(\.zst\)\?' \) -o ! -type f \) -print -quit)" ]
+}
+
 for study in studies/*.ron; do
     stem=$(basename "$study" .ron)
     code=0
@@ -24,12 +36,23 @@ for study in studies/*.ron; do
     if [ "$code" -ne 0 ] && [ "$code" -ne 3 ]; then
         echo "$stem: run failed (exit $code)"
         status=2
+        complete=0
         continue
     fi
     if [ "${1:-}" = "--accept" ]; then
-        rm -rf "reports/accepted/$stem"
         mkdir -p reports/accepted
-        cp -r "reports/$stem" "reports/accepted/$stem"
+        acc="reports/accepted/$stem"
+        # replace the accepted copy only when it is a mitigate report
+        if [ -e "$acc" ]; then
+            if [ -d "$acc" ] && grep -q '"tool": "mitigate"' "$acc/manifest.json" 2>/dev/null; then
+                rm -r "$acc"
+            else
+                echo "$stem: $acc is not a mitigate report; left untouched"
+                status=2
+                continue
+            fi
+        fi
+        cp -r "reports/$stem" "$acc"
         echo "$stem: accepted"
     elif [ -d "reports/accepted/$stem" ]; then
         "$BIN" diff "reports/$stem" "reports/accepted/$stem" --rel-tol "$TOL" || { [ "$status" -eq 0 ] && status=1; }
@@ -37,4 +60,12 @@ for study in studies/*.ron; do
         echo "$stem: no accepted report yet (scripts/nightly.sh --accept)"
     fi
 done
+if [ "$complete" -eq 1 ]; then
+    for old in reports/.cache-nightly-* reports/.cache-????-??-??; do
+        [ "$old" = "$CACHE" ] && continue
+        if only_records "$old"; then
+            rm -r "$old" && echo "removed the old nightly cache $old"
+        fi
+    done
+fi
 exit $status

@@ -12,7 +12,9 @@ use mitigate::model::SimSummary;
 use mitigate::params::Params;
 use mitigate::presets::{self, HandModel, PRESETS};
 use mitigate::record::{Record, RecordError};
+use mitigate::study::expand::BASELINE;
 use mitigate::study::expand::{plan, read_study};
+use mitigate::study::format as fmt;
 use mitigate::study::report::{merge, run_study, CacheMode, RunOptions, StudyOutcome};
 use mitigate::study::StudyError;
 use mitigate::trajectory::TrajectoryWriter;
@@ -148,6 +150,10 @@ struct RunArgs {
     /// Run only slice I of N, e.g. 2/4, and write a partial report.
     #[arg(long, value_parser = parse_shard)]
     shard: Option<(usize, usize)>,
+    /// Run even when the study exceeds the confirmation limits (more than
+    /// 20 000 runs or about an hour); `mitigate check` shows the estimate.
+    #[arg(long)]
+    yes: bool,
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
@@ -167,6 +173,13 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 }
 
 fn main() -> ExitCode {
+    // a closed pipe (`mitigate … | head`) ends the program quietly, as it
+    // does any Unix filter, instead of a panic on the next write
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match dispatch(cli.command) {
         Ok(code) => ExitCode::from(code),
@@ -449,6 +462,7 @@ fn run(a: RunArgs) -> Result<u8> {
         },
         shard: a.shard,
         abort_after,
+        confirm_large: a.yes,
     };
     let o = run_study(plan, &opts).with_context(|| format!("running {}", a.study.display()))?;
     print_outcome(&o, !a.quiet);
@@ -465,22 +479,27 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
         o.wall_s,
         o.report_dir.display()
     );
-    if verbose {
+    if verbose && !o.top.is_empty() {
+        println!(
+            "  {:>4}  {:<40} {:>11}  {:<26} tightening",
+            "rank", "variant", "a_hv (m/s²)", "a_hv change vs baseline"
+        );
         for row in o.top.iter().take(10) {
-            let (rank, name, a, red, flag) = (
-                row.rank,
-                &row.variant,
-                row.a_hv_mean,
-                row.reduction_pct,
-                row.tightening_flag,
-            );
             println!(
-                "  {:>3}  {:<40} a_hv {:>7} m/s²  {:>7} %{}",
-                rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
-                name,
-                a.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into()),
-                red.map(|v| format!("{v:+.1}")).unwrap_or_else(|| "-".into()),
-                if flag { "  ⚠ tightening" } else { "" }
+                "  {:>4}  {:<40} {:>11}  {:<26} {}",
+                row.rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
+                row.variant,
+                fmt::num(row.a_hv_mean, 3),
+                if row.variant == BASELINE {
+                    "reference".to_string()
+                } else {
+                    fmt::change_of_reduction(row.reduction_pct)
+                },
+                if row.tightening_flag {
+                    format!("⚠ {} below tolerance", row.tightening_criterion)
+                } else {
+                    "ok".into()
+                }
             );
         }
     }
@@ -497,17 +516,19 @@ fn check(study: PathBuf) -> Result<u8> {
             cal.budget_runs,
             plan.file.study.duration_s
         );
-        return Ok(0);
+    } else {
+        println!(
+            "{}: ok; {} variants × {} hands = {} runs",
+            study.display(),
+            plan.variants.len(),
+            plan.hands.len(),
+            plan.runs.len(),
+        );
     }
-    let steps: u64 = plan.runs.iter().map(|r| r.params.steps()).sum();
-    println!(
-        "{}: ok; {} variants × {} hands = {} runs ({:.2e} Euler steps)",
-        study.display(),
-        plan.variants.len(),
-        plan.hands.len(),
-        plan.runs.len(),
-        steps as f64
-    );
+    println!("estimate: {}", plan.estimate.describe());
+    if let Some(why) = plan.estimate.needs_confirmation() {
+        println!("note: `mitigate run` needs --yes for this study ({why})");
+    }
     Ok(0)
 }
 

@@ -139,7 +139,7 @@ impl TrajectoryWriter {
 impl Observer for TrajectoryWriter {
     #[inline]
     fn observe(&mut self, i: u64, rec: &StepRecord) {
-        if i % self.every != 0 || self.error.is_some() {
+        if !i.is_multiple_of(self.every) || self.error.is_some() {
             return;
         }
         let v = values(rec);

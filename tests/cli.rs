@@ -525,7 +525,7 @@ fn an_interrupted_study_resumes_and_a_corrupt_record_is_recomputed() {
     assert!(!out.exists());
     let records = fs::read_dir(&cache)
         .unwrap()
-        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "json"))
+        .filter(|e| e.as_ref().unwrap().path().to_string_lossy().ends_with(".json.zst"))
         .count();
     assert_eq!(records, 3);
 
@@ -543,13 +543,13 @@ fn an_interrupted_study_resumes_and_a_corrupt_record_is_recomputed() {
     // corrupt one record (truncate) and flip a digit in another: both recomputed
     let mut files: Vec<PathBuf> = fs::read_dir(&cache).unwrap().map(|e| e.unwrap().path()).collect();
     files.sort();
-    let t = read(&files[0]);
+    let t = fs::read(&files[0]).unwrap();
     fs::write(&files[0], &t[..t.len() / 2]).unwrap();
-    let t = read(&files[1]);
+    let t = String::from_utf8(zstd::decode_all(fs::read(&files[1]).unwrap().as_slice()).unwrap()).unwrap();
     let pos = t.find("\\\"a_hv\\\":").expect("a_hv in payload") + 12;
     let mut bytes = t.into_bytes();
     bytes[pos] = if bytes[pos] == b'1' { b'2' } else { b'1' };
-    fs::write(&files[1], bytes).unwrap();
+    fs::write(&files[1], zstd::encode_all(bytes.as_slice(), 3).unwrap()).unwrap();
     let a = run_small(&out, &["--cache", cache.to_str().unwrap()]).success();
     assert_eq!(computed_cached(&a), (2, 6));
     assert!(stderr_of(&a).contains("corrupt"));
@@ -578,7 +578,10 @@ fn diff_is_silent_on_a_rerun_and_detects_a_changed_parameter() {
     run_fresh(&changed, &c).success();
     let d = mitigate().arg("diff").arg(&c).arg(&a).assert().code(1);
     let text = String::from_utf8_lossy(&d.get_output().stdout).to_string();
-    assert!(text.contains("blow_rate_hz") && text.contains("parameters"), "{text}");
+    assert!(
+        text.contains("tightening.blow_rate_hz") && text.contains("params.motor.speed_rpm"),
+        "{text}"
+    );
     let d = mitigate().arg("diff").arg(&c).arg(&a).arg("--json").assert().code(1);
     let v = json_of(&d.get_output().stdout);
     assert_eq!(v["changed"], true);
@@ -586,29 +589,39 @@ fn diff_is_silent_on_a_rerun_and_detects_a_changed_parameter() {
         .as_array()
         .unwrap()
         .iter()
-        .any(|c| c["metric"] == "blow_rate_hz" && c["change_pct"].as_f64().unwrap() < -5.0));
+        .any(|c| c["metric"] == "tightening.blow_rate_hz" && c["change_pct"].as_f64().unwrap() < -5.0));
 }
 
 #[test]
 fn shards_merge_into_the_unsharded_report() {
     let dir = tempfile::tempdir().unwrap();
+    // the merged report is written where the unsharded one was, so that
+    // even its rerun command (which names --out) is the same
+    let target = dir.path().join("target");
     let full = dir.path().join("full");
-    run_small(&full, &["--no-cache"]).success();
+    run_small(&target, &["--no-cache"]).success();
+    fs::rename(&target, &full).unwrap();
     for n in 1..=3usize {
         let parts: Vec<PathBuf> = (1..=n).map(|i| dir.path().join(format!("part-{n}-{i}"))).collect();
         for (i, p) in parts.iter().enumerate() {
             run_small(p, &["--no-cache", "--shard", &format!("{}/{n}", i + 1)]).success();
             assert!(!p.join("ranking.csv").exists(), "a partial report has no ranking");
         }
-        let merged = dir.path().join(format!("merged-{n}"));
+        let merged = &target;
         let mut cmd = mitigate();
         cmd.arg("merge");
         for p in &parts {
             cmd.arg(p);
         }
-        cmd.arg("--out").arg(&merged).assert().success();
-        for f in ["runs.csv", "ranking.csv", "results.json", "report.md"] {
-            let (a, b) = (read(&merged.join(f)), read(&full.join(f)));
+        cmd.arg("--out").arg(merged).assert().success();
+        for f in [
+            "runs.csv",
+            "ranking.csv",
+            "results.json",
+            "report.md",
+            "spectra.parquet",
+        ] {
+            let (a, b) = (fs::read(merged.join(f)).unwrap(), fs::read(full.join(f)).unwrap());
             assert_eq!(a, b, "{f} of {n} merged shards differs");
         }
     }

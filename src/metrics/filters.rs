@@ -252,6 +252,11 @@ impl Butterworth4 {
         self.sections[1].process(y)
     }
 
+    /// |H(e^{j2πf/fs})| of the digital filter at `f` Hz.
+    pub fn magnitude(&self, f: f64, fs: f64) -> f64 {
+        self.sections.iter().map(|s| s.magnitude(f, fs)).product()
+    }
+
     /// The same filter for four channels.
     pub fn bank(&self) -> Cascade<2> {
         Cascade::new(&self.sections)

@@ -12,10 +12,12 @@
 //!
 //! Units: m/s² inside; g = 9.81 m/s² only in the `*_g` fields.
 
+pub mod bands;
 pub mod filters;
 pub mod spectrum;
 
 use crate::error::MetricsError;
+pub use bands::Band;
 use filters::{Butterworth4, Cascade, Cic2, DroopCompensator, Interpolator, RateChange, WhFilter, MAX_BLOCK};
 use serde::{Deserialize, Serialize};
 pub use spectrum::{amplitude_spectrum, dominant_peaks, Peak, Spectrum};
@@ -26,6 +28,12 @@ pub const G: f64 = 9.81;
 pub const EAV: f64 = 2.5;
 /// Exposure limit value, m/s² A(8).
 pub const ELV: f64 = 5.0;
+
+/// Lowest sample rate a record may have, Hz: its Nyquist frequency must
+/// reach the upper edge of the highest one-third-octave band of the Wh
+/// weighting (1250 Hz · 2^(1/6) = 1403 Hz, ISO 5349-1 Annex A), so that the
+/// whole band the weighting counts is in the record.
+pub const MIN_SAMPLE_RATE_HZ: f64 = 2.0 * 1403.08;
 
 /// Settings of the metrics pipeline.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -118,10 +126,53 @@ pub struct Exposure {
     pub a8: f64,
     /// HSE exposure points 2·a_hv²·T (100 = EAV, 400 = ELV).
     pub points: f64,
-    /// Trigger time to reach the action value 2.5 m/s² A(8), h.
+    /// Trigger time to reach the action value 2.5 m/s² A(8), h (`"inf"`
+    /// in JSON when the tool does not vibrate).
+    #[serde(with = "non_finite")]
     pub time_to_eav_h: f64,
-    /// Trigger time to reach the limit value 5 m/s² A(8), h.
+    /// Trigger time to reach the limit value 5 m/s² A(8), h (`"inf"` in JSON
+    /// when the tool does not vibrate).
+    #[serde(with = "non_finite")]
     pub time_to_elv_h: f64,
+}
+
+/// JSON has no infinity: finite numbers are written as numbers, the others
+/// as the strings `"inf"`, `"-inf"` and `"NaN"` (read back exactly; a
+/// plain `null` reads as NaN).
+pub mod non_finite {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        match *v {
+            v if v.is_finite() => s.serialize_f64(v),
+            v if v.is_nan() => s.serialize_str("NaN"),
+            v if v > 0.0 => s.serialize_str("inf"),
+            _ => s.serialize_str("-inf"),
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Number(f64),
+        Text(String),
+        Null(()),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Repr::deserialize(d)? {
+            Repr::Number(v) => Ok(v),
+            Repr::Null(()) => Ok(f64::NAN),
+            Repr::Text(t) => match t.as_str() {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                "NaN" => Ok(f64::NAN),
+                other => Err(serde::de::Error::custom(format!(
+                    "`{other}` is not a number (expected a number, \"inf\", \"-inf\" or \"NaN\")"
+                ))),
+            },
+        }
+    }
 }
 
 /// Exposure of an operator using a tool of vibration total value `a_hv` (m/s²)
@@ -176,6 +227,10 @@ pub struct Metrics {
     pub window_s: f64,
     /// Low-pass before spectra, Hz.
     pub lowpass_hz: f64,
+    /// One-third-octave bands 6.3-1250 Hz (as far as the spectral channel
+    /// reaches), unweighted and Wh-weighted RMS per axis.
+    #[serde(default)]
+    pub bands: Vec<Band>,
 }
 
 /// Peak frequencies per axis.
@@ -237,6 +292,16 @@ impl MetricsStream {
                 field: "sample rate".into(),
                 value: fs,
                 fix: "the time column must increase".into(),
+            });
+        }
+        if fs < MIN_SAMPLE_RATE_HZ {
+            return Err(MetricsError::Invalid {
+                field: "sample rate (Hz)".into(),
+                value: fs,
+                fix: format!(
+                    "the Wh weighting covers 6.3-1250 Hz (bands up to 1403 Hz), so a record needs at least \
+                     {MIN_SAMPLE_RATE_HZ:.0} samples per second; resample or record faster"
+                ),
             });
         }
         if window_len < 2 || window_len > total {
@@ -364,6 +429,7 @@ impl MetricsStream {
 
     /// Closes the record: RMS values, a_hv, exposure for `daily_hours`,
     /// spectra and peaks.
+    #[inline(never)]
     pub fn finish(self, daily_hours: f64) -> Result<(Metrics, Spectra), MetricsError> {
         let expected = (self.window_len as f64 * self.proc_fs / self.fs).floor() as u64;
         if self.proc_n + 2 < expected || self.proc_n < 2 {
@@ -373,13 +439,38 @@ impl MetricsStream {
             });
         }
         let rms = |s: [f64; 3], n: u64| Xyz::from_array(s.map(|v| (v / n as f64).sqrt()));
+        let sums = [self.wh_sumsq, self.raw_sumsq, self.lp_sumsq, self.raw_peak];
+        if let Some(v) = sums.iter().flatten().find(|v| !v.is_finite()) {
+            return Err(MetricsError::Invalid {
+                field: "acceleration".into(),
+                value: *v,
+                fix: "the squared accelerations overflow (values beyond about 1e150 m/s²); \
+                      check the record's units (m/s² expected)"
+                    .into(),
+            });
+        }
         let wh_rms = rms(self.wh_sumsq, self.proc_n);
         let a_hv = vibration_total_value(wh_rms);
         let spec_fs = self.proc_fs / self.spec_decim as f64;
         let cfg = &self.cfg;
-        let spectra: [Spectrum; 3] = std::array::from_fn(|c| {
-            amplitude_spectrum(&self.spec[c], spec_fs, cfg.spectrum_max_hz.max(cfg.peak_max_hz))
-        });
+        // the whole spectral channel for the bands, then kept up to spectrum_max_hz
+        let mut spectra: [Spectrum; 3] = std::array::from_fn(|c| amplitude_spectrum(&self.spec[c], spec_fs, spec_fs));
+        let lp = Butterworth4::new(cfg.lowpass_hz, self.proc_fs);
+        // bands are given where the low-pass keeps at least 5 % and below 45 % of the channel's rate
+        let mut valid_hz = (0.45 * spec_fs).min(crate::metrics::bands::band_edges(23).1);
+        while lp.magnitude(valid_hz, self.proc_fs) < 0.05 {
+            valid_hz *= 0.9;
+        }
+        let bands = bands::third_octave_bands(
+            [&spectra[0], &spectra[1], &spectra[2]],
+            |f| lp.magnitude(f, self.proc_fs),
+            valid_hz,
+        );
+        let max_hz = cfg.spectrum_max_hz.max(cfg.peak_max_hz);
+        for s in spectra.iter_mut() {
+            let keep = ((max_hz / s.df).floor() as usize + 1).min(s.amplitude.len());
+            s.amplitude.truncate(keep);
+        }
         let peaks: [Vec<f64>; 3] = std::array::from_fn(|c| {
             dominant_peaks(&spectra[c], cfg.peak_min_hz, cfg.peak_max_hz, cfg.n_peaks)
                 .into_iter()
@@ -402,6 +493,7 @@ impl MetricsStream {
                 sample_rate_hz: self.fs,
                 window_s: self.window_len as f64 / self.fs,
                 lowpass_hz: self.cfg.lowpass_hz,
+                bands,
             },
             Spectra { x: sx, y: sy, z: sz },
         ))
@@ -420,6 +512,16 @@ pub fn analyze_record(
     cfg: MetricsConfig,
 ) -> Result<(Metrics, Spectra), MetricsError> {
     let n = x.len();
+    if !(window_s > 0.0 && window_s.is_finite()) {
+        return Err(MetricsError::Invalid {
+            field: "window (s)".into(),
+            value: window_s,
+            fix: format!(
+                "give a positive window, at most the record's length {:.3} s",
+                n as f64 / fs
+            ),
+        });
+    }
     let window = (window_s * fs).round() as u64;
     if window as usize > n {
         return Err(MetricsError::TooShort {

@@ -1,12 +1,19 @@
-//! Run cache: one JSON record per finished run, keyed by the run's content
-//! hash, written atomically (temporary file, fsync, rename) the moment the
-//! run finishes. Records carry a checksum of their payload; a record that
+//! Run cache: one zstd-compressed JSON record per finished run
+//! (`<hash>.json.zst`, about a third of the JSON's size), keyed by the run's
+//! content hash, written atomically (temporary file, fsync, rename) the
+//! moment the run finishes. Records carry a checksum of their payload; a record that
 //! does not parse or whose checksum is wrong is reported and recomputed.
 
 use super::exec::{RunResult, MODEL_VERSION};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::io::Write;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+static STORE_SEQ: AtomicU64 = AtomicU64::new(0);
+
+/// File ending of a cache record.
+pub const RECORD_EXT: &str = "json.zst";
 use std::path::{Path, PathBuf};
 
 /// A cache folder.
@@ -43,17 +50,21 @@ impl Cache {
     }
 
     fn path(&self, hash: &str) -> PathBuf {
-        self.dir.join(format!("{hash}.json"))
+        self.dir.join(format!("{hash}.{RECORD_EXT}"))
     }
 
     /// Looks a run up by its hash.
     pub fn load(&self, hash: &str) -> Lookup {
-        let text = match std::fs::read_to_string(self.path(hash)) {
+        let bytes = match std::fs::read(self.path(hash)) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Lookup::Miss,
             Err(e) => return Lookup::Corrupt(e.to_string()),
         };
-        let rec: Record = match serde_json::from_str(&text) {
+        let text = match zstd::decode_all(bytes.as_slice()) {
+            Ok(t) => t,
+            Err(e) => return Lookup::Corrupt(format!("not a compressed record: {e}")),
+        };
+        let rec: Record = match serde_json::from_slice(&text) {
             Ok(r) => r,
             Err(e) => return Lookup::Corrupt(format!("unreadable record: {e}")),
         };
@@ -79,13 +90,21 @@ impl Cache {
             checksum: checksum(&payload),
             payload,
         };
-        let tmp = self.dir.join(format!(".{}.{}.tmp", r.hash, std::process::id()));
-        {
+        // unique per process and store, so two writers never share a temporary
+        let seq = STORE_SEQ.fetch_add(1, Ordering::Relaxed);
+        let tmp = self.dir.join(format!(".{}.{}-{seq}.tmp", r.hash, std::process::id()));
+        let written = (|| {
             let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(serde_json::to_string(&rec).expect("record serialises").as_bytes())?;
+            let json = serde_json::to_vec(&rec).expect("record serialises");
+            f.write_all(&zstd::encode_all(json.as_slice(), 3)?)?;
             f.sync_all()?;
+            std::fs::rename(&tmp, self.path(&r.hash))
+        })();
+        if written.is_err() {
+            // a partial temporary would keep a full disk full
+            let _ = std::fs::remove_file(&tmp);
         }
-        std::fs::rename(&tmp, self.path(&r.hash))
+        written
     }
 }
 

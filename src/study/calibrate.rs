@@ -14,6 +14,7 @@
 
 use super::exec::{execute, ExecOptions, RunResult, RunSettings, RunStatus};
 use super::expand::{Plan, RunSpec, VariantInfo, BASELINE};
+use super::output::Target;
 use super::report::{write_report, RunOptions, StudyOutcome};
 use super::spec::{Calibration, Measurement};
 use super::tables::{f64_column, str_column};
@@ -424,7 +425,12 @@ pub fn check_calibration(plan: &Plan, cal: &Calibration) -> Result<Vec<[f64; 3]>
 }
 
 /// Runs a calibration study and writes its report.
-pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> Result<StudyOutcome, StudyError> {
+pub fn run_calibration(
+    mut plan: Plan,
+    cal: &Calibration,
+    opts: &RunOptions,
+    target: &Target,
+) -> Result<StudyOutcome, StudyError> {
     let t0 = Instant::now();
     let measured = check_calibration(&plan, cal)?;
     let template = plan.runs[0].params.clone();
@@ -570,12 +576,16 @@ pub fn run_calibration(mut plan: Plan, cal: &Calibration, opts: &RunOptions) -> 
         "grip.z_hz".into(),
         "grip.damping_ratio".into(),
     ];
-    let out = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| super::report::default_report_dir(&plan.file.path));
     let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
-    write_report(&plan, &results, &out, None, threads, stats, t0.elapsed().as_secs_f64())
+    write_report(
+        &plan,
+        &results,
+        target,
+        None,
+        threads,
+        stats,
+        t0.elapsed().as_secs_f64(),
+    )
 }
 
 /// The study's calibration target, % (5 when not a calibration).

@@ -1,21 +1,27 @@
-//! `mitigate diff`: compares two reports run by run and variant by variant.
+//! `mitigate diff`: compares two reports number by number. Every number of
+//! every run in `results.json` (metrics, exposure, bands, peaks, tightening,
+//! summary), every run's spectra in `spectra.parquet`, every resolved
+//! parameter in `manifest.json`, and the report-level fields (model version,
+//! study hash, run count); runs are matched by (variant, hand).
 
-use super::exec::RunResult;
-use super::report::read_results;
+use super::report::{read_manifest, read_results, SPECTRA_FILE};
+use super::tables::read_spectra;
 use super::StudyError;
 use serde::Serialize;
+use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// One number that moved beyond the tolerance (or a run that appeared,
-/// disappeared, changed status or parameters).
+/// One value that moved beyond the tolerance (or a run or field that
+/// appeared, disappeared or changed its text).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Change {
-    /// `run` or `variant`.
+    /// `report`, `run` or `variant`.
     pub level: String,
     pub variant: String,
-    /// Hand model (empty at variant level).
+    /// Hand model (empty above run level).
     pub hand: String,
+    /// Path of the value, e.g. `metrics.wh_rms.x`, `params.grip.z_hz`, `spectra.z`.
     pub metric: String,
     pub old: Option<f64>,
     pub new: Option<f64>,
@@ -24,113 +30,262 @@ pub struct Change {
     pub note: String,
 }
 
-fn metrics_of(r: &RunResult) -> Vec<(&'static str, Option<f64>)> {
-    let m = r.metrics.as_ref();
-    let t = r.tightening.as_ref();
-    vec![
-        ("wh_rms_x", m.map(|m| m.wh_rms.x)),
-        ("wh_rms_y", m.map(|m| m.wh_rms.y)),
-        ("wh_rms_z", m.map(|m| m.wh_rms.z)),
-        ("a_hv", m.map(|m| m.a_hv)),
-        ("unweighted_rms_x", m.map(|m| m.unweighted_rms.x)),
-        ("unweighted_rms_y", m.map(|m| m.unweighted_rms.y)),
-        ("unweighted_rms_z", m.map(|m| m.unweighted_rms.z)),
-        ("blow_rate_hz", t.map(|t| t.blow_rate_hz)),
-        ("anvil_impulse", t.map(|t| t.anvil_impulse)),
-    ]
-}
-
 fn moved(old: f64, new: f64, rel_tol: f64) -> bool {
+    if old.is_nan() || new.is_nan() {
+        return old.is_nan() != new.is_nan();
+    }
+    if old == new {
+        return false;
+    }
     let scale = old.abs().max(new.abs());
-    (new - old).abs() > rel_tol * scale
+    !scale.is_finite() || (new - old).abs() > rel_tol * scale
 }
 
 fn pct(old: f64, new: f64) -> Option<f64> {
-    (old != 0.0).then(|| 100.0 * (new - old) / old.abs())
+    (old != 0.0 && old.is_finite() && new.is_finite()).then(|| 100.0 * (new - old) / old.abs())
+}
+
+/// Leaves of a JSON value as (dotted path, value); array elements as `[i]`.
+fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, Value>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&p, x, out);
+            }
+        }
+        Value::Array(a) => {
+            if a.is_empty() {
+                out.insert(prefix.to_string(), Value::Array(vec![]));
+            }
+            for (i, x) in a.iter().enumerate() {
+                flatten(&format!("{prefix}[{i}]"), x, out);
+            }
+        }
+        leaf => {
+            out.insert(prefix.to_string(), leaf.clone());
+        }
+    }
+}
+
+/// Fields of a run that identify it or record how it was obtained, not what it computed.
+const NOT_COMPARED: [&str; 4] = ["index", "wall_s", "cached", "hash"];
+
+struct Ctx<'a> {
+    level: &'a str,
+    variant: &'a str,
+    hand: &'a str,
+    rel_tol: f64,
+}
+
+impl Ctx<'_> {
+    fn change(&self, metric: &str, old: Option<f64>, new: Option<f64>, note: String) -> Change {
+        Change {
+            level: self.level.into(),
+            variant: self.variant.into(),
+            hand: self.hand.into(),
+            metric: metric.into(),
+            old,
+            new,
+            change_pct: match (old, new) {
+                (Some(o), Some(n)) => pct(o, n),
+                _ => None,
+            },
+            note,
+        }
+    }
+
+    /// Compares two flattened objects leaf by leaf.
+    fn leaves(&self, prefix: &str, old: &Value, new: &Value, out: &mut Vec<Change>) {
+        let (mut a, mut b) = (BTreeMap::new(), BTreeMap::new());
+        flatten(prefix, old, &mut a);
+        flatten(prefix, new, &mut b);
+        for (path, o) in &a {
+            match b.get(path) {
+                None => out.push(self.change(path, o.as_f64(), None, "value vanished".into())),
+                Some(n) => match (number(o), number(n)) {
+                    (Some(x), Some(y)) if moved(x, y, self.rel_tol) => {
+                        out.push(self.change(path, Some(x), Some(y), String::new()))
+                    }
+                    (Some(_), Some(_)) => {}
+                    _ if o != n => out.push(self.change(path, None, None, format!("{o} → {n}"))),
+                    _ => {}
+                },
+            }
+        }
+        for (path, n) in &b {
+            if !a.contains_key(path) {
+                out.push(self.change(path, None, n.as_f64(), "value appeared".into()));
+            }
+        }
+    }
+}
+
+/// A JSON number, or null (how non-finite numbers are stored) as NaN.
+fn number(v: &Value) -> Option<f64> {
+    match v {
+        Value::Number(n) => n.as_f64(),
+        Value::Null => Some(f64::NAN),
+        Value::String(t) => match t.as_str() {
+            "inf" => Some(f64::INFINITY),
+            "-inf" => Some(f64::NEG_INFINITY),
+            "NaN" => Some(f64::NAN),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+type Key = (String, String);
+
+fn runs_by_key(v: &Value, dir: &Path) -> Result<BTreeMap<Key, Value>, StudyError> {
+    let mut out = BTreeMap::new();
+    for r in v.get("runs").and_then(Value::as_array).into_iter().flatten() {
+        let s = |k: &str| r.get(k).and_then(Value::as_str).unwrap_or_default().to_string();
+        let key = (s("variant"), s("hand"));
+        if out.insert(key.clone(), r.clone()).is_some() {
+            return Err(StudyError::Merge(format!(
+                "{}: two runs are both variant `{}` with hand `{}`; the report cannot be compared run by run",
+                dir.display(),
+                key.0,
+                key.1
+            )));
+        }
+    }
+    Ok(out)
+}
+
+fn read_json(dir: &Path, file: &str) -> Result<Value, StudyError> {
+    let path = dir.join(file);
+    let text = std::fs::read_to_string(&path).map_err(|e| StudyError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    serde_json::from_str(&text).map_err(|e| StudyError::Merge(format!("{} is not JSON: {e}", path.display())))
+}
+
+/// Spectra of a report by (variant, hand), when it has them.
+fn spectra_by_key(dir: &Path, runs: &BTreeMap<Key, Value>) -> Result<BTreeMap<Key, [Vec<f64>; 3]>, StudyError> {
+    let path = dir.join(SPECTRA_FILE);
+    if !path.exists() {
+        return Ok(BTreeMap::new());
+    }
+    let by_index = read_spectra(&path)?;
+    Ok(runs
+        .iter()
+        .filter_map(|(k, r)| {
+            let i = r.get("index")?.as_u64()? as usize;
+            let s = by_index.get(&i)?;
+            Some((
+                k.clone(),
+                [s.x.amplitude.clone(), s.y.amplitude.clone(), s.z.amplitude.clone()],
+            ))
+        })
+        .collect())
+}
+
+/// Resolved parameters of each run by (variant, hand), from the manifest.
+fn params_by_key(dir: &Path) -> Result<BTreeMap<Key, Value>, StudyError> {
+    let m = read_json(dir, "manifest.json")?;
+    let mut out = BTreeMap::new();
+    for r in m.get("runs").and_then(Value::as_array).into_iter().flatten() {
+        let s = |k: &str| r.get(k).and_then(Value::as_str).unwrap_or_default().to_string();
+        out.insert(
+            (s("variant"), s("hand")),
+            r.get("params").cloned().unwrap_or(Value::Null),
+        );
+    }
+    Ok(out)
 }
 
 /// Differences between the report in `new_dir` and the one in `old_dir`.
 pub fn diff(new_dir: &Path, old_dir: &Path, rel_tol: f64) -> Result<Vec<Change>, StudyError> {
-    let new = read_results(new_dir)?;
-    let old = read_results(old_dir)?;
-    let key = |r: &RunResult| (r.variant.clone(), r.hand.clone());
-    let old_runs: BTreeMap<_, _> = old.runs.iter().map(|r| (key(r), r)).collect();
-    let new_runs: BTreeMap<_, _> = new.runs.iter().map(|r| (key(r), r)).collect();
+    // both must be reports (typed read first, for a clear error)
+    read_results(new_dir)?;
+    read_results(old_dir)?;
+    read_manifest(new_dir)?;
+    read_manifest(old_dir)?;
+    let new = read_json(new_dir, "results.json")?;
+    let old = read_json(old_dir, "results.json")?;
     let mut changes = Vec::new();
-    let change = |level: &str, v: &str, h: &str, metric: &str, o: Option<f64>, n: Option<f64>, note: &str| Change {
-        level: level.into(),
-        variant: v.into(),
-        hand: h.into(),
-        metric: metric.into(),
-        old: o,
-        new: n,
-        change_pct: match (o, n) {
-            (Some(o), Some(n)) => pct(o, n),
-            _ => None,
-        },
-        note: note.into(),
+    let top = Ctx {
+        level: "report",
+        variant: "",
+        hand: "",
+        rel_tol,
     };
-    for ((v, h), o) in &old_runs {
-        let Some(n) = new_runs.get(&(v.clone(), h.clone())) else {
-            changes.push(change(
-                "run",
-                v,
-                h,
-                "run",
-                None,
-                None,
-                "run missing from the new report",
-            ));
-            continue;
-        };
-        if o.status != n.status {
-            changes.push(change(
-                "run",
-                v,
-                h,
-                "status",
-                None,
-                None,
-                &format!("status {} → {}", o.status.label(), n.status.label()),
-            ));
-        }
-        if o.hash != n.hash {
-            changes.push(change(
-                "run",
-                v,
-                h,
-                "parameters",
-                None,
-                None,
-                "resolved parameters or model version changed",
-            ));
-        }
-        for ((name, a), (_, b)) in metrics_of(o).into_iter().zip(metrics_of(n)) {
-            match (a, b) {
-                (Some(a), Some(b)) if moved(a, b, rel_tol) => {
-                    changes.push(change("run", v, h, name, Some(a), Some(b), ""))
-                }
-                (Some(_), None) | (None, Some(_)) => {
-                    changes.push(change("run", v, h, name, a, b, "value appeared or vanished"))
-                }
-                _ => {}
-            }
+    for field in ["model_version", "study_hash", "runs_total", "shard"] {
+        let (o, n) = (
+            old.get(field).cloned().unwrap_or(Value::Null),
+            new.get(field).cloned().unwrap_or(Value::Null),
+        );
+        if o != n {
+            changes.push(top.change(field, number(&o), number(&n), format!("{o} → {n}")));
         }
     }
-    for (v, h) in new_runs.keys() {
-        if !old_runs.contains_key(&(v.clone(), h.clone())) {
-            changes.push(change("run", v, h, "run", None, None, "run new in this report"));
+    let old_runs = runs_by_key(&old, old_dir)?;
+    let new_runs = runs_by_key(&new, new_dir)?;
+    let (old_spec, new_spec) = (spectra_by_key(old_dir, &old_runs)?, spectra_by_key(new_dir, &new_runs)?);
+    let (old_par, new_par) = (params_by_key(old_dir)?, params_by_key(new_dir)?);
+    for (key, o) in &old_runs {
+        let ctx = Ctx {
+            level: "run",
+            variant: &key.0,
+            hand: &key.1,
+            rel_tol,
+        };
+        let Some(n) = new_runs.get(key) else {
+            changes.push(ctx.change("run", None, None, "run missing from the new report".into()));
+            continue;
+        };
+        let strip = |v: &Value| {
+            let mut v = v.clone();
+            if let Value::Object(m) = &mut v {
+                for k in NOT_COMPARED {
+                    m.remove(k);
+                }
+            }
+            v
+        };
+        ctx.leaves("", &strip(o), &strip(n), &mut changes);
+        if let (Some(po), Some(pn)) = (old_par.get(key), new_par.get(key)) {
+            ctx.leaves("params", po, pn, &mut changes);
+        }
+        match (old_spec.get(key), new_spec.get(key)) {
+            (Some(so), Some(sn)) => {
+                for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                    spectrum_change(&ctx, axis, &so[k], &sn[k], &mut changes);
+                }
+            }
+            (Some(_), None) | (None, Some(_)) => {
+                changes.push(ctx.change("spectra", None, None, "spectra appeared or vanished".into()))
+            }
+            (None, None) => {}
+        }
+    }
+    for key in new_runs.keys() {
+        if !old_runs.contains_key(key) {
+            let ctx = Ctx {
+                level: "run",
+                variant: &key.0,
+                hand: &key.1,
+                rel_tol,
+            };
+            changes.push(ctx.change("run", None, None, "run new in this report".into()));
         }
     }
     // variant level: mean a_hv over the hands both reports have
+    let a_hv = |r: &Value| r.pointer("/metrics/a_hv").and_then(Value::as_f64);
     let mut by_variant: BTreeMap<String, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
-    for ((v, h), o) in &old_runs {
-        if let (Some(n), Some(om)) = (new_runs.get(&(v.clone(), h.clone())), o.metrics.as_ref()) {
-            if let Some(nm) = n.metrics.as_ref() {
-                let e = by_variant.entry(v.clone()).or_default();
-                e.0.push(om.a_hv);
-                e.1.push(nm.a_hv);
-            }
+    for (key, o) in &old_runs {
+        if let (Some(a), Some(b)) = (a_hv(o), new_runs.get(key).and_then(a_hv)) {
+            let e = by_variant.entry(key.0.clone()).or_default();
+            e.0.push(a);
+            e.1.push(b);
         }
     }
     for (v, (a, b)) in by_variant {
@@ -138,9 +293,88 @@ pub fn diff(new_dir: &Path, old_dir: &Path, rel_tol: f64) -> Result<Vec<Change>,
             a.iter().sum::<f64>() / a.len() as f64,
             b.iter().sum::<f64>() / b.len() as f64,
         );
+        let ctx = Ctx {
+            level: "variant",
+            variant: &v,
+            hand: "",
+            rel_tol,
+        };
         if moved(ma, mb, rel_tol) {
-            changes.push(change("variant", &v, "", "a_hv_mean", Some(ma), Some(mb), ""));
+            changes.push(ctx.change("a_hv_mean", Some(ma), Some(mb), String::new()));
         }
     }
     Ok(changes)
+}
+
+/// One change per axis when any bin of a spectrum moved by more than the
+/// tolerance times the spectrum's peak: old and new are the peaks, the note
+/// names the largest bin change.
+fn spectrum_change(ctx: &Ctx, axis: &str, old: &[f64], new: &[f64], out: &mut Vec<Change>) {
+    let metric = format!("spectra.{axis}");
+    let peak = |s: &[f64]| s.iter().copied().fold(0.0f64, f64::max);
+    let (po, pn) = (peak(old), peak(new));
+    if old.len() != new.len() {
+        out.push(ctx.change(
+            &metric,
+            Some(po),
+            Some(pn),
+            format!("{} bins → {} bins", old.len(), new.len()),
+        ));
+        return;
+    }
+    let scale = po.max(pn);
+    let (k, d) = old
+        .iter()
+        .zip(new)
+        .map(|(a, b)| (a - b).abs())
+        .enumerate()
+        .fold((0, 0.0f64), |acc, (k, d)| if d > acc.1 { (k, d) } else { acc });
+    if scale > 0.0 && d > ctx.rel_tol * scale {
+        out.push(ctx.change(
+            &metric,
+            Some(po),
+            Some(pn),
+            format!(
+                "bin {k} moved by {:.3} % of the peak ({} → {})",
+                100.0 * d / scale,
+                old[k],
+                new[k]
+            ),
+        ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn leaves_name_the_path_and_values() {
+        let ctx = Ctx {
+            level: "run",
+            variant: "v",
+            hand: "h",
+            rel_tol: 0.01,
+        };
+        let a: Value = serde_json::json!({"metrics": {"wh_rms": {"x": 1.0, "y": 2.0}, "peaks_hz": {"x": [43.7, 87.4]}}, "status": "Ok"});
+        let b: Value = serde_json::json!({"metrics": {"wh_rms": {"x": 1.005, "y": 2.5}, "peaks_hz": {"x": [43.7, 88.9]}}, "status": {"Failed": {"reason": "x"}}});
+        let mut out = vec![];
+        ctx.leaves("", &a, &b, &mut out);
+        let paths: Vec<&str> = out.iter().map(|c| c.metric.as_str()).collect();
+        assert!(paths.contains(&"metrics.wh_rms.y"), "{paths:?}");
+        assert!(paths.contains(&"metrics.peaks_hz.x[1]"), "{paths:?}");
+        assert!(!paths.contains(&"metrics.wh_rms.x"), "{paths:?}");
+        assert!(paths.iter().any(|p| p.starts_with("status")), "{paths:?}");
+        let y = out.iter().find(|c| c.metric == "metrics.wh_rms.y").unwrap();
+        assert_eq!((y.old, y.new), (Some(2.0), Some(2.5)));
+        assert!((y.change_pct.unwrap() - 25.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn non_finite_values_compare_sanely() {
+        assert!(!moved(f64::NAN, f64::NAN, 0.01));
+        assert!(moved(1.0, f64::NAN, 0.01));
+        assert!(!moved(f64::INFINITY, f64::INFINITY, 0.01));
+        assert!(moved(1.0, f64::INFINITY, 0.01));
+    }
 }

@@ -16,7 +16,7 @@ use std::time::Instant;
 
 /// Version of the model equations; part of every run's hash, bumped whenever
 /// a change of the physics or metrics would change a number.
-pub const MODEL_VERSION: &str = "mitigate-model-1";
+pub const MODEL_VERSION: &str = "mitigate-model-2";
 
 /// Outcome of one run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +52,9 @@ pub struct RunResult {
     pub hash: String,
     pub status: RunStatus,
     pub metrics: Option<Metrics>,
+    /// Amplitude spectra (kept in the cache and in a report's `spectra.parquet`,
+    /// not in `results.json`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spectra: Option<Spectra>,
     pub tightening: Option<Tightening>,
     pub summary: Option<SimSummary>,

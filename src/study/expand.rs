@@ -3,6 +3,7 @@
 //! expansion (values, linear, log, full factorial, Latin hypercube), and the
 //! resolved parameters of every (variant, hand) pair.
 
+use super::budget::{machine_memory_bytes, machine_threads, sweep_points, Estimate, Shape};
 use super::spec::{HandRef, LhsDim, Study, Sweep, Transform};
 use super::StudyError;
 use crate::params::Params;
@@ -13,6 +14,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
+
+/// Largest study file accepted, bytes.
+pub const MAX_STUDY_BYTES: u64 = 1 << 20;
 
 /// Name of the implicit baseline variant.
 pub const BASELINE: &str = "baseline";
@@ -60,12 +64,28 @@ pub struct Plan {
     pub runs: Vec<RunSpec>,
     /// Paths of all swept parameters, in first-seen order.
     pub swept_paths: Vec<String>,
+    /// What the study will cost (made before any expansion).
+    pub estimate: Estimate,
     /// The study's measurements once read and analysed (see `calibrate::measurements`).
     pub measured: std::sync::OnceLock<Vec<super::calibrate::Measured>>,
 }
 
 /// Reads and parses a study file.
 pub fn read_study(path: &Path) -> Result<StudyFile, StudyError> {
+    let io = |e: std::io::Error| StudyError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let size = std::fs::metadata(path).map_err(io)?.len();
+    if size > MAX_STUDY_BYTES {
+        return Err(StudyError::Io {
+            path: path.display().to_string(),
+            message: format!(
+                "the study file has {size} bytes, more than the {MAX_STUDY_BYTES} a study may have; \
+                 keep long notes in a separate document"
+            ),
+        });
+    }
     let source = std::fs::read_to_string(path).map_err(|e| StudyError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -79,7 +99,12 @@ pub fn parse_study(path: &Path, source: String) -> Result<StudyFile, StudyError>
         file: path.display().to_string(),
         line: e.span.start.line,
         col: e.span.start.col,
-        message: e.code.to_string(),
+        message: match e.code {
+            ron::Error::ExceededRecursionLimit => {
+                "the study nests too deeply (more than 128 levels, e.g. grids within grids); flatten it".into()
+            }
+            code => code.to_string(),
+        },
     })?;
     let hash = hex(&Sha256::digest(source.as_bytes()));
     Ok(StudyFile {
@@ -174,6 +199,26 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         hand_names.push(name);
     }
 
+    // what it will cost, before anything is expanded
+    let points = s
+        .variants
+        .iter()
+        .map(|v| v.sweep.as_ref().map(sweep_points).unwrap_or(1))
+        .fold(1u128, u128::saturating_add);
+    let runs = match &s.calibration {
+        Some(c) => (s.measurements.len() as u128).saturating_mul(c.budget_runs as u128),
+        None => points.saturating_mul(hands.len() as u128),
+    };
+    let estimate = Estimate::of(Shape {
+        runs,
+        steps_per_run: base.steps() as f64,
+        window_s: s.window_s,
+        spectrum_max_hz: s.metrics.spectrum_max_hz.max(s.metrics.peak_max_hz),
+        lowpass_hz: s.metrics.lowpass_hz,
+        threads: machine_threads(),
+    });
+    estimate.check_fits(machine_memory_bytes())?;
+
     // the variants
     let mut variants = vec![VariantInfo {
         name: BASELINE.into(),
@@ -183,9 +228,13 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
     }];
     let mut transforms: Vec<Vec<Transform>> = vec![vec![]];
     let mut seen: Vec<&str> = vec![];
-    for v in &s.variants {
+    for (vi, v) in s.variants.iter().enumerate() {
         if v.name.trim().is_empty() {
-            return Err(at("name", "a variant has an empty name".into()));
+            return Err(file.error_at(
+                "Variant(",
+                vi,
+                format!("variant {} has an empty name; give it a unique name", vi + 1),
+            ));
         }
         if v.name == BASELINE {
             return Err(at(
@@ -216,6 +265,23 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
                 pts
             }
         };
+        let mut seen_points: std::collections::HashMap<Vec<(String, u64)>, usize> = Default::default();
+        for (k, point) in points.iter().enumerate() {
+            let key: Vec<(String, u64)> = point.iter().map(|(p, x)| (p.clone(), x.to_bits())).collect();
+            if let Some(first) = seen_points.insert(key, k) {
+                let args: Vec<String> = point.iter().map(|(p, x)| format!("{p} = {}", fmt_value(*x))).collect();
+                return Err(at(
+                    &v.name,
+                    format!(
+                        "the sweep of variant `{}` has the point {} twice (points {} and {}); every point must be distinct",
+                        v.name,
+                        args.join(", "),
+                        first + 1,
+                        k + 1
+                    ),
+                ));
+            }
+        }
         for point in points {
             let name = if point.is_empty() {
                 v.name.clone()
@@ -240,6 +306,18 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
             transforms.push(ts);
         }
     }
+    let mut names = std::collections::HashSet::new();
+    for v in &variants {
+        if !names.insert(v.name.as_str()) {
+            return Err(at(
+                &v.concept,
+                format!(
+                    "two variants are both named `{}` (a sweep point's name collides with another variant); rename one",
+                    v.name
+                ),
+            ));
+        }
+    }
 
     // runs: variant-major, hand-minor
     let mut runs = Vec::new();
@@ -253,14 +331,21 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
                 t.apply(&mut p).map_err(|e| at(&v.concept, e.to_string()))?;
             }
             p.validate().map_err(|e| {
-                at(
-                    if v.concept == BASELINE {
-                        &s.baseline.preset
-                    } else {
-                        &v.concept
-                    },
-                    format!("variant `{}` with hand `{hand_name}`: {e}", v.name),
-                )
+                // at the field the error names when the file sets it, else at the variant
+                let field = match &e {
+                    crate::error::ParamError::Invalid { field, .. } => Some(field.clone()),
+                    _ => None,
+                };
+                let needle = field
+                    .filter(|f| file.source.contains(&format!("\"{f}\"")))
+                    .unwrap_or_else(|| {
+                        if v.concept == BASELINE {
+                            s.baseline.preset.clone()
+                        } else {
+                            v.concept.clone()
+                        }
+                    });
+                at(&needle, format!("variant `{}` with hand `{hand_name}`: {e}", v.name))
             })?;
             runs.push(RunSpec {
                 index: runs.len(),
@@ -286,6 +371,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         variants,
         runs,
         swept_paths,
+        estimate,
         measured: std::sync::OnceLock::new(),
     })
 }
@@ -318,13 +404,14 @@ fn short(path: &str) -> &str {
     path.rsplit('.').next().unwrap_or(path)
 }
 
-fn fmt_value(x: f64) -> String {
-    let s = format!("{x:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s.is_empty() || s == "-" {
-        "0".into()
+/// Shortest text that reads back as exactly `x` (Rust's round-trip
+/// formatting; exponent notation for very small or large magnitudes).
+pub fn fmt_value(x: f64) -> String {
+    let a = x.abs();
+    if x != 0.0 && !(1e-4..1e15).contains(&a) {
+        format!("{x:e}")
     } else {
-        s.into()
+        format!("{x}")
     }
 }
 
@@ -384,7 +471,13 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>,
             let vals = match n {
                 0 => vec![],
                 1 => vec![*from],
-                _ => (0..n).map(|i| from + (to - from) * i as f64 / (n - 1) as f64).collect(),
+                _ => (0..n)
+                    .map(|i| match i {
+                        0 => *from,
+                        i if i == n - 1 => *to,
+                        i => from + (to - from) * i as f64 / (n - 1) as f64,
+                    })
+                    .collect(),
             };
             one(path, vals)
         }
@@ -402,7 +495,11 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>,
                 0 => vec![],
                 1 => vec![*from],
                 _ => (0..n)
-                    .map(|i| (a + (b - a) * i as f64 / (n - 1) as f64).exp())
+                    .map(|i| match i {
+                        0 => *from,
+                        i if i == n - 1 => *to,
+                        i => (a + (b - a) * i as f64 / (n - 1) as f64).exp(),
+                    })
                     .collect(),
             };
             one(path, vals)

@@ -3,11 +3,14 @@
 //! This layer does the I/O and the threading; the physics and metrics it
 //! calls are pure.
 
+pub mod budget;
 pub mod cache;
 pub mod calibrate;
 pub mod diff;
 pub mod exec;
 pub mod expand;
+pub mod format;
+pub mod output;
 pub mod plots;
 pub mod report;
 pub mod spec;
@@ -38,6 +41,12 @@ pub enum StudyError {
     /// Partial reports that do not belong together.
     #[error("{0}")]
     Merge(String),
+    /// A path the tool will not write to or replace.
+    #[error("refusing to write the report to {path}: {reason}")]
+    Refused { path: String, reason: String },
+    /// A study too large to run without confirmation.
+    #[error("{0}")]
+    TooLarge(String),
 }
 
 impl StudyError {
@@ -45,7 +54,11 @@ impl StudyError {
     pub fn is_input(&self) -> bool {
         matches!(
             self,
-            StudyError::At { .. } | StudyError::Io { .. } | StudyError::Merge(_)
+            StudyError::At { .. }
+                | StudyError::Io { .. }
+                | StudyError::Merge(_)
+                | StudyError::Refused { .. }
+                | StudyError::TooLarge(_)
         )
     }
 }

@@ -58,6 +58,14 @@ fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .map_err(|e| e.to_string())
 }
 
+/// A polyline as separate two-point segments. A thick polyline joins its
+/// segments with mitres, and at the needle-sharp turns of a line spectrum a
+/// mitre reaches far beyond the curve (the stray vertical strokes below the
+/// axis); separate segments have no joins.
+fn segments(pts: &[(f64, f64)], style: ShapeStyle) -> impl Iterator<Item = PathElement<(f64, f64)>> + '_ {
+    pts.windows(2).map(move |w| PathElement::new(vec![w[0], w[1]], style))
+}
+
 /// A spectrum to overlay, with its legend label.
 pub struct Series<'a> {
     pub label: String,
@@ -91,6 +99,7 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
             let mut chart = ChartBuilder::on(root)
                 .caption(self.title, ("sans-serif", 22))
                 .margin(12)
+                .margin_right(40)
                 .x_label_area_size(45)
                 .y_label_area_size(75)
                 .build_cartesian_2d(0.0..self.max_hz, 0.0..self.y_max)
@@ -98,12 +107,12 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
             chart
                 .configure_mesh()
                 .x_desc("Frequency (Hz)")
-                .y_desc("Amplitude (m/s²)")
+                .y_desc("Wh-weighted amplitude (m/s²)")
                 .label_style(("sans-serif", 15))
                 .axis_desc_style(("sans-serif", 17))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            for (i, s) in self.series.iter().enumerate() {
+            for (i, s) in self.series.iter().enumerate().rev() {
                 let color = PALETTE[i % PALETTE.len()];
                 let pts: Vec<(f64, f64)> = s
                     .spectrum
@@ -113,12 +122,19 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
                     .map(|(k, a)| (s.spectrum.frequency(k), *a))
                     .filter(|(f, _)| *f <= self.max_hz)
                     .collect();
-                let width = if i == 0 { 2 } else { 1 };
+                // drawn last first: the variants wide and translucent, the
+                // reference (first) on top, narrow and opaque, so that a line
+                // hidden under another still shows at its edges
+                let style = if i == 0 {
+                    color.stroke_width(2)
+                } else {
+                    color.mix(0.65).stroke_width(4)
+                };
                 chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(width)))
+                    .draw_series(segments(&pts, style))
                     .map_err(|e| e.to_string())?
                     .label(s.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
             }
             draw_legend(&mut chart)
         }
@@ -132,39 +148,60 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
     both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
 }
 
-/// Draws into `stem.png` and `stem.svg`.
+/// Draws into `stem.png` and `stem.svg` at the default size.
 #[allow(clippy::type_complexity)]
 fn both_dyn(
     stem: &Path,
     png: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
     svg: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
 ) -> Result<(), StudyError> {
+    both_sized(stem, SIZE, png, svg)
+}
+
+/// Draws into `stem.png` and `stem.svg` at `size` pixels.
+#[allow(clippy::type_complexity)]
+fn both_sized(
+    stem: &Path,
+    size: (u32, u32),
+    png: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+    svg: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+) -> Result<(), StudyError> {
     register_font();
     let png_path = stem.with_extension("png");
     {
-        let root = BitMapBackend::new(&png_path, SIZE).into_drawing_area();
+        let root = BitMapBackend::new(&png_path, size).into_drawing_area();
         png(&root).map_err(|e| plot_err(&png_path, e))?;
         root.present().map_err(|e| plot_err(&png_path, e))?;
     }
     let svg_path = stem.with_extension("svg");
     {
-        let root = SVGBackend::new(&svg_path, SIZE).into_drawing_area();
+        let root = SVGBackend::new(&svg_path, size).into_drawing_area();
         svg(&root).map_err(|e| plot_err(&svg_path, e))?;
         root.present().map_err(|e| plot_err(&svg_path, e))?;
     }
     Ok(())
 }
 
-/// Grouped bars of the per-axis reductions (%) of each variant.
-pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<(), StudyError> {
-    let lo = rows.iter().flat_map(|r| r.1).fold(0.0f64, f64::min).min(0.0);
+/// Grouped bars of the per-axis change (%) of the Wh RMS of each variant
+/// against the baseline: below zero is less vibration.
+pub fn changes(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<(), StudyError> {
+    let lo = rows.iter().flat_map(|r| r.1).fold(0.0f64, f64::min).min(-1.0);
     let hi = rows.iter().flat_map(|r| r.1).fold(0.0f64, f64::max).max(1.0);
     let pad = 0.08 * (hi - lo).max(1.0);
+    // headroom for the legend above the tallest bar
+    let hi = hi + 0.25 * (hi - lo).max(1.0);
+    // room for the longest name, drawn in full
+    let longest = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
+    let label_font = if longest > 40 { 10 } else { 12 };
+    let label_area = (longest as f64 * label_font as f64 * 0.5) as u32 + 20;
+    let size = (SIZE.0, SIZE.1 + label_area.saturating_sub(200));
     struct Draw<'a> {
         title: &'a str,
         rows: &'a [(String, [f64; 3])],
         lo: f64,
         hi: f64,
+        label_area: u32,
+        label_font: u32,
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -173,7 +210,7 @@ pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Resu
             let mut chart = ChartBuilder::on(root)
                 .caption(self.title, ("sans-serif", 22))
                 .margin(12)
-                .x_label_area_size(210)
+                .x_label_area_size(self.label_area)
                 .y_label_area_size(70)
                 .build_cartesian_2d(0.0..n as f64, self.lo..self.hi)
                 .map_err(|e| e.to_string())?;
@@ -181,12 +218,11 @@ pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Resu
                 .configure_mesh()
                 .disable_x_mesh()
                 .x_labels(0)
-                .y_desc("Wh RMS reduction vs baseline (%)")
+                .y_desc("Wh RMS change vs baseline (%), below 0 = less vibration")
                 .label_style(("sans-serif", 13))
-                .axis_desc_style(("sans-serif", 16))
+                .axis_desc_style(("sans-serif", 15))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            let names = ["x (transverse)", "y (vertical)", "z (longitudinal)"];
             for axis in 0..3 {
                 let color = PALETTE[axis + 1];
                 let w = 0.8 / 3.0;
@@ -197,26 +233,21 @@ pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Resu
                         Rectangle::new([(x0, 0.0f64.min(v)), (x0 + w * 0.95, 0.0f64.max(v))], color.filled())
                     }))
                     .map_err(|e| e.to_string())?
-                    .label(names[axis])
+                    .label(AXIS_NAMES[axis])
                     .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
             }
             chart
                 .draw_series(LineSeries::new(vec![(0.0, 0.0), (n as f64, 0.0)], BLACK))
                 .map_err(|e| e.to_string())?;
-            // variant names under their groups, turned to read upwards
-            let label_style = ("sans-serif", 12)
+            // variant names in full under their groups, turned to read upwards
+            let label_style = ("sans-serif", self.label_font)
                 .into_font()
                 .transform(FontTransform::Rotate270)
                 .color(&BLACK)
                 .pos(Pos::new(HPos::Right, VPos::Center));
             for (i, r) in self.rows.iter().enumerate() {
                 let (px, py) = chart.backend_coord(&(i as f64 + 0.5, self.lo));
-                let name = if r.0.chars().count() > 36 {
-                    format!("{}…", r.0.chars().take(35).collect::<String>())
-                } else {
-                    r.0.clone()
-                };
-                root.draw(&Text::new(name, (px, py + 6), label_style.clone()))
+                root.draw(&Text::new(r.0.clone(), (px, py + 6), label_style.clone()))
                     .map_err(|e| e.to_string())?;
             }
             draw_legend(&mut chart)
@@ -227,6 +258,146 @@ pub fn reductions(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Resu
         rows,
         lo: lo - pad,
         hi: hi + pad,
+        label_area,
+        label_font,
     };
-    both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
+    both_sized(stem, size, &|r| d.go(r), &|r| d.go(r))
+}
+
+/// Axis names as the figures write them.
+pub const AXIS_NAMES: [&str; 3] = ["x (transverse)", "y (vertical)", "z (longitudinal)"];
+
+/// One-third-octave band levels of one configuration, per axis.
+pub struct BandSeries {
+    pub label: String,
+    /// Nominal band centres, Hz.
+    pub centres: Vec<f64>,
+    /// Wh-weighted band RMS per axis, m/s².
+    pub weighted: [Vec<f64>; 3],
+    /// Unweighted band RMS per axis, m/s².
+    pub unweighted: [Vec<f64>; 3],
+}
+
+/// One-third-octave band spectra, one panel per axis: Wh-weighted (solid,
+/// with markers) and unweighted (dashed), logarithmic level axis.
+pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), StudyError> {
+    let all = series
+        .iter()
+        .flat_map(|s| s.weighted.iter().chain(s.unweighted.iter()).flatten().copied())
+        .filter(|v| *v > 0.0 && v.is_finite());
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for v in all {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if hi <= 0.0 {
+        lo = 1e-3;
+        hi = 1.0;
+    }
+    // three decades below the strongest band are enough to read
+    let y_lo = lo.max(hi * 1e-3) * 0.7;
+    // headroom above the strongest band for the legend
+    let y_hi = hi * 20.0;
+    let n_bands = series.iter().map(|s| s.centres.len()).max().unwrap_or(0);
+    let centres: Vec<f64> = series
+        .iter()
+        .max_by_key(|s| s.centres.len())
+        .map(|s| s.centres.clone())
+        .unwrap_or_default();
+    struct Draw<'a> {
+        title: &'a str,
+        series: &'a [BandSeries],
+        y: (f64, f64),
+        n: usize,
+        centres: &'a [f64],
+    }
+    impl Draw<'_> {
+        fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            let root = root.titled(self.title, ("sans-serif", 22)).map_err(|e| e.to_string())?;
+            let panels = root.split_evenly((3, 1));
+            for (axis, area) in panels.iter().enumerate() {
+                let mut chart = ChartBuilder::on(area)
+                    .caption(AXIS_NAMES[axis], ("sans-serif", 15))
+                    .margin(6)
+                    .margin_right(30)
+                    .x_label_area_size(if axis == 2 { 42 } else { 22 })
+                    .y_label_area_size(70)
+                    .build_cartesian_2d(-0.5..self.n as f64 - 0.5, (self.y.0..self.y.1).log_scale())
+                    .map_err(|e| e.to_string())?;
+                let centres = self.centres;
+                chart
+                    .configure_mesh()
+                    .x_labels(self.n)
+                    .x_label_formatter(&|v| {
+                        let i = v.round();
+                        if (v - i).abs() < 1e-6
+                            && i >= 0.0
+                            && (i as usize) < centres.len()
+                            && (i as usize).is_multiple_of(2)
+                        {
+                            format!("{}", centres[i as usize])
+                        } else {
+                            String::new()
+                        }
+                    })
+                    .y_desc("band RMS (m/s²)")
+                    .x_desc(if axis == 2 {
+                        "one-third-octave band, nominal centre (Hz)"
+                    } else {
+                        ""
+                    })
+                    .label_style(("sans-serif", 12))
+                    .axis_desc_style(("sans-serif", 13))
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+                for (i, s) in self.series.iter().enumerate() {
+                    let color = PALETTE[i % PALETTE.len()];
+                    let clip = |v: f64| v.max(self.y.0);
+                    let w: Vec<(f64, f64)> = s.weighted[axis]
+                        .iter()
+                        .enumerate()
+                        .map(|(k, v)| (k as f64, clip(*v)))
+                        .collect();
+                    let u: Vec<(f64, f64)> = s.unweighted[axis]
+                        .iter()
+                        .enumerate()
+                        .map(|(k, v)| (k as f64, clip(*v)))
+                        .collect();
+                    let width = if i == 0 { 3 } else { 2 };
+                    let series = chart
+                        .draw_series(segments(&w, color.stroke_width(width)))
+                        .map_err(|e| e.to_string())?;
+                    if axis == 0 {
+                        series
+                            .label(format!("{} (Wh)", s.label))
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+                    }
+                    chart
+                        .draw_series(w.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                        .map_err(|e| e.to_string())?;
+                    let dashed = chart
+                        .draw_series(DashedLineSeries::new(u, 6, 4, color.mix(0.7).stroke_width(1)))
+                        .map_err(|e| e.to_string())?;
+                    if axis == 0 && i == 0 {
+                        dashed
+                            .label("dashed: unweighted")
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
+                    }
+                }
+                if axis == 0 {
+                    draw_legend(&mut chart)?;
+                }
+            }
+            Ok(())
+        }
+    }
+    let d = Draw {
+        title,
+        series,
+        y: (y_lo, y_hi),
+        n: n_bands,
+        centres: &centres,
+    };
+    both_sized(stem, (SIZE.0, 900), &|r| d.go(r), &|r| d.go(r))
 }

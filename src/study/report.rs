@@ -9,6 +9,8 @@
 use super::cache::Cache;
 use super::exec::{execute, ExecOptions, ExecStats, RunResult, RunSettings, RunStatus, MODEL_VERSION};
 use super::expand::{parse_study, plan, Plan, RunSpec, BASELINE};
+use super::format as fmt;
+use super::output::{self, Staging, Target};
 use super::plots::{self, Series};
 use super::spec::{HandRef, Transform};
 use super::tables::{self, f64_column, str_column};
@@ -41,6 +43,8 @@ pub struct RunOptions {
     /// Run only slice I of N (1-based) and write a partial report.
     pub shard: Option<(usize, usize)>,
     pub abort_after: Option<usize>,
+    /// Run even beyond the confirmation limits of `budget` (`--yes`).
+    pub confirm_large: bool,
 }
 
 impl Default for RunOptions {
@@ -52,7 +56,22 @@ impl Default for RunOptions {
             cache: CacheMode::Default,
             shard: None,
             abort_after: None,
+            confirm_large: false,
         }
+    }
+}
+
+/// Worker threads for a request: all cores by default, never more than the
+/// machine has (more only slow the runs down); a clamp is said on stderr.
+pub fn clamp_threads(requested: Option<usize>) -> usize {
+    let machine = super::budget::machine_threads();
+    match requested {
+        Some(t) if t > machine => {
+            eprintln!("note: --threads {t} is more than this machine's {machine} cores; using {machine}");
+            machine
+        }
+        Some(t) => t.max(1),
+        None => machine,
     }
 }
 
@@ -76,6 +95,8 @@ pub struct TopRow {
     pub a_hv_mean: Option<f64>,
     pub reduction_pct: Option<f64>,
     pub tightening_flag: bool,
+    /// Which tightening criterion fired (empty when none).
+    pub tightening_criterion: String,
 }
 
 /// Per-run entry of the manifest.
@@ -106,6 +127,10 @@ pub struct Manifest {
     pub runs_total: usize,
     pub shard: Option<(usize, usize)>,
     pub stats: ExecStats,
+    /// Every file of the report directory but the manifest itself: the
+    /// proof that lets a later run replace the directory.
+    #[serde(default)]
+    pub files: Vec<String>,
     pub runs: Vec<ManifestRun>,
 }
 
@@ -128,15 +153,12 @@ pub fn shard_indices(total: usize, shard: Option<(usize, usize)>) -> Vec<usize> 
 
 /// Runs a planned study and writes its report.
 pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyError> {
-    if let Some(cal) = plan.file.study.calibration.clone() {
-        if opts.shard.is_some() {
-            return Err(plan.file.error_at(
-                "calibration",
-                0,
-                "a calibration runs in rounds and cannot be sharded; run it whole".into(),
-            ));
-        }
-        return super::calibrate::run_calibration(plan, &cal, opts);
+    if plan.file.study.calibration.is_some() && opts.shard.is_some() {
+        return Err(plan.file.error_at(
+            "calibration",
+            0,
+            "a calibration runs in rounds and cannot be sharded; run it whole".into(),
+        ));
     }
     if let Some((i, n)) = opts.shard {
         if n == 0 || i == 0 || i > n {
@@ -148,8 +170,19 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
             });
         }
     }
-    let t0 = Instant::now();
+    plan.estimate
+        .check_confirmed(opts.confirm_large || plan.file.study.confirm_large)?;
+    let opts = &RunOptions {
+        threads: Some(clamp_threads(opts.threads)),
+        ..opts.clone()
+    };
     let out = opts.out.clone().unwrap_or_else(|| default_report_dir(&plan.file.path));
+    // refuse a target we may not replace before anything runs
+    let target = output::claim(&out)?;
+    if let Some(cal) = plan.file.study.calibration.clone() {
+        return super::calibrate::run_calibration(plan, &cal, opts, &target);
+    }
+    let t0 = Instant::now();
     let cache = match &opts.cache {
         CacheMode::Off => None,
         CacheMode::Default => Some(default_cache_dir(&out)),
@@ -182,7 +215,7 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
         },
     );
     let wall_s = t0.elapsed().as_secs_f64();
-    write_report(&plan, &results, &out, opts.shard, threads, stats, wall_s)
+    write_report(&plan, &results, &target, opts.shard, threads, stats, wall_s)
 }
 
 /// The cache folder used when none is given.
@@ -194,53 +227,21 @@ pub fn default_cache_dir(report_dir: &Path) -> PathBuf {
         .join(".cache")
 }
 
-/// Writes the report of `results` (all runs, or one shard's) into `out`.
+/// Writes the report of `results` (all runs, or one shard's) into the
+/// claimed `target`: assembled in a staging sibling, then swapped into place.
 pub fn write_report(
     plan: &Plan,
     results: &[RunResult],
-    out: &Path,
+    target: &Target,
     shard: Option<(usize, usize)>,
     threads: usize,
     stats: ExecStats,
     wall_s: f64,
 ) -> Result<StudyOutcome, StudyError> {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| werr(parent, e))?;
-    let name = out
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "report".into());
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(|e| werr(&tmp, e))?;
-    }
-    std::fs::create_dir_all(&tmp).map_err(|e| werr(&tmp, e))?;
-    let outcome = fill_report(plan, results, &tmp, shard, threads, stats, wall_s);
-    let mut outcome = match outcome {
-        Ok(o) => o,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&tmp);
-            return Err(e);
-        }
-    };
-    // swap into place: the old report survives until the new one is complete
-    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-    if out.exists() {
-        std::fs::rename(out, &old).map_err(|e| werr(out, e))?;
-    }
-    if let Err(e) = std::fs::rename(&tmp, out) {
-        if old.exists() {
-            let _ = std::fs::rename(&old, out);
-        }
-        return Err(werr(out, e));
-    }
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(|e| werr(&old, e))?;
-    }
-    outcome.report_dir = out.to_path_buf();
+    let staging = target.stage()?;
+    let mut outcome = fill_report(plan, results, staging.dir(), target.path(), shard, stats, wall_s)?;
+    write_manifest(plan, results, &staging, shard, threads, stats, wall_s)?;
+    outcome.report_dir = staging.commit()?;
     Ok(outcome)
 }
 
@@ -270,8 +271,8 @@ fn fill_report(
     plan: &Plan,
     results: &[RunResult],
     dir: &Path,
+    out: &Path,
     shard: Option<(usize, usize)>,
-    threads: usize,
     stats: ExecStats,
     wall_s: f64,
 ) -> Result<StudyOutcome, StudyError> {
@@ -286,6 +287,7 @@ fn fill_report(
             .map(|r| RunResult {
                 wall_s: 0.0,
                 cached: false,
+                spectra: None,
                 ..r.clone()
             })
             .collect(),
@@ -294,37 +296,7 @@ fn fill_report(
         &dir.join("results.json"),
         &serde_json::to_string_pretty(&stored).expect("results serialise"),
     )?;
-    let manifest = Manifest {
-        tool: "mitigate".into(),
-        tool_version: env!("CARGO_PKG_VERSION").into(),
-        model_version: MODEL_VERSION.into(),
-        study_file: plan.file.path.display().to_string(),
-        study_hash: plan.file.hash.clone(),
-        study_source: plan.file.source.clone(),
-        date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
-        threads,
-        total_wall_s: wall_s,
-        runs_total: plan.runs.len(),
-        shard,
-        stats,
-        runs: results
-            .iter()
-            .map(|r| ManifestRun {
-                index: r.index,
-                variant: r.variant.clone(),
-                hand: r.hand.clone(),
-                hash: r.hash.clone(),
-                status: r.status.label().into(),
-                wall_s: r.wall_s,
-                cached: r.cached,
-                params: plan.runs[r.index].params.clone(),
-            })
-            .collect(),
-    };
-    write_text(
-        &dir.join("manifest.json"),
-        &serde_json::to_string_pretty(&manifest).expect("manifest serialises"),
-    )?;
+    tables::write_parquet(&mut tables::spectra_frame(results)?, &dir.join(SPECTRA_FILE))?;
     let mut runs = tables::runs_frame(plan, results)?;
     tables::write_csv(&mut runs, &dir.join("runs.csv"))?;
     tables::write_parquet(&mut runs, &dir.join("runs.parquet"))?;
@@ -370,7 +342,7 @@ fn fill_report(
             Ok(v)
         })?;
         let section = super::calibrate::calibration_markdown(plan, &best, results.len(), &cal.write_hands);
-        let md = markdown(plan, results, None, None, Some(section), &figures)?;
+        let md = markdown(plan, results, None, None, Some(section), &figures, out)?;
         write_text(&dir.join("report.md"), &md)?;
         write_text(&dir.join("report.html"), &html(&md, dir, &figures)?)?;
         return Ok(StudyOutcome {
@@ -395,7 +367,7 @@ fn fill_report(
         .as_ref()
         .map(super::calibrate::validation_markdown)
         .transpose()?;
-    let md = markdown(plan, results, Some(&ranking), section, None, &figures)?;
+    let md = markdown(plan, results, Some(&ranking), section, None, &figures, out)?;
     write_text(&dir.join("report.md"), &md)?;
     write_text(&dir.join("report.html"), &html(&md, dir, &figures)?)?;
     Ok(StudyOutcome {
@@ -406,6 +378,54 @@ fn fill_report(
         wall_s,
         top,
     })
+}
+
+/// Writes `manifest.json` last, listing every file the report holds.
+#[allow(clippy::too_many_arguments)]
+fn write_manifest(
+    plan: &Plan,
+    results: &[RunResult],
+    staging: &Staging,
+    shard: Option<(usize, usize)>,
+    threads: usize,
+    stats: ExecStats,
+    wall_s: f64,
+) -> Result<(), StudyError> {
+    let dir = staging.dir();
+    let files = staging.files()?;
+    let manifest = Manifest {
+        tool: super::output::TOOL.into(),
+        tool_version: env!("CARGO_PKG_VERSION").into(),
+        model_version: MODEL_VERSION.into(),
+        study_file: plan.file.path.display().to_string(),
+        study_hash: plan.file.hash.clone(),
+        study_source: plan.file.source.clone(),
+        date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
+        threads,
+        total_wall_s: wall_s,
+        runs_total: plan.runs.len(),
+        shard,
+        stats,
+        files,
+        runs: results
+            .iter()
+            .map(|r| ManifestRun {
+                index: r.index,
+                variant: r.variant.clone(),
+                hand: r.hand.clone(),
+                hash: r.hash.clone(),
+                status: r.status.label().into(),
+                wall_s: r.wall_s,
+                cached: r.cached,
+                params: plan.runs[r.index].params.clone(),
+            })
+            .collect(),
+    };
+    write_text(
+        &dir.join("manifest.json"),
+        &serde_json::to_string_pretty(&manifest).expect("manifest serialises"),
+    )?;
+    Ok(())
 }
 
 fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
@@ -419,6 +439,7 @@ fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
         .iter()
         .map(|b| b.unwrap_or(false))
         .collect();
+    let criterion = str_column(ranking, "tightening_criterion")?;
     Ok((0..names.len())
         .map(|i| TopRow {
             rank: ranks[i],
@@ -426,6 +447,7 @@ fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
             a_hv_mean: a[i],
             reduction_pct: red[i],
             tightening_flag: flag[i],
+            tightening_criterion: criterion[i].clone(),
         })
         .collect())
 }
@@ -446,6 +468,41 @@ fn mean_spectrum(results: &[RunResult], variant: &str, axis: usize) -> Option<Sp
         df: first.df,
         amplitude,
     })
+}
+
+/// Band levels of a variant, power-averaged over its successful runs.
+fn mean_bands(results: &[RunResult], variant: &str) -> Option<plots::BandSeries> {
+    let bands: Vec<&Vec<crate::metrics::Band>> = results
+        .iter()
+        .filter(|r| r.variant == variant)
+        .filter_map(|r| r.metrics.as_ref().map(|m| &m.bands))
+        .filter(|b| !b.is_empty())
+        .collect();
+    let n = bands.iter().map(|b| b.len()).min()?;
+    let mean = |get: &dyn Fn(&crate::metrics::Band) -> f64| -> Vec<f64> {
+        (0..n)
+            .map(|k| (bands.iter().map(|b| get(&b[k]).powi(2)).sum::<f64>() / bands.len() as f64).sqrt())
+            .collect()
+    };
+    Some(plots::BandSeries {
+        label: variant.to_string(),
+        centres: bands[0][..n].iter().map(|b| b.centre_hz).collect(),
+        weighted: [mean(&|b| b.wh_rms.x), mean(&|b| b.wh_rms.y), mean(&|b| b.wh_rms.z)],
+        unweighted: [mean(&|b| b.rms.x), mean(&|b| b.rms.y), mean(&|b| b.rms.z)],
+    })
+}
+
+/// A spectrum weighted by |Wh(f)| (ISO 8041 analog definition).
+fn wh_weighted(s: &Spectrum) -> Spectrum {
+    Spectrum {
+        df: s.df,
+        amplitude: s
+            .amplitude
+            .iter()
+            .enumerate()
+            .map(|(k, a)| a * crate::metrics::filters::wh::analog_magnitude(s.frequency(k)))
+            .collect(),
+    }
 }
 
 /// Figures written, as (file stem, caption).
@@ -493,14 +550,36 @@ fn draw_figures(plan: &Plan, results: &[RunResult], ranking: &DataFrame, dir: &P
             .collect()
     };
     if !reductions.is_empty() {
-        plots::reductions(
+        let changes: Vec<(String, [f64; 3])> = reductions.into_iter().map(|(n, r)| (n, r.map(|v| -v))).collect();
+        plots::changes(
             &dir.join("reductions"),
-            "Per-axis Wh RMS reduction by variant (best first)",
-            &reductions,
+            "Per-axis Wh RMS change by variant (best first)",
+            &changes,
         )?;
         figures.items.push((
             "reductions".into(),
-            "Per-axis reduction of the Wh-weighted RMS against the baseline, mean over hands".into(),
+            "Per-axis change of the Wh-weighted RMS against the baseline, mean over hands (below zero = less vibration)"
+                .into(),
+        ));
+    }
+    // one-third-octave bands of the baseline and the best variants
+    let mut band_series = vec![];
+    for v in std::iter::once(&BASELINE.to_string()).chain(ranked.iter().take(study.top_spectra).copied()) {
+        if let Some(b) = mean_bands(results, v) {
+            band_series.push(b);
+        }
+    }
+    if !band_series.is_empty() {
+        plots::bands(
+            &dir.join("bands"),
+            "One-third-octave band spectrum at the sensor",
+            &band_series,
+        )?;
+        figures.items.push((
+            "bands".into(),
+            "One-third-octave band RMS (ISO 5349-1 bands 6.3-1250 Hz), Wh-weighted (solid) and unweighted (dashed), \
+             power mean over hands"
+                .into(),
         ));
     }
     Ok(figures)
@@ -514,10 +593,11 @@ fn draw_axis_spectra(
     series: impl Fn(usize) -> Result<Vec<(String, Spectrum)>, StudyError>,
 ) -> Result<(), StudyError> {
     let study = &plan.file.study;
-    let axis_names = ["x (transverse)", "y (vertical)", "z (longitudinal)"];
-    let max_hz = study.metrics.peak_max_hz;
+    let axis_names = plots::AXIS_NAMES;
+    // the whole kept range, so that no line near the peak search limit is cut
+    let max_hz = study.metrics.spectrum_max_hz.max(study.metrics.peak_max_hz);
     for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-        let owned = series(k)?;
+        let owned: Vec<(String, Spectrum)> = series(k)?.into_iter().map(|(l, s)| (l, wh_weighted(&s))).collect();
         if owned.is_empty() {
             continue;
         }
@@ -530,26 +610,18 @@ fn draw_axis_spectra(
             .collect();
         let stem = format!("spectra_{axis}");
         let caption = format!(
-            "Amplitude spectrum, {} axis, {} Hz low-pass, mean over hands, up to {max_hz} Hz",
+            "Wh-weighted amplitude spectrum (the weighting the ranking uses), {} axis, {} Hz low-pass, mean over hands, up to {max_hz} Hz",
             axis_names[k], study.metrics.lowpass_hz
         );
         plots::spectra(
             &dir.join(&stem),
-            &format!("Sensor acceleration, {} axis", axis_names[k]),
+            &format!("Wh-weighted sensor acceleration, {} axis", axis_names[k]),
             &series,
             max_hz,
         )?;
         figures.items.push((stem, caption));
     }
     Ok(())
-}
-
-fn fmt(v: Option<f64>, digits: usize) -> String {
-    match v {
-        Some(x) if x.is_finite() => format!("{x:.digits$}"),
-        Some(x) => format!("{x}"),
-        None => "–".into(),
-    }
 }
 
 fn describe_transform(t: &Transform) -> String {
@@ -567,12 +639,25 @@ fn markdown(
     validation: Option<String>,
     calibration: Option<String>,
     figures: &Figures,
+    out: &Path,
 ) -> Result<String, StudyError> {
     let s = &plan.file.study;
     let mut md = String::new();
     let _ = writeln!(md, "# {}\n", s.title);
     if !s.purpose.trim().is_empty() {
-        let _ = writeln!(md, "## Question\n\n{}\n", s.purpose.trim());
+        const MAX_PURPOSE: usize = 2000;
+        let purpose = s.purpose.trim();
+        let shown: String = purpose.chars().take(MAX_PURPOSE).collect();
+        let cut = purpose.chars().count() - shown.chars().count();
+        let _ = writeln!(
+            md,
+            "## Question\n\n{shown}{}\n",
+            if cut > 0 {
+                format!(" … ({cut} more characters in the study file)")
+            } else {
+                String::new()
+            }
+        );
     }
     let _ = writeln!(md, "## Baseline\n");
     let _ = writeln!(md, "- preset `{}`", s.baseline.preset);
@@ -606,7 +691,7 @@ fn markdown(
         plan.runs.len()
     );
     if let Some(ranking) = ranking {
-        ranking_markdown(&mut md, plan, ranking)?;
+        ranking_markdown(&mut md, plan, ranking, results)?;
     }
     if let Some(v) = validation {
         md.push_str(&v);
@@ -644,19 +729,25 @@ fn markdown(
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.variant,
             r.hand,
-            fmt(m.map(|m| m.wh_rms.x / G), 3),
-            fmt(m.map(|m| m.wh_rms.y / G), 3),
-            fmt(m.map(|m| m.wh_rms.z / G), 3),
-            fmt(m.map(|m| m.a_hv), 3),
-            fmt(r.tightening.map(|t| t.blow_rate_hz), 1),
-            fmt(r.tightening.map(|t| t.anvil_impulse), 3),
+            fmt::num(m.map(|m| m.wh_rms.x / G), 3),
+            fmt::num(m.map(|m| m.wh_rms.y / G), 3),
+            fmt::num(m.map(|m| m.wh_rms.z / G), 3),
+            fmt::num(m.map(|m| m.a_hv), 3),
+            fmt::num(r.tightening.map(|t| t.blow_rate_hz), 1),
+            fmt::num(r.tightening.map(|t| t.anvil_impulse), 3),
         );
     }
     let _ = writeln!(md);
+    let mut rerun = format!(
+        "mitigate run {}",
+        fmt::shell_quote(&plan.file.path.display().to_string())
+    );
+    if out != default_report_dir(&plan.file.path) {
+        let _ = write!(rerun, " --out {}", fmt::shell_quote(&out.display().to_string()));
+    }
     let _ = writeln!(
         md,
-        "## How to rerun\n\n```\nmitigate run {}\n```\n\nStudy file SHA-256 `{}`, model `{}`, mitigate {}. Tables: `runs.csv`, `runs.parquet`, `ranking.csv`; resolved parameters of every run in `manifest.json`.\n",
-        plan.file.path.display(),
+        "## How to rerun\n\n```\n{rerun}\n```\n\nStudy file SHA-256 `{}`, model `{}`, mitigate {}. Tables: `runs.csv`, `runs.parquet`, `ranking.csv`, spectra of every run in `spectra.parquet`; resolved parameters of every run in `manifest.json`.\n",
         plan.file.hash,
         MODEL_VERSION,
         env!("CARGO_PKG_VERSION")
@@ -664,23 +755,28 @@ fn markdown(
     Ok(md)
 }
 
-fn ranking_markdown(md: &mut String, plan: &Plan, ranking: &DataFrame) -> Result<(), StudyError> {
-    let s = &plan.file.study;
-    let _ = writeln!(md, "## Ranking\n");
-    let _ = writeln!(
-        md,
-        "Ranked by the mean {} over the hand population (lower is better). Reductions are per hand against the baseline with the same hand, then averaged (min/max over hands). \
-         Wh-weighted RMS after ISO 5349-1; a_hv in m/s². The tightening proxy is the mean angular impulse delivered to the anvil per second; ⚠ marks a variant whose proxy or blow rate drops more than {}% below the baseline's.\n",
-        s.rank_by.column(),
-        s.tightening_tolerance_pct
-    );
-    let _ = writeln!(
-        md,
-        "| rank | variant | a_hv (m/s²) | a_hv reduction % (min…max) | x % | y % | z % | A(8) (m/s²) | blow rate (Hz) | tightening ratio | |"
-    );
-    let _ = writeln!(md, "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+/// The ranking's rows as the report reads them.
+struct RankRow {
+    rank: Option<u32>,
+    variant: String,
+    concept: String,
+    a_hv: Option<f64>,
+    red: Option<f64>,
+    red_min: Option<f64>,
+    red_max: Option<f64>,
+    red_axes: [Option<f64>; 3],
+    a8: Option<f64>,
+    blow: Option<f64>,
+    tightening_ratio: Option<f64>,
+    flag: bool,
+    criterion: String,
+}
+
+fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
     let ranks: Vec<Option<u32>> = ranking.column("rank")?.u32()?.iter().collect();
     let names = str_column(ranking, "variant")?;
+    let concepts = str_column(ranking, "concept")?;
+    let criteria = str_column(ranking, "tightening_criterion")?;
     let col = |n: &str| f64_column(ranking, n);
     let (a, red, rmin, rmax) = (
         col("a_hv_mean")?,
@@ -700,27 +796,184 @@ fn ranking_markdown(md: &mut String, plan: &Plan, ranking: &DataFrame) -> Result
         .iter()
         .map(|b| b.unwrap_or(false))
         .collect();
-    for i in 0..names.len() {
+    Ok((0..names.len())
+        .map(|i| RankRow {
+            rank: ranks[i],
+            variant: names[i].clone(),
+            concept: concepts[i].clone(),
+            a_hv: a[i],
+            red: red[i],
+            red_min: rmin[i],
+            red_max: rmax[i],
+            red_axes: [rx[i], ry[i], rz[i]],
+            a8: a8[i],
+            blow: blow[i],
+            tightening_ratio: tr[i],
+            flag: flags[i],
+            criterion: criteria[i].clone(),
+        })
+        .collect())
+}
+
+/// Trigger time to reach the exposure action value at `a_hv`, h.
+fn hours_to_eav(a_hv: f64) -> f64 {
+    crate::metrics::exposure(a_hv, 1.0).time_to_eav_h
+}
+
+/// One sentence per best concept: the change of a_hv over the operators and
+/// what it means for the daily time to the exposure action value.
+fn headline_markdown(md: &mut String, plan: &Plan, rows: &[RankRow]) {
+    let base = rows.iter().find(|r| r.variant == BASELINE).and_then(|r| r.a_hv);
+    let _ = writeln!(md, "## Headline\n");
+    let mut concepts: Vec<&str> = vec![];
+    let mut best: Vec<&RankRow> = vec![];
+    for r in rows.iter().filter(|r| r.rank.is_some() && r.variant != BASELINE) {
+        if !concepts.contains(&r.concept.as_str()) {
+            concepts.push(&r.concept);
+            best.push(r);
+        }
+    }
+    let n_hands = plan.hands.len();
+    for r in best.iter().take(plan.file.study.top_spectra.max(1)) {
+        let (Some(a), Some(b)) = (r.a_hv, base) else { continue };
+        let spread = match (r.red_min, r.red_max) {
+            (Some(lo), Some(hi)) if n_hands > 1 => format!(
+                ", {} … {} over the {n_hands} operators",
+                fmt::signed_pct(-hi),
+                fmt::signed_pct(-lo)
+            ),
+            _ => String::new(),
+        };
+        let (t0, t1) = (hours_to_eav(b), hours_to_eav(a));
+        let verb = if t1 >= t0 { "rises" } else { "falls" };
+        let tight = if r.flag {
+            format!(
+                " ⚠ Tightening may suffer: {} below the baseline's (tightening ratio {}).",
+                r.criterion,
+                fmt::num(r.tightening_ratio, 2)
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} ({}…{}) | {} | {} | {} | {} | {} | {} | {} |",
-            ranks[i].map(|r| r.to_string()).unwrap_or_else(|| "–".into()),
-            names[i],
-            fmt(a[i], 3),
-            fmt(red[i], 1),
-            fmt(rmin[i], 1),
-            fmt(rmax[i], 1),
-            fmt(rx[i], 1),
-            fmt(ry[i], 1),
-            fmt(rz[i], 1),
-            fmt(a8[i], 3),
-            fmt(blow[i], 1),
-            fmt(tr[i], 3),
-            if flags[i] { "⚠ tightening" } else { "" }
+            "- **{}**: a_hv {} → {} m/s², {}{spread}; the daily trigger time to the exposure action value (2.5 m/s² A(8)) {verb} from {} to {}.{tight}",
+            r.variant,
+            fmt::num(Some(b), 2),
+            fmt::num(Some(a), 2),
+            fmt::change_of_reduction(r.red),
+            fmt::hours(t0),
+            fmt::hours(t1),
+        );
+    }
+    if best.is_empty() {
+        let _ = writeln!(md, "- No variant finished with a result to compare.");
+    }
+    let _ = writeln!(md);
+}
+
+fn ranking_markdown(
+    md: &mut String,
+    plan: &Plan,
+    ranking: &DataFrame,
+    results: &[RunResult],
+) -> Result<(), StudyError> {
+    let s = &plan.file.study;
+    let rows = rank_rows(ranking)?;
+    headline_markdown(md, plan, &rows);
+    let _ = writeln!(md, "## Ranking\n");
+    let _ = writeln!(
+        md,
+        "Ranked by the mean {} over the hand population (lower is better). Changes are per hand against the baseline with the same hand, then averaged: \
+         −50 % (×0.50) means half the baseline's vibration, +190 % (×2.90) almost three times as much; the range is over the hands. \
+         Wh-weighted RMS after ISO 5349-1; a_hv in m/s². The tightening proxy is the mean angular impulse delivered to the anvil per second; \
+         ⚠ marks a variant whose proxy or blow rate drops more than {}% below the baseline's, naming the criterion that fired.\n",
+        s.rank_by.column(),
+        s.tightening_tolerance_pct
+    );
+    let _ = writeln!(
+        md,
+        "| rank | variant | a_hv (m/s²) | a_hv change (range over hands) | x change | y change | z change | A(8) (m/s²) | blow rate (Hz) | tightening ratio | tightening check |"
+    );
+    let _ = writeln!(md, "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+    for r in &rows {
+        let is_base = r.variant == BASELINE;
+        let range = match (r.red_min, r.red_max) {
+            (Some(lo), Some(hi)) if !is_base => format!(" ({} … {})", fmt::signed_pct(-hi), fmt::signed_pct(-lo)),
+            _ => String::new(),
+        };
+        let change = |v: Option<f64>| {
+            if is_base {
+                "reference".to_string()
+            } else {
+                fmt::change_of_reduction(v)
+            }
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {}{range} | {} | {} | {} | {} | {} | {} | {} |",
+            r.rank.map(|r| r.to_string()).unwrap_or_else(|| "–".into()),
+            r.variant,
+            fmt::num(r.a_hv, 3),
+            change(r.red),
+            change(r.red_axes[0]),
+            change(r.red_axes[1]),
+            change(r.red_axes[2]),
+            fmt::num(r.a8, 3),
+            fmt::num(r.blow, 1),
+            fmt::num(r.tightening_ratio, 3),
+            if r.variant == BASELINE {
+                "reference".to_string()
+            } else if r.flag {
+                format!("⚠ {} below tolerance", r.criterion)
+            } else if r.tightening_ratio.is_some() {
+                "ok".to_string()
+            } else {
+                "–".to_string()
+            }
         );
     }
     let _ = writeln!(md);
+    per_hand_markdown(md, plan, &rows, results);
     Ok(())
+}
+
+/// a_hv of every ranked variant for every hand, with its change.
+fn per_hand_markdown(md: &mut String, plan: &Plan, rows: &[RankRow], results: &[RunResult]) {
+    const MAX_ROWS: usize = 40;
+    let _ = writeln!(md, "## Per hand\n");
+    let _ = writeln!(
+        md,
+        "a_hv (m/s²) of each variant with each hand model, and its change against the baseline with the same hand{}.\n",
+        if rows.len() > MAX_ROWS {
+            format!(" (the best {MAX_ROWS} of {} variants; all in `runs.csv`)", rows.len())
+        } else {
+            String::new()
+        }
+    );
+    let a_hv = |v: &str, h: &str| {
+        results
+            .iter()
+            .find(|r| r.variant == v && r.hand == h)
+            .and_then(|r| r.metrics.as_ref())
+            .map(|m| m.a_hv)
+    };
+    let _ = writeln!(md, "| variant | {} |", plan.hands.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---:|".repeat(plan.hands.len()));
+    for r in rows.iter().take(MAX_ROWS) {
+        let cells: Vec<String> = plan
+            .hands
+            .iter()
+            .map(|h| match (a_hv(&r.variant, h), a_hv(BASELINE, h)) {
+                (Some(a), Some(b)) if r.variant != BASELINE && b > 0.0 => {
+                    format!("{} ({})", fmt::num(Some(a), 2), fmt::signed_pct(100.0 * (a / b - 1.0)))
+                }
+                (a, _) => fmt::num(a, 2),
+            })
+            .collect();
+        let _ = writeln!(md, "| {} | {} |", r.variant, cells.join(" | "));
+    }
+    let _ = writeln!(md);
 }
 
 /// A small Markdown-to-HTML rendering of the report (headings, lists,
@@ -733,7 +986,13 @@ fn html(md: &str, dir: &Path, figures: &Figures) -> Result<String, StudyError> {
             if i % 2 == 1 {
                 let _ = write!(out, "<code>{part}</code>");
             } else {
-                out.push_str(part);
+                for (j, bit) in part.split("**").enumerate() {
+                    if j % 2 == 1 {
+                        let _ = write!(out, "<strong>{bit}</strong>");
+                    } else {
+                        out.push_str(bit);
+                    }
+                }
             }
         }
         out
@@ -843,6 +1102,19 @@ pub fn read_results(dir: &Path) -> Result<StoredResults, StudyError> {
     read_report_json(dir, "results.json", "results file")
 }
 
+/// File of a report holding every run's spectra.
+pub const SPECTRA_FILE: &str = "spectra.parquet";
+
+/// Reads a report's `results.json` with the spectra of `spectra.parquet`.
+pub fn read_results_with_spectra(dir: &Path) -> Result<StoredResults, StudyError> {
+    let mut r = read_results(dir)?;
+    let mut spectra = tables::read_spectra(&dir.join(SPECTRA_FILE))?;
+    for run in &mut r.runs {
+        run.spectra = spectra.remove(&run.index);
+    }
+    Ok(r)
+}
+
 /// Reads a report's `manifest.json`.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, StudyError> {
     read_report_json(dir, "manifest.json", "manifest")
@@ -861,7 +1133,7 @@ pub fn merge(partials: &[PathBuf], out: &Path) -> Result<StudyOutcome, StudyErro
     let mut wall = 0.0;
     for dir in partials {
         let m = read_manifest(dir)?;
-        let r = read_results(dir)?;
+        let r = read_results_with_spectra(dir)?;
         if m.study_hash != manifest.study_hash || r.study_hash != manifest.study_hash {
             return Err(StudyError::Merge(format!(
                 "{} belongs to another study (hash {}) than {} ({})",
@@ -914,7 +1186,8 @@ pub fn merge(partials: &[PathBuf], out: &Path) -> Result<StudyOutcome, StudyErro
         )));
     }
     let results: Vec<RunResult> = slots.into_iter().map(|s| s.expect("checked")).collect();
-    write_report(&plan, &results, out, None, manifest.threads, stats, wall)
+    let target = output::claim(out)?;
+    write_report(&plan, &results, &target, None, manifest.threads, stats, wall)
 }
 
 fn settings_of(plan: &Plan) -> RunSettings {

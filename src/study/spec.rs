@@ -51,6 +51,10 @@ pub struct Study {
     /// Calibration of hand models against `measurements`, instead of a comparison.
     #[serde(default)]
     pub calibration: Option<Calibration>,
+    /// Run even beyond the confirmation limits (more than 20 000 runs or an
+    /// estimated hour of wall time), as `mitigate run --yes` does. Default false.
+    #[serde(default)]
+    pub confirm_large: bool,
 }
 
 fn default_hands() -> Vec<HandRef> {

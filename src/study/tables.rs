@@ -5,7 +5,7 @@ use super::exec::{RunResult, RunStatus};
 use super::expand::{Plan, BASELINE};
 use super::spec::RankBy;
 use super::StudyError;
-use crate::metrics::Xyz;
+use crate::metrics::{Spectra, Spectrum, Xyz};
 use polars::prelude::*;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -178,11 +178,26 @@ pub fn ranking_frame(
             [col("variant")],
             JoinArgs::new(JoinType::Left),
         )
-        .with_columns([col("tightening_ratio")
-            .lt(lit(limit))
-            .or(col("blow_rate_ratio").lt(lit(limit)))
-            .fill_null(lit(false))
-            .alias("tightening_flag")])
+        .with_columns([
+            col("tightening_ratio")
+                .lt(lit(limit))
+                .or(col("blow_rate_ratio").lt(lit(limit)))
+                .fill_null(lit(false))
+                .alias("tightening_flag"),
+            when(
+                col("tightening_ratio")
+                    .lt(lit(limit))
+                    .and(col("blow_rate_ratio").lt(lit(limit))),
+            )
+            .then(lit("anvil impulse and blow rate"))
+            .when(col("tightening_ratio").lt(lit(limit)))
+            .then(lit("anvil impulse"))
+            .when(col("blow_rate_ratio").lt(lit(limit)))
+            .then(lit("blow rate"))
+            .otherwise(lit(""))
+            .alias("tightening_criterion"),
+            (lit(1.0) - col("a_hv_reduction_pct") / lit(100.0)).alias("a_hv_ratio"),
+        ])
         .sort(
             ["rank_metric", "order"],
             SortMultipleOptions::default()
@@ -202,6 +217,7 @@ pub fn ranking_frame(
             col("n_failed"),
             col("rank_metric").alias(format!("{metric}_mean_rank")),
             col("a_hv_mean"),
+            col("a_hv_ratio"),
             col("a_hv_reduction_pct"),
             col("a_hv_reduction_min_pct"),
             col("a_hv_reduction_max_pct"),
@@ -218,9 +234,83 @@ pub fn ranking_frame(
             col("tightening_ratio"),
             col("blow_rate_ratio"),
             col("tightening_flag"),
+            col("tightening_criterion"),
         ])
         .collect()?;
     Ok(ranked)
+}
+
+/// Every run's amplitude spectra in long form: one row per run, axis and
+/// bin (`run`, `variant`, `hand`, `axis`, `df_hz`, `bin`, `frequency_hz`,
+/// `amplitude` in m/s²).
+pub fn spectra_frame(results: &[RunResult]) -> Result<DataFrame, StudyError> {
+    let (mut run, mut variant, mut hand, mut axis) = (vec![], vec![], vec![], vec![]);
+    let (mut df, mut bin, mut freq, mut amp) = (vec![], vec![], vec![], vec![]);
+    for r in results {
+        let Some(sp) = &r.spectra else { continue };
+        for (k, a) in AXES.iter().enumerate() {
+            let s = sp.axis(k);
+            for (b, v) in s.amplitude.iter().enumerate() {
+                run.push(r.index as u32);
+                variant.push(r.variant.clone());
+                hand.push(r.hand.clone());
+                axis.push(a.to_string());
+                df.push(s.df);
+                bin.push(b as u32);
+                freq.push(s.frequency(b));
+                amp.push(*v);
+            }
+        }
+    }
+    let n = run.len();
+    Ok(DataFrame::new(
+        n,
+        vec![
+            Column::new("run".into(), run),
+            Column::new("variant".into(), variant),
+            Column::new("hand".into(), hand),
+            Column::new("axis".into(), axis),
+            Column::new("df_hz".into(), df),
+            Column::new("bin".into(), bin),
+            Column::new("frequency_hz".into(), freq),
+            Column::new("amplitude".into(), amp),
+        ],
+    )?)
+}
+
+/// Reads `spectra.parquet` back: the spectra of each run, by run index.
+pub fn read_spectra(path: &std::path::Path) -> Result<std::collections::BTreeMap<usize, Spectra>, StudyError> {
+    let f = std::fs::File::open(path).map_err(|e| StudyError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let df = ParquetReader::new(f).finish()?;
+    let run: Vec<Option<u32>> = df.column("run")?.u32()?.iter().collect();
+    let axis = str_column(&df, "axis")?;
+    let dfs = f64_column(&df, "df_hz")?;
+    let amp = f64_column(&df, "amplitude")?;
+    let mut out: std::collections::BTreeMap<usize, [Spectrum; 3]> = Default::default();
+    for i in 0..df.height() {
+        let (Some(r), Some(d), Some(a)) = (run[i], dfs[i], amp[i]) else {
+            return Err(StudyError::Merge(format!(
+                "{}: row {i} has an empty cell",
+                path.display()
+            )));
+        };
+        let k = AXES
+            .iter()
+            .position(|x| *x == axis[i])
+            .ok_or_else(|| StudyError::Merge(format!("{}: row {i} has axis `{}`", path.display(), axis[i])))?;
+        let e = out.entry(r as usize).or_insert_with(|| {
+            std::array::from_fn(|_| Spectrum {
+                df: d,
+                amplitude: vec![],
+            })
+        });
+        e[k].df = d;
+        e[k].amplitude.push(a);
+    }
+    Ok(out.into_iter().map(|(k, [x, y, z])| (k, Spectra { x, y, z })).collect())
 }
 
 /// Writes a frame as CSV.

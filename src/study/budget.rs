@@ -1,0 +1,229 @@
+//! What a study will cost, estimated from its file before anything is
+//! expanded or allocated: runs, Euler steps, time and memory. A study that
+//! cannot fit in memory is refused; one beyond the confirmation limits runs
+//! only when the user says so (`--yes` or `confirm_large: true`).
+
+use super::spec::Sweep;
+use super::StudyError;
+
+/// Cost of one Euler step with the streaming metrics, ns, on one core of
+/// the 2-core CI machine class: 44 ns for the model in the `appendix`
+/// preset (the dearest: the contact geometry runs every step) plus about
+/// 6 ns for the metrics (`cargo bench --bench step`, README "Speed").
+pub const NS_PER_STEP: f64 = 50.0;
+/// More runs than this need confirmation.
+pub const CONFIRM_RUNS: u128 = 20_000;
+/// A longer estimated wall time (at the threads used) needs confirmation, s.
+pub const CONFIRM_WALL_S: f64 = 3600.0;
+/// Fixed memory per run held by the plan and its result, bytes (resolved
+/// parameters, names, metrics, bookkeeping, table rows).
+const BYTES_PER_RUN: f64 = 8192.0;
+
+/// The estimated cost of a study.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    pub runs: u128,
+    pub steps: u128,
+    /// Single-core computing time, s.
+    pub cpu_s: f64,
+    /// Wall time at `threads`, s.
+    pub wall_s: f64,
+    pub threads: usize,
+    /// Peak memory, bytes.
+    pub memory_bytes: f64,
+}
+
+/// Number of points of a sweep, without expanding it (saturating).
+pub fn sweep_points(sw: &Sweep) -> u128 {
+    match sw {
+        Sweep::Values { values, .. } => values.len() as u128,
+        Sweep::Linear { steps, .. } | Sweep::Log { steps, .. } => *steps as u128,
+        Sweep::Grid(axes) if axes.is_empty() => 0,
+        Sweep::Grid(axes) => axes.iter().map(sweep_points).fold(1u128, u128::saturating_mul),
+        Sweep::LatinHypercube { dims, .. } if dims.is_empty() => 0,
+        Sweep::LatinHypercube { samples, .. } => *samples as u128,
+    }
+}
+
+/// Threads a run would use: the request clamped to the machine's cores.
+pub fn machine_threads() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+/// Memory of this machine, bytes (`/proc/meminfo`; 24 GiB when unknown).
+pub fn machine_memory_bytes() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("MemTotal:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map(|kb| kb * 1024.0)
+        .unwrap_or(24.0 * 1024.0 * 1024.0 * 1024.0)
+}
+
+/// The inputs of an estimate.
+#[derive(Debug, Clone, Copy)]
+pub struct Shape {
+    pub runs: u128,
+    /// Euler steps per run.
+    pub steps_per_run: f64,
+    /// Analysis window, s.
+    pub window_s: f64,
+    /// Spectra are kept up to this frequency, Hz.
+    pub spectrum_max_hz: f64,
+    /// Low-pass of the spectral channel, Hz (its rate is 8-16× this).
+    pub lowpass_hz: f64,
+    pub threads: usize,
+}
+
+impl Estimate {
+    pub fn of(s: Shape) -> Self {
+        let runs_f = s.runs as f64;
+        let steps = (s.runs as f64 * s.steps_per_run).min(u128::MAX as f64) as u128;
+        let cpu_s = runs_f * s.steps_per_run * NS_PER_STEP * 1e-9;
+        // no more threads work than there are runs
+        let threads = (s.threads.max(1) as u128).min(s.runs.max(1)) as usize;
+        // kept spectra of every result, three axes of f64
+        let spectrum_bytes = 3.0 * 8.0 * (s.spectrum_max_hz * s.window_s + 2.0);
+        // a working run: the spectral channel of the window (three axes at up
+        // to 16× the low-pass) and its FFT buffers (complex, about 3× more)
+        let working = 4.0 * 3.0 * 8.0 * 16.0 * s.lowpass_hz * s.window_s;
+        let memory_bytes = runs_f * (BYTES_PER_RUN + 2.0 * spectrum_bytes) + threads as f64 * working;
+        Self {
+            runs: s.runs,
+            steps,
+            cpu_s,
+            wall_s: cpu_s / threads as f64,
+            threads,
+            memory_bytes,
+        }
+    }
+
+    /// The estimate in words.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} runs, {:.2e} Euler steps, about {} of computing ({} on {} thread{}), about {} of memory",
+            self.runs,
+            self.steps as f64,
+            duration(self.cpu_s),
+            duration(self.wall_s),
+            self.threads,
+            if self.threads == 1 { "" } else { "s" },
+            bytes(self.memory_bytes)
+        )
+    }
+
+    /// Refuses a study that cannot fit in memory, whatever the confirmation.
+    pub fn check_fits(&self, memory_bytes: f64) -> Result<(), StudyError> {
+        if self.memory_bytes > 0.8 * memory_bytes {
+            return Err(StudyError::TooLarge(format!(
+                "the study needs {}, more than 80 % of this machine's {} of memory; \
+                 reduce the runs (sweep points, samples, hands), window_s or metrics.spectrum_max_hz",
+                self.describe(),
+                bytes(memory_bytes)
+            )));
+        }
+        Ok(())
+    }
+
+    /// Why the study needs confirmation, if it does.
+    pub fn needs_confirmation(&self) -> Option<String> {
+        let mut why = vec![];
+        if self.runs > CONFIRM_RUNS {
+            why.push(format!("more than {CONFIRM_RUNS} runs"));
+        }
+        if self.wall_s > CONFIRM_WALL_S {
+            why.push(format!("longer than {}", duration(CONFIRM_WALL_S)));
+        }
+        (!why.is_empty()).then(|| why.join(" and "))
+    }
+
+    /// Refuses a study beyond the confirmation limits unless confirmed.
+    pub fn check_confirmed(&self, confirmed: bool) -> Result<(), StudyError> {
+        match self.needs_confirmation() {
+            Some(why) if !confirmed => Err(StudyError::TooLarge(format!(
+                "the study would need {} ({why}); nothing was run. Rerun with --yes \
+                 (or set `confirm_large: true` in the study) if that is intended",
+                self.describe()
+            ))),
+            _ => Ok(()),
+        }
+    }
+}
+
+fn duration(s: f64) -> String {
+    if !s.is_finite() {
+        return "forever".into();
+    }
+    match s {
+        s if s < 120.0 => format!("{s:.1} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 2.0 * 86400.0 => format!("{:.1} h", s / 3600.0),
+        s if s < 2.0 * 365.0 * 86400.0 => format!("{:.0} days", s / 86400.0),
+        s => format!("{:.1e} years", s / (365.25 * 86400.0)),
+    }
+}
+
+fn bytes(b: f64) -> String {
+    match b {
+        b if b < 1e6 => format!("{:.0} kB", b / 1e3),
+        b if b < 1e9 => format!("{:.0} MB", b / 1e6),
+        b if b < 1e12 => format!("{:.1} GB", b / 1e9),
+        b => format!("{:.1e} GB", b / 1e9),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shape(runs: u128, steps: f64) -> Shape {
+        Shape {
+            runs,
+            steps_per_run: steps,
+            window_s: 5.0,
+            spectrum_max_hz: 250.0,
+            lowpass_hz: 1000.0,
+            threads: 2,
+        }
+    }
+
+    #[test]
+    fn counts_points_without_expanding() {
+        let v = |n: usize| Sweep::Linear {
+            path: "a".into(),
+            from: 0.0,
+            to: 1.0,
+            steps: n,
+        };
+        assert_eq!(sweep_points(&Sweep::Grid(vec![v(10), v(1000), v(1000)])), 10_000_000);
+        assert_eq!(
+            sweep_points(&Sweep::Grid(vec![v(usize::MAX), v(usize::MAX), v(usize::MAX)])),
+            u128::MAX
+        );
+        assert_eq!(sweep_points(&Sweep::Grid(vec![])), 0);
+    }
+
+    #[test]
+    fn limits_refuse_with_numbers() {
+        let small = Estimate::of(shape(35, 5.5e6));
+        assert!(small.check_confirmed(false).is_ok());
+        assert!((small.cpu_s - 35.0 * 5.5e6 * 50e-9).abs() < 1e-9);
+        let many = Estimate::of(shape(200_000, 5.5e6));
+        let e = many.check_confirmed(false).unwrap_err().to_string();
+        assert!(e.contains("200000 runs") && e.contains("--yes"), "{e}");
+        assert!(many.check_confirmed(true).is_ok());
+        let huge = Estimate::of(shape(1_000_000_000, 5.5e6));
+        let e = huge.check_fits(24e9).unwrap_err().to_string();
+        assert!(e.contains("memory"), "{e}");
+        let long = Estimate::of(Shape {
+            window_s: 1e9,
+            ..shape(1, 1e15)
+        });
+        assert!(long.check_fits(24e9).is_err());
+        assert!(long.needs_confirmation().is_some());
+    }
+}

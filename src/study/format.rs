@@ -1,0 +1,83 @@
+//! How numbers read in every human-facing output (CLI summary, Markdown,
+//! HTML, figures): one place for the sign convention of changes.
+//!
+//! A change against the baseline is written as a signed percentage with
+//! its ratio, `−50.2 % (×0.50)` for less vibration and `+192.8 % (×2.93)`
+//! for more, so the sign never needs a header to be read. The CSV columns
+//! `*_reduction_pct` keep the reduction (positive = less), as their names say.
+
+/// A number with `digits` decimals; `–` when absent; `inf`/`NaN` spelt out.
+pub fn num(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.digits$}"),
+        Some(x) if x.is_nan() => "NaN".into(),
+        Some(x) if x > 0.0 => "inf".into(),
+        Some(_) => "-inf".into(),
+        None => "–".into(),
+    }
+}
+
+/// A signed percentage with a real minus sign, `−50.2 %`, `+3.1 %`.
+pub fn signed_pct(change_pct: f64) -> String {
+    if !change_pct.is_finite() {
+        return num(Some(change_pct), 1);
+    }
+    let r = format!("{:.1}", change_pct.abs());
+    if r.trim_start_matches(['0', '.']).is_empty() {
+        "±0.0 %".into()
+    } else if change_pct < 0.0 {
+        format!("−{r} %")
+    } else {
+        format!("+{r} %")
+    }
+}
+
+/// The change of a reduction `reduction_pct` (positive = less), as
+/// `−50.2 % (×0.50)`.
+pub fn change_of_reduction(reduction_pct: Option<f64>) -> String {
+    match reduction_pct {
+        Some(r) if r.is_finite() => format!("{} (×{:.2})", signed_pct(-r), 1.0 - r / 100.0),
+        other => num(other, 1),
+    }
+}
+
+/// A duration given in hours, as `28 min`, `2 h 05 min`, `more than 24 h`.
+pub fn hours(h: f64) -> String {
+    if !h.is_finite() || h > 24.0 {
+        return "more than 24 h".into();
+    }
+    let min = (h * 60.0).round() as u64;
+    if min < 60 {
+        format!("{min} min")
+    } else {
+        format!("{} h {:02} min", min / 60, min % 60)
+    }
+}
+
+/// A path quoted for a POSIX shell when it needs it.
+pub fn shell_quote(s: &str) -> String {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_./-=:,+@%".contains(c)) {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn changes_read_the_same_way_everywhere() {
+        assert_eq!(change_of_reduction(Some(50.2)), "−50.2 % (×0.50)");
+        assert_eq!(change_of_reduction(Some(-192.8)), "+192.8 % (×2.93)");
+        assert_eq!(change_of_reduction(None), "–");
+        assert_eq!(signed_pct(0.01), "±0.0 %");
+        assert_eq!(num(Some(f64::INFINITY), 2), "inf");
+        assert_eq!(hours(28.0 / 60.0), "28 min");
+        assert_eq!(hours(2.0), "2 h 00 min");
+        assert_eq!(shell_quote("studies/a b.ron"), "'studies/a b.ron'");
+        assert_eq!(shell_quote("studies/z.ron"), "studies/z.ron");
+        assert_eq!(shell_quote("it's"), "'it'\\''s'");
+    }
+}
