@@ -24,9 +24,14 @@ complete=1
 
 # a folder is a cache this script may remove when it holds only cache records
 only_records() {
-    local d=$1
-    [ -d "$d" ] || return 1
-    [ -z "$(find "$d" -mindepth 1 \( -type d -o \( -type f ! -regex '.*/[0-9a-f]\{64\}\.json\(\.zst\)\?' \) -o ! -type f \) -print -quit)" ]
+    local d=$1 f n
+    [ -d "$d" ] && [ ! -L "$d" ] || return 1
+    for f in "$d"/* "$d"/.[!.]*; do
+        [ -e "$f" ] || [ -L "$f" ] || continue
+        [ -f "$f" ] && [ ! -L "$f" ] || return 1
+        n=$(basename "$f")
+        [[ "$n" =~ ^[0-9a-f]{64}\.json(\.zst)?$ ]] || return 1
+    done
 }
 
 for study in studies/*.ron; do

@@ -545,9 +545,13 @@ fn an_interrupted_study_resumes_and_a_corrupt_record_is_recomputed() {
     files.sort();
     let t = fs::read(&files[0]).unwrap();
     fs::write(&files[0], &t[..t.len() / 2]).unwrap();
-    let t = String::from_utf8(zstd::decode_all(fs::read(&files[1]).unwrap().as_slice()).unwrap()).unwrap();
-    let pos = t.find("\\\"a_hv\\\":").expect("a_hv in payload") + 12;
-    let mut bytes = t.into_bytes();
+    let mut bytes = zstd::decode_all(fs::read(&files[1]).unwrap().as_slice()).unwrap();
+    let needle = b"\\\"a_hv\\\":";
+    let pos = bytes
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .expect("a_hv in payload")
+        + 12;
     bytes[pos] = if bytes[pos] == b'1' { b'2' } else { b'1' };
     fs::write(&files[1], zstd::encode_all(bytes.as_slice(), 3).unwrap()).unwrap();
     let a = run_small(&out, &["--cache", cache.to_str().unwrap()]).success();

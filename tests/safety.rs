@@ -300,7 +300,7 @@ fn the_size_guard_refuses_with_numbers_before_allocating() {
         .assert()
         .code(2);
     let e = stderr_of(&a);
-    assert!(e.contains("1.00e15 Euler steps") && e.contains("579 days"), "{e}");
+    assert!(e.contains("1.00e15 Euler steps") && e.contains("2.2 years"), "{e}");
 }
 
 #[test]

@@ -7,10 +7,13 @@ use super::spec::Sweep;
 use super::StudyError;
 
 /// Cost of one Euler step with the streaming metrics, ns, on one core of
-/// the 2-core CI machine class: 44 ns for the model in the `appendix`
-/// preset (the dearest: the contact geometry runs every step) plus about
-/// 6 ns for the metrics (`cargo bench --bench step`, README "Speed").
-pub const NS_PER_STEP: f64 = 50.0;
+/// the 2-core CI machine class: a 5.5 s `fixed-anvil` run with its metrics
+/// takes 0.36 s there (66 ns per step; `mitigate simulate` prints it). The
+/// `appendix` preset, whose contact geometry runs every step, costs up to
+/// 120 ns, so estimates for it are low by up to 40 %.
+pub const NS_PER_STEP: f64 = 70.0;
+/// Memory of the process before any run (binary, allocator, tables), bytes.
+const BASE_BYTES: f64 = 64.0e6;
 /// More runs than this need confirmation.
 pub const CONFIRM_RUNS: u128 = 20_000;
 /// A longer estimated wall time (at the threads used) needs confirmation, s.
@@ -91,7 +94,7 @@ impl Estimate {
         // a working run: the spectral channel of the window (three axes at up
         // to 16× the low-pass) and its FFT buffers (complex, about 3× more)
         let working = 4.0 * 3.0 * 8.0 * 16.0 * s.lowpass_hz * s.window_s;
-        let memory_bytes = runs_f * (BYTES_PER_RUN + 2.0 * spectrum_bytes) + threads as f64 * working;
+        let memory_bytes = BASE_BYTES + runs_f * (BYTES_PER_RUN + 2.0 * spectrum_bytes) + threads as f64 * working;
         Self {
             runs: s.runs,
             steps,
@@ -163,6 +166,7 @@ fn duration(s: f64) -> String {
         s if s < 7200.0 => format!("{:.0} min", s / 60.0),
         s if s < 2.0 * 86400.0 => format!("{:.1} h", s / 3600.0),
         s if s < 2.0 * 365.0 * 86400.0 => format!("{:.0} days", s / 86400.0),
+        s if s < 1000.0 * 365.25 * 86400.0 => format!("{:.1} years", s / (365.25 * 86400.0)),
         s => format!("{:.1e} years", s / (365.25 * 86400.0)),
     }
 }
@@ -211,7 +215,7 @@ mod tests {
     fn limits_refuse_with_numbers() {
         let small = Estimate::of(shape(35, 5.5e6));
         assert!(small.check_confirmed(false).is_ok());
-        assert!((small.cpu_s - 35.0 * 5.5e6 * 50e-9).abs() < 1e-9);
+        assert!((small.cpu_s - 35.0 * 5.5e6 * NS_PER_STEP * 1e-9).abs() < 1e-9);
         let many = Estimate::of(shape(200_000, 5.5e6));
         let e = many.check_confirmed(false).unwrap_err().to_string();
         assert!(e.contains("200000 runs") && e.contains("--yes"), "{e}");

@@ -1,10 +1,15 @@
-//! Run cache: one zstd-compressed JSON record per finished run
-//! (`<hash>.json.zst`, about a third of the JSON's size), keyed by the run's
-//! content hash, written atomically (temporary file, fsync, rename) the
-//! moment the run finishes. Records carry a checksum of their payload; a record that
-//! does not parse or whose checksum is wrong is reported and recomputed.
+//! Run cache: one zstd-compressed record per finished run
+//! (`<hash>.json.zst`), keyed by the run's content hash, written atomically
+//! (temporary file, fsync, rename) the moment the run finishes. A record is
+//! a JSON header line (hash, model version, checksum, the result without
+//! its spectra, the spectra's bin spacing and length per axis) followed by
+//! the spectra as little-endian f64 — exact, and about half the size of the
+//! same numbers as JSON text. The checksum covers the result and the
+//! spectra; a record that does not parse or whose checksum is wrong is
+//! reported and recomputed.
 
 use super::exec::{RunResult, MODEL_VERSION};
+use crate::metrics::{Spectra, Spectrum};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::io::Write;
@@ -35,7 +40,32 @@ struct Record {
     hash: String,
     model_version: String,
     checksum: String,
+    /// The result as JSON, without its spectra.
     payload: String,
+    /// Bin spacing (Hz) and number of bins of the x, y, z spectra that follow the header.
+    spectra: Option<[(f64, usize); 3]>,
+}
+
+fn spectra_bytes(s: &Spectra) -> Vec<u8> {
+    [&s.x, &s.y, &s.z]
+        .iter()
+        .flat_map(|a| a.amplitude.iter().flat_map(|v| v.to_le_bytes()))
+        .collect()
+}
+
+fn spectra_from(meta: [(f64, usize); 3], bytes: &[u8]) -> Option<Spectra> {
+    let total: usize = meta.iter().map(|m| m.1).sum();
+    if bytes.len() != 8 * total {
+        return None;
+    }
+    let mut values = bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")));
+    let [x, y, z] = meta.map(|(df, n)| Spectrum {
+        df,
+        amplitude: values.by_ref().take(n).collect(),
+    });
+    Some(Spectra { x, y, z })
 }
 
 impl Cache {
@@ -64,18 +94,27 @@ impl Cache {
             Ok(t) => t,
             Err(e) => return Lookup::Corrupt(format!("not a compressed record: {e}")),
         };
-        let rec: Record = match serde_json::from_slice(&text) {
+        let split = text.iter().position(|b| *b == b'\n').unwrap_or(text.len());
+        let (head, bin) = (&text[..split], text.get(split + 1..).unwrap_or_default());
+        let rec: Record = match serde_json::from_slice(head) {
             Ok(r) => r,
             Err(e) => return Lookup::Corrupt(format!("unreadable record: {e}")),
         };
         if rec.hash != hash || rec.model_version != MODEL_VERSION {
             return Lookup::Corrupt("record is for another run or model version".into());
         }
-        if checksum(&rec.payload) != rec.checksum {
+        if checksum(&rec.payload, bin) != rec.checksum {
             return Lookup::Corrupt("checksum mismatch".into());
         }
+        let spectra = match rec.spectra {
+            None => None,
+            Some(meta) => match spectra_from(meta, bin) {
+                Some(s) => Some(s),
+                None => return Lookup::Corrupt("spectra of the wrong length".into()),
+            },
+        };
         match serde_json::from_str::<RunResult>(&rec.payload) {
-            Ok(r) if r.hash == hash => Lookup::Hit(Box::new(r)),
+            Ok(r) if r.hash == hash => Lookup::Hit(Box::new(RunResult { spectra, ..r })),
             Ok(_) => Lookup::Corrupt("payload hash mismatch".into()),
             Err(e) => Lookup::Corrupt(format!("unreadable payload: {e}")),
         }
@@ -83,20 +122,31 @@ impl Cache {
 
     /// Persists a finished run atomically.
     pub fn store(&self, r: &RunResult) -> std::io::Result<()> {
-        let payload = serde_json::to_string(r).expect("result serialises");
+        let bin = r.spectra.as_ref().map(spectra_bytes).unwrap_or_default();
+        let payload = serde_json::to_string(&RunResult {
+            spectra: None,
+            ..r.clone()
+        })
+        .expect("result serialises");
         let rec = Record {
             hash: r.hash.clone(),
             model_version: MODEL_VERSION.into(),
-            checksum: checksum(&payload),
+            checksum: checksum(&payload, &bin),
             payload,
+            spectra: r
+                .spectra
+                .as_ref()
+                .map(|s| [&s.x, &s.y, &s.z].map(|a| (a.df, a.amplitude.len()))),
         };
         // unique per process and store, so two writers never share a temporary
         let seq = STORE_SEQ.fetch_add(1, Ordering::Relaxed);
         let tmp = self.dir.join(format!(".{}.{}-{seq}.tmp", r.hash, std::process::id()));
         let written = (|| {
             let mut f = std::fs::File::create(&tmp)?;
-            let json = serde_json::to_vec(&rec).expect("record serialises");
-            f.write_all(&zstd::encode_all(json.as_slice(), 3)?)?;
+            let mut content = serde_json::to_vec(&rec).expect("record serialises");
+            content.push(b'\n');
+            content.extend_from_slice(&bin);
+            f.write_all(&zstd::encode_all(content.as_slice(), 3)?)?;
             f.sync_all()?;
             std::fs::rename(&tmp, self.path(&r.hash))
         })();
@@ -108,6 +158,9 @@ impl Cache {
     }
 }
 
-fn checksum(payload: &str) -> String {
-    super::expand::hex(&Sha256::digest(payload.as_bytes()))
+fn checksum(payload: &str, spectra: &[u8]) -> String {
+    let mut h = Sha256::new();
+    h.update(payload.as_bytes());
+    h.update(spectra);
+    super::expand::hex(&h.finalize())
 }
