@@ -15,7 +15,7 @@ use mitigate::record::{Record, RecordError};
 use mitigate::study::expand::BASELINE;
 use mitigate::study::expand::{plan, read_study};
 use mitigate::study::format as fmt;
-use mitigate::study::report::{merge, run_study, CacheMode, RunOptions, StudyOutcome};
+use mitigate::study::run::{merge, run_study, CacheMode, RunOptions, StudyOutcome};
 use mitigate::study::StudyError;
 use mitigate::trajectory::TrajectoryWriter;
 use serde_json::{json, Value};
@@ -433,14 +433,7 @@ fn list_presets(paths: bool) {
 }
 
 fn load_plan(study: &std::path::Path) -> Result<mitigate::study::expand::Plan> {
-    let file = read_study(study)?;
-    let plan = plan(file)?;
-    // measurements, records and calibration settings are checked before anything runs
-    mitigate::study::calibrate::check_measurements(&plan)?;
-    if let Some(cal) = &plan.file.study.calibration {
-        mitigate::study::calibrate::check_calibration(&plan, cal)?;
-    }
-    Ok(plan)
+    Ok(plan(read_study(study)?)?)
 }
 
 fn run(a: RunArgs) -> Result<u8> {
@@ -507,6 +500,7 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
 
 fn check(study: PathBuf) -> Result<u8> {
     let plan = load_plan(&study)?;
+    mitigate::study::run::check_inputs(&plan)?;
     if let Some(cal) = &plan.file.study.calibration {
         let n = plan.file.study.measurements.len();
         println!(

@@ -8,7 +8,8 @@
 //! spectra; a record that does not parse or whose checksum is wrong is
 //! reported and recomputed.
 
-use super::exec::{RunResult, MODEL_VERSION};
+use super::digest::hex;
+use super::result::{RunResult, MODEL_VERSION};
 use crate::metrics::{Spectra, Spectrum};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -114,7 +115,10 @@ impl Cache {
             },
         };
         match serde_json::from_str::<RunResult>(&rec.payload) {
-            Ok(r) if r.hash == hash => Lookup::Hit(Box::new(RunResult { spectra, ..r })),
+            Ok(r) if r.hash == hash => Lookup::Hit(Box::new(RunResult {
+                spectra: spectra.or(r.spectra),
+                ..r
+            })),
             Ok(_) => Lookup::Corrupt("payload hash mismatch".into()),
             Err(e) => Lookup::Corrupt(format!("unreadable payload: {e}")),
         }
@@ -162,5 +166,5 @@ fn checksum(payload: &str, spectra: &[u8]) -> String {
     let mut h = Sha256::new();
     h.update(payload.as_bytes());
     h.update(spectra);
-    super::expand::hex(&h.finalize())
+    hex(&h.finalize())
 }

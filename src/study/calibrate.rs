@@ -12,21 +12,17 @@
 //! budget is spent. Every round's runs go through the parallel executor;
 //! runs shared by several samples are computed once.
 
-use super::exec::{execute, ExecOptions, RunResult, RunSettings, RunStatus};
 use super::expand::{Plan, RunSpec, VariantInfo, BASELINE};
-use super::output::Target;
-use super::report::{write_report, RunOptions, StudyOutcome};
-use super::spec::{Calibration, Measurement};
+use super::measure::Measured;
+use super::result::{ExecStats, RunResult, RunStatus};
+use super::spec::Calibration;
 use super::tables::{f64_column, str_column};
 use super::StudyError;
-use crate::metrics::{analyze_record, Spectra, Spectrum, G};
+use crate::metrics::G;
 use crate::presets::HandModel;
-use crate::record::Record;
 use polars::prelude::*;
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
-use std::time::Instant;
 
 /// ISO 28927 / article tolerance on per-axis RMS, %.
 pub const TOLERANCE_PCT: f64 = 15.0;
@@ -58,111 +54,17 @@ fn neighbours(p: [f64; 4], step: [f64; 4], out: &mut Vec<[f64; 4]>) {
     }
 }
 
-fn record_path(plan: &Plan, rel: &str) -> PathBuf {
-    plan.file
-        .path
-        .parent()
-        .map(|d| d.join(rel))
-        .unwrap_or_else(|| PathBuf::from(rel))
-}
-
-fn analyzed(plan: &Plan, rel: &str) -> Result<(crate::metrics::Metrics, crate::metrics::Spectra), StudyError> {
-    let path = record_path(plan, rel);
-    let rec = Record::read(&path).map_err(|e| plan.file.error_at(rel, 0, e.to_string()))?;
-    let s = &plan.file.study;
-    analyze_record(
-        &rec.x,
-        &rec.y,
-        &rec.z,
-        rec.sample_rate(),
-        s.window_s,
-        s.daily_hours,
-        s.metrics.clone(),
-    )
-    .map_err(|e| plan.file.error_at(rel, 0, e.to_string()))
-}
-
-/// A measured sample: its Wh RMS per axis (g, given or from its record) and,
-/// when it has a record, the record's spectra.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Measured {
-    pub g: [f64; 3],
-    pub spectra: Option<Spectra>,
-}
-
-fn measure(plan: &Plan, m: &Measurement) -> Result<Measured, StudyError> {
-    let given = [m.x_g, m.y_g, m.z_g];
-    let analysed = m.record.as_ref().map(|rel| analyzed(plan, rel)).transpose()?;
-    let g = match &analysed {
-        Some((metrics, _)) => {
-            let w = metrics.wh_rms_g.to_array();
-            [0, 1, 2].map(|k| given[k].unwrap_or(w[k]))
-        }
-        None if given.iter().all(Option::is_some) => given.map(|v| v.expect("checked")),
-        None => {
-            return Err(plan.file.error_at(
-                &m.name,
-                0,
-                format!("measurement `{}` needs x_g, y_g and z_g, or a record", m.name),
-            ))
-        }
-    };
-    if let Some(v) = g.iter().find(|v| v.is_nan() || **v <= 0.0) {
-        return Err(plan.file.error_at(
-            &m.name,
-            0,
-            format!("measurement `{}` has a non-positive RMS {v} g", m.name),
-        ));
-    }
-    Ok(Measured {
-        g,
-        spectra: analysed.map(|(_, s)| s),
-    })
-}
-
-/// The study's measurements; each record is read and analysed once per plan.
-pub fn measurements(plan: &Plan) -> Result<&[Measured], StudyError> {
-    if plan.measured.get().is_none() {
-        let all = plan
-            .file
-            .study
-            .measurements
-            .iter()
-            .map(|m| measure(plan, m))
-            .collect::<Result<Vec<_>, _>>()?;
-        let _ = plan.measured.set(all);
-    }
-    Ok(plan.measured.get().expect("set above"))
-}
-
-/// Checks the measurements before anything runs; returns their Wh RMS per axis, g.
-pub fn check_measurements(plan: &Plan) -> Result<Vec<[f64; 3]>, StudyError> {
-    Ok(measurements(plan)?.iter().map(|m| m.g).collect())
-}
-
-/// Measured spectra (records only) for axis `k`, labelled.
-pub fn measured_spectra(plan: &Plan, k: usize) -> Result<Vec<(String, Spectrum)>, StudyError> {
-    Ok(plan
-        .file
-        .study
-        .measurements
-        .iter()
-        .zip(measurements(plan)?)
-        .filter_map(|(m, d)| {
-            d.spectra
-                .as_ref()
-                .map(|s| (format!("measured {}", m.name), s.axis(k).clone()))
-        })
-        .collect())
-}
-
 /// Validation table: per measured sample and axis, measured vs model.
-pub fn validation_table(plan: &Plan, results: &[RunResult]) -> Result<Option<DataFrame>, StudyError> {
+pub fn validation_table(
+    plan: &Plan,
+    results: &[RunResult],
+    measured: &[Measured],
+) -> Result<Option<DataFrame>, StudyError> {
     let study = &plan.file.study;
     if study.measurements.is_empty() || study.calibration.is_some() {
         return Ok(None);
     }
-    let measured = check_measurements(plan)?;
+    let measured: Vec<[f64; 3]> = measured.iter().map(|m| m.g).collect();
     let (mut sample, mut hand, mut axis, mut meas, mut model, mut err, mut pct, mut inside) =
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
     for (m, g) in study.measurements.iter().zip(&measured) {
@@ -397,8 +299,8 @@ fn trim(v: f64) -> String {
 
 /// Checks a calibration study before anything runs; returns the measured
 /// targets.
-pub fn check_calibration(plan: &Plan, cal: &Calibration) -> Result<Vec<[f64; 3]>, StudyError> {
-    let measured = check_measurements(plan)?;
+pub fn check_calibration(plan: &Plan, cal: &Calibration, measured: &[Measured]) -> Result<Vec<[f64; 3]>, StudyError> {
+    let measured: Vec<[f64; 3]> = measured.iter().map(|m| m.g).collect();
     if measured.is_empty() {
         return Err(plan
             .file
@@ -424,43 +326,37 @@ pub fn check_calibration(plan: &Plan, cal: &Calibration) -> Result<Vec<[f64; 3]>
     Ok(measured)
 }
 
-/// Runs a calibration study and writes its report.
-pub fn run_calibration(
-    mut plan: Plan,
+/// What a calibration search evaluated: its own variants (one per grid
+/// point), runs and results, in evaluation order.
+#[derive(Debug, Clone)]
+pub struct Searched {
+    pub variants: Vec<VariantInfo>,
+    pub runs: Vec<RunSpec>,
+    pub results: Vec<RunResult>,
+    pub stats: ExecStats,
+}
+
+/// Runs a batch of runs and returns their results in order, with the counts.
+pub type Executor<'a> = dyn FnMut(&[RunSpec]) -> (Vec<RunResult>, ExecStats) + 'a;
+
+/// Hand name of the runs of a calibration.
+pub const CALIBRATED_HAND: &str = "calibrated";
+
+/// Paths a calibration sweeps, in the order of a grid point.
+pub const CALIBRATED_PATHS: [&str; 4] = ["grip.x_hz", "grip.y_hz", "grip.z_hz", "grip.damping_ratio"];
+
+/// Searches the grip frequencies (and damping) of every measured sample:
+/// the starting grid, then finer grids round after round. `execute` runs a
+/// batch of runs (in parallel, with the cache) and returns their results in
+/// order; the search itself writes nothing.
+pub fn search(
+    plan: &Plan,
     cal: &Calibration,
-    opts: &RunOptions,
-    target: &Target,
-) -> Result<StudyOutcome, StudyError> {
-    let t0 = Instant::now();
-    let measured = check_calibration(&plan, cal)?;
+    measured: &[Measured],
+    execute: &mut Executor,
+) -> Result<Searched, StudyError> {
+    let measured = check_calibration(plan, cal, measured)?;
     let template = plan.runs[0].params.clone();
-    let settings = RunSettings {
-        metrics: plan.file.study.metrics.clone(),
-        daily_hours: plan.file.study.daily_hours,
-    };
-    let cache = match &opts.cache {
-        super::report::CacheMode::Off => None,
-        super::report::CacheMode::Default => Some(super::report::default_cache_dir(
-            &opts
-                .out
-                .clone()
-                .unwrap_or_else(|| super::report::default_report_dir(&plan.file.path)),
-        )),
-        super::report::CacheMode::Dir(d) => Some(d.clone()),
-    }
-    .map(|d| {
-        super::cache::Cache::new(&d).map_err(|e| StudyError::Write {
-            path: d.display().to_string(),
-            message: e.to_string(),
-        })
-    })
-    .transpose()?;
-    let exec_opts = ExecOptions {
-        threads: opts.threads,
-        progress: opts.progress,
-        cache,
-        abort_after: opts.abort_after,
-    };
     let spacing = |g: &[f64]| {
         let mut s = g.to_vec();
         s.sort_by(f64::total_cmp);
@@ -487,7 +383,7 @@ pub fn run_calibration(
     let mut variants: Vec<VariantInfo> = Vec::new();
     let mut runs: Vec<RunSpec> = Vec::new();
     let mut used = vec![0usize; measured.len()];
-    let mut stats = super::exec::ExecStats::default();
+    let mut stats = ExecStats::default();
     let mut candidates: Vec<Vec<[f64; 4]>> = vec![{
         let mut g = vec![];
         for &d in &cal.damping_ratios {
@@ -526,7 +422,7 @@ pub fn run_calibration(
                     index: runs.len() + new_specs.len(),
                     variant: v.name.clone(),
                     concept: v.concept.clone(),
-                    hand: "calibrated".into(),
+                    hand: CALIBRATED_HAND.into(),
                     swept: v.swept.clone(),
                     params: p,
                 };
@@ -538,10 +434,8 @@ pub fn run_calibration(
         if new_specs.is_empty() {
             break;
         }
-        let (mut res, st) = execute(&new_specs, &settings, &exec_opts);
-        stats.computed += st.computed;
-        stats.cached += st.cached;
-        stats.corrupt_cache_records += st.corrupt_cache_records;
+        let (mut res, st) = execute(&new_specs);
+        stats += st;
         runs.extend(new_specs);
         results.append(&mut res);
         // next candidates, for each unfinished sample: the per-axis best
@@ -567,25 +461,12 @@ pub fn run_calibration(
             })
             .collect();
     }
-    plan.variants = variants;
-    plan.runs = runs;
-    plan.hands = vec!["calibrated".into()];
-    plan.swept_paths = vec![
-        "grip.x_hz".into(),
-        "grip.y_hz".into(),
-        "grip.z_hz".into(),
-        "grip.damping_ratio".into(),
-    ];
-    let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
-    write_report(
-        &plan,
-        &results,
-        target,
-        None,
-        threads,
+    Ok(Searched {
+        variants,
+        runs,
+        results,
         stats,
-        t0.elapsed().as_secs_f64(),
-    )
+    })
 }
 
 /// The study's calibration target, % (5 when not a calibration).
@@ -602,8 +483,9 @@ fn target_pct(plan: &Plan) -> f64 {
 pub fn calibration_table(
     plan: &Plan,
     results: &[RunResult],
+    measured: &[Measured],
 ) -> Result<(DataFrame, Vec<HandModel>, Vec<Calibrated>), StudyError> {
-    let measured = check_measurements(plan)?;
+    let measured: Vec<[f64; 3]> = measured.iter().map(|m| m.g).collect();
     let names: Vec<String> = plan.file.study.measurements.iter().map(|m| m.name.clone()).collect();
     let best: Vec<Calibrated> = best_points(results, &measured, &names).into_iter().flatten().collect();
     let target = target_pct(plan);

@@ -4,7 +4,7 @@
 //! parameter in `manifest.json`, and the report-level fields (model version,
 //! study hash, run count); runs are matched by (variant, hand).
 
-use super::report::{read_manifest, read_results, SPECTRA_FILE};
+use super::stored::{read_manifest, read_results, SPECTRA_FILE};
 use super::tables::read_spectra;
 use super::StudyError;
 use serde::Serialize;

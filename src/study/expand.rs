@@ -4,6 +4,7 @@
 //! resolved parameters of every (variant, hand) pair.
 
 use super::budget::{machine_memory_bytes, machine_threads, sweep_points, Estimate, Shape};
+use super::digest::sha256_hex;
 use super::spec::{HandRef, LhsDim, Study, Sweep, Transform};
 use super::StudyError;
 use crate::params::Params;
@@ -12,7 +13,6 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 /// Largest study file accepted, bytes.
@@ -66,8 +66,27 @@ pub struct Plan {
     pub swept_paths: Vec<String>,
     /// What the study will cost (made before any expansion).
     pub estimate: Estimate,
-    /// The study's measurements once read and analysed (see `calibrate::measurements`).
-    pub measured: std::sync::OnceLock<Vec<super::calibrate::Measured>>,
+}
+
+impl Plan {
+    /// The same study with the runs a search evaluated instead of the
+    /// planned ones (a calibration decides its runs as it goes).
+    pub fn with_runs(
+        &self,
+        variants: Vec<VariantInfo>,
+        runs: Vec<RunSpec>,
+        hands: Vec<String>,
+        swept_paths: Vec<String>,
+    ) -> Plan {
+        Plan {
+            file: self.file.clone(),
+            hands,
+            variants,
+            runs,
+            swept_paths,
+            estimate: self.estimate,
+        }
+    }
 }
 
 /// Reads and parses a study file.
@@ -106,17 +125,13 @@ pub fn parse_study(path: &Path, source: String) -> Result<StudyFile, StudyError>
             code => code.to_string(),
         },
     })?;
-    let hash = hex(&Sha256::digest(source.as_bytes()));
+    let hash = sha256_hex(source.as_bytes());
     Ok(StudyFile {
         path: path.to_path_buf(),
         source,
         hash,
         study,
     })
-}
-
-pub(crate) fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 impl StudyFile {
@@ -372,7 +387,6 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         runs,
         swept_paths,
         estimate,
-        measured: std::sync::OnceLock::new(),
     })
 }
 

@@ -7,13 +7,18 @@ pub mod budget;
 pub mod cache;
 pub mod calibrate;
 pub mod diff;
+pub mod digest;
 pub mod exec;
 pub mod expand;
 pub mod format;
+pub mod measure;
 pub mod output;
 pub mod plots;
 pub mod report;
+pub mod result;
+pub mod run;
 pub mod spec;
+pub mod stored;
 pub mod tables;
 
 use thiserror::Error;

@@ -26,6 +26,24 @@ pub const MANIFEST: &str = "manifest.json";
 /// Value of the manifest's `tool` field.
 pub const TOOL: &str = "mitigate";
 
+/// Default report directory of a study file.
+pub fn default_report_dir(study: &Path) -> PathBuf {
+    let stem = study
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "study".into());
+    PathBuf::from("reports").join(stem)
+}
+
+/// The cache folder used when none is given.
+pub fn default_cache_dir(report_dir: &Path) -> PathBuf {
+    report_dir
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
+        .join(".cache")
+}
+
 /// A claimed, locked report target.
 #[derive(Debug)]
 pub struct Target {

@@ -1,91 +1,25 @@
-//! Running a study end to end and writing its report directory:
-//! `runs.csv`, `runs.parquet`, `ranking.csv`, `results.json`, the figures,
-//! `report.md`, a self-contained `report.html` and `manifest.json`.
-//!
-//! The directory is assembled in a temporary sibling and renamed into place
-//! at the end, so a failure never leaves a half report and never destroys
-//! the previous one.
+//! The report writer: given the plan and its results, writes the report
+//! directory — `runs.csv`, `runs.parquet`, `ranking.csv`, `results.json`,
+//! `spectra.parquet`, the figures, `report.md`, a self-contained
+//! `report.html` and `manifest.json` — into a staging sibling of the
+//! claimed target and swaps it into place, so a failure never leaves a half
+//! report and never destroys the previous one. It runs nothing.
 
-use super::cache::Cache;
-use super::exec::{execute, ExecOptions, ExecStats, RunResult, RunSettings, RunStatus, MODEL_VERSION};
-use super::expand::{parse_study, plan, Plan, RunSpec, BASELINE};
+use super::expand::{Plan, BASELINE};
 use super::format as fmt;
-use super::output::{self, Staging, Target};
+use super::measure::{self, Measured};
+use super::output::{default_report_dir, Staging, Target};
 use super::plots::{self, Series};
+use super::result::{ExecStats, RunResult, RunStatus, MODEL_VERSION};
 use super::spec::{HandRef, Transform};
+use super::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
 use super::tables::{self, f64_column, str_column};
 use super::StudyError;
 use crate::metrics::{Spectrum, G};
 use base64::Engine;
 use polars::prelude::DataFrame;
-use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-/// Where the run cache lives.
-#[derive(Debug, Clone, PartialEq)]
-pub enum CacheMode {
-    /// `<report dir parent>/.cache/` (shared by the studies of a reports folder).
-    Default,
-    Dir(PathBuf),
-    Off,
-}
-
-/// Options of `mitigate run`.
-#[derive(Debug, Clone)]
-pub struct RunOptions {
-    /// Report directory; default `reports/<study stem>`.
-    pub out: Option<PathBuf>,
-    pub threads: Option<usize>,
-    pub progress: bool,
-    pub cache: CacheMode,
-    /// Run only slice I of N (1-based) and write a partial report.
-    pub shard: Option<(usize, usize)>,
-    pub abort_after: Option<usize>,
-    /// Run even beyond the confirmation limits of `budget` (`--yes`).
-    pub confirm_large: bool,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        Self {
-            out: None,
-            threads: None,
-            progress: false,
-            cache: CacheMode::Default,
-            shard: None,
-            abort_after: None,
-            confirm_large: false,
-        }
-    }
-}
-
-/// Worker threads for a request: all cores by default, never more than the
-/// machine has (more only slow the runs down); a clamp is said on stderr.
-pub fn clamp_threads(requested: Option<usize>) -> usize {
-    let machine = super::budget::machine_threads();
-    match requested {
-        Some(t) if t > machine => {
-            eprintln!("note: --threads {t} is more than this machine's {machine} cores; using {machine}");
-            machine
-        }
-        Some(t) => t.max(1),
-        None => machine,
-    }
-}
-
-/// What a study run produced.
-#[derive(Debug, Clone)]
-pub struct StudyOutcome {
-    pub report_dir: PathBuf,
-    pub runs: usize,
-    pub failed: usize,
-    pub stats: ExecStats,
-    pub wall_s: f64,
-    /// The ranking's rows, best first.
-    pub top: Vec<TopRow>,
-}
 
 /// One row of the ranking as printed by `mitigate run`.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,150 +33,35 @@ pub struct TopRow {
     pub tightening_criterion: String,
 }
 
-/// Per-run entry of the manifest.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct ManifestRun {
-    pub index: usize,
-    pub variant: String,
-    pub hand: String,
-    pub hash: String,
-    pub status: String,
-    pub wall_s: f64,
-    pub cached: bool,
-    pub params: crate::params::Params,
-}
-
-/// `manifest.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Manifest {
-    pub tool: String,
-    pub tool_version: String,
-    pub model_version: String,
-    pub study_file: String,
-    pub study_hash: String,
-    pub study_source: String,
-    pub date: String,
-    pub threads: usize,
-    pub total_wall_s: f64,
-    pub runs_total: usize,
-    pub shard: Option<(usize, usize)>,
-    pub stats: ExecStats,
-    /// Every file of the report directory but the manifest itself: the
-    /// proof that lets a later run replace the directory.
-    #[serde(default)]
-    pub files: Vec<String>,
-    pub runs: Vec<ManifestRun>,
-}
-
-/// Default report directory of a study file.
-pub fn default_report_dir(study: &Path) -> PathBuf {
-    let stem = study
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "study".into());
-    PathBuf::from("reports").join(stem)
-}
-
-/// Indices of the runs of shard `i` of `n` (1-based): every n-th run.
-pub fn shard_indices(total: usize, shard: Option<(usize, usize)>) -> Vec<usize> {
-    match shard {
-        None => (0..total).collect(),
-        Some((i, n)) => (0..total).filter(|k| k % n == i - 1).collect(),
-    }
-}
-
-/// Runs a planned study and writes its report.
-pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyError> {
-    if plan.file.study.calibration.is_some() && opts.shard.is_some() {
-        return Err(plan.file.error_at(
-            "calibration",
-            0,
-            "a calibration runs in rounds and cannot be sharded; run it whole".into(),
-        ));
-    }
-    if let Some((i, n)) = opts.shard {
-        if n == 0 || i == 0 || i > n {
-            return Err(StudyError::At {
-                file: "--shard".into(),
-                line: 1,
-                col: 1,
-                message: format!("shard {i}/{n}: give I/N with 1 ≤ I ≤ N"),
-            });
-        }
-    }
-    plan.estimate
-        .check_confirmed(opts.confirm_large || plan.file.study.confirm_large)?;
-    let opts = &RunOptions {
-        threads: Some(clamp_threads(opts.threads)),
-        ..opts.clone()
-    };
-    let out = opts.out.clone().unwrap_or_else(|| default_report_dir(&plan.file.path));
-    // refuse a target we may not replace before anything runs
-    let target = output::claim(&out)?;
-    if let Some(cal) = plan.file.study.calibration.clone() {
-        return super::calibrate::run_calibration(plan, &cal, opts, &target);
-    }
-    let t0 = Instant::now();
-    let cache = match &opts.cache {
-        CacheMode::Off => None,
-        CacheMode::Default => Some(default_cache_dir(&out)),
-        CacheMode::Dir(d) => Some(d.clone()),
-    }
-    .map(|d| {
-        Cache::new(&d).map_err(|e| StudyError::Write {
-            path: d.display().to_string(),
-            message: e.to_string(),
-        })
-    })
-    .transpose()?;
-    let selected: Vec<RunSpec> = shard_indices(plan.runs.len(), opts.shard)
-        .into_iter()
-        .map(|k| plan.runs[k].clone())
-        .collect();
-    let settings = RunSettings {
-        metrics: plan.file.study.metrics.clone(),
-        daily_hours: plan.file.study.daily_hours,
-    };
-    let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
-    let (results, stats) = execute(
-        &selected,
-        &settings,
-        &ExecOptions {
-            threads: opts.threads,
-            progress: opts.progress,
-            cache,
-            abort_after: opts.abort_after,
-        },
-    );
-    let wall_s = t0.elapsed().as_secs_f64();
-    write_report(&plan, &results, &target, opts.shard, threads, stats, wall_s)
-}
-
-/// The cache folder used when none is given.
-pub fn default_cache_dir(report_dir: &Path) -> PathBuf {
-    report_dir
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default()
-        .join(".cache")
-}
-
 /// Writes the report of `results` (all runs, or one shard's) into the
 /// claimed `target`: assembled in a staging sibling, then swapped into place.
+#[allow(clippy::too_many_arguments)]
 pub fn write_report(
     plan: &Plan,
     results: &[RunResult],
+    measured: &[Measured],
     target: &Target,
     shard: Option<(usize, usize)>,
     threads: usize,
     stats: ExecStats,
     wall_s: f64,
-) -> Result<StudyOutcome, StudyError> {
+) -> Result<Written, StudyError> {
     let staging = target.stage()?;
-    let mut outcome = fill_report(plan, results, staging.dir(), target.path(), shard, stats, wall_s)?;
+    let top = fill_report(plan, results, measured, staging.dir(), target.path(), shard)?;
     write_manifest(plan, results, &staging, shard, threads, stats, wall_s)?;
-    outcome.report_dir = staging.commit()?;
-    Ok(outcome)
+    Ok(Written {
+        dir: staging.commit()?,
+        top,
+    })
+}
+
+/// What the writer wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// The report directory.
+    pub dir: PathBuf,
+    /// The ranking's rows, best first (empty for partial and calibration reports).
+    pub top: Vec<TopRow>,
 }
 
 fn werr(path: &Path, e: impl std::fmt::Display) -> StudyError {
@@ -256,26 +75,14 @@ fn write_text(path: &Path, text: &str) -> Result<(), StudyError> {
     std::fs::write(path, text).map_err(|e| werr(path, e))
 }
 
-/// `results.json`: the numbers of every run, without timings (so that two
-/// reports of the same inputs are identical file for file).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct StoredResults {
-    pub study_hash: String,
-    pub model_version: String,
-    pub runs_total: usize,
-    pub shard: Option<(usize, usize)>,
-    pub runs: Vec<RunResult>,
-}
-
 fn fill_report(
     plan: &Plan,
     results: &[RunResult],
+    measured: &[Measured],
     dir: &Path,
     out: &Path,
     shard: Option<(usize, usize)>,
-    stats: ExecStats,
-    wall_s: f64,
-) -> Result<StudyOutcome, StudyError> {
+) -> Result<Vec<TopRow>, StudyError> {
     let study = &plan.file.study;
     let stored = StoredResults {
         study_hash: plan.file.hash.clone(),
@@ -300,19 +107,11 @@ fn fill_report(
     let mut runs = tables::runs_frame(plan, results)?;
     tables::write_csv(&mut runs, &dir.join("runs.csv"))?;
     tables::write_parquet(&mut runs, &dir.join("runs.parquet"))?;
-    let failed = results.iter().filter(|r| r.status != RunStatus::Ok).count();
     if shard.is_some() {
-        return Ok(StudyOutcome {
-            report_dir: dir.to_path_buf(),
-            runs: results.len(),
-            failed,
-            stats,
-            wall_s,
-            top: vec![],
-        });
+        return Ok(vec![]);
     }
     if let Some(cal) = &study.calibration {
-        let (mut table, hands, best) = super::calibrate::calibration_table(plan, results)?;
+        let (mut table, hands, best) = super::calibrate::calibration_table(plan, results, measured)?;
         tables::write_csv(&mut table, &dir.join("calibration.csv"))?;
         let hands_text =
             ron::ser::to_string_pretty(&hands, ron::ser::PrettyConfig::default()).expect("hands serialise");
@@ -338,30 +137,23 @@ fn fill_report(
                 .iter()
                 .filter_map(|(l, r)| r.spectra.as_ref().map(|s| (l.clone(), s.axis(k).clone())))
                 .collect();
-            v.extend(super::calibrate::measured_spectra(plan, k)?);
+            v.extend(measure::measured_spectra(plan, measured, k));
             Ok(v)
         })?;
         let section = super::calibrate::calibration_markdown(plan, &best, results.len(), &cal.write_hands);
         let md = markdown(plan, results, None, None, Some(section), &figures, out)?;
         write_text(&dir.join("report.md"), &md)?;
         write_text(&dir.join("report.html"), &html(&md, dir, &figures)?)?;
-        return Ok(StudyOutcome {
-            report_dir: dir.to_path_buf(),
-            runs: results.len(),
-            failed,
-            stats,
-            wall_s,
-            top: vec![],
-        });
+        return Ok(vec![]);
     }
     let mut ranking = tables::ranking_frame(plan, &runs, study.rank_by, study.tightening_tolerance_pct)?;
     tables::write_csv(&mut ranking, &dir.join("ranking.csv"))?;
-    let validation = super::calibrate::validation_table(plan, results)?;
+    let validation = super::calibrate::validation_table(plan, results, measured)?;
     if let Some(v) = &validation {
         let mut v = v.clone();
         tables::write_csv(&mut v, &dir.join("validation.csv"))?;
     }
-    let figures = draw_figures(plan, results, &ranking, dir)?;
+    let figures = draw_figures(plan, results, measured, &ranking, dir)?;
     let top = top_rows(&ranking)?;
     let section = validation
         .as_ref()
@@ -370,14 +162,7 @@ fn fill_report(
     let md = markdown(plan, results, Some(&ranking), section, None, &figures, out)?;
     write_text(&dir.join("report.md"), &md)?;
     write_text(&dir.join("report.html"), &html(&md, dir, &figures)?)?;
-    Ok(StudyOutcome {
-        report_dir: dir.to_path_buf(),
-        runs: results.len(),
-        failed,
-        stats,
-        wall_s,
-        top,
-    })
+    Ok(top)
 }
 
 /// Writes `manifest.json` last, listing every file the report holds.
@@ -510,7 +295,13 @@ struct Figures {
     items: Vec<(String, String)>,
 }
 
-fn draw_figures(plan: &Plan, results: &[RunResult], ranking: &DataFrame, dir: &Path) -> Result<Figures, StudyError> {
+fn draw_figures(
+    plan: &Plan,
+    results: &[RunResult],
+    measured: &[Measured],
+    ranking: &DataFrame,
+    dir: &Path,
+) -> Result<Figures, StudyError> {
     let study = &plan.file.study;
     let names = str_column(ranking, "variant")?;
     let ranks: Vec<Option<u32>> = ranking.column("rank")?.u32()?.iter().collect();
@@ -531,7 +322,7 @@ fn draw_figures(plan: &Plan, results: &[RunResult], ranking: &DataFrame, dir: &P
                 owned.push((v.to_string(), s));
             }
         }
-        owned.extend(super::calibrate::measured_spectra(plan, k)?);
+        owned.extend(measure::measured_spectra(plan, measured, k));
         Ok(owned)
     })?;
     let reductions: Vec<(String, [f64; 3])> = {
@@ -1084,115 +875,4 @@ figcaption{{font-style:italic;color:#555}}pre{{background:#f4f4f4;padding:0.6em}
         esc(title),
         body
     ))
-}
-
-/// Reads one JSON file of a report directory.
-fn read_report_json<T: serde::de::DeserializeOwned>(dir: &Path, file: &str, what: &str) -> Result<T, StudyError> {
-    let path = dir.join(file);
-    let text = std::fs::read_to_string(&path).map_err(|e| StudyError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    serde_json::from_str(&text)
-        .map_err(|e| StudyError::Merge(format!("{} is not a mitigate {what}: {e}", path.display())))
-}
-
-/// Reads a report's `results.json`.
-pub fn read_results(dir: &Path) -> Result<StoredResults, StudyError> {
-    read_report_json(dir, "results.json", "results file")
-}
-
-/// File of a report holding every run's spectra.
-pub const SPECTRA_FILE: &str = "spectra.parquet";
-
-/// Reads a report's `results.json` with the spectra of `spectra.parquet`.
-pub fn read_results_with_spectra(dir: &Path) -> Result<StoredResults, StudyError> {
-    let mut r = read_results(dir)?;
-    let mut spectra = tables::read_spectra(&dir.join(SPECTRA_FILE))?;
-    for run in &mut r.runs {
-        run.spectra = spectra.remove(&run.index);
-    }
-    Ok(r)
-}
-
-/// Reads a report's `manifest.json`.
-pub fn read_manifest(dir: &Path) -> Result<Manifest, StudyError> {
-    read_report_json(dir, "manifest.json", "manifest")
-}
-
-/// Combines partial (sharded) reports into the full report.
-pub fn merge(partials: &[PathBuf], out: &Path) -> Result<StudyOutcome, StudyError> {
-    let first = partials
-        .first()
-        .ok_or_else(|| StudyError::Merge("give at least one partial report directory".into()))?;
-    let manifest = read_manifest(first)?;
-    let file = parse_study(Path::new(&manifest.study_file), manifest.study_source.clone())?;
-    let plan = plan(file)?;
-    let mut slots: Vec<Option<RunResult>> = vec![None; plan.runs.len()];
-    let mut stats = ExecStats::default();
-    let mut wall = 0.0;
-    for dir in partials {
-        let m = read_manifest(dir)?;
-        let r = read_results_with_spectra(dir)?;
-        if m.study_hash != manifest.study_hash || r.study_hash != manifest.study_hash {
-            return Err(StudyError::Merge(format!(
-                "{} belongs to another study (hash {}) than {} ({})",
-                dir.display(),
-                m.study_hash,
-                first.display(),
-                manifest.study_hash
-            )));
-        }
-        if r.model_version != MODEL_VERSION {
-            return Err(StudyError::Merge(format!(
-                "{} was computed by model {}, this is {MODEL_VERSION}",
-                dir.display(),
-                r.model_version
-            )));
-        }
-        stats.computed += m.stats.computed;
-        stats.cached += m.stats.cached;
-        stats.corrupt_cache_records += m.stats.corrupt_cache_records;
-        wall += m.total_wall_s;
-        let timing: std::collections::HashMap<usize, (f64, bool)> =
-            m.runs.iter().map(|x| (x.index, (x.wall_s, x.cached))).collect();
-        for mut run in r.runs {
-            let k = run.index;
-            if k >= slots.len() || run.hash != super::exec::run_hash(&plan.runs[k], &settings_of(&plan)) {
-                return Err(StudyError::Merge(format!(
-                    "{}: run {k} does not match the study's run list",
-                    dir.display()
-                )));
-            }
-            if let Some((w, c)) = timing.get(&k) {
-                run.wall_s = *w;
-                run.cached = *c;
-            }
-            slots[k] = Some(run);
-        }
-    }
-    let missing: Vec<usize> = slots
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.is_none())
-        .map(|(k, _)| k)
-        .collect();
-    if !missing.is_empty() {
-        return Err(StudyError::Merge(format!(
-            "the partial reports miss {} of {} runs (first missing: run {}); merge every shard",
-            missing.len(),
-            slots.len(),
-            missing[0]
-        )));
-    }
-    let results: Vec<RunResult> = slots.into_iter().map(|s| s.expect("checked")).collect();
-    let target = output::claim(out)?;
-    write_report(&plan, &results, &target, None, manifest.threads, stats, wall)
-}
-
-fn settings_of(plan: &Plan) -> RunSettings {
-    RunSettings {
-        metrics: plan.file.study.metrics.clone(),
-        daily_hours: plan.file.study.daily_hours,
-    }
 }

@@ -1,0 +1,281 @@
+//! The orchestrator: one place that resolves what a `mitigate run` or
+//! `mitigate merge` does — cache mode, shard, run settings, threads, the
+//! size guard and the output target — runs the plan (plain, validation or
+//! calibration) through the executor and hands the results to the report
+//! writer.
+
+use super::cache::Cache;
+use super::calibrate;
+use super::exec::{execute, ExecOptions};
+use super::expand::{parse_study, plan, Plan, RunSpec};
+use super::measure::{self, Measured};
+use super::output::{self, default_cache_dir, default_report_dir, Target};
+use super::report::{write_report, TopRow};
+use super::result::{run_hash, ExecStats, RunResult, RunSettings, MODEL_VERSION};
+use super::stored::{read_manifest, read_results_with_spectra};
+use super::StudyError;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Where the run cache lives.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CacheMode {
+    /// `<report dir parent>/.cache/` (shared by the studies of a reports folder).
+    Default,
+    Dir(PathBuf),
+    Off,
+}
+
+/// Options of `mitigate run`.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Report directory; default `reports/<study stem>`.
+    pub out: Option<PathBuf>,
+    pub threads: Option<usize>,
+    pub progress: bool,
+    pub cache: CacheMode,
+    /// Run only slice I of N (1-based) and write a partial report.
+    pub shard: Option<(usize, usize)>,
+    pub abort_after: Option<usize>,
+    /// Run even beyond the confirmation limits of `budget` (`--yes`).
+    pub confirm_large: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            out: None,
+            threads: None,
+            progress: false,
+            cache: CacheMode::Default,
+            shard: None,
+            abort_after: None,
+            confirm_large: false,
+        }
+    }
+}
+
+/// Worker threads for a request: all cores by default, never more than the
+/// machine has (more only slow the runs down); a clamp is said on stderr.
+pub fn clamp_threads(requested: Option<usize>) -> usize {
+    let machine = super::budget::machine_threads();
+    match requested {
+        Some(t) if t > machine => {
+            eprintln!("note: --threads {t} is more than this machine's {machine} cores; using {machine}");
+            machine
+        }
+        Some(t) => t.max(1),
+        None => machine,
+    }
+}
+
+/// What a study run produced.
+#[derive(Debug, Clone)]
+pub struct StudyOutcome {
+    pub report_dir: PathBuf,
+    pub runs: usize,
+    pub failed: usize,
+    pub stats: ExecStats,
+    pub wall_s: f64,
+    /// The ranking's rows, best first.
+    pub top: Vec<TopRow>,
+}
+
+/// Indices of the runs of shard `i` of `n` (1-based): every n-th run.
+pub fn shard_indices(total: usize, shard: Option<(usize, usize)>) -> Vec<usize> {
+    match shard {
+        None => (0..total).collect(),
+        Some((i, n)) => (0..total).filter(|k| k % n == i - 1).collect(),
+    }
+}
+
+/// Runs a planned study and writes its report.
+pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyError> {
+    if plan.file.study.calibration.is_some() && opts.shard.is_some() {
+        return Err(plan.file.error_at(
+            "calibration",
+            0,
+            "a calibration runs in rounds and cannot be sharded; run it whole".into(),
+        ));
+    }
+    if let Some((i, n)) = opts.shard {
+        check_shard(i, n)?;
+    }
+    plan.estimate
+        .check_confirmed(opts.confirm_large || plan.file.study.confirm_large)?;
+    // measurements (records read and analysed once) and calibration settings
+    // are checked before anything runs
+    let measured = measure::load(&plan)?;
+    if let Some(cal) = &plan.file.study.calibration {
+        calibrate::check_calibration(&plan, cal, &measured)?;
+    }
+    let threads = clamp_threads(opts.threads);
+    let out = opts.out.clone().unwrap_or_else(|| default_report_dir(&plan.file.path));
+    // refuse a target we may not replace before anything runs
+    let target = output::claim(&out)?;
+    let cache = open_cache(&opts.cache, &out)?;
+    let settings = settings_of(&plan);
+    let exec_opts = ExecOptions {
+        threads: Some(threads),
+        progress: opts.progress,
+        cache,
+        abort_after: opts.abort_after,
+    };
+    let t0 = Instant::now();
+    let (plan, results, stats) = match &plan.file.study.calibration {
+        Some(cal) => {
+            let mut run = |specs: &[RunSpec]| execute(specs, &settings, &exec_opts);
+            let searched = calibrate::search(&plan, cal, &measured, &mut run)?;
+            let hands = vec![calibrate::CALIBRATED_HAND.to_string()];
+            let paths = calibrate::CALIBRATED_PATHS.iter().map(|p| p.to_string()).collect();
+            let evaluated = plan.with_runs(searched.variants, searched.runs, hands, paths);
+            (evaluated, searched.results, searched.stats)
+        }
+        None => {
+            let selected: Vec<RunSpec> = shard_indices(plan.runs.len(), opts.shard)
+                .into_iter()
+                .map(|k| plan.runs[k].clone())
+                .collect();
+            let (results, stats) = execute(&selected, &settings, &exec_opts);
+            (plan, results, stats)
+        }
+    };
+    let wall_s = t0.elapsed().as_secs_f64();
+    finish(&plan, &results, &measured, &target, opts.shard, threads, stats, wall_s)
+}
+
+/// Everything `mitigate check` verifies beyond the plan: the measurements
+/// (records read and analysed) and the calibration settings.
+pub fn check_inputs(plan: &Plan) -> Result<(), StudyError> {
+    let measured = measure::load(plan)?;
+    if let Some(cal) = &plan.file.study.calibration {
+        calibrate::check_calibration(plan, cal, &measured)?;
+    }
+    Ok(())
+}
+
+/// Checks a shard I/N.
+pub fn check_shard(i: usize, n: usize) -> Result<(), StudyError> {
+    if n == 0 || i == 0 || i > n {
+        return Err(StudyError::At {
+            file: "--shard".into(),
+            line: 1,
+            col: 1,
+            message: format!("shard {i}/{n}: give I/N with 1 ≤ I ≤ N"),
+        });
+    }
+    Ok(())
+}
+
+/// The cache of a run, or none.
+fn open_cache(mode: &CacheMode, out: &Path) -> Result<Option<Cache>, StudyError> {
+    let dir = match mode {
+        CacheMode::Off => return Ok(None),
+        CacheMode::Default => default_cache_dir(out),
+        CacheMode::Dir(d) => d.clone(),
+    };
+    Cache::new(&dir).map(Some).map_err(|e| StudyError::Write {
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Writes the report and sums up what happened.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    plan: &Plan,
+    results: &[RunResult],
+    measured: &[Measured],
+    target: &Target,
+    shard: Option<(usize, usize)>,
+    threads: usize,
+    stats: ExecStats,
+    wall_s: f64,
+) -> Result<StudyOutcome, StudyError> {
+    let written = write_report(plan, results, measured, target, shard, threads, stats, wall_s)?;
+    Ok(StudyOutcome {
+        report_dir: written.dir,
+        runs: results.len(),
+        failed: results.iter().filter(|r| !r.status.is_ok()).count(),
+        stats,
+        wall_s,
+        top: written.top,
+    })
+}
+
+/// Combines partial (sharded) reports into the full report.
+pub fn merge(partials: &[PathBuf], out: &Path) -> Result<StudyOutcome, StudyError> {
+    let first = partials
+        .first()
+        .ok_or_else(|| StudyError::Merge("give at least one partial report directory".into()))?;
+    let manifest = read_manifest(first)?;
+    let file = parse_study(Path::new(&manifest.study_file), manifest.study_source.clone())?;
+    let plan = plan(file)?;
+    let measured = measure::load(&plan)?;
+    let settings = settings_of(&plan);
+    let mut slots: Vec<Option<RunResult>> = vec![None; plan.runs.len()];
+    let mut stats = ExecStats::default();
+    let mut wall = 0.0;
+    for dir in partials {
+        let m = read_manifest(dir)?;
+        let r = read_results_with_spectra(dir)?;
+        if m.study_hash != manifest.study_hash || r.study_hash != manifest.study_hash {
+            return Err(StudyError::Merge(format!(
+                "{} belongs to another study (hash {}) than {} ({})",
+                dir.display(),
+                m.study_hash,
+                first.display(),
+                manifest.study_hash
+            )));
+        }
+        if r.model_version != MODEL_VERSION {
+            return Err(StudyError::Merge(format!(
+                "{} was computed by model {}, this is {MODEL_VERSION}",
+                dir.display(),
+                r.model_version
+            )));
+        }
+        stats += m.stats;
+        wall += m.total_wall_s;
+        let timing: std::collections::HashMap<usize, (f64, bool)> =
+            m.runs.iter().map(|x| (x.index, (x.wall_s, x.cached))).collect();
+        for mut run in r.runs {
+            let k = run.index;
+            if k >= slots.len() || run.hash != run_hash(&plan.runs[k], &settings) {
+                return Err(StudyError::Merge(format!(
+                    "{}: run {k} does not match the study's run list",
+                    dir.display()
+                )));
+            }
+            if let Some((w, c)) = timing.get(&k) {
+                run.wall_s = *w;
+                run.cached = *c;
+            }
+            slots[k] = Some(run);
+        }
+    }
+    let missing: Vec<usize> = slots
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_none())
+        .map(|(k, _)| k)
+        .collect();
+    if !missing.is_empty() {
+        return Err(StudyError::Merge(format!(
+            "the partial reports miss {} of {} runs (first missing: run {}); merge every shard",
+            missing.len(),
+            slots.len(),
+            missing[0]
+        )));
+    }
+    let results: Vec<RunResult> = slots.into_iter().map(|s| s.expect("checked")).collect();
+    let target = output::claim(out)?;
+    finish(&plan, &results, &measured, &target, None, manifest.threads, stats, wall)
+}
+
+fn settings_of(plan: &Plan) -> RunSettings {
+    RunSettings {
+        metrics: plan.file.study.metrics.clone(),
+        daily_hours: plan.file.study.daily_hours,
+    }
+}
