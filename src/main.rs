@@ -259,7 +259,7 @@ fn metrics_config(a: &MetricArgs) -> Result<MetricsConfig> {
 
 fn build_params(a: &SimulateArgs) -> Result<(Params, String)> {
     let mut p = presets::preset(&a.preset)?;
-    let mut hand = "preset-grip".to_string();
+    let mut hand = presets::PRESET_GRIP.to_string();
     if let Some(h) = &a.hand {
         presets::hand(h)?.apply(&mut p);
         hand = h.clone();

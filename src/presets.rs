@@ -4,6 +4,9 @@ use crate::error::ParamError;
 use crate::params::Params;
 use serde::{Deserialize, Serialize};
 
+/// Name of the hand "model" that keeps the preset's own grip.
+pub const PRESET_GRIP: &str = "preset-grip";
+
 /// A named configuration.
 pub struct Preset {
     pub name: &'static str,

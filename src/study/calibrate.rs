@@ -12,6 +12,7 @@
 //! budget is spent. Every round's runs go through the parallel executor;
 //! runs shared by several samples are computed once.
 
+use super::document::{Align, Block, Section, Table, Text};
 use super::expand::{Plan, RunSpec, VariantInfo, BASELINE};
 use super::measure::Measured;
 use super::result::{ExecStats, RunResult, RunStatus};
@@ -22,7 +23,6 @@ use crate::metrics::G;
 use crate::presets::HandModel;
 use polars::prelude::*;
 use std::collections::HashMap;
-use std::fmt::Write as _;
 
 /// ISO 28927 / article tolerance on per-axis RMS, %.
 pub const TOLERANCE_PCT: f64 = 15.0;
@@ -108,7 +108,7 @@ fn opt(v: Option<f64>, d: usize) -> String {
 }
 
 /// The validation section of the report (Tables 2, 4 and 5 of the article).
-pub fn validation_markdown(v: &DataFrame) -> Result<String, StudyError> {
+pub fn validation_section(v: &DataFrame) -> Result<Section, StudyError> {
     let samples = str_column(v, "sample")?;
     let axes = str_column(v, "axis")?;
     let meas = f64_column(v, "measured_g")?;
@@ -126,40 +126,42 @@ pub fn validation_markdown(v: &DataFrame) -> Result<String, StudyError> {
             .find(|&i| samples[i] == name && axes[i] == axis)
             .and_then(|i| col[i])
     };
-    let mut md = String::from("## Validation against measurements\n\n");
-    let table = |title: &str, col: &[Option<f64>], d: usize, mark: bool| {
-        let mut t = format!("{title}\n\n| sample | x-axis | y-axis | z-axis |\n|---|---:|---:|---:|\n");
+    let mut sec = Section::new("Validation against measurements");
+    let mut table = |title: &str, col: &[Option<f64>], d: usize, mark: bool| {
+        sec.push(Block::Paragraph(Text::from(title)));
+        let mut t = Table::new(
+            &["sample", "x-axis", "y-axis", "z-axis"],
+            &[Align::Left, Align::Right, Align::Right, Align::Right],
+        );
         for n in &names {
-            let cells: Vec<String> = AXES
-                .iter()
-                .map(|a| {
-                    let v = cell(n, a, col);
-                    let m = if mark {
-                        match cell(n, a, &pct) {
-                            Some(p) if p.abs() <= TOLERANCE_PCT => " ✓",
-                            Some(_) => " ✗",
-                            None => "",
-                        }
-                    } else {
-                        ""
-                    };
-                    format!("{}{m}", opt(v, d))
-                })
-                .collect();
-            let _ = writeln!(t, "| {n} | {} |", cells.join(" | "));
+            let mut cells = vec![n.clone()];
+            cells.extend(AXES.iter().map(|a| {
+                let v = cell(n, a, col);
+                let m = if mark {
+                    match cell(n, a, &pct) {
+                        Some(p) if p.abs() <= TOLERANCE_PCT => " ✓",
+                        Some(_) => " ✗",
+                        None => "",
+                    }
+                } else {
+                    ""
+                };
+                format!("{}{m}", opt(v, d))
+            }));
+            t.row(cells);
         }
-        t.push('\n');
-        t
+        sec.push(Block::Table(t));
     };
-    md.push_str(&table("Measured Wh RMS, g (as Table 2):", &meas, 2, false));
-    md.push_str(&table("Model Wh RMS, g (as Table 4):", &model, 3, false));
-    md.push_str(&table("Error model − measured, g:", &err, 3, false));
-    md.push_str(&table(
+    table("Measured Wh RMS, g (as Table 2):", &meas, 2, false);
+    table("Model Wh RMS, g (as Table 4):", &model, 3, false);
+    table("Error model − measured, g:", &err, 3, false);
+    table(
         "Error, % of measured (as Table 5; ✓ inside ±15 %, ✗ outside):",
         &pct,
         1,
         true,
-    ));
+    );
+    let mut summary = vec![];
     for a in AXES {
         let idx: Vec<usize> = (0..axes.len()).filter(|&i| axes[i] == a).collect();
         let inside = idx
@@ -167,14 +169,13 @@ pub fn validation_markdown(v: &DataFrame) -> Result<String, StudyError> {
             .filter(|&&i| pct[i].map(|p| p.abs() <= TOLERANCE_PCT).unwrap_or(false))
             .count();
         let worst = idx.iter().filter_map(|&i| pct[i]).map(f64::abs).fold(0.0, f64::max);
-        let _ = writeln!(
-            md,
-            "- {a}-axis: {inside} of {} samples inside ±{TOLERANCE_PCT} % (largest error {worst:.1} %)",
+        summary.push(Text::from(format!(
+            "{a}-axis: {inside} of {} samples inside ±{TOLERANCE_PCT} % (largest error {worst:.1} %)",
             idx.len()
-        );
+        )));
     }
-    md.push('\n');
-    Ok(md)
+    sec.push(Block::List(summary));
+    Ok(sec)
 }
 
 type Key = [u64; 4];
@@ -527,33 +528,55 @@ pub fn calibration_table(
 }
 
 /// The calibration section of the report.
-pub fn calibration_markdown(plan: &Plan, best: &[Calibrated], runs: usize, hands_file: &str) -> String {
+pub fn calibration_section(plan: &Plan, best: &[Calibrated], runs: usize, hands_file: &str) -> Section {
     let target = target_pct(plan);
-    let mut md = String::from("## Calibrated hand models\n\n");
-    let _ = writeln!(
-        md,
-        "{runs} runs evaluated (the article's grid first, then grids of half the spacing around each sample's best point). Target: every axis within ±{target} %.\n"
+    let mut sec = Section::new("Calibrated hand models");
+    sec.push(Block::Paragraph(Text::from(format!(
+        "{runs} runs evaluated (the article's grid first, then grids of half the spacing around each sample's best point). Target: every axis within ±{target} %."
+    ))));
+    let mut t = Table::new(
+        &[
+            "sample",
+            "x Hz",
+            "y Hz",
+            "z Hz",
+            "damping ratio",
+            "measured x/y/z (g)",
+            "model x/y/z (g)",
+            "error x/y/z (%)",
+            "worst %",
+            "",
+        ],
+        &[
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Left,
+            Align::Left,
+            Align::Left,
+            Align::Right,
+            Align::Left,
+        ],
     );
-    md.push_str("| sample | x Hz | y Hz | z Hz | damping ratio | measured x/y/z (g) | model x/y/z (g) | error x/y/z (%) | worst % | |\n|---|---:|---:|---:|---:|---|---|---|---:|---|\n");
     for b in best {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {:.2} / {:.2} / {:.2} | {:.3} / {:.3} / {:.3} | {:+.1} / {:+.1} / {:+.1} | {:.1} | {} |",
-            b.name,
+        t.row(vec![
+            b.name.clone(),
             trim(b.hz[0]),
             trim(b.hz[1]),
             trim(b.hz[2]),
             trim(b.hz[3]),
-            b.measured_g[0],
-            b.measured_g[1],
-            b.measured_g[2],
-            b.model_g[0],
-            b.model_g[1],
-            b.model_g[2],
-            b.error_pct[0],
-            b.error_pct[1],
-            b.error_pct[2],
-            b.worst_pct(),
+            format!(
+                "{:.2} / {:.2} / {:.2}",
+                b.measured_g[0], b.measured_g[1], b.measured_g[2]
+            ),
+            format!("{:.3} / {:.3} / {:.3}", b.model_g[0], b.model_g[1], b.model_g[2]),
+            format!(
+                "{:+.1} / {:+.1} / {:+.1}",
+                b.error_pct[0], b.error_pct[1], b.error_pct[2]
+            ),
+            format!("{:.1}", b.worst_pct()),
             if b.worst_pct() <= target {
                 "✓ target"
             } else if b.worst_pct() <= TOLERANCE_PCT {
@@ -561,14 +584,22 @@ pub fn calibration_markdown(plan: &Plan, best: &[Calibrated], runs: usize, hands
             } else {
                 "✗"
             }
-        );
+            .to_string(),
+        ]);
     }
+    sec.push(Block::Table(t));
     let within_t = best.iter().filter(|b| b.worst_pct() <= target).count();
     let within_15 = best.iter().filter(|b| b.worst_pct() <= TOLERANCE_PCT).count();
-    let _ = writeln!(
-        md,
-        "\n{within_t} of {} samples have all three axes within ±{target} %, {within_15} within ±{TOLERANCE_PCT} %. The calibrated hand models are in `{hands_file}`; use them in another study with `hands: [File(\"…/{hands_file}\")]`.\n",
-        best.len()
-    );
-    md
+    sec.push(Block::Paragraph(
+        Text::new()
+            .plain(format!(
+                "{within_t} of {} samples have all three axes within ±{target} %, {within_15} within ±{TOLERANCE_PCT} %. The calibrated hand models are in ",
+                best.len()
+            ))
+            .code(hands_file)
+            .plain("; use them in another study with ")
+            .code(format!("hands: [File(\"…/{hands_file}\")]"))
+            .plain("."),
+    ));
+    sec
 }

@@ -204,7 +204,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         let name = h
             .as_ref()
             .map(|h| h.name.clone())
-            .unwrap_or_else(|| "preset-grip".into());
+            .unwrap_or_else(|| presets::PRESET_GRIP.into());
         if hand_names.contains(&name) {
             return Err(at(
                 &name,

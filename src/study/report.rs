@@ -5,18 +5,20 @@
 //! claimed target and swaps it into place, so a failure never leaves a half
 //! report and never destroys the previous one. It runs nothing.
 
+use super::document::{Align, Block, Document, Section, Table, Text};
 use super::expand::{Plan, BASELINE};
 use super::format as fmt;
 use super::measure::{self, Measured};
 use super::output::{default_report_dir, Staging, Target};
 use super::plots::{self, Series};
-use super::result::{ExecStats, RunResult, RunStatus, MODEL_VERSION};
+use super::render::{Html, Markdown, Renderer};
+use super::result::{ExecStats, RunResult, MODEL_VERSION};
 use super::spec::{HandRef, Transform};
 use super::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
 use super::tables::{self, f64_column, str_column};
 use super::StudyError;
 use crate::metrics::{Spectrum, G};
-use base64::Engine;
+use crate::presets::PRESET_GRIP;
 use polars::prelude::DataFrame;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -140,10 +142,9 @@ fn fill_report(
             v.extend(measure::measured_spectra(plan, measured, k));
             Ok(v)
         })?;
-        let section = super::calibrate::calibration_markdown(plan, &best, results.len(), &cal.write_hands);
-        let md = markdown(plan, results, None, None, Some(section), &figures, out)?;
-        write_text(&dir.join("report.md"), &md)?;
-        write_text(&dir.join("report.html"), &html(&md, dir, &figures)?)?;
+        let section = super::calibrate::calibration_section(plan, &best, results.len(), &cal.write_hands);
+        let doc = document(plan, results, None, None, Some(section), &figures, out)?;
+        write_documents(&doc, dir)?;
         return Ok(vec![]);
     }
     let mut ranking = tables::ranking_frame(plan, &runs, study.rank_by, study.tightening_tolerance_pct)?;
@@ -157,12 +158,23 @@ fn fill_report(
     let top = top_rows(&ranking)?;
     let section = validation
         .as_ref()
-        .map(super::calibrate::validation_markdown)
+        .map(super::calibrate::validation_section)
         .transpose()?;
-    let md = markdown(plan, results, Some(&ranking), section, None, &figures, out)?;
-    write_text(&dir.join("report.md"), &md)?;
-    write_text(&dir.join("report.html"), &html(&md, dir, &figures)?)?;
+    let doc = document(plan, results, Some(&ranking), section, None, &figures, out)?;
+    write_documents(&doc, dir)?;
     Ok(top)
+}
+
+/// Renders the document as `report.md` and as `report.html` with its
+/// figures (already written beside it) embedded.
+fn write_documents(doc: &Document, dir: &Path) -> Result<(), StudyError> {
+    write_text(&dir.join("report.md"), &Markdown.render(doc))?;
+    let mut images = std::collections::HashMap::new();
+    for stem in doc.figures() {
+        let png = dir.join(format!("{stem}.png"));
+        images.insert(stem.to_string(), std::fs::read(&png).map_err(|e| werr(&png, e))?);
+    }
+    write_text(&dir.join("report.html"), &Html { images }.render(doc))
 }
 
 /// Writes `manifest.json` last, listing every file the report holds.
@@ -415,120 +427,142 @@ fn draw_axis_spectra(
     Ok(())
 }
 
-fn describe_transform(t: &Transform) -> String {
+fn describe_transform(t: &Transform) -> Text {
     match t {
-        Transform::Set { path, value } => format!("`{path}` = {value}"),
-        Transform::Scale { path, factor } => format!("`{path}` × {factor}"),
-        other => format!("`{other:?}`"),
+        Transform::Set { path, value } => Text::new().code(path.as_str()).plain(format!(" = {value}")),
+        Transform::Scale { path, factor } => Text::new().code(path.as_str()).plain(format!(" × {factor}")),
+        other => Text::new().code(format!("{other:?}")),
     }
 }
 
-fn markdown(
+/// The report as a document: what it says, in which order.
+#[allow(clippy::too_many_arguments)]
+fn document(
     plan: &Plan,
     results: &[RunResult],
     ranking: Option<&DataFrame>,
-    validation: Option<String>,
-    calibration: Option<String>,
+    validation: Option<Section>,
+    calibration: Option<Section>,
     figures: &Figures,
     out: &Path,
-) -> Result<String, StudyError> {
+) -> Result<Document, StudyError> {
     let s = &plan.file.study;
-    let mut md = String::new();
-    let _ = writeln!(md, "# {}\n", s.title);
+    let mut sections = vec![];
     if !s.purpose.trim().is_empty() {
         const MAX_PURPOSE: usize = 2000;
         let purpose = s.purpose.trim();
         let shown: String = purpose.chars().take(MAX_PURPOSE).collect();
         let cut = purpose.chars().count() - shown.chars().count();
-        let _ = writeln!(
-            md,
-            "## Question\n\n{shown}{}\n",
+        let mut q = Section::new("Question");
+        q.push(Block::Paragraph(Text::from(format!(
+            "{shown}{}",
             if cut > 0 {
                 format!(" … ({cut} more characters in the study file)")
             } else {
                 String::new()
             }
-        );
+        ))));
+        sections.push(q);
     }
-    let _ = writeln!(md, "## Baseline\n");
-    let _ = writeln!(md, "- preset `{}`", s.baseline.preset);
+    let mut base = vec![Text::new().plain("preset ").code(s.baseline.preset.as_str())];
     for t in &s.baseline.overrides {
-        let _ = writeln!(md, "- override {}", describe_transform(t));
+        base.push(Text::new().plain("override ").then(describe_transform(t)));
     }
-    let hands: Vec<String> = s
-        .hands
-        .iter()
-        .map(|h| match h {
-            HandRef::Preset(n) => n.clone(),
-            HandRef::Custom(h) => format!("{} ({}/{}/{} Hz)", h.name, h.x_hz, h.y_hz, h.z_hz),
-            HandRef::File(f) => format!("hands from `{f}`"),
-            HandRef::PresetGrip => "preset-grip".into(),
-        })
-        .collect();
-    let _ = writeln!(
-        md,
-        "- hand population: {} ({} hand models)",
-        hands.join(", "),
-        plan.hands.len()
-    );
-    let _ = writeln!(
-        md,
-        "- {} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {} hands = {} runs\n",
+    let mut hands = Text::new().plain("hand population: ");
+    for (i, h) in s.hands.iter().enumerate() {
+        if i > 0 {
+            hands = hands.plain(", ");
+        }
+        hands = match h {
+            HandRef::Preset(n) => hands.plain(n.as_str()),
+            HandRef::Custom(h) => hands.plain(format!("{} ({}/{}/{} Hz)", h.name, h.x_hz, h.y_hz, h.z_hz)),
+            HandRef::File(f) => hands.plain("hands from ").code(f.as_str()),
+            HandRef::PresetGrip => hands.plain(PRESET_GRIP),
+        };
+    }
+    base.push(hands.plain(format!(" ({} hand models)", plan.hands.len())));
+    base.push(Text::from(format!(
+        "{} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {} hands = {} runs",
         s.duration_s,
         s.window_s,
         s.daily_hours,
         plan.variants.len(),
         plan.hands.len(),
         plan.runs.len()
-    );
+    )));
+    let mut b = Section::new("Baseline");
+    b.push(Block::List(base));
+    sections.push(b);
     if let Some(ranking) = ranking {
-        ranking_markdown(&mut md, plan, ranking, results)?;
+        sections.extend(ranking_sections(plan, ranking, results)?);
     }
-    if let Some(v) = validation {
-        md.push_str(&v);
-    }
-    if let Some(c) = calibration {
-        md.push_str(&c);
-    }
-    let _ = writeln!(md, "## Figures\n");
+    sections.extend(validation);
+    sections.extend(calibration);
+    let mut f = Section::new("Figures");
     for (stem, caption) in &figures.items {
-        let _ = writeln!(md, "![{caption}]({stem}.png)\n\n*{caption}* ([SVG]({stem}.svg))\n");
+        f.push(Block::Figure {
+            stem: stem.clone(),
+            caption: caption.clone(),
+        });
     }
-    let failed: Vec<&RunResult> = results.iter().filter(|r| r.status != RunStatus::Ok).collect();
-    let _ = writeln!(md, "## Failed runs\n");
+    sections.push(f);
+    let failed: Vec<&RunResult> = results.iter().filter(|r| !r.status.is_ok()).collect();
+    let mut fs = Section::new("Failed runs");
     if failed.is_empty() {
-        let _ = writeln!(md, "None: all {} runs finished.\n", results.len());
+        fs.push(Block::Paragraph(Text::from(format!(
+            "None: all {} runs finished.",
+            results.len()
+        ))));
     } else {
-        let _ = writeln!(md, "| variant | hand | reason |\n|---|---|---|");
+        let mut t = Table::new(&["variant", "hand", "reason"], &[Align::Left, Align::Left, Align::Left]);
         for r in failed {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} |",
-                r.variant,
-                r.hand,
-                r.status.reason().unwrap_or_default()
-            );
+            t.row(vec![
+                r.variant.clone(),
+                r.hand.clone(),
+                r.status.reason().unwrap_or_default().to_string(),
+            ]);
         }
-        let _ = writeln!(md);
+        fs.push(Block::Table(t));
     }
-    let _ = writeln!(md, "## Per-run results (Wh RMS, g)\n");
-    let _ = writeln!(md, "| variant | hand | x | y | z | a_hv (m/s²) | blow rate (Hz) | anvil impulse (N m) |\n|---|---|---:|---:|---:|---:|---:|---:|");
+    sections.push(fs);
+    let mut pr = Section::new("Per-run results (Wh RMS, g)");
+    let mut t = Table::new(
+        &[
+            "variant",
+            "hand",
+            "x",
+            "y",
+            "z",
+            "a_hv (m/s²)",
+            "blow rate (Hz)",
+            "anvil impulse (N m)",
+        ],
+        &[
+            Align::Left,
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+        ],
+    );
     for r in results.iter().take(400) {
         let m = r.metrics.as_ref();
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            r.variant,
-            r.hand,
+        t.row(vec![
+            r.variant.clone(),
+            r.hand.clone(),
             fmt::num(m.map(|m| m.wh_rms.x / G), 3),
             fmt::num(m.map(|m| m.wh_rms.y / G), 3),
             fmt::num(m.map(|m| m.wh_rms.z / G), 3),
             fmt::num(m.map(|m| m.a_hv), 3),
             fmt::num(r.tightening.map(|t| t.blow_rate_hz), 1),
             fmt::num(r.tightening.map(|t| t.anvil_impulse), 3),
-        );
+        ]);
     }
-    let _ = writeln!(md);
+    pr.push(Block::Table(t));
+    sections.push(pr);
     let mut rerun = format!(
         "mitigate run {}",
         fmt::shell_quote(&plan.file.path.display().to_string())
@@ -536,14 +570,31 @@ fn markdown(
     if out != default_report_dir(&plan.file.path) {
         let _ = write!(rerun, " --out {}", fmt::shell_quote(&out.display().to_string()));
     }
-    let _ = writeln!(
-        md,
-        "## How to rerun\n\n```\n{rerun}\n```\n\nStudy file SHA-256 `{}`, model `{}`, mitigate {}. Tables: `runs.csv`, `runs.parquet`, `ranking.csv`, spectra of every run in `spectra.parquet`; resolved parameters of every run in `manifest.json`.\n",
-        plan.file.hash,
-        MODEL_VERSION,
-        env!("CARGO_PKG_VERSION")
-    );
-    Ok(md)
+    let mut h = Section::new("How to rerun");
+    h.push(Block::Code(rerun));
+    h.push(Block::Paragraph(
+        Text::new()
+            .plain("Study file SHA-256 ")
+            .code(plan.file.hash.as_str())
+            .plain(", model ")
+            .code(MODEL_VERSION)
+            .plain(format!(", mitigate {}. Tables: ", env!("CARGO_PKG_VERSION")))
+            .code("runs.csv")
+            .plain(", ")
+            .code("runs.parquet")
+            .plain(", ")
+            .code("ranking.csv")
+            .plain(", spectra of every run in ")
+            .code(SPECTRA_FILE)
+            .plain("; resolved parameters of every run in ")
+            .code("manifest.json")
+            .plain("."),
+    ));
+    sections.push(h);
+    Ok(Document {
+        title: s.title.clone(),
+        sections,
+    })
 }
 
 /// The ranking's rows as the report reads them.
@@ -613,9 +664,8 @@ fn hours_to_eav(a_hv: f64) -> f64 {
 
 /// One sentence per best concept: the change of a_hv over the operators and
 /// what it means for the daily time to the exposure action value.
-fn headline_markdown(md: &mut String, plan: &Plan, rows: &[RankRow]) {
+fn headline_section(plan: &Plan, rows: &[RankRow]) -> Section {
     let base = rows.iter().find(|r| r.variant == BASELINE).and_then(|r| r.a_hv);
-    let _ = writeln!(md, "## Headline\n");
     let mut concepts: Vec<&str> = vec![];
     let mut best: Vec<&RankRow> = vec![];
     for r in rows.iter().filter(|r| r.rank.is_some() && r.variant != BASELINE) {
@@ -625,6 +675,7 @@ fn headline_markdown(md: &mut String, plan: &Plan, rows: &[RankRow]) {
         }
     }
     let n_hands = plan.hands.len();
+    let mut items = vec![];
     for r in best.iter().take(plan.file.study.top_spectra.max(1)) {
         let (Some(a), Some(b)) = (r.a_hv, base) else { continue };
         let spread = match (r.red_min, r.red_max) {
@@ -646,47 +697,63 @@ fn headline_markdown(md: &mut String, plan: &Plan, rows: &[RankRow]) {
         } else {
             String::new()
         };
-        let _ = writeln!(
-            md,
-            "- **{}**: a_hv {} → {} m/s², {}{spread}; the daily trigger time to the exposure action value (2.5 m/s² A(8)) {verb} from {} to {}.{tight}",
-            r.variant,
+        items.push(Text::new().strong(r.variant.as_str()).plain(format!(
+            ": a_hv {} → {} m/s², {}{spread}; the daily trigger time to the exposure action value (2.5 m/s² A(8)) {verb} from {} to {}.{tight}",
             fmt::num(Some(b), 2),
             fmt::num(Some(a), 2),
             fmt::change_of_reduction(r.red),
             fmt::hours(t0),
             fmt::hours(t1),
-        );
+        )));
     }
     if best.is_empty() {
-        let _ = writeln!(md, "- No variant finished with a result to compare.");
+        items.push(Text::from("No variant finished with a result to compare."));
     }
-    let _ = writeln!(md);
+    let mut s = Section::new("Headline");
+    s.push(Block::List(items));
+    s
 }
 
-fn ranking_markdown(
-    md: &mut String,
-    plan: &Plan,
-    ranking: &DataFrame,
-    results: &[RunResult],
-) -> Result<(), StudyError> {
+fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> Result<Vec<Section>, StudyError> {
     let s = &plan.file.study;
     let rows = rank_rows(ranking)?;
-    headline_markdown(md, plan, &rows);
-    let _ = writeln!(md, "## Ranking\n");
-    let _ = writeln!(
-        md,
+    let mut sec = Section::new("Ranking");
+    sec.push(Block::Paragraph(Text::from(format!(
         "Ranked by the mean {} over the hand population (lower is better). Changes are per hand against the baseline with the same hand, then averaged: \
          −50 % (×0.50) means half the baseline's vibration, +190 % (×2.90) almost three times as much; the range is over the hands. \
          Wh-weighted RMS after ISO 5349-1; a_hv in m/s². The tightening proxy is the mean angular impulse delivered to the anvil per second; \
-         ⚠ marks a variant whose proxy or blow rate drops more than {}% below the baseline's, naming the criterion that fired.\n",
+         ⚠ marks a variant whose proxy or blow rate drops more than {}% below the baseline's, naming the criterion that fired.",
         s.rank_by.column(),
         s.tightening_tolerance_pct
+    ))));
+    let mut t = Table::new(
+        &[
+            "rank",
+            "variant",
+            "a_hv (m/s²)",
+            "a_hv change (range over hands)",
+            "x change",
+            "y change",
+            "z change",
+            "A(8) (m/s²)",
+            "blow rate (Hz)",
+            "tightening ratio",
+            "tightening check",
+        ],
+        &[
+            Align::Right,
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Left,
+        ],
     );
-    let _ = writeln!(
-        md,
-        "| rank | variant | a_hv (m/s²) | a_hv change (range over hands) | x change | y change | z change | A(8) (m/s²) | blow rate (Hz) | tightening ratio | tightening check |"
-    );
-    let _ = writeln!(md, "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
     for r in &rows {
         let is_base = r.variant == BASELINE;
         let range = match (r.red_min, r.red_max) {
@@ -700,20 +767,18 @@ fn ranking_markdown(
                 fmt::change_of_reduction(v)
             }
         };
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {}{range} | {} | {} | {} | {} | {} | {} | {} |",
+        t.row(vec![
             r.rank.map(|r| r.to_string()).unwrap_or_else(|| "–".into()),
-            r.variant,
+            r.variant.clone(),
             fmt::num(r.a_hv, 3),
-            change(r.red),
+            format!("{}{range}", change(r.red)),
             change(r.red_axes[0]),
             change(r.red_axes[1]),
             change(r.red_axes[2]),
             fmt::num(r.a8, 3),
             fmt::num(r.blow, 1),
             fmt::num(r.tightening_ratio, 3),
-            if r.variant == BASELINE {
+            if is_base {
                 "reference".to_string()
             } else if r.flag {
                 format!("⚠ {} below tolerance", r.criterion)
@@ -721,27 +786,31 @@ fn ranking_markdown(
                 "ok".to_string()
             } else {
                 "–".to_string()
-            }
-        );
+            },
+        ]);
     }
-    let _ = writeln!(md);
-    per_hand_markdown(md, plan, &rows, results);
-    Ok(())
+    sec.push(Block::Table(t));
+    Ok(vec![
+        headline_section(plan, &rows),
+        sec,
+        per_hand_section(plan, &rows, results),
+    ])
 }
 
 /// a_hv of every ranked variant for every hand, with its change.
-fn per_hand_markdown(md: &mut String, plan: &Plan, rows: &[RankRow], results: &[RunResult]) {
+fn per_hand_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Section {
     const MAX_ROWS: usize = 40;
-    let _ = writeln!(md, "## Per hand\n");
-    let _ = writeln!(
-        md,
-        "a_hv (m/s²) of each variant with each hand model, and its change against the baseline with the same hand{}.\n",
-        if rows.len() > MAX_ROWS {
-            format!(" (the best {MAX_ROWS} of {} variants; all in `runs.csv`)", rows.len())
-        } else {
-            String::new()
-        }
+    let mut sec = Section::new("Per hand");
+    let mut p = Text::new().plain(
+        "a_hv (m/s²) of each variant with each hand model, and its change against the baseline with the same hand",
     );
+    if rows.len() > MAX_ROWS {
+        p = p
+            .plain(format!(" (the best {MAX_ROWS} of {} variants; all in ", rows.len()))
+            .code("runs.csv")
+            .plain(")");
+    }
+    sec.push(Block::Paragraph(p.plain(".")));
     let a_hv = |v: &str, h: &str| {
         results
             .iter()
@@ -749,130 +818,25 @@ fn per_hand_markdown(md: &mut String, plan: &Plan, rows: &[RankRow], results: &[
             .and_then(|r| r.metrics.as_ref())
             .map(|m| m.a_hv)
     };
-    let _ = writeln!(md, "| variant | {} |", plan.hands.join(" | "));
-    let _ = writeln!(md, "|---|{}", "---:|".repeat(plan.hands.len()));
+    let mut header = vec!["variant"];
+    header.extend(plan.hands.iter().map(String::as_str));
+    let mut align = vec![Align::Left];
+    align.extend(plan.hands.iter().map(|_| Align::Right));
+    let mut t = Table::new(&header, &align);
     for r in rows.iter().take(MAX_ROWS) {
-        let cells: Vec<String> = plan
-            .hands
-            .iter()
-            .map(|h| match (a_hv(&r.variant, h), a_hv(BASELINE, h)) {
-                (Some(a), Some(b)) if r.variant != BASELINE && b > 0.0 => {
-                    format!("{} ({})", fmt::num(Some(a), 2), fmt::signed_pct(100.0 * (a / b - 1.0)))
-                }
-                (a, _) => fmt::num(a, 2),
-            })
-            .collect();
-        let _ = writeln!(md, "| {} | {} |", r.variant, cells.join(" | "));
-    }
-    let _ = writeln!(md);
-}
-
-/// A small Markdown-to-HTML rendering of the report (headings, lists,
-/// tables, code blocks, images embedded as data URIs).
-fn html(md: &str, dir: &Path, figures: &Figures) -> Result<String, StudyError> {
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
-    let inline = |s: &str| {
-        let mut out = String::new();
-        for (i, part) in esc(s).split('`').enumerate() {
-            if i % 2 == 1 {
-                let _ = write!(out, "<code>{part}</code>");
-            } else {
-                for (j, bit) in part.split("**").enumerate() {
-                    if j % 2 == 1 {
-                        let _ = write!(out, "<strong>{bit}</strong>");
-                    } else {
-                        out.push_str(bit);
+        let mut cells = vec![r.variant.clone()];
+        cells.extend(
+            plan.hands
+                .iter()
+                .map(|h| match (a_hv(&r.variant, h), a_hv(BASELINE, h)) {
+                    (Some(a), Some(b)) if r.variant != BASELINE && b > 0.0 => {
+                        format!("{} ({})", fmt::num(Some(a), 2), fmt::signed_pct(100.0 * (a / b - 1.0)))
                     }
-                }
-            }
-        }
-        out
-    };
-    let mut body = String::new();
-    let mut in_table = false;
-    let mut in_code = false;
-    let mut in_list = false;
-    for line in md.lines() {
-        if line.starts_with("```") {
-            body.push_str(if in_code { "</pre>\n" } else { "<pre>" });
-            in_code = !in_code;
-            continue;
-        }
-        if in_code {
-            let _ = writeln!(body, "{}", esc(line));
-            continue;
-        }
-        if in_list && !line.starts_with("- ") {
-            body.push_str("</ul>\n");
-            in_list = false;
-        }
-        if in_table && !line.starts_with('|') {
-            body.push_str("</table>\n");
-            in_table = false;
-        }
-        if let Some(h) = line.strip_prefix("## ") {
-            let _ = writeln!(body, "<h2>{}</h2>", inline(h));
-        } else if let Some(h) = line.strip_prefix("# ") {
-            let _ = writeln!(body, "<h1>{}</h1>", inline(h));
-        } else if let Some(item) = line.strip_prefix("- ") {
-            if !in_list {
-                body.push_str("<ul>\n");
-                in_list = true;
-            }
-            let _ = writeln!(body, "<li>{}</li>", inline(item));
-        } else if line.starts_with('|') {
-            let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
-            if cells.iter().all(|c| c.chars().all(|ch| ch == '-' || ch == ':')) {
-                continue;
-            }
-            let tag = if in_table { "td" } else { "th" };
-            if !in_table {
-                body.push_str("<table>\n");
-                in_table = true;
-            }
-            body.push_str("<tr>");
-            for c in cells {
-                let _ = write!(body, "<{tag}>{}</{tag}>", inline(c));
-            }
-            body.push_str("</tr>\n");
-        } else if line.starts_with("![") {
-            let stem = line
-                .split("](")
-                .nth(1)
-                .and_then(|s| s.split(".png)").next())
-                .unwrap_or_default();
-            if let Some((_, caption)) = figures.items.iter().find(|(s, _)| s == stem) {
-                let png = dir.join(format!("{stem}.png"));
-                let bytes = std::fs::read(&png).map_err(|e| werr(&png, e))?;
-                let b64 = base64::engine::general_purpose::STANDARD.encode(bytes);
-                let _ = writeln!(
-                    body,
-                    "<figure><img alt=\"{}\" src=\"data:image/png;base64,{b64}\"><figcaption>{}</figcaption></figure>",
-                    esc(caption),
-                    esc(caption)
-                );
-            }
-        } else if line.starts_with('*') && line.contains("[SVG]") {
-            continue;
-        } else if !line.trim().is_empty() {
-            let _ = writeln!(body, "<p>{}</p>", inline(line));
-        }
+                    (a, _) => fmt::num(a, 2),
+                }),
+        );
+        t.row(cells);
     }
-    if in_table {
-        body.push_str("</table>\n");
-    }
-    if in_list {
-        body.push_str("</ul>\n");
-    }
-    let title = md.lines().next().unwrap_or("# report").trim_start_matches("# ");
-    Ok(format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\
-body{{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}}\
-table{{border-collapse:collapse;margin:1em 0;font-size:0.9em}}td,th{{border:1px solid #bbb;padding:3px 7px;text-align:right}}\
-th{{background:#eee}}td:nth-child(2){{text-align:left}}img{{max-width:100%}}figure{{margin:1.5em 0}}\
-figcaption{{font-style:italic;color:#555}}pre{{background:#f4f4f4;padding:0.6em}}code{{background:#f4f4f4}}\
-</style></head><body>\n{}</body></html>\n",
-        esc(title),
-        body
-    ))
+    sec.push(Block::Table(t));
+    sec
 }

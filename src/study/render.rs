@@ -1,0 +1,220 @@
+//! Renderers of a [`Document`]: Markdown and self-contained HTML, one per
+//! output format behind one trait. A renderer turns the blocks it is given
+//! into text and decides no content.
+
+use super::document::{Align, Block, Document, Span, Table, Text};
+use base64::Engine;
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+/// An output format of a report.
+pub trait Renderer {
+    fn render(&self, doc: &Document) -> String;
+}
+
+/// GitHub-flavoured Markdown; figures are linked (`stem.png`, `stem.svg`).
+pub struct Markdown;
+
+/// One HTML page with the figures embedded as data URIs.
+pub struct Html {
+    /// PNG bytes of each figure, by stem.
+    pub images: HashMap<String, Vec<u8>>,
+}
+
+fn md_text(t: &Text) -> String {
+    t.0.iter()
+        .map(|s| match s {
+            Span::Plain(p) => p.clone(),
+            Span::Code(c) => format!("`{c}`"),
+            Span::Strong(b) => format!("**{b}**"),
+        })
+        .collect()
+}
+
+fn md_row(cells: &[Text]) -> String {
+    let cells: Vec<String> = cells
+        .iter()
+        .map(|c| {
+            let t = md_text(c);
+            if t.is_empty() {
+                " ".to_string()
+            } else {
+                format!(" {t} ")
+            }
+        })
+        .collect();
+    format!("|{}|", cells.join("|"))
+}
+
+fn md_table(out: &mut String, t: &Table) {
+    let _ = writeln!(out, "{}", md_row(&t.header));
+    let align: Vec<&str> = t
+        .align
+        .iter()
+        .map(|a| match a {
+            Align::Left => "---",
+            Align::Right => "---:",
+        })
+        .collect();
+    let _ = writeln!(out, "|{}|", align.join("|"));
+    for r in &t.rows {
+        let _ = writeln!(out, "{}", md_row(r));
+    }
+}
+
+impl Renderer for Markdown {
+    fn render(&self, doc: &Document) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "# {}\n", doc.title);
+        for s in &doc.sections {
+            let _ = writeln!(out, "## {}\n", s.heading);
+            for b in &s.blocks {
+                match b {
+                    Block::Paragraph(t) => {
+                        let _ = writeln!(out, "{}", md_text(t));
+                    }
+                    Block::List(items) => {
+                        for i in items {
+                            let _ = writeln!(out, "- {}", md_text(i));
+                        }
+                    }
+                    Block::Table(t) => md_table(&mut out, t),
+                    Block::Figure { stem, caption } => {
+                        let _ = writeln!(out, "![{caption}]({stem}.png)\n\n*{caption}* ([SVG]({stem}.svg))");
+                    }
+                    Block::Code(c) => {
+                        let _ = writeln!(out, "```\n{c}\n```");
+                    }
+                }
+                out.push('\n');
+            }
+        }
+        out
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn html_text(t: &Text) -> String {
+    t.0.iter()
+        .map(|s| match s {
+            Span::Plain(p) => esc(p),
+            Span::Code(c) => format!("<code>{}</code>", esc(c)),
+            Span::Strong(b) => format!("<strong>{}</strong>", esc(b)),
+        })
+        .collect()
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
+table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 7px}\
+th{background:#eee}td.r,th.r{text-align:right}td.l,th.l{text-align:left}img{max-width:100%}figure{margin:1.5em 0}\
+figcaption{font-style:italic;color:#555}pre{background:#f4f4f4;padding:0.6em}code{background:#f4f4f4}";
+
+impl Renderer for Html {
+    fn render(&self, doc: &Document) -> String {
+        let mut body = String::new();
+        let _ = writeln!(body, "<h1>{}</h1>", esc(&doc.title));
+        for s in &doc.sections {
+            let _ = writeln!(body, "<h2>{}</h2>", esc(&s.heading));
+            for b in &s.blocks {
+                match b {
+                    Block::Paragraph(t) => {
+                        let _ = writeln!(body, "<p>{}</p>", html_text(t));
+                    }
+                    Block::List(items) => {
+                        body.push_str("<ul>\n");
+                        for i in items {
+                            let _ = writeln!(body, "<li>{}</li>", html_text(i));
+                        }
+                        body.push_str("</ul>\n");
+                    }
+                    Block::Table(t) => {
+                        let class = |k: usize| match t.align.get(k) {
+                            Some(Align::Right) => "r",
+                            _ => "l",
+                        };
+                        body.push_str("<table>\n<tr>");
+                        for (k, h) in t.header.iter().enumerate() {
+                            let _ = write!(body, "<th class=\"{}\">{}</th>", class(k), html_text(h));
+                        }
+                        body.push_str("</tr>\n");
+                        for r in &t.rows {
+                            body.push_str("<tr>");
+                            for (k, c) in r.iter().enumerate() {
+                                let _ = write!(body, "<td class=\"{}\">{}</td>", class(k), html_text(c));
+                            }
+                            body.push_str("</tr>\n");
+                        }
+                        body.push_str("</table>\n");
+                    }
+                    Block::Figure { stem, caption } => {
+                        let src = match self.images.get(stem) {
+                            Some(png) => format!(
+                                "data:image/png;base64,{}",
+                                base64::engine::general_purpose::STANDARD.encode(png)
+                            ),
+                            None => format!("{}.png", esc(stem)),
+                        };
+                        let _ = writeln!(
+                            body,
+                            "<figure><img alt=\"{c}\" src=\"{src}\"><figcaption>{c}</figcaption></figure>",
+                            c = esc(caption)
+                        );
+                    }
+                    Block::Code(c) => {
+                        let _ = writeln!(body, "<pre>{}</pre>", esc(c));
+                    }
+                }
+            }
+        }
+        format!(
+            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>{STYLE}</style></head><body>\n{body}</body></html>\n",
+            esc(&doc.title)
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::document::Section;
+
+    fn doc() -> Document {
+        let mut s = Section::new("Ranking");
+        s.push(Block::Paragraph(Text::new().plain("see ").code("runs.csv")));
+        let mut t = Table::new(&["rank", "variant", ""], &[Align::Right, Align::Left, Align::Left]);
+        t.row(vec!["1".into(), "a<b".into(), "".into()]);
+        s.push(Block::Table(t));
+        s.push(Block::List(vec![Text::new().strong("x").plain(": y")]));
+        s.push(Block::Figure {
+            stem: "f".into(),
+            caption: "cap".into(),
+        });
+        Document {
+            title: "T".into(),
+            sections: vec![s],
+        }
+    }
+
+    #[test]
+    fn markdown_and_html_render_the_same_blocks() {
+        let md = Markdown.render(&doc());
+        assert_eq!(
+            md,
+            "# T\n\n## Ranking\n\nsee `runs.csv`\n\n| rank | variant | |\n|---:|---|---|\n| 1 | a<b | |\n\n- **x**: y\n\n![cap](f.png)\n\n*cap* ([SVG](f.svg))\n\n"
+        );
+        let html = Html {
+            images: [("f".to_string(), vec![1u8, 2, 3])].into_iter().collect(),
+        }
+        .render(&doc());
+        assert!(html.contains("<code>runs.csv</code>") && html.contains("a&lt;b"));
+        assert!(html.contains("<strong>x</strong>: y"));
+        assert!(html.contains("src=\"data:image/png;base64,AQID\""));
+        assert_eq!(html.matches("<tr>").count(), 2);
+    }
+}
