@@ -93,6 +93,11 @@ impl MetricsConfig {
     }
 }
 
+/// Axis labels as columns and files name them (`wh_rms_x`, `spectra_x`).
+pub const AXES: [&str; 3] = ["x", "y", "z"];
+/// Axis names as figures and tables spell them out.
+pub const AXIS_NAMES: [&str; 3] = ["x (transverse)", "y (vertical)", "z (longitudinal)"];
+
 /// A value per axis: x = transverse, y = vertical, z = longitudinal.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Xyz {

@@ -115,10 +115,10 @@ impl Cache {
             },
         };
         match serde_json::from_str::<RunResult>(&rec.payload) {
-            Ok(r) if r.hash == hash => Lookup::Hit(Box::new(RunResult {
-                spectra: spectra.or(r.spectra),
-                ..r
-            })),
+            Ok(r) if r.hash == hash => {
+                let spectra = spectra.or_else(|| r.spectra().cloned());
+                Lookup::Hit(Box::new(r.with_spectra(spectra)))
+            }
             Ok(_) => Lookup::Corrupt("payload hash mismatch".into()),
             Err(e) => Lookup::Corrupt(format!("unreadable payload: {e}")),
         }
@@ -126,20 +126,15 @@ impl Cache {
 
     /// Persists a finished run atomically.
     pub fn store(&self, r: &RunResult) -> std::io::Result<()> {
-        let bin = r.spectra.as_ref().map(spectra_bytes).unwrap_or_default();
-        let payload = serde_json::to_string(&RunResult {
-            spectra: None,
-            ..r.clone()
-        })
-        .expect("result serialises");
+        let bin = r.spectra().map(spectra_bytes).unwrap_or_default();
+        let payload = serde_json::to_string(&r.clone().with_spectra(None)).expect("result serialises");
         let rec = Record {
             hash: r.hash.clone(),
             model_version: MODEL_VERSION.into(),
             checksum: checksum(&payload, &bin),
             payload,
             spectra: r
-                .spectra
-                .as_ref()
+                .spectra()
                 .map(|s| [&s.x, &s.y, &s.z].map(|a| (a.df, a.amplitude.len()))),
         };
         // unique per process and store, so two writers never share a temporary

@@ -14,11 +14,13 @@
 
 use super::document::{Align, Block, Section, Table, Text};
 use super::expand::{Plan, RunSpec, VariantInfo, BASELINE};
+use super::format;
 use super::measure::Measured;
-use super::result::{ExecStats, RunResult, RunStatus};
+use super::result::{ExecStats, RunResult};
 use super::spec::Calibration;
 use super::tables::{f64_column, str_column};
 use super::StudyError;
+use crate::metrics::AXES;
 use crate::metrics::G;
 use crate::presets::HandModel;
 use polars::prelude::*;
@@ -26,7 +28,6 @@ use std::collections::HashMap;
 
 /// ISO 28927 / article tolerance on per-axis RMS, %.
 pub const TOLERANCE_PCT: f64 = 15.0;
-const AXES: [&str; 3] = ["x", "y", "z"];
 /// Lowest grip frequency the search may propose, Hz.
 const MIN_HZ: f64 = 0.5;
 const MAX_ROUNDS: usize = 12;
@@ -71,11 +72,9 @@ pub fn validation_table(
         let h = m.hand.clone().unwrap_or_else(|| m.name.clone());
         let run = results
             .iter()
-            .find(|r| r.variant == BASELINE && r.hand == h && r.status == RunStatus::Ok);
+            .find(|r| r.variant == BASELINE && r.hand == h && r.is_ok());
         for k in 0..3 {
-            let model_g = run
-                .and_then(|r| r.metrics.as_ref())
-                .map(|mt| mt.wh_rms.to_array()[k] / G);
+            let model_g = run.and_then(|r| r.metrics()).map(|mt| mt.wh_rms.to_array()[k] / G);
             sample.push(m.name.clone());
             hand.push(h.clone());
             axis.push(AXES[k].to_string());
@@ -101,10 +100,6 @@ pub fn validation_table(
             Column::new("within_15pct".into(), inside),
         ],
     )?))
-}
-
-fn opt(v: Option<f64>, d: usize) -> String {
-    v.map(|x| format!("{x:.d$}")).unwrap_or_else(|| "–".into())
 }
 
 /// The validation section of the report (Tables 2, 4 and 5 of the article).
@@ -146,7 +141,7 @@ pub fn validation_section(v: &DataFrame) -> Result<Section, StudyError> {
                 } else {
                     ""
                 };
-                format!("{}{m}", opt(v, d))
+                format!("{}{m}", format::num(v, d))
             }));
             t.row(cells);
         }
@@ -222,8 +217,8 @@ fn hz_of(r: &RunResult) -> Option<[f64; 4]> {
 fn ranked_points(results: &[RunResult], meas: [f64; 3], k: usize) -> Vec<([f64; 4], [f64; 3])> {
     let mut pts: Vec<([f64; 4], [f64; 3])> = results
         .iter()
-        .filter(|r| r.status == RunStatus::Ok)
-        .filter_map(|r| Some((hz_of(r)?, r.metrics.as_ref()?.wh_rms.to_array().map(|v| v / G))))
+        .filter(|r| r.is_ok())
+        .filter_map(|r| Some((hz_of(r)?, r.metrics()?.wh_rms.to_array().map(|v| v / G))))
         .collect();
     pts.sort_by(|a, b| {
         score(a.1, meas)
@@ -240,8 +235,8 @@ fn ranked_points(results: &[RunResult], meas: [f64; 3], k: usize) -> Vec<([f64; 
 fn per_axis_combination(results: &[RunResult], meas: [f64; 3], damping: f64) -> Option<[f64; 4]> {
     let pts: Vec<([f64; 4], [f64; 3])> = results
         .iter()
-        .filter(|r| r.status == RunStatus::Ok)
-        .filter_map(|r| Some((hz_of(r)?, r.metrics.as_ref()?.wh_rms.to_array().map(|v| v / G))))
+        .filter(|r| r.is_ok())
+        .filter_map(|r| Some((hz_of(r)?, r.metrics()?.wh_rms.to_array().map(|v| v / G))))
         .filter(|(p, _)| p[3] == damping)
         .collect();
     let best_for = |k: usize| {
@@ -277,10 +272,10 @@ fn grid_variant(hz: [f64; 4]) -> VariantInfo {
     VariantInfo {
         name: format!(
             "grip[x={},y={},z={},zeta={}]",
-            trim(hz[0]),
-            trim(hz[1]),
-            trim(hz[2]),
-            trim(hz[3])
+            format::trimmed(hz[0], 4),
+            format::trimmed(hz[1], 4),
+            format::trimmed(hz[2], 4),
+            format::trimmed(hz[3], 4)
         ),
         concept: "calibration".into(),
         description: "grip restraint frequencies of the calibration search".into(),
@@ -291,11 +286,6 @@ fn grid_variant(hz: [f64; 4]) -> VariantInfo {
             ("grip.damping_ratio".into(), hz[3]),
         ],
     }
-}
-
-fn trim(v: f64) -> String {
-    let s = format!("{v:.4}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// Checks a calibration study before anything runs; returns the measured
@@ -563,10 +553,10 @@ pub fn calibration_section(plan: &Plan, best: &[Calibrated], runs: usize, hands_
     for b in best {
         t.row(vec![
             b.name.clone(),
-            trim(b.hz[0]),
-            trim(b.hz[1]),
-            trim(b.hz[2]),
-            trim(b.hz[3]),
+            format::trimmed(b.hz[0], 4),
+            format::trimmed(b.hz[1], 4),
+            format::trimmed(b.hz[2], 4),
+            format::trimmed(b.hz[3], 4),
             format!(
                 "{:.2} / {:.2} / {:.2}",
                 b.measured_g[0], b.measured_g[1], b.measured_g[2]

@@ -7,6 +7,7 @@
 use super::stored::{read_manifest, read_results, SPECTRA_FILE};
 use super::tables::read_spectra;
 use super::StudyError;
+use crate::metrics::AXES;
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -257,7 +258,7 @@ pub fn diff(new_dir: &Path, old_dir: &Path, rel_tol: f64) -> Result<Vec<Change>,
         }
         match (old_spec.get(key), new_spec.get(key)) {
             (Some(so), Some(sn)) => {
-                for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+                for (k, axis) in AXES.iter().enumerate() {
                     spectrum_change(&ctx, axis, &so[k], &sn[k], &mut changes);
                 }
             }

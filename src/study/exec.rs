@@ -3,7 +3,7 @@
 
 use super::cache::{Cache, Lookup};
 use super::expand::RunSpec;
-pub use super::result::{run_hash, ExecStats, RunResult, RunSettings, RunStatus, MODEL_VERSION};
+pub use super::result::{run_hash, Computed, ExecStats, Outcome, RunResult, RunSettings, MODEL_VERSION};
 use crate::simulation;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -21,33 +21,24 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
     let t0 = Instant::now();
     let outcome = simulation::run(&spec.params, &settings.metrics, settings.daily_hours);
     let wall_s = t0.elapsed().as_secs_f64();
-    let base = RunResult {
+    RunResult {
         index: spec.index,
         variant: spec.variant.clone(),
         concept: spec.concept.clone(),
         hand: spec.hand.clone(),
         swept: spec.swept.clone(),
         hash,
-        status: RunStatus::Ok,
-        metrics: None,
-        spectra: None,
-        tightening: None,
-        summary: None,
+        outcome: match outcome {
+            Ok(o) => Outcome::Computed(Box::new(Computed {
+                tightening: o.tightening(),
+                summary: o.summary,
+                metrics: o.metrics,
+                spectra: Some(o.spectra),
+            })),
+            Err(e) => Outcome::Failed { reason: e.to_string() },
+        },
         wall_s,
         cached: false,
-    };
-    match outcome {
-        Ok(o) => RunResult {
-            tightening: Some(o.tightening()),
-            summary: Some(o.summary),
-            metrics: Some(o.metrics),
-            spectra: Some(o.spectra),
-            ..base
-        },
-        Err(e) => RunResult {
-            status: RunStatus::Failed { reason: e.to_string() },
-            ..base
-        },
     }
 }
 

@@ -5,6 +5,7 @@
 
 use super::budget::{machine_memory_bytes, machine_threads, sweep_points, Estimate, Shape};
 use super::digest::sha256_hex;
+use super::format;
 use super::spec::{HandRef, LhsDim, Study, Sweep, Transform};
 use super::StudyError;
 use crate::params::Params;
@@ -284,7 +285,10 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         for (k, point) in points.iter().enumerate() {
             let key: Vec<(String, u64)> = point.iter().map(|(p, x)| (p.clone(), x.to_bits())).collect();
             if let Some(first) = seen_points.insert(key, k) {
-                let args: Vec<String> = point.iter().map(|(p, x)| format!("{p} = {}", fmt_value(*x))).collect();
+                let args: Vec<String> = point
+                    .iter()
+                    .map(|(p, x)| format!("{p} = {}", format::round_trip(*x)))
+                    .collect();
                 return Err(at(
                     &v.name,
                     format!(
@@ -303,7 +307,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
             } else {
                 let args: Vec<String> = point
                     .iter()
-                    .map(|(p, x)| format!("{}={}", short(p), fmt_value(*x)))
+                    .map(|(p, x)| format!("{}={}", short(p), format::round_trip(*x)))
                     .collect();
                 format!("{}[{}]", v.name, args.join(","))
             };
@@ -404,29 +408,13 @@ fn apply_located(file: &StudyFile, t: &Transform, p: &mut Params) -> Result<(), 
             .paths()
             .first()
             .map(|s| s.to_string())
-            .unwrap_or_else(|| variant_tag(t));
+            .unwrap_or_else(|| t.name().to_string());
         file.error_at(&needle, 0, e.to_string())
     })
 }
 
-fn variant_tag(t: &Transform) -> String {
-    let dbg = format!("{t:?}");
-    dbg.split([' ', '{', '(']).next().unwrap_or_default().to_string()
-}
-
 fn short(path: &str) -> &str {
     path.rsplit('.').next().unwrap_or(path)
-}
-
-/// Shortest text that reads back as exactly `x` (Rust's round-trip
-/// formatting; exponent notation for very small or large magnitudes).
-pub fn fmt_value(x: f64) -> String {
-    let a = x.abs();
-    if x != 0.0 && !(1e-4..1e15).contains(&a) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
 }
 
 fn resolve_hands(file: &StudyFile) -> Result<Vec<Option<HandModel>>, StudyError> {

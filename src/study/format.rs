@@ -17,6 +17,27 @@ pub fn num(v: Option<f64>, digits: usize) -> String {
     }
 }
 
+/// Shortest text that reads back as exactly `x` (Rust's round-trip
+/// formatting; exponent notation for very small or large magnitudes).
+pub fn round_trip(x: f64) -> String {
+    let a = x.abs();
+    if x != 0.0 && !(1e-4..1e15).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// A value with at most `digits` decimals, trailing zeros dropped (`12.5`, `0.7`).
+pub fn trimmed(v: f64, digits: usize) -> String {
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// A signed percentage with a real minus sign, `−50.2 %`, `+3.1 %`.
 pub fn signed_pct(change_pct: f64) -> String {
     if !change_pct.is_finite() {

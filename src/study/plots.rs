@@ -5,7 +5,7 @@
 //! on machines without system fonts.
 
 use super::StudyError;
-use crate::metrics::Spectrum;
+use crate::metrics::{Spectrum, AXIS_NAMES};
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -263,9 +263,6 @@ pub fn changes(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<
     };
     both_sized(stem, size, &|r| d.go(r), &|r| d.go(r))
 }
-
-/// Axis names as the figures write them.
-pub const AXIS_NAMES: [&str; 3] = ["x (transverse)", "y (vertical)", "z (longitudinal)"];
 
 /// One-third-octave band levels of one configuration, per axis.
 pub struct BandSeries {

@@ -17,7 +17,7 @@ use super::spec::{HandRef, Transform};
 use super::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
 use super::tables::{self, f64_column, str_column};
 use super::StudyError;
-use crate::metrics::{Spectrum, G};
+use crate::metrics::{Spectrum, AXES, AXIS_NAMES, G};
 use crate::presets::PRESET_GRIP;
 use polars::prelude::DataFrame;
 use std::fmt::Write as _;
@@ -93,11 +93,13 @@ fn fill_report(
         shard,
         runs: results
             .iter()
-            .map(|r| RunResult {
-                wall_s: 0.0,
-                cached: false,
-                spectra: None,
-                ..r.clone()
+            .map(|r| {
+                RunResult {
+                    wall_s: 0.0,
+                    cached: false,
+                    ..r.clone()
+                }
+                .with_spectra(None)
             })
             .collect(),
     };
@@ -137,7 +139,7 @@ fn fill_report(
         draw_axis_spectra(plan, dir, &mut figures, |k| {
             let mut v: Vec<(String, Spectrum)> = labelled
                 .iter()
-                .filter_map(|(l, r)| r.spectra.as_ref().map(|s| (l.clone(), s.axis(k).clone())))
+                .filter_map(|(l, r)| r.spectra().map(|s| (l.clone(), s.axis(k).clone())))
                 .collect();
             v.extend(measure::measured_spectra(plan, measured, k));
             Ok(v)
@@ -211,7 +213,7 @@ fn write_manifest(
                 variant: r.variant.clone(),
                 hand: r.hand.clone(),
                 hash: r.hash.clone(),
-                status: r.status.label().into(),
+                status: r.status_label().into(),
                 wall_s: r.wall_s,
                 cached: r.cached,
                 params: plan.runs[r.index].params.clone(),
@@ -254,7 +256,7 @@ fn mean_spectrum(results: &[RunResult], variant: &str, axis: usize) -> Option<Sp
     let specs: Vec<&Spectrum> = results
         .iter()
         .filter(|r| r.variant == variant)
-        .filter_map(|r| r.spectra.as_ref().map(|s| s.axis(axis)))
+        .filter_map(|r| r.spectra().map(|s| s.axis(axis)))
         .collect();
     let first = specs.first()?;
     let len = specs.iter().map(|s| s.amplitude.len()).min()?;
@@ -272,7 +274,7 @@ fn mean_bands(results: &[RunResult], variant: &str) -> Option<plots::BandSeries>
     let bands: Vec<&Vec<crate::metrics::Band>> = results
         .iter()
         .filter(|r| r.variant == variant)
-        .filter_map(|r| r.metrics.as_ref().map(|m| &m.bands))
+        .filter_map(|r| r.metrics().map(|m| &m.bands))
         .filter(|b| !b.is_empty())
         .collect();
     let n = bands.iter().map(|b| b.len()).min()?;
@@ -396,10 +398,10 @@ fn draw_axis_spectra(
     series: impl Fn(usize) -> Result<Vec<(String, Spectrum)>, StudyError>,
 ) -> Result<(), StudyError> {
     let study = &plan.file.study;
-    let axis_names = plots::AXIS_NAMES;
+    let axis_names = AXIS_NAMES;
     // the whole kept range, so that no line near the peak search limit is cut
     let max_hz = study.metrics.spectrum_max_hz.max(study.metrics.peak_max_hz);
-    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+    for (k, axis) in AXES.iter().enumerate() {
         let owned: Vec<(String, Spectrum)> = series(k)?.into_iter().map(|(l, s)| (l, wh_weighted(&s))).collect();
         if owned.is_empty() {
             continue;
@@ -506,7 +508,7 @@ fn document(
         });
     }
     sections.push(f);
-    let failed: Vec<&RunResult> = results.iter().filter(|r| !r.status.is_ok()).collect();
+    let failed: Vec<&RunResult> = results.iter().filter(|r| !r.is_ok()).collect();
     let mut fs = Section::new("Failed runs");
     if failed.is_empty() {
         fs.push(Block::Paragraph(Text::from(format!(
@@ -519,7 +521,7 @@ fn document(
             t.row(vec![
                 r.variant.clone(),
                 r.hand.clone(),
-                r.status.reason().unwrap_or_default().to_string(),
+                r.reason().unwrap_or_default().to_string(),
             ]);
         }
         fs.push(Block::Table(t));
@@ -549,7 +551,7 @@ fn document(
         ],
     );
     for r in results.iter().take(400) {
-        let m = r.metrics.as_ref();
+        let m = r.metrics();
         t.row(vec![
             r.variant.clone(),
             r.hand.clone(),
@@ -557,8 +559,8 @@ fn document(
             fmt::num(m.map(|m| m.wh_rms.y / G), 3),
             fmt::num(m.map(|m| m.wh_rms.z / G), 3),
             fmt::num(m.map(|m| m.a_hv), 3),
-            fmt::num(r.tightening.map(|t| t.blow_rate_hz), 1),
-            fmt::num(r.tightening.map(|t| t.anvil_impulse), 3),
+            fmt::num(r.tightening().map(|t| t.blow_rate_hz), 1),
+            fmt::num(r.tightening().map(|t| t.anvil_impulse), 3),
         ]);
     }
     pr.push(Block::Table(t));
@@ -815,7 +817,7 @@ fn per_hand_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sec
         results
             .iter()
             .find(|r| r.variant == v && r.hand == h)
-            .and_then(|r| r.metrics.as_ref())
+            .and_then(|r| r.metrics())
             .map(|m| m.a_hv)
     };
     let mut header = vec!["variant"];

@@ -15,33 +15,36 @@ use sha2::{Digest, Sha256};
 /// a change of the physics or metrics would change a number.
 pub const MODEL_VERSION: &str = "mitigate-model-2";
 
-/// Outcome of one run.
+/// Status of a run as stored (`"Ok"` or `{"Failed": {"reason": …}}`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum RunStatus {
+enum StoredStatus {
     Ok,
     Failed { reason: String },
 }
 
-impl RunStatus {
-    pub fn label(&self) -> &'static str {
-        match self {
-            RunStatus::Ok => "ok",
-            RunStatus::Failed { .. } => "failed",
-        }
-    }
-    pub fn is_ok(&self) -> bool {
-        matches!(self, RunStatus::Ok)
-    }
-    pub fn reason(&self) -> Option<&str> {
-        match self {
-            RunStatus::Ok => None,
-            RunStatus::Failed { reason } => Some(reason),
-        }
-    }
+/// What a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// The run finished: its metrics, tightening proxy and summary.
+    Computed(Box<Computed>),
+    /// The run could not finish (diverged, rejected parameters), and why.
+    Failed { reason: String },
+}
+
+/// The results of a run that finished.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Computed {
+    pub metrics: Metrics,
+    /// Amplitude spectra; kept in the cache and in a report's
+    /// `spectra.parquet`, absent when read back from `results.json` alone.
+    pub spectra: Option<Spectra>,
+    pub tightening: Tightening,
+    pub summary: SimSummary,
 }
 
 /// Everything a study keeps of one run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "StoredRun", try_from = "StoredRun")]
 pub struct RunResult {
     pub index: usize,
     pub variant: String,
@@ -50,19 +53,144 @@ pub struct RunResult {
     pub swept: Vec<(String, f64)>,
     /// Content hash of the resolved parameters, metric settings and model version.
     pub hash: String,
-    pub status: RunStatus,
-    pub metrics: Option<Metrics>,
-    /// Amplitude spectra (kept in the cache and in a report's `spectra.parquet`,
-    /// not in `results.json`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub spectra: Option<Spectra>,
-    pub tightening: Option<Tightening>,
-    pub summary: Option<SimSummary>,
+    pub outcome: Outcome,
     /// Wall time of the computation, s (not part of the results' identity).
     pub wall_s: f64,
     /// True when taken from the cache.
-    #[serde(default)]
     pub cached: bool,
+}
+
+impl RunResult {
+    /// The results when the run finished.
+    pub fn computed(&self) -> Option<&Computed> {
+        match &self.outcome {
+            Outcome::Computed(c) => Some(c),
+            Outcome::Failed { .. } => None,
+        }
+    }
+    pub fn metrics(&self) -> Option<&Metrics> {
+        self.computed().map(|c| &c.metrics)
+    }
+    pub fn spectra(&self) -> Option<&Spectra> {
+        self.computed().and_then(|c| c.spectra.as_ref())
+    }
+    pub fn tightening(&self) -> Option<Tightening> {
+        self.computed().map(|c| c.tightening)
+    }
+    pub fn is_ok(&self) -> bool {
+        self.computed().is_some()
+    }
+    /// Why the run failed.
+    pub fn reason(&self) -> Option<&str> {
+        match &self.outcome {
+            Outcome::Failed { reason } => Some(reason),
+            Outcome::Computed(_) => None,
+        }
+    }
+    /// `ok` or `failed`, as the tables write it.
+    pub fn status_label(&self) -> &'static str {
+        if self.is_ok() {
+            STATUS_OK
+        } else {
+            STATUS_FAILED
+        }
+    }
+    /// The same result with its spectra replaced.
+    pub fn with_spectra(mut self, spectra: Option<Spectra>) -> Self {
+        if let Outcome::Computed(c) = &mut self.outcome {
+            c.spectra = spectra;
+        }
+        self
+    }
+}
+
+/// Status label of a finished run in the tables.
+pub const STATUS_OK: &str = "ok";
+/// Status label of a failed run in the tables.
+pub const STATUS_FAILED: &str = "failed";
+
+/// The stored layout of a run (`results.json`, cache records): a status and
+/// the results as optional fields, checked on reading so that a result
+/// marked ok always has its metrics.
+#[derive(Serialize, Deserialize)]
+struct StoredRun {
+    index: usize,
+    variant: String,
+    concept: String,
+    hand: String,
+    swept: Vec<(String, f64)>,
+    hash: String,
+    status: StoredStatus,
+    metrics: Option<Metrics>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    spectra: Option<Spectra>,
+    tightening: Option<Tightening>,
+    summary: Option<SimSummary>,
+    wall_s: f64,
+    #[serde(default)]
+    cached: bool,
+}
+
+impl From<RunResult> for StoredRun {
+    fn from(r: RunResult) -> Self {
+        let (status, metrics, spectra, tightening, summary) = match r.outcome {
+            Outcome::Computed(c) => {
+                let c = *c;
+                (
+                    StoredStatus::Ok,
+                    Some(c.metrics),
+                    c.spectra,
+                    Some(c.tightening),
+                    Some(c.summary),
+                )
+            }
+            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None),
+        };
+        StoredRun {
+            index: r.index,
+            variant: r.variant,
+            concept: r.concept,
+            hand: r.hand,
+            swept: r.swept,
+            hash: r.hash,
+            status,
+            metrics,
+            spectra,
+            tightening,
+            summary,
+            wall_s: r.wall_s,
+            cached: r.cached,
+        }
+    }
+}
+
+impl TryFrom<StoredRun> for RunResult {
+    type Error = String;
+    fn try_from(s: StoredRun) -> Result<Self, String> {
+        let outcome = match s.status {
+            StoredStatus::Ok => match (s.metrics, s.tightening, s.summary) {
+                (Some(metrics), Some(tightening), Some(summary)) => Outcome::Computed(Box::new(Computed {
+                    metrics,
+                    spectra: s.spectra,
+                    tightening,
+                    summary,
+                })),
+                _ => return Err(format!("run {} is marked ok but lacks its metrics", s.index)),
+            },
+            StoredStatus::Failed { reason } => Outcome::Failed { reason },
+        };
+        Ok(RunResult {
+            index: s.index,
+            variant: s.variant,
+            concept: s.concept,
+            hand: s.hand,
+            swept: s.swept,
+            hash: s.hash,
+            outcome,
+            wall_s: s.wall_s,
+            cached: s.cached,
+        })
+    }
 }
 
 /// How the runs of a study are computed.

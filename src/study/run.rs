@@ -196,7 +196,7 @@ fn finish(
     Ok(StudyOutcome {
         report_dir: written.dir,
         runs: results.len(),
-        failed: results.iter().filter(|r| !r.status.is_ok()).count(),
+        failed: results.iter().filter(|r| !r.is_ok()).count(),
         stats,
         wall_s,
         top: written.top,

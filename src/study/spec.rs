@@ -375,6 +375,19 @@ impl Transform {
         Ok(())
     }
 
+    /// The transformation's name as the study file writes it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Transform::RemoveAxialImpact => "RemoveAxialImpact",
+            Transform::AxialIsolator { .. } => "AxialIsolator",
+            Transform::RotationalDamping { .. } => "RotationalDamping",
+            Transform::MotorTorqueControl { .. } => "MotorTorqueControl",
+            Transform::HandleImpedance { .. } => "HandleImpedance",
+            Transform::Set { .. } => "Set",
+            Transform::Scale { .. } => "Scale",
+        }
+    }
+
     /// Parameter paths the transformation names (for error locations).
     pub fn paths(&self) -> Vec<&str> {
         match self {

@@ -78,9 +78,13 @@ pub const SPECTRA_FILE: &str = "spectra.parquet";
 pub fn read_results_with_spectra(dir: &Path) -> Result<StoredResults, StudyError> {
     let mut r = read_results(dir)?;
     let mut spectra = tables::read_spectra(&dir.join(SPECTRA_FILE))?;
-    for run in &mut r.runs {
-        run.spectra = spectra.remove(&run.index);
-    }
+    r.runs = std::mem::take(&mut r.runs)
+        .into_iter()
+        .map(|run| {
+            let s = spectra.remove(&run.index);
+            run.with_spectra(s)
+        })
+        .collect();
     Ok(r)
 }
 

@@ -1,14 +1,13 @@
 //! The study's tables with polars: one row per run, and the ranking (a
 //! group-by over the hand population joined against the baseline).
 
-use super::exec::{RunResult, RunStatus};
 use super::expand::{Plan, BASELINE};
+use super::result::{RunResult, STATUS_OK};
 use super::spec::RankBy;
 use super::StudyError;
+use crate::metrics::AXES;
 use crate::metrics::{Spectra, Spectrum, Xyz};
 use polars::prelude::*;
-
-const AXES: [&str; 3] = ["x", "y", "z"];
 
 fn f64_col(name: &str, v: Vec<Option<f64>>) -> Column {
     Column::new(name.into(), v)
@@ -34,18 +33,18 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
         ),
         Column::new(
             "status".into(),
-            results.iter().map(|r| r.status.label().to_string()).collect::<Vec<_>>(),
+            results.iter().map(|r| r.status_label().to_string()).collect::<Vec<_>>(),
         ),
         Column::new(
             "reason".into(),
             results
                 .iter()
-                .map(|r| r.status.reason().map(str::to_string))
+                .map(|r| r.reason().map(str::to_string))
                 .collect::<Vec<_>>(),
         ),
     ];
     let metric = |f: &dyn Fn(&crate::metrics::Metrics) -> f64| -> Vec<Option<f64>> {
-        results.iter().map(|r| r.metrics.as_ref().map(f)).collect()
+        results.iter().map(|r| r.metrics().map(f)).collect()
     };
     let per_axis =
         |cols: &mut Vec<Column>, prefix: &str, suffix: &str, get: &dyn Fn(&crate::metrics::Metrics) -> Xyz| {
@@ -79,11 +78,14 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
     }
     cols.push(f64_col(
         "blow_rate_hz",
-        results.iter().map(|r| r.tightening.map(|t| t.blow_rate_hz)).collect(),
+        results.iter().map(|r| r.tightening().map(|t| t.blow_rate_hz)).collect(),
     ));
     cols.push(f64_col(
         "anvil_impulse",
-        results.iter().map(|r| r.tightening.map(|t| t.anvil_impulse)).collect(),
+        results
+            .iter()
+            .map(|r| r.tightening().map(|t| t.anvil_impulse))
+            .collect(),
     ));
     for path in &plan.swept_paths {
         cols.push(f64_col(
@@ -120,7 +122,7 @@ pub fn ranking_frame(
             Column::new("order".into(), (0..plan.variants.len() as u32).collect::<Vec<_>>()),
         ],
     )?;
-    let ok = runs.clone().lazy().filter(col("status").eq(lit(RunStatus::Ok.label())));
+    let ok = runs.clone().lazy().filter(col("status").eq(lit(STATUS_OK)));
     let base = ok.clone().filter(col("variant").eq(lit(BASELINE))).select([
         col("hand"),
         col("a_hv").alias("base_a_hv"),
@@ -164,7 +166,7 @@ pub fn ranking_frame(
         col("blow_ratio").mean().alias("blow_rate_ratio"),
     ]);
     let failed = runs.clone().lazy().group_by([col("variant")]).agg([col("status")
-        .neq(lit(RunStatus::Ok.label()))
+        .neq(lit(STATUS_OK))
         .cast(DataType::UInt32)
         .sum()
         .alias("n_failed")]);
@@ -247,7 +249,7 @@ pub fn spectra_frame(results: &[RunResult]) -> Result<DataFrame, StudyError> {
     let (mut run, mut variant, mut hand, mut axis) = (vec![], vec![], vec![], vec![]);
     let (mut df, mut bin, mut freq, mut amp) = (vec![], vec![], vec![], vec![]);
     for r in results {
-        let Some(sp) = &r.spectra else { continue };
+        let Some(sp) = r.spectra() else { continue };
         for (k, a) in AXES.iter().enumerate() {
             let s = sp.axis(k);
             for (b, v) in s.amplitude.iter().enumerate() {
