@@ -360,6 +360,48 @@ impl Default for Integration {
 /// lightly damped oscillator loses accuracy (and then stability) beyond it.
 pub const MAX_OMEGA_DT: f64 = 0.2;
 
+/// A dotted parameter path (`grip.z_hz`) known to name a parameter:
+/// checked when made or read (in a study file the parser reports a bad
+/// path at its own position), so code that holds one never looks up a path
+/// that does not exist.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(transparent)]
+pub struct ParamPath(String);
+
+impl ParamPath {
+    /// The path, if it names a parameter.
+    pub fn new(path: &str) -> Result<Self, ParamError> {
+        Params::default().get(path)?;
+        Ok(Self(path.to_string()))
+    }
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+    /// The last component (`z_hz` of `grip.z_hz`).
+    pub fn leaf(&self) -> &str {
+        self.0.rsplit('.').next().unwrap_or(&self.0)
+    }
+}
+
+impl std::fmt::Display for ParamPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl PartialEq<str> for ParamPath {
+    fn eq(&self, other: &str) -> bool {
+        self.0 == other
+    }
+}
+
+impl<'de> Deserialize<'de> for ParamPath {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        ParamPath::new(&s).map_err(serde::de::Error::custom)
+    }
+}
+
 impl Params {
     /// All dotted parameter paths, in declaration order.
     pub fn paths() -> Vec<String> {

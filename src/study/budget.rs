@@ -198,7 +198,7 @@ mod tests {
     #[test]
     fn counts_points_without_expanding() {
         let v = |n: usize| Sweep::Linear {
-            path: "a".into(),
+            path: crate::params::ParamPath::new("grip.z_hz").unwrap(),
             from: 0.0,
             to: 1.0,
             steps: n,

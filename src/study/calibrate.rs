@@ -22,6 +22,7 @@ use super::tables::{f64_column, str_column};
 use super::StudyError;
 use crate::metrics::AXES;
 use crate::metrics::G;
+use crate::params::ParamPath;
 use crate::presets::HandModel;
 use polars::prelude::*;
 use std::collections::HashMap;
@@ -183,6 +184,8 @@ fn key(hz: [f64; 4]) -> Key {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Calibrated {
     pub name: String,
+    /// Index of the run of the best point.
+    pub run: usize,
     /// Grip frequencies x, y, z (Hz) and translational damping ratio.
     pub hz: [f64; 4],
     pub measured_g: [f64; 3],
@@ -203,27 +206,40 @@ fn score(model: [f64; 3], meas: [f64; 3]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn hz_of(r: &RunResult) -> Option<[f64; 4]> {
-    let get = |p: &str| r.swept.iter().find(|(q, _)| q == p).map(|(_, v)| *v);
-    Some([
-        get("grip.x_hz")?,
-        get("grip.y_hz")?,
-        get("grip.z_hz")?,
-        get("grip.damping_ratio")?,
-    ])
+/// A grid point: grip frequencies x, y, z (Hz) and damping ratio of resolved parameters.
+fn grid_point(p: &crate::params::Params) -> [f64; 4] {
+    [p.grip.x_hz, p.grip.y_hz, p.grip.z_hz, p.grip.damping_ratio]
+}
+
+/// A finished run of the search: its run index, grid point and model Wh RMS (g).
+#[derive(Debug, Clone, Copy)]
+struct Evaluated {
+    run: usize,
+    hz: [f64; 4],
+    model_g: [f64; 3],
+}
+
+/// The finished runs with their grid points, read from their resolved parameters.
+fn evaluated_points(runs: &[RunSpec], results: &[RunResult]) -> Vec<Evaluated> {
+    results
+        .iter()
+        .filter_map(|r| {
+            Some(Evaluated {
+                run: r.index,
+                hz: grid_point(&runs.get(r.index)?.params),
+                model_g: r.metrics()?.wh_rms.to_array().map(|v| v / G),
+            })
+        })
+        .collect()
 }
 
 /// The `k` best distinct evaluated points for one measurement, best first.
-fn ranked_points(results: &[RunResult], meas: [f64; 3], k: usize) -> Vec<([f64; 4], [f64; 3])> {
-    let mut pts: Vec<([f64; 4], [f64; 3])> = results
-        .iter()
-        .filter(|r| r.is_ok())
-        .filter_map(|r| Some((hz_of(r)?, r.metrics()?.wh_rms.to_array().map(|v| v / G))))
-        .collect();
+fn ranked_points(evals: &[Evaluated], meas: [f64; 3], k: usize) -> Vec<Evaluated> {
+    let mut pts = evals.to_vec();
     pts.sort_by(|a, b| {
-        score(a.1, meas)
-            .total_cmp(&score(b.1, meas))
-            .then(a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal))
+        score(a.model_g, meas)
+            .total_cmp(&score(b.model_g, meas))
+            .then(a.hz.partial_cmp(&b.hz).unwrap_or(std::cmp::Ordering::Equal))
     });
     pts.truncate(k);
     pts
@@ -232,38 +248,43 @@ fn ranked_points(results: &[RunResult], meas: [f64; 3], k: usize) -> Vec<([f64; 
 /// Axes are nearly independent (each grip frequency mostly sets its own
 /// axis): per axis, the frequency of the evaluated point (at the best
 /// point's damping) that matches that axis best.
-fn per_axis_combination(results: &[RunResult], meas: [f64; 3], damping: f64) -> Option<[f64; 4]> {
-    let pts: Vec<([f64; 4], [f64; 3])> = results
-        .iter()
-        .filter(|r| r.is_ok())
-        .filter_map(|r| Some((hz_of(r)?, r.metrics()?.wh_rms.to_array().map(|v| v / G))))
-        .filter(|(p, _)| p[3] == damping)
-        .collect();
+fn per_axis_combination(evals: &[Evaluated], meas: [f64; 3], damping: f64) -> Option<[f64; 4]> {
+    let pts: Vec<&Evaluated> = evals.iter().filter(|e| e.hz[3] == damping).collect();
     let best_for = |k: usize| {
         pts.iter()
-            .min_by(|a, b| ((a.1[k] - meas[k]).abs()).total_cmp(&(b.1[k] - meas[k]).abs()))
-            .map(|p| p.0[k])
+            .min_by(|a, b| ((a.model_g[k] - meas[k]).abs()).total_cmp(&(b.model_g[k] - meas[k]).abs()))
+            .map(|p| p.hz[k])
     };
     Some([best_for(0)?, best_for(1)?, best_for(2)?, damping])
 }
 
 /// The best evaluated point for every measurement.
-pub fn best_points(results: &[RunResult], measured: &[[f64; 3]], names: &[String]) -> Vec<Option<Calibrated>> {
+pub fn best_points(
+    runs: &[RunSpec],
+    results: &[RunResult],
+    measured: &[[f64; 3]],
+    names: &[String],
+) -> Vec<Option<Calibrated>> {
+    let evals = evaluated_points(runs, results);
     measured
         .iter()
         .zip(names)
         .map(|(meas, name)| {
-            ranked_points(results, *meas, 1)
-                .into_iter()
-                .next()
-                .map(|(hz, model)| Calibrated {
+            ranked_points(&evals, *meas, 1).into_iter().next().map(
+                |Evaluated {
+                     run,
+                     hz,
+                     model_g: model,
+                 }| Calibrated {
                     name: name.clone(),
+                    run,
                     hz,
                     measured_g: *meas,
                     model_g: model,
                     error_pct: [0, 1, 2].map(|k| 100.0 * (model[k] - meas[k]) / meas[k]),
                     runs_evaluated: results.len(),
-                })
+                },
+            )
         })
         .collect()
 }
@@ -279,12 +300,7 @@ fn grid_variant(hz: [f64; 4]) -> VariantInfo {
         ),
         concept: "calibration".into(),
         description: "grip restraint frequencies of the calibration search".into(),
-        swept: vec![
-            ("grip.x_hz".into(), hz[0]),
-            ("grip.y_hz".into(), hz[1]),
-            ("grip.z_hz".into(), hz[2]),
-            ("grip.damping_ratio".into(), hz[3]),
-        ],
+        swept: calibrated_paths().into_iter().zip(hz).collect(),
     }
 }
 
@@ -335,6 +351,14 @@ pub const CALIBRATED_HAND: &str = "calibrated";
 
 /// Paths a calibration sweeps, in the order of a grid point.
 pub const CALIBRATED_PATHS: [&str; 4] = ["grip.x_hz", "grip.y_hz", "grip.z_hz", "grip.damping_ratio"];
+
+/// The paths of a grid point, typed.
+pub fn calibrated_paths() -> Vec<ParamPath> {
+    CALIBRATED_PATHS
+        .iter()
+        .map(|p| ParamPath::new(p).expect("the grip paths exist"))
+        .collect()
+}
 
 /// Searches the grip frequencies (and damping) of every measured sample:
 /// the starting grid, then finer grids round after round. `execute` runs a
@@ -432,18 +456,19 @@ pub fn search(
         // next candidates, for each unfinished sample: the per-axis best
         // combination, then finer grids around its three best points
         step = step.map(|s| s / 2.0);
+        let evals = evaluated_points(&runs, &results);
         candidates = measured
             .iter()
             .map(|meas| {
-                let ranked = ranked_points(&results, *meas, SEEDS);
+                let ranked = ranked_points(&evals, *meas, SEEDS);
                 match ranked.first() {
-                    Some((_, model)) if score(*model, *meas) * 100.0 > cal.target_pct => {
+                    Some(best) if score(best.model_g, *meas) * 100.0 > cal.target_pct => {
                         let mut c = vec![];
-                        if let Some(p) = per_axis_combination(&results, *meas, ranked[0].0[3]) {
+                        if let Some(p) = per_axis_combination(&evals, *meas, ranked[0].hz[3]) {
                             c.push(p);
                         }
-                        for (seed, _) in &ranked {
-                            neighbours(*seed, step, &mut c);
+                        for seed in &ranked {
+                            neighbours(seed.hz, step, &mut c);
                         }
                         c
                     }
@@ -478,7 +503,10 @@ pub fn calibration_table(
 ) -> Result<(DataFrame, Vec<HandModel>, Vec<Calibrated>), StudyError> {
     let measured: Vec<[f64; 3]> = measured.iter().map(|m| m.g).collect();
     let names: Vec<String> = plan.file.study.measurements.iter().map(|m| m.name.clone()).collect();
-    let best: Vec<Calibrated> = best_points(results, &measured, &names).into_iter().flatten().collect();
+    let best: Vec<Calibrated> = best_points(&plan.runs, results, &measured, &names)
+        .into_iter()
+        .flatten()
+        .collect();
     let target = target_pct(plan);
     let col = |f: &dyn Fn(&Calibrated) -> f64| best.iter().map(f).collect::<Vec<f64>>();
     let mut cols = vec![Column::new(

@@ -8,7 +8,7 @@ use super::digest::sha256_hex;
 use super::format;
 use super::spec::{HandRef, LhsDim, Study, Sweep, Transform};
 use super::StudyError;
-use crate::params::Params;
+use crate::params::{ParamPath, Params};
 use crate::presets::{self, HandModel};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -18,6 +18,9 @@ use std::path::{Path, PathBuf};
 
 /// Largest study file accepted, bytes.
 pub const MAX_STUDY_BYTES: u64 = 1 << 20;
+
+/// The swept values of a sweep point, by parameter path.
+pub type Point = Vec<(ParamPath, f64)>;
 
 /// Name of the implicit baseline variant.
 pub const BASELINE: &str = "baseline";
@@ -41,7 +44,7 @@ pub struct VariantInfo {
     pub concept: String,
     pub description: String,
     /// Swept parameter values of this point.
-    pub swept: Vec<(String, f64)>,
+    pub swept: Point,
 }
 
 /// One run: a variant with a hand, fully resolved.
@@ -52,7 +55,7 @@ pub struct RunSpec {
     pub variant: String,
     pub concept: String,
     pub hand: String,
-    pub swept: Vec<(String, f64)>,
+    pub swept: Point,
     pub params: Params,
 }
 
@@ -64,7 +67,7 @@ pub struct Plan {
     pub variants: Vec<VariantInfo>,
     pub runs: Vec<RunSpec>,
     /// Paths of all swept parameters, in first-seen order.
-    pub swept_paths: Vec<String>,
+    pub swept_paths: Vec<ParamPath>,
     /// What the study will cost (made before any expansion).
     pub estimate: Estimate,
 }
@@ -77,7 +80,7 @@ impl Plan {
         variants: Vec<VariantInfo>,
         runs: Vec<RunSpec>,
         hands: Vec<String>,
-        swept_paths: Vec<String>,
+        swept_paths: Vec<ParamPath>,
     ) -> Plan {
         Plan {
             file: self.file.clone(),
@@ -281,9 +284,9 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
                 pts
             }
         };
-        let mut seen_points: std::collections::HashMap<Vec<(String, u64)>, usize> = Default::default();
+        let mut seen_points: std::collections::HashMap<Vec<(ParamPath, u64)>, usize> = Default::default();
         for (k, point) in points.iter().enumerate() {
-            let key: Vec<(String, u64)> = point.iter().map(|(p, x)| (p.clone(), x.to_bits())).collect();
+            let key: Vec<(ParamPath, u64)> = point.iter().map(|(p, x)| (p.clone(), x.to_bits())).collect();
             if let Some(first) = seen_points.insert(key, k) {
                 let args: Vec<String> = point
                     .iter()
@@ -307,7 +310,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
             } else {
                 let args: Vec<String> = point
                     .iter()
-                    .map(|(p, x)| format!("{}={}", short(p), format::round_trip(*x)))
+                    .map(|(p, x)| format!("{}={}", p.leaf(), format::round_trip(*x)))
                     .collect();
                 format!("{}[{}]", v.name, args.join(","))
             };
@@ -376,7 +379,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
             });
         }
     }
-    let mut swept_paths: Vec<String> = Vec::new();
+    let mut swept_paths: Vec<ParamPath> = Vec::new();
     for v in &variants {
         for (p, _) in &v.swept {
             if !swept_paths.contains(p) {
@@ -411,10 +414,6 @@ fn apply_located(file: &StudyFile, t: &Transform, p: &mut Params) -> Result<(), 
             .unwrap_or_else(|| t.name().to_string());
         file.error_at(&needle, 0, e.to_string())
     })
-}
-
-fn short(path: &str) -> &str {
-    path.rsplit('.').next().unwrap_or(path)
 }
 
 fn resolve_hands(file: &StudyFile) -> Result<Vec<Option<HandModel>>, StudyError> {
@@ -452,19 +451,17 @@ fn resolve_hands(file: &StudyFile) -> Result<Vec<Option<HandModel>>, StudyError>
 }
 
 /// Points of a sweep: each a list of (path, value) assignments.
-fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>, StudyError> {
-    let check_path = |path: &str| -> Result<(), StudyError> {
-        Params::default()
-            .get(path)
-            .map(|_| ())
-            .map_err(|e| file.error_at(path, 0, e.to_string()))
-    };
-    let one = |path: &str, values: Vec<f64>| -> Result<Vec<Vec<(String, f64)>>, StudyError> {
-        check_path(path)?;
+fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Point>, StudyError> {
+    // paths were checked by the parser (`ParamPath`)
+    let one = |path: &ParamPath, values: Vec<f64>| -> Result<Vec<Point>, StudyError> {
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            return Err(file.error_at(path, 0, format!("sweep of `{path}` has a non-finite value {v}")));
+            return Err(file.error_at(
+                path.as_str(),
+                0,
+                format!("sweep of `{path}` has a non-finite value {v}"),
+            ));
         }
-        Ok(values.into_iter().map(|v| vec![(path.to_string(), v)]).collect())
+        Ok(values.into_iter().map(|v| vec![(path.clone(), v)]).collect())
     };
     match sw {
         Sweep::Values { path, values } => one(path, values.clone()),
@@ -486,7 +483,7 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>,
         Sweep::Log { path, from, to, steps } => {
             if !(*from > 0.0 && *to > 0.0) {
                 return Err(file.error_at(
-                    path,
+                    path.as_str(),
                     0,
                     format!("log sweep of `{path}` needs from and to > 0 (got {from} … {to}); use Linear"),
                 ));
@@ -507,7 +504,7 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>,
             one(path, vals)
         }
         Sweep::Grid(axes) => {
-            let mut points: Vec<Vec<(String, f64)>> = vec![vec![]];
+            let mut points: Vec<Point> = vec![vec![]];
             for axis in axes {
                 let axis_points = expand_sweep(file, axis)?;
                 let mut next = Vec::with_capacity(points.len() * axis_points.len());
@@ -527,10 +524,9 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>,
         }
         Sweep::LatinHypercube { dims, samples, seed } => {
             for d in dims {
-                check_path(&d.path)?;
                 if d.low.is_nan() || d.high.is_nan() || d.low >= d.high || (d.log && d.low <= 0.0) {
                     return Err(file.error_at(
-                        &d.path,
+                        d.path.as_str(),
                         0,
                         format!(
                             "Latin hypercube dimension `{}` needs low < high{} (got {} … {})",
@@ -553,7 +549,7 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<(String, f64)>>,
 /// A Latin hypercube: each dimension's range cut into `n` equal strata, one
 /// sample per stratum at a random position, strata shuffled per dimension.
 /// Deterministic for a given seed (ChaCha8).
-pub fn latin_hypercube(dims: &[LhsDim], n: usize, seed: u64) -> Vec<Vec<(String, f64)>> {
+pub fn latin_hypercube(dims: &[LhsDim], n: usize, seed: u64) -> Vec<Point> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut columns: Vec<Vec<f64>> = Vec::new();
     for d in dims {
@@ -603,7 +599,7 @@ mod tests {
         assert_eq!(p.runs[2].params.mitigation.axial_transmission, 0.0);
         assert_eq!(p.runs[4].params.mitigation.axial_isolator_hz, 20.0);
         let g = &p.variants[4 + 4].swept;
-        assert_eq!(g[0], ("control.kp_wcg".to_string(), 0.5));
+        assert_eq!(g[0], (ParamPath::new("control.kp_wcg").unwrap(), 0.5));
         assert!((g[1].1 - 100.0).abs() < 1e-9);
         assert_eq!(p.swept_paths.len(), 3);
         // hands are applied, baseline duration overrides the preset
@@ -615,13 +611,13 @@ mod tests {
     fn latin_hypercube_is_stratified_and_reproducible() {
         let dims = vec![
             LhsDim {
-                path: "a".into(),
+                path: ParamPath::new("grip.x_hz").unwrap(),
                 low: 0.0,
                 high: 1.0,
                 log: false,
             },
             LhsDim {
-                path: "b".into(),
+                path: ParamPath::new("grip.y_hz").unwrap(),
                 low: 1.0,
                 high: 100.0,
                 log: true,

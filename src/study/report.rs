@@ -132,7 +132,7 @@ fn fill_report(
             .filter_map(|b| {
                 results
                     .iter()
-                    .find(|r| r.swept.iter().map(|x| x.1).collect::<Vec<_>>() == b.hz.to_vec())
+                    .find(|r| r.index == b.run)
                     .map(|r| (format!("model cal-{}", b.name), r))
             })
             .collect();

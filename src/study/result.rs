@@ -4,7 +4,7 @@
 //! all speak these types.
 
 use super::digest::hex;
-use super::expand::RunSpec;
+use super::expand::{Point, RunSpec};
 use crate::metrics::{Metrics, MetricsConfig, Spectra};
 use crate::model::SimSummary;
 use crate::simulation::Tightening;
@@ -50,7 +50,7 @@ pub struct RunResult {
     pub variant: String,
     pub concept: String,
     pub hand: String,
-    pub swept: Vec<(String, f64)>,
+    pub swept: Point,
     /// Content hash of the resolved parameters, metric settings and model version.
     pub hash: String,
     pub outcome: Outcome,
@@ -118,7 +118,7 @@ struct StoredRun {
     variant: String,
     concept: String,
     hand: String,
-    swept: Vec<(String, f64)>,
+    swept: Point,
     hash: String,
     status: StoredStatus,
     metrics: Option<Metrics>,

@@ -127,7 +127,7 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
             let mut run = |specs: &[RunSpec]| execute(specs, &settings, &exec_opts);
             let searched = calibrate::search(&plan, cal, &measured, &mut run)?;
             let hands = vec![calibrate::CALIBRATED_HAND.to_string()];
-            let paths = calibrate::CALIBRATED_PATHS.iter().map(|p| p.to_string()).collect();
+            let paths = calibrate::calibrated_paths();
             let evaluated = plan.with_runs(searched.variants, searched.runs, hands, paths);
             (evaluated, searched.results, searched.stats)
         }

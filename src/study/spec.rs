@@ -3,7 +3,7 @@
 //! swept. Unknown fields are rejected everywhere.
 
 use crate::metrics::MetricsConfig;
-use crate::params::Params;
+use crate::params::{ParamPath, Params};
 use crate::presets::HandModel;
 use serde::{Deserialize, Serialize};
 
@@ -193,9 +193,9 @@ pub enum Transform {
         sensor_vertical_m: Option<f64>,
     },
     /// Sets any parameter by its documented path.
-    Set { path: String, value: f64 },
+    Set { path: ParamPath, value: f64 },
     /// Multiplies any parameter by a factor.
-    Scale { path: String, factor: f64 },
+    Scale { path: ParamPath, factor: f64 },
 }
 
 /// Expansion of one variant into many.
@@ -203,17 +203,17 @@ pub enum Transform {
 #[serde(deny_unknown_fields)]
 pub enum Sweep {
     /// The listed values of one parameter.
-    Values { path: String, values: Vec<f64> },
+    Values { path: ParamPath, values: Vec<f64> },
     /// `steps` evenly spaced values from `from` to `to` (inclusive).
     Linear {
-        path: String,
+        path: ParamPath,
         from: f64,
         to: f64,
         steps: usize,
     },
     /// `steps` logarithmically spaced values from `from` to `to` (inclusive, both > 0).
     Log {
-        path: String,
+        path: ParamPath,
         from: f64,
         to: f64,
         steps: usize,
@@ -232,7 +232,7 @@ pub enum Sweep {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LhsDim {
-    pub path: String,
+    pub path: ParamPath,
     pub low: f64,
     pub high: f64,
     /// Sample uniformly in log space.
@@ -369,8 +369,8 @@ impl Transform {
                     p.sensor.vertical_m = *v;
                 }
             }
-            Transform::Set { path, value } => p.set(path, *value)?,
-            Transform::Scale { path, factor } => p.scale(path, *factor)?,
+            Transform::Set { path, value } => p.set(path.as_str(), *value)?,
+            Transform::Scale { path, factor } => p.scale(path.as_str(), *factor)?,
         }
         Ok(())
     }

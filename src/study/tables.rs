@@ -89,7 +89,7 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
     ));
     for path in &plan.swept_paths {
         cols.push(f64_col(
-            path,
+            path.as_str(),
             results
                 .iter()
                 .map(|r| r.swept.iter().find(|(p, _)| p == path).map(|(_, v)| *v))
