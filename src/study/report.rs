@@ -5,6 +5,7 @@
 //! claimed target and swaps it into place, so a failure never leaves a half
 //! report and never destroys the previous one. It runs nothing.
 
+use super::columns::ranking as K;
 use super::document::{Align, Block, Document, Section, Table, Text};
 use super::expand::{Plan, BASELINE};
 use super::format as fmt;
@@ -228,17 +229,17 @@ fn write_manifest(
 }
 
 fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
-    let ranks: Vec<Option<u32>> = ranking.column("rank")?.u32()?.iter().collect();
-    let names = str_column(ranking, "variant")?;
-    let a = f64_column(ranking, "a_hv_mean")?;
-    let red = f64_column(ranking, "a_hv_reduction_pct")?;
+    let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
+    let names = str_column(ranking, K::VARIANT)?;
+    let a = f64_column(ranking, K::A_HV_MEAN)?;
+    let red = f64_column(ranking, K::A_HV_REDUCTION_PCT)?;
     let flag: Vec<bool> = ranking
         .column("tightening_flag")?
         .bool()?
         .iter()
         .map(|b| b.unwrap_or(false))
         .collect();
-    let criterion = str_column(ranking, "tightening_criterion")?;
+    let criterion = str_column(ranking, K::TIGHTENING_CRITERION)?;
     Ok((0..names.len())
         .map(|i| TopRow {
             rank: ranks[i],
@@ -317,8 +318,8 @@ fn draw_figures(
     dir: &Path,
 ) -> Result<Figures, StudyError> {
     let study = &plan.file.study;
-    let names = str_column(ranking, "variant")?;
-    let ranks: Vec<Option<u32>> = ranking.column("rank")?.u32()?.iter().collect();
+    let names = str_column(ranking, K::VARIANT)?;
+    let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
     let ranked: Vec<&String> = names
         .iter()
         .zip(&ranks)
@@ -340,9 +341,9 @@ fn draw_figures(
         Ok(owned)
     })?;
     let reductions: Vec<(String, [f64; 3])> = {
-        let rx = f64_column(ranking, "reduction_x_pct")?;
-        let ry = f64_column(ranking, "reduction_y_pct")?;
-        let rz = f64_column(ranking, "reduction_z_pct")?;
+        let rx = f64_column(ranking, K::REDUCTION_PCT[0])?;
+        let ry = f64_column(ranking, K::REDUCTION_PCT[1])?;
+        let rz = f64_column(ranking, K::REDUCTION_PCT[2])?;
         (0..names.len())
             .filter(|&i| names[i] != BASELINE && ranks[i].is_some())
             .take(16)
@@ -617,23 +618,23 @@ struct RankRow {
 }
 
 fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
-    let ranks: Vec<Option<u32>> = ranking.column("rank")?.u32()?.iter().collect();
-    let names = str_column(ranking, "variant")?;
-    let concepts = str_column(ranking, "concept")?;
-    let criteria = str_column(ranking, "tightening_criterion")?;
+    let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
+    let names = str_column(ranking, K::VARIANT)?;
+    let concepts = str_column(ranking, K::CONCEPT)?;
+    let criteria = str_column(ranking, K::TIGHTENING_CRITERION)?;
     let col = |n: &str| f64_column(ranking, n);
     let (a, red, rmin, rmax) = (
-        col("a_hv_mean")?,
-        col("a_hv_reduction_pct")?,
-        col("a_hv_reduction_min_pct")?,
-        col("a_hv_reduction_max_pct")?,
+        col(K::A_HV_MEAN)?,
+        col(K::A_HV_REDUCTION_PCT)?,
+        col(K::A_HV_REDUCTION_MIN_PCT)?,
+        col(K::A_HV_REDUCTION_MAX_PCT)?,
     );
     let (rx, ry, rz) = (
-        col("reduction_x_pct")?,
-        col("reduction_y_pct")?,
-        col("reduction_z_pct")?,
+        col(K::REDUCTION_PCT[0])?,
+        col(K::REDUCTION_PCT[1])?,
+        col(K::REDUCTION_PCT[2])?,
     );
-    let (a8, blow, tr) = (col("a8_mean")?, col("blow_rate_hz_mean")?, col("tightening_ratio")?);
+    let (a8, blow, tr) = (col(K::A8_MEAN)?, col(K::BLOW_RATE_HZ_MEAN)?, col(K::TIGHTENING_RATIO)?);
     let flags: Vec<bool> = ranking
         .column("tightening_flag")?
         .bool()?

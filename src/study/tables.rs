@@ -1,6 +1,7 @@
 //! The study's tables with polars: one row per run, and the ranking (a
 //! group-by over the hand population joined against the baseline).
 
+use super::columns::{ranking as K, runs as R};
 use super::expand::{Plan, BASELINE};
 use super::result::{RunResult, STATUS_OK};
 use super::spec::RankBy;
@@ -18,25 +19,28 @@ fn f64_col(name: &str, v: Vec<Option<f64>>) -> Column {
 pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, StudyError> {
     let n = results.len();
     let mut cols: Vec<Column> = vec![
-        Column::new("run".into(), results.iter().map(|r| r.index as u32).collect::<Vec<_>>()),
         Column::new(
-            "variant".into(),
+            R::RUN.into(),
+            results.iter().map(|r| r.index as u32).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            R::VARIANT.into(),
             results.iter().map(|r| r.variant.clone()).collect::<Vec<_>>(),
         ),
         Column::new(
-            "concept".into(),
+            R::CONCEPT.into(),
             results.iter().map(|r| r.concept.clone()).collect::<Vec<_>>(),
         ),
         Column::new(
-            "hand".into(),
+            R::HAND.into(),
             results.iter().map(|r| r.hand.clone()).collect::<Vec<_>>(),
         ),
         Column::new(
-            "status".into(),
+            R::STATUS.into(),
             results.iter().map(|r| r.status_label().to_string()).collect::<Vec<_>>(),
         ),
         Column::new(
-            "reason".into(),
+            R::REASON.into(),
             results
                 .iter()
                 .map(|r| r.reason().map(str::to_string))
@@ -56,13 +60,13 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
             }
         };
     per_axis(&mut cols, "wh_rms", "", &|m| m.wh_rms);
-    cols.push(f64_col("a_hv", metric(&|m| m.a_hv)));
+    cols.push(f64_col(R::A_HV, metric(&|m| m.a_hv)));
     per_axis(&mut cols, "wh_rms", "_g", &|m| m.wh_rms_g);
     cols.push(f64_col("a_hv_g", metric(&|m| m.a_hv_g)));
     per_axis(&mut cols, "unweighted_rms", "", &|m| m.unweighted_rms);
     per_axis(&mut cols, "peak", "", &|m| m.peak);
-    cols.push(f64_col("a8", metric(&|m| m.exposure.a8)));
-    cols.push(f64_col("points", metric(&|m| m.exposure.points)));
+    cols.push(f64_col(R::A8, metric(&|m| m.exposure.a8)));
+    cols.push(f64_col(R::POINTS, metric(&|m| m.exposure.points)));
     cols.push(f64_col("time_to_eav_h", metric(&|m| m.exposure.time_to_eav_h)));
     cols.push(f64_col("time_to_elv_h", metric(&|m| m.exposure.time_to_elv_h)));
     for (k, a) in AXES.iter().enumerate() {
@@ -77,11 +81,11 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
         ));
     }
     cols.push(f64_col(
-        "blow_rate_hz",
+        R::BLOW_RATE_HZ,
         results.iter().map(|r| r.tightening().map(|t| t.blow_rate_hz)).collect(),
     ));
     cols.push(f64_col(
-        "anvil_impulse",
+        R::ANVIL_IMPULSE,
         results
             .iter()
             .map(|r| r.tightening().map(|t| t.anvil_impulse))
@@ -97,7 +101,7 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
         ));
     }
     cols.push(Column::new(
-        "hash".into(),
+        R::HASH.into(),
         results.iter().map(|r| r.hash.clone()).collect::<Vec<_>>(),
     ));
     Ok(DataFrame::new(n, cols)?)
@@ -116,89 +120,89 @@ pub fn ranking_frame(
         plan.variants.len(),
         vec![
             Column::new(
-                "variant".into(),
+                K::VARIANT.into(),
                 plan.variants.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
             ),
             Column::new("order".into(), (0..plan.variants.len() as u32).collect::<Vec<_>>()),
         ],
     )?;
-    let ok = runs.clone().lazy().filter(col("status").eq(lit(STATUS_OK)));
-    let base = ok.clone().filter(col("variant").eq(lit(BASELINE))).select([
-        col("hand"),
-        col("a_hv").alias("base_a_hv"),
-        col("wh_rms_x").alias("base_x"),
-        col("wh_rms_y").alias("base_y"),
-        col("wh_rms_z").alias("base_z"),
-        col("anvil_impulse").alias("base_impulse"),
-        col("blow_rate_hz").alias("base_blow"),
+    let ok = runs.clone().lazy().filter(col(R::STATUS).eq(lit(STATUS_OK)));
+    let base = ok.clone().filter(col(R::VARIANT).eq(lit(BASELINE))).select([
+        col(R::HAND),
+        col(R::A_HV).alias("base_a_hv"),
+        col(R::WH_RMS[0]).alias("base_x"),
+        col(R::WH_RMS[1]).alias("base_y"),
+        col(R::WH_RMS[2]).alias("base_z"),
+        col(R::ANVIL_IMPULSE).alias("base_impulse"),
+        col(R::BLOW_RATE_HZ).alias("base_blow"),
     ]);
     let reduction = |v: &str, b: &str| lit(100.0) * (lit(1.0) - col(v) / col(b));
     let joined = ok
-        .join(base, [col("hand")], [col("hand")], JoinArgs::new(JoinType::Inner))
+        .join(base, [col(R::HAND)], [col(R::HAND)], JoinArgs::new(JoinType::Inner))
         .with_columns([
-            reduction("a_hv", "base_a_hv").alias("red"),
-            reduction("wh_rms_x", "base_x").alias("red_x"),
-            reduction("wh_rms_y", "base_y").alias("red_y"),
-            reduction("wh_rms_z", "base_z").alias("red_z"),
-            (col("anvil_impulse") / col("base_impulse")).alias("impulse_ratio"),
-            (col("blow_rate_hz") / col("base_blow")).alias("blow_ratio"),
+            reduction(R::A_HV, "base_a_hv").alias("red"),
+            reduction(R::WH_RMS[0], "base_x").alias("red_x"),
+            reduction(R::WH_RMS[1], "base_y").alias("red_y"),
+            reduction(R::WH_RMS[2], "base_z").alias("red_z"),
+            (col(R::ANVIL_IMPULSE) / col("base_impulse")).alias("impulse_ratio"),
+            (col(R::BLOW_RATE_HZ) / col("base_blow")).alias("blow_ratio"),
         ]);
     let metric = rank_by.column();
-    let agg = joined.group_by([col("variant")]).agg([
-        col("concept").first().alias("concept"),
-        col("hand").count().alias("n_hands"),
+    let agg = joined.group_by([col(R::VARIANT)]).agg([
+        col(R::CONCEPT).first().alias(K::CONCEPT),
+        col(R::HAND).count().alias(K::N_HANDS),
         col(metric).mean().alias("rank_metric"),
-        col("a_hv").mean().alias("a_hv_mean"),
-        col("wh_rms_x").mean().alias("wh_rms_x_mean"),
-        col("wh_rms_y").mean().alias("wh_rms_y_mean"),
-        col("wh_rms_z").mean().alias("wh_rms_z_mean"),
-        col("red").mean().alias("a_hv_reduction_pct"),
-        col("red").min().alias("a_hv_reduction_min_pct"),
-        col("red").max().alias("a_hv_reduction_max_pct"),
-        col("red_x").mean().alias("reduction_x_pct"),
-        col("red_y").mean().alias("reduction_y_pct"),
-        col("red_z").mean().alias("reduction_z_pct"),
-        col("a8").mean().alias("a8_mean"),
-        col("points").mean().alias("points_mean"),
-        col("blow_rate_hz").mean().alias("blow_rate_hz_mean"),
-        col("anvil_impulse").mean().alias("anvil_impulse_mean"),
-        col("impulse_ratio").mean().alias("tightening_ratio"),
-        col("blow_ratio").mean().alias("blow_rate_ratio"),
+        col(R::A_HV).mean().alias(K::A_HV_MEAN),
+        col(R::WH_RMS[0]).mean().alias(K::WH_RMS_MEAN[0]),
+        col(R::WH_RMS[1]).mean().alias(K::WH_RMS_MEAN[1]),
+        col(R::WH_RMS[2]).mean().alias(K::WH_RMS_MEAN[2]),
+        col("red").mean().alias(K::A_HV_REDUCTION_PCT),
+        col("red").min().alias(K::A_HV_REDUCTION_MIN_PCT),
+        col("red").max().alias(K::A_HV_REDUCTION_MAX_PCT),
+        col("red_x").mean().alias(K::REDUCTION_PCT[0]),
+        col("red_y").mean().alias(K::REDUCTION_PCT[1]),
+        col("red_z").mean().alias(K::REDUCTION_PCT[2]),
+        col(R::A8).mean().alias(K::A8_MEAN),
+        col(R::POINTS).mean().alias(K::POINTS_MEAN),
+        col(R::BLOW_RATE_HZ).mean().alias(K::BLOW_RATE_HZ_MEAN),
+        col(R::ANVIL_IMPULSE).mean().alias(K::ANVIL_IMPULSE_MEAN),
+        col("impulse_ratio").mean().alias(K::TIGHTENING_RATIO),
+        col("blow_ratio").mean().alias(K::BLOW_RATE_RATIO),
     ]);
-    let failed = runs.clone().lazy().group_by([col("variant")]).agg([col("status")
+    let failed = runs.clone().lazy().group_by([col(R::VARIANT)]).agg([col(R::STATUS)
         .neq(lit(STATUS_OK))
         .cast(DataType::UInt32)
         .sum()
-        .alias("n_failed")]);
+        .alias(K::N_FAILED)]);
     let limit = 1.0 - tolerance_pct / 100.0;
     let ranked = order
         .lazy()
-        .join(agg, [col("variant")], [col("variant")], JoinArgs::new(JoinType::Left))
+        .join(agg, [col(R::VARIANT)], [col(R::VARIANT)], JoinArgs::new(JoinType::Left))
         .join(
             failed,
-            [col("variant")],
-            [col("variant")],
+            [col(R::VARIANT)],
+            [col(R::VARIANT)],
             JoinArgs::new(JoinType::Left),
         )
         .with_columns([
-            col("tightening_ratio")
+            col(K::TIGHTENING_RATIO)
                 .lt(lit(limit))
-                .or(col("blow_rate_ratio").lt(lit(limit)))
+                .or(col(K::BLOW_RATE_RATIO).lt(lit(limit)))
                 .fill_null(lit(false))
-                .alias("tightening_flag"),
+                .alias(K::TIGHTENING_FLAG),
             when(
-                col("tightening_ratio")
+                col(K::TIGHTENING_RATIO)
                     .lt(lit(limit))
-                    .and(col("blow_rate_ratio").lt(lit(limit))),
+                    .and(col(K::BLOW_RATE_RATIO).lt(lit(limit))),
             )
             .then(lit("anvil impulse and blow rate"))
-            .when(col("tightening_ratio").lt(lit(limit)))
+            .when(col(K::TIGHTENING_RATIO).lt(lit(limit)))
             .then(lit("anvil impulse"))
-            .when(col("blow_rate_ratio").lt(lit(limit)))
+            .when(col(K::BLOW_RATE_RATIO).lt(lit(limit)))
             .then(lit("blow rate"))
             .otherwise(lit(""))
-            .alias("tightening_criterion"),
-            (lit(1.0) - col("a_hv_reduction_pct") / lit(100.0)).alias("a_hv_ratio"),
+            .alias(K::TIGHTENING_CRITERION),
+            (lit(1.0) - col(K::A_HV_REDUCTION_PCT) / lit(100.0)).alias(K::A_HV_RATIO),
         ])
         .sort(
             ["rank_metric", "order"],
@@ -209,34 +213,34 @@ pub fn ranking_frame(
         .with_row_index("rank", Some(1))
         .with_columns([when(col("rank_metric").is_null())
             .then(lit(NULL).cast(DataType::UInt32))
-            .otherwise(col("rank").cast(DataType::UInt32))
-            .alias("rank")])
+            .otherwise(col(K::RANK).cast(DataType::UInt32))
+            .alias(K::RANK)])
         .select([
-            col("rank"),
-            col("variant"),
-            col("concept"),
-            col("n_hands").fill_null(lit(0u32)),
-            col("n_failed"),
-            col("rank_metric").alias(format!("{metric}_mean_rank")),
-            col("a_hv_mean"),
-            col("a_hv_ratio"),
-            col("a_hv_reduction_pct"),
-            col("a_hv_reduction_min_pct"),
-            col("a_hv_reduction_max_pct"),
-            col("reduction_x_pct"),
-            col("reduction_y_pct"),
-            col("reduction_z_pct"),
-            col("wh_rms_x_mean"),
-            col("wh_rms_y_mean"),
-            col("wh_rms_z_mean"),
-            col("a8_mean"),
-            col("points_mean"),
-            col("blow_rate_hz_mean"),
-            col("anvil_impulse_mean"),
-            col("tightening_ratio"),
-            col("blow_rate_ratio"),
-            col("tightening_flag"),
-            col("tightening_criterion"),
+            col(K::RANK),
+            col(R::VARIANT),
+            col(R::CONCEPT),
+            col(K::N_HANDS).fill_null(lit(0u32)),
+            col(K::N_FAILED),
+            col("rank_metric").alias(K::rank_metric(metric)),
+            col(K::A_HV_MEAN),
+            col(K::A_HV_RATIO),
+            col(K::A_HV_REDUCTION_PCT),
+            col(K::A_HV_REDUCTION_MIN_PCT),
+            col(K::A_HV_REDUCTION_MAX_PCT),
+            col(K::REDUCTION_PCT[0]),
+            col(K::REDUCTION_PCT[1]),
+            col(K::REDUCTION_PCT[2]),
+            col(K::WH_RMS_MEAN[0]),
+            col(K::WH_RMS_MEAN[1]),
+            col(K::WH_RMS_MEAN[2]),
+            col(K::A8_MEAN),
+            col(K::POINTS_MEAN),
+            col(K::BLOW_RATE_HZ_MEAN),
+            col(K::ANVIL_IMPULSE_MEAN),
+            col(K::TIGHTENING_RATIO),
+            col(K::BLOW_RATE_RATIO),
+            col(K::TIGHTENING_FLAG),
+            col(K::TIGHTENING_CRITERION),
         ])
         .collect()?;
     Ok(ranked)
@@ -349,4 +353,35 @@ pub fn str_column(df: &DataFrame, name: &str) -> Result<Vec<String>, StudyError>
         .iter()
         .map(|s| s.unwrap_or_default().to_string())
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::expand::{parse_study, plan};
+    use crate::study::spec::RankBy;
+
+    #[test]
+    fn the_ranking_has_exactly_the_documented_columns() {
+        let p = plan(
+            parse_study(
+                std::path::Path::new("t.ron"),
+                r#"Study(title: "t", baseline: Baseline(preset: "fixed-anvil"), hands: [Preset("sample-1")])"#.into(),
+            )
+            .unwrap(),
+        )
+        .unwrap();
+        let runs = runs_frame(&p, &[]).unwrap();
+        let ranking = ranking_frame(&p, &runs, RankBy::AHv, 5.0).unwrap();
+        let names: Vec<String> = ranking.get_column_names().iter().map(|n| n.to_string()).collect();
+        let mut expected: Vec<String> = K::ALL.iter().map(|c| c.name.to_string()).collect();
+        expected.insert(5, K::rank_metric(RankBy::AHv.column()));
+        assert_eq!(names, expected);
+        for c in R::WH_RMS
+            .iter()
+            .chain([R::A_HV, R::A8, R::BLOW_RATE_HZ, R::ANVIL_IMPULSE, R::STATUS].iter())
+        {
+            assert!(runs.column(c).is_ok(), "{c}");
+        }
+    }
 }

@@ -1,0 +1,115 @@
+//! The columns of the study's tables, defined once: `runs.csv` /
+//! `runs.parquet` (one row per run) and `ranking.csv` (one row per
+//! variant). The tables module writes them, the report and the CLI read
+//! them; both use these names. Units: SI (m/s², Hz, N m s), `_g` in g,
+//! `_pct` in percent, ratios dimensionless.
+
+/// A column: its name, unit and meaning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ColumnDoc {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+}
+
+/// Columns of `runs.csv` that other tables read.
+pub mod runs {
+    pub const RUN: &str = "run";
+    pub const VARIANT: &str = "variant";
+    pub const CONCEPT: &str = "concept";
+    pub const HAND: &str = "hand";
+    pub const STATUS: &str = "status";
+    pub const REASON: &str = "reason";
+    /// Wh-weighted RMS per axis, m/s² (`wh_rms_x`, …).
+    pub const WH_RMS: [&str; 3] = ["wh_rms_x", "wh_rms_y", "wh_rms_z"];
+    pub const A_HV: &str = "a_hv";
+    pub const A8: &str = "a8";
+    pub const POINTS: &str = "points";
+    pub const BLOW_RATE_HZ: &str = "blow_rate_hz";
+    pub const ANVIL_IMPULSE: &str = "anvil_impulse";
+    pub const HASH: &str = "hash";
+}
+
+/// Columns of `ranking.csv`, in file order (the rank metric's column,
+/// `<metric>_mean_rank`, follows `n_failed`).
+pub mod ranking {
+    use super::ColumnDoc;
+
+    pub const RANK: &str = "rank";
+    pub const VARIANT: &str = "variant";
+    pub const CONCEPT: &str = "concept";
+    pub const N_HANDS: &str = "n_hands";
+    pub const N_FAILED: &str = "n_failed";
+    pub const A_HV_MEAN: &str = "a_hv_mean";
+    pub const A_HV_RATIO: &str = "a_hv_ratio";
+    pub const A_HV_REDUCTION_PCT: &str = "a_hv_reduction_pct";
+    pub const A_HV_REDUCTION_MIN_PCT: &str = "a_hv_reduction_min_pct";
+    pub const A_HV_REDUCTION_MAX_PCT: &str = "a_hv_reduction_max_pct";
+    pub const REDUCTION_PCT: [&str; 3] = ["reduction_x_pct", "reduction_y_pct", "reduction_z_pct"];
+    pub const WH_RMS_MEAN: [&str; 3] = ["wh_rms_x_mean", "wh_rms_y_mean", "wh_rms_z_mean"];
+    pub const A8_MEAN: &str = "a8_mean";
+    pub const POINTS_MEAN: &str = "points_mean";
+    pub const BLOW_RATE_HZ_MEAN: &str = "blow_rate_hz_mean";
+    pub const ANVIL_IMPULSE_MEAN: &str = "anvil_impulse_mean";
+    pub const TIGHTENING_RATIO: &str = "tightening_ratio";
+    pub const BLOW_RATE_RATIO: &str = "blow_rate_ratio";
+    pub const TIGHTENING_FLAG: &str = "tightening_flag";
+    pub const TIGHTENING_CRITERION: &str = "tightening_criterion";
+
+    /// Name of the rank metric's column for a metric column of `runs.csv`.
+    pub fn rank_metric(metric: &str) -> String {
+        format!("{metric}_mean_rank")
+    }
+
+    const fn doc(name: &'static str, unit: &'static str, meaning: &'static str) -> ColumnDoc {
+        ColumnDoc { name, unit, meaning }
+    }
+
+    /// Every column but the rank metric's, in file order, documented.
+    pub const ALL: [ColumnDoc; 24] = [
+        doc(
+            RANK,
+            "",
+            "1 = lowest rank metric; empty when no run of the variant finished",
+        ),
+        doc(VARIANT, "", "variant name (sweep points carry their values)"),
+        doc(CONCEPT, "", "variant name in the study file"),
+        doc(N_HANDS, "", "hands with a finished run"),
+        doc(N_FAILED, "", "runs that failed"),
+        doc(A_HV_MEAN, "m/s²", "vibration total value, mean over hands"),
+        doc(
+            A_HV_RATIO,
+            "",
+            "a_hv against the baseline with the same hand, mean over hands",
+        ),
+        doc(
+            A_HV_REDUCTION_PCT,
+            "%",
+            "a_hv reduction against the baseline (positive = less), mean",
+        ),
+        doc(A_HV_REDUCTION_MIN_PCT, "%", "smallest a_hv reduction over hands"),
+        doc(A_HV_REDUCTION_MAX_PCT, "%", "largest a_hv reduction over hands"),
+        doc(REDUCTION_PCT[0], "%", "Wh RMS reduction, x axis, mean over hands"),
+        doc(REDUCTION_PCT[1], "%", "Wh RMS reduction, y axis, mean over hands"),
+        doc(REDUCTION_PCT[2], "%", "Wh RMS reduction, z axis, mean over hands"),
+        doc(WH_RMS_MEAN[0], "m/s²", "Wh RMS, x axis, mean over hands"),
+        doc(WH_RMS_MEAN[1], "m/s²", "Wh RMS, y axis, mean over hands"),
+        doc(WH_RMS_MEAN[2], "m/s²", "Wh RMS, z axis, mean over hands"),
+        doc(A8_MEAN, "m/s²", "daily exposure A(8), mean over hands"),
+        doc(POINTS_MEAN, "", "HSE exposure points, mean over hands"),
+        doc(BLOW_RATE_HZ_MEAN, "Hz", "strikes per second, mean over hands"),
+        doc(
+            ANVIL_IMPULSE_MEAN,
+            "N m",
+            "mean angular impulse on the anvil per second",
+        ),
+        doc(TIGHTENING_RATIO, "", "anvil impulse against the baseline's"),
+        doc(BLOW_RATE_RATIO, "", "blow rate against the baseline's"),
+        doc(
+            TIGHTENING_FLAG,
+            "",
+            "true when a tightening criterion fell below tolerance",
+        ),
+        doc(TIGHTENING_CRITERION, "", "which criterion fired"),
+    ];
+}
