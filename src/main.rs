@@ -10,7 +10,7 @@ use mitigate::error::{MetricsError, ParamError, SimError};
 use mitigate::metrics::{analyze_record, Metrics, MetricsConfig};
 use mitigate::model::SimSummary;
 use mitigate::params::Params;
-use mitigate::presets::{self, HandModel, PRESETS};
+use mitigate::presets::{self, Setup, PRESETS};
 use mitigate::record::{Record, RecordError};
 use mitigate::study::expand::BASELINE;
 use mitigate::study::expand::{plan, read_study};
@@ -18,7 +18,6 @@ use mitigate::study::format as fmt;
 use mitigate::study::run::{merge, run_study, CacheMode, RunOptions, StudyOutcome};
 use mitigate::study::StudyError;
 use mitigate::trajectory::TrajectoryWriter;
-use serde_json::{json, Value};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -157,19 +156,7 @@ struct RunArgs {
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (i, n) = s.split_once('/').ok_or("give I/N, e.g. 1/3")?;
-    let i: usize = i
-        .trim()
-        .parse()
-        .map_err(|_| format!("shard index `{i}` is not a number"))?;
-    let n: usize = n
-        .trim()
-        .parse()
-        .map_err(|_| format!("shard count `{n}` is not a number"))?;
-    if n == 0 || i == 0 || i > n {
-        return Err(format!("shard {i}/{n}: need 1 ≤ I ≤ N"));
-    }
-    Ok((i, n))
+    mitigate::study::run::parse_shard(s).map_err(|e| e.to_string())
 }
 
 fn main() -> ExitCode {
@@ -257,31 +244,19 @@ fn metrics_config(a: &MetricArgs) -> Result<MetricsConfig> {
     Ok(cfg)
 }
 
-fn build_params(a: &SimulateArgs) -> Result<(Params, String)> {
-    let mut p = presets::preset(&a.preset)?;
-    let mut hand = presets::PRESET_GRIP.to_string();
-    if let Some(h) = &a.hand {
-        presets::hand(h)?.apply(&mut p);
-        hand = h.clone();
-    }
-    if let Some(g) = &a.grip_hz {
-        if g.len() != 3 {
-            return Err(InputError(format!(
+/// The simulate arguments as the library's setup (CLI syntax checked here,
+/// the rules that combine them in `presets::Setup`).
+fn setup(a: &SimulateArgs) -> Result<Setup> {
+    let grip_hz = match &a.grip_hz {
+        None => None,
+        Some(g) => Some(<[f64; 3]>::try_from(g.as_slice()).map_err(|_| {
+            InputError(format!(
                 "--grip-hz needs three frequencies x,y,z in Hz, got {}",
                 g.len()
             ))
-            .into());
-        }
-        HandModel {
-            name: "custom".into(),
-            x_hz: g[0],
-            y_hz: g[1],
-            z_hz: g[2],
-            damping_ratio: None,
-        }
-        .apply(&mut p);
-        hand = format!("grip {}/{}/{} Hz", g[0], g[1], g[2]);
-    }
+        })?),
+    };
+    let mut sets = vec![];
     for s in &a.sets {
         let (path, value) = s
             .split_once('=')
@@ -290,28 +265,58 @@ fn build_params(a: &SimulateArgs) -> Result<(Params, String)> {
             .trim()
             .parse()
             .map_err(|_| InputError(format!("--set {s}: `{value}` is not a number")))?;
-        p.set(path.trim(), v)?;
+        sets.push((path.trim().to_string(), v));
     }
-    if let Some(d) = a.duration {
-        p.integration.duration_s = d;
-        if a.window.is_none() {
-            p.integration.window_s = p.integration.window_s.min(d * 10.0 / 11.0);
-        }
-    }
-    if let Some(w) = a.window {
-        p.integration.window_s = w;
-    }
-    p.validate()?;
-    Ok((p, hand))
+    Ok(Setup {
+        preset: a.preset.clone(),
+        hand: a.hand.clone(),
+        grip_hz,
+        sets,
+        duration_s: a.duration,
+        window_s: a.window,
+    })
 }
 
-fn metrics_json(m: &Metrics) -> Value {
-    serde_json::to_value(m).expect("metrics serialise")
+/// `simulate --json`: the run's identity and summary, then its metrics.
+#[derive(serde::Serialize)]
+struct SimulateJson<'a> {
+    preset: &'a str,
+    hand: &'a str,
+    steps: u64,
+    wall_s: f64,
+    ns_per_step: f64,
+    duration_s: f64,
+    blow_rate_hz: f64,
+    blows_in_window: u64,
+    anvil_impulse: f64,
+    mean_motor_rpm: f64,
+    max_hammer_lift_m: f64,
+    max_floor_penetration_m: f64,
+    max_impact_penetration_m: f64,
+    #[serde(flatten)]
+    metrics: &'a Metrics,
+}
+
+/// `diff --json`.
+#[derive(serde::Serialize)]
+struct DiffJson<'a> {
+    changed: bool,
+    rel_tol: f64,
+    changes: &'a [mitigate::study::diff::Change],
+}
+
+/// `analyze --json`: the record, then its metrics.
+#[derive(serde::Serialize)]
+struct AnalyzeJson<'a> {
+    file: String,
+    samples: usize,
+    #[serde(flatten)]
+    metrics: &'a Metrics,
 }
 
 fn simulate(a: SimulateArgs) -> Result<u8> {
     let cfg = metrics_config(&a.metrics)?;
-    let (p, hand) = build_params(&a)?;
+    let (p, hand) = setup(&a)?.resolve()?;
     if a.every == 0 {
         return Err(InputError("--every 0: give a positive step count".into()).into());
     }
@@ -334,24 +339,22 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
     let s: SimSummary = outcome.summary;
     let m = &outcome.metrics;
     if a.metrics.json {
-        let mut v = json!({
-            "preset": a.preset,
-            "hand": hand,
-            "steps": s.steps,
-            "wall_s": wall_s,
-            "ns_per_step": wall_s / s.steps as f64 * 1e9,
-            "duration_s": p.integration.duration_s,
-            "blow_rate_hz": s.blow_rate_hz,
-            "blows_in_window": s.blows_in_window,
-            "anvil_impulse": s.anvil_impulse,
-            "mean_motor_rpm": s.mean_motor_rpm,
-            "max_hammer_lift_m": s.max_hammer_lift_m,
-            "max_floor_penetration_m": s.max_floor_penetration_m,
-            "max_impact_penetration_m": s.max_impact_penetration_m,
-        });
-        if let (Value::Object(o), Value::Object(mj)) = (&mut v, metrics_json(m)) {
-            o.extend(mj);
-        }
+        let v = SimulateJson {
+            preset: &a.preset,
+            hand: &hand,
+            steps: s.steps,
+            wall_s,
+            ns_per_step: wall_s / s.steps as f64 * 1e9,
+            duration_s: p.integration.duration_s,
+            blow_rate_hz: s.blow_rate_hz,
+            blows_in_window: s.blows_in_window,
+            anvil_impulse: s.anvil_impulse,
+            mean_motor_rpm: s.mean_motor_rpm,
+            max_hammer_lift_m: s.max_hammer_lift_m,
+            max_floor_penetration_m: s.max_floor_penetration_m,
+            max_impact_penetration_m: s.max_impact_penetration_m,
+            metrics: m,
+        };
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!(
@@ -396,10 +399,11 @@ fn analyze(a: AnalyzeArgs) -> Result<u8> {
     let fs = rec.sample_rate();
     let (m, _) = analyze_record(&rec.x, &rec.y, &rec.z, fs, a.window, a.metrics.daily_hours, cfg)?;
     if a.metrics.json {
-        let mut v = json!({ "file": a.file.display().to_string(), "samples": rec.t.len() });
-        if let (Value::Object(o), Value::Object(mj)) = (&mut v, metrics_json(&m)) {
-            o.extend(mj);
-        }
+        let v = AnalyzeJson {
+            file: a.file.display().to_string(),
+            samples: rec.t.len(),
+            metrics: &m,
+        };
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!("{}: {} samples at {:.0} Hz", a.file.display(), rec.t.len(), fs);
@@ -438,10 +442,16 @@ fn load_plan(study: &std::path::Path) -> Result<mitigate::study::expand::Plan> {
 
 fn run(a: RunArgs) -> Result<u8> {
     let plan = load_plan(&a.study)?;
-    let abort_after = std::env::var("MITIGATE_ABORT_AFTER").ok().and_then(|v| v.parse().ok());
-    if a.threads == Some(0) {
-        return Err(InputError("--threads 0: give at least one thread".into()).into());
-    }
+    // crash test (tests/cli.rs): abort, as a kill -9 would, after N computed runs
+    let abort_after: Option<usize> = std::env::var("MITIGATE_ABORT_AFTER").ok().and_then(|v| v.parse().ok());
+    let on_computed: Option<mitigate::study::exec::OnComputed> = abort_after.map(|k| {
+        std::sync::Arc::new(move |n: usize| {
+            if n == k {
+                eprintln!("MITIGATE_ABORT_AFTER={n} reached: aborting as a kill would");
+                std::process::abort();
+            }
+        }) as mitigate::study::exec::OnComputed
+    });
     let opts = RunOptions {
         out: a.out.clone(),
         threads: a.threads,
@@ -454,7 +464,7 @@ fn run(a: RunArgs) -> Result<u8> {
             CacheMode::Default
         },
         shard: a.shard,
-        abort_after,
+        on_computed,
         confirm_large: a.yes,
     };
     let o = run_study(plan, &opts).with_context(|| format!("running {}", a.study.display()))?;
@@ -534,7 +544,11 @@ fn diff(report: PathBuf, baseline: PathBuf, rel_tol: f64, json: bool) -> Result<
     if json {
         println!(
             "{}",
-            serde_json::to_string(&json!({ "changed": !changes.is_empty(), "rel_tol": rel_tol, "changes": changes }))?
+            serde_json::to_string(&DiffJson {
+                changed: !changes.is_empty(),
+                rel_tol,
+                changes: &changes
+            })?
         );
     } else if changes.is_empty() {
         println!(

@@ -174,3 +174,63 @@ mod tests {
         assert!(hand("sample-9").is_err());
     }
 }
+
+/// One configuration as `mitigate simulate` describes it: a preset, an
+/// optional hand model or grip frequencies, parameter overrides and the run
+/// length. The rules that combine them live here, once.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Setup {
+    pub preset: String,
+    /// A Table 3 hand model (`sample-1` …).
+    pub hand: Option<String>,
+    /// Grip frequencies x, y, z, Hz.
+    pub grip_hz: Option<[f64; 3]>,
+    /// Overrides by parameter path, applied in order after the hand.
+    pub sets: Vec<(String, f64)>,
+    /// Simulated time, s.
+    pub duration_s: Option<f64>,
+    /// Analysis window at the end, s. Default: the preset's (5 s), at most
+    /// 10/11 of a shorter `duration_s` (so the first tenth, where the tool
+    /// spins up, is left out).
+    pub window_s: Option<f64>,
+}
+
+/// Share of a shortened run that the default window covers.
+pub const DEFAULT_WINDOW_SHARE: f64 = 10.0 / 11.0;
+
+impl Setup {
+    /// The resolved, validated parameters and the hand's name.
+    pub fn resolve(&self) -> Result<(Params, String), ParamError> {
+        let mut p = preset(&self.preset)?;
+        let mut name = PRESET_GRIP.to_string();
+        if let Some(h) = &self.hand {
+            hand(h)?.apply(&mut p);
+            name = h.clone();
+        }
+        if let Some([x, y, z]) = self.grip_hz {
+            HandModel {
+                name: "custom".into(),
+                x_hz: x,
+                y_hz: y,
+                z_hz: z,
+                damping_ratio: None,
+            }
+            .apply(&mut p);
+            name = format!("grip {x}/{y}/{z} Hz");
+        }
+        for (path, v) in &self.sets {
+            p.set(path, *v)?;
+        }
+        if let Some(d) = self.duration_s {
+            p.integration.duration_s = d;
+            if self.window_s.is_none() {
+                p.integration.window_s = p.integration.window_s.min(d * DEFAULT_WINDOW_SHARE);
+            }
+        }
+        if let Some(w) = self.window_s {
+            p.integration.window_s = w;
+        }
+        p.validate()?;
+        Ok((p, name))
+    }
+}

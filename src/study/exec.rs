@@ -42,8 +42,12 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
     }
 }
 
+/// Called with the number of runs computed so far, each time a run has
+/// been computed and stored (progress reporting; a crash test aborts here).
+pub type OnComputed = std::sync::Arc<dyn Fn(usize) + Send + Sync>;
+
 /// Options of an execution.
-#[derive(Debug, Clone, Default)]
+#[derive(Clone, Default)]
 pub struct ExecOptions {
     /// Worker threads; `None` = all cores.
     pub threads: Option<usize>,
@@ -51,8 +55,8 @@ pub struct ExecOptions {
     pub progress: bool,
     /// Where finished runs are persisted and looked up.
     pub cache: Option<Cache>,
-    /// Test hook: abort the process (as a kill would) after this many computed runs.
-    pub abort_after: Option<usize>,
+    /// Told after every computed (not cached) run.
+    pub on_computed: Option<OnComputed>,
 }
 
 /// Runs `specs` and returns their results in the order of `specs`; the
@@ -132,9 +136,8 @@ fn run_one(
         }
     }
     let n = computed.fetch_add(1, Ordering::SeqCst) + 1;
-    if opts.abort_after == Some(n) {
-        eprintln!("MITIGATE_ABORT_AFTER={n} reached: aborting as a kill would");
-        std::process::abort();
+    if let Some(f) = &opts.on_computed {
+        f(n);
     }
     r
 }

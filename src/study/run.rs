@@ -6,7 +6,7 @@
 
 use super::cache::Cache;
 use super::calibrate;
-use super::exec::{execute, ExecOptions};
+use super::exec::{execute, ExecOptions, OnComputed};
 use super::expand::{parse_study, plan, Plan, RunSpec};
 use super::measure::{self, Measured};
 use super::output::{self, default_cache_dir, default_report_dir, Target};
@@ -27,7 +27,7 @@ pub enum CacheMode {
 }
 
 /// Options of `mitigate run`.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct RunOptions {
     /// Report directory; default `reports/<study stem>`.
     pub out: Option<PathBuf>,
@@ -36,7 +36,8 @@ pub struct RunOptions {
     pub cache: CacheMode,
     /// Run only slice I of N (1-based) and write a partial report.
     pub shard: Option<(usize, usize)>,
-    pub abort_after: Option<usize>,
+    /// Told after every computed run (see `exec::OnComputed`).
+    pub on_computed: Option<OnComputed>,
     /// Run even beyond the confirmation limits of `budget` (`--yes`).
     pub confirm_large: bool,
 }
@@ -49,7 +50,7 @@ impl Default for RunOptions {
             progress: false,
             cache: CacheMode::Default,
             shard: None,
-            abort_after: None,
+            on_computed: None,
             confirm_large: false,
         }
     }
@@ -101,6 +102,14 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
     if let Some((i, n)) = opts.shard {
         check_shard(i, n)?;
     }
+    if opts.threads == Some(0) {
+        return Err(StudyError::At {
+            file: "--threads".into(),
+            line: 1,
+            col: 1,
+            message: "--threads 0: give at least one thread".into(),
+        });
+    }
     plan.estimate
         .check_confirmed(opts.confirm_large || plan.file.study.confirm_large)?;
     // measurements (records read and analysed once) and calibration settings
@@ -119,7 +128,7 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
         threads: Some(threads),
         progress: opts.progress,
         cache,
-        abort_after: opts.abort_after,
+        on_computed: opts.on_computed.clone(),
     };
     let t0 = Instant::now();
     let (plan, results, stats) = match &plan.file.study.calibration {
@@ -152,6 +161,27 @@ pub fn check_inputs(plan: &Plan) -> Result<(), StudyError> {
         calibrate::check_calibration(plan, cal, &measured)?;
     }
     Ok(())
+}
+
+/// Parses a shard `I/N` (1 ≤ I ≤ N), as `--shard` takes it.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), StudyError> {
+    let bad = |message: String| StudyError::At {
+        file: "--shard".into(),
+        line: 1,
+        col: 1,
+        message,
+    };
+    let (i, n) = s.split_once('/').ok_or_else(|| bad("give I/N, e.g. 1/3".into()))?;
+    let i: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("shard index `{i}` is not a number")))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("shard count `{n}` is not a number")))?;
+    check_shard(i, n)?;
+    Ok((i, n))
 }
 
 /// Checks a shard I/N.
