@@ -402,6 +402,65 @@ impl<'de> Deserialize<'de> for ParamPath {
     }
 }
 
+/// Parameters that must be greater than zero (paths of the serde
+/// structure; a unit test checks that each exists).
+const POSITIVE: &[&str] = &[
+    "motor.inertia_kgm2",
+    "motor.speed_rpm",
+    "gear.reduction",
+    "hammer.mass_kg",
+    "hammer.inertia_kgm2",
+    "hammer.radius_m",
+    "hammer.cam_lead_m_per_rad",
+    "hammer.spring_stiffness_n_per_m",
+    "hammer.floor_penetration_m",
+    "anvil.inertia_kgm2",
+    "anvil.load_time_constant_s",
+    "anvil.height_m",
+    "body.tool_mass_kg",
+    "body.roll_inertia_kgm2",
+    "body.pitch_inertia_kgm2",
+    "body.yaw_inertia_kgm2",
+    "impact.frequency_hz",
+    "impact.engage_deg",
+    "integration.dt_s",
+    "integration.duration_s",
+    "integration.window_s",
+    "mitigation.axial_isolator_mass_kg",
+];
+
+/// Parameters that must be zero or positive.
+const NON_NEGATIVE: &[&str] = &[
+    "motor.friction_nms",
+    "hammer.spring_damping_ratio",
+    "hammer.spring_preload_n",
+    "hammer.floor_damping_ratio",
+    "hammer.friction_coefficient",
+    "body.battery_mass_kg",
+    "grip.x_hz",
+    "grip.y_hz",
+    "grip.z_hz",
+    "grip.damping_ratio",
+    "grip.torsional_hz",
+    "grip.torsional_damping_ratio",
+    "grip.roll_hz",
+    "grip.roll_damping_ratio",
+    "grip.stiffness_scale_x",
+    "grip.stiffness_scale_y",
+    "grip.stiffness_scale_z",
+    "grip.damping_scale_x",
+    "grip.damping_scale_y",
+    "grip.damping_scale_z",
+    "tip.hz",
+    "tip.damping_ratio",
+    "impact.damping_ratio",
+    "control.speed_gain_nms",
+    "mitigation.axial_transmission",
+    "mitigation.axial_isolator_hz",
+    "mitigation.axial_isolator_zeta",
+    "mitigation.roll_damping_nms",
+];
+
 impl Params {
     /// All dotted parameter paths, in declaration order.
     pub fn paths() -> Vec<String> {
@@ -470,88 +529,31 @@ impl Params {
 
     /// Rejects impossible values, naming the field, the value and the fix.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let positive = [
-            ("motor.inertia_kgm2", self.motor.inertia_kgm2),
-            ("motor.speed_rpm", self.motor.speed_rpm),
-            ("gear.reduction", self.gear.reduction),
-            ("hammer.mass_kg", self.hammer.mass_kg),
-            ("hammer.inertia_kgm2", self.hammer.inertia_kgm2),
-            ("hammer.radius_m", self.hammer.radius_m),
-            ("hammer.cam_lead_m_per_rad", self.hammer.cam_lead_m_per_rad),
-            ("hammer.spring_stiffness_n_per_m", self.hammer.spring_stiffness_n_per_m),
-            ("hammer.floor_penetration_m", self.hammer.floor_penetration_m),
-            ("anvil.inertia_kgm2", self.anvil.inertia_kgm2),
-            ("anvil.load_time_constant_s", self.anvil.load_time_constant_s),
-            ("anvil.height_m", self.anvil.height_m),
-            ("body.tool_mass_kg", self.body.tool_mass_kg),
-            ("body.roll_inertia_kgm2", self.body.roll_inertia_kgm2),
-            ("body.pitch_inertia_kgm2", self.body.pitch_inertia_kgm2),
-            ("body.yaw_inertia_kgm2", self.body.yaw_inertia_kgm2),
-            ("impact.frequency_hz", self.impact.frequency_hz),
-            ("impact.engage_deg", self.impact.engage_deg),
-            ("integration.dt_s", self.integration.dt_s),
-            ("integration.duration_s", self.integration.duration_s),
-            ("integration.window_s", self.integration.window_s),
-            (
-                "mitigation.axial_isolator_mass_kg",
-                self.mitigation.axial_isolator_mass_kg,
-            ),
-        ];
-        let non_negative = [
-            ("motor.friction_nms", self.motor.friction_nms),
-            ("hammer.spring_damping_ratio", self.hammer.spring_damping_ratio),
-            ("hammer.spring_preload_n", self.hammer.spring_preload_n),
-            ("hammer.floor_damping_ratio", self.hammer.floor_damping_ratio),
-            ("hammer.friction_coefficient", self.hammer.friction_coefficient),
-            ("body.battery_mass_kg", self.body.battery_mass_kg),
-            ("grip.x_hz", self.grip.x_hz),
-            ("grip.y_hz", self.grip.y_hz),
-            ("grip.z_hz", self.grip.z_hz),
-            ("grip.damping_ratio", self.grip.damping_ratio),
-            ("grip.torsional_hz", self.grip.torsional_hz.unwrap_or(0.0)),
-            ("grip.torsional_damping_ratio", self.grip.torsional_damping_ratio),
-            ("grip.roll_hz", self.grip.roll_hz),
-            ("grip.roll_damping_ratio", self.grip.roll_damping_ratio),
-            ("grip.stiffness_scale_x", self.grip.stiffness_scale_x),
-            ("grip.stiffness_scale_y", self.grip.stiffness_scale_y),
-            ("grip.stiffness_scale_z", self.grip.stiffness_scale_z),
-            ("grip.damping_scale_x", self.grip.damping_scale_x),
-            ("grip.damping_scale_y", self.grip.damping_scale_y),
-            ("grip.damping_scale_z", self.grip.damping_scale_z),
-            ("tip.hz", self.tip.hz),
-            ("tip.damping_ratio", self.tip.damping_ratio),
-            ("impact.damping_ratio", self.impact.damping_ratio),
-            ("control.speed_gain_nms", self.control.speed_gain_nms),
-            ("mitigation.axial_transmission", self.mitigation.axial_transmission),
-            ("mitigation.axial_isolator_hz", self.mitigation.axial_isolator_hz),
-            ("mitigation.axial_isolator_zeta", self.mitigation.axial_isolator_zeta),
-            ("mitigation.roll_damping_nms", self.mitigation.roll_damping_nms),
-        ];
         let all_finite = serde_json::to_value(self).expect("params serialise");
         let mut leaves = Vec::new();
         collect_leaves(&all_finite, "", &mut leaves);
-        for (field, value) in leaves {
-            if !value.is_finite() {
-                return Err(ParamError::Invalid {
-                    field,
-                    value,
-                    fix: "give a finite number".into(),
-                });
-            }
+        if let Some((field, value)) = leaves.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(ParamError::Invalid {
+                field: field.clone(),
+                value: *value,
+                fix: "give a finite number".into(),
+            });
         }
-        for (field, value) in positive {
-            if value <= 0.0 {
+        let value_of = |path: &str| leaves.iter().find(|(p, _)| p == path).map(|(_, v)| *v);
+        for field in POSITIVE {
+            // an unset optional (None) has no leaf and nothing to check
+            if let Some(value) = value_of(field).filter(|v| *v <= 0.0) {
                 return Err(ParamError::Invalid {
-                    field: field.into(),
+                    field: field.to_string(),
                     value,
                     fix: "must be greater than zero".into(),
                 });
             }
         }
-        for (field, value) in non_negative {
-            if value < 0.0 {
+        for field in NON_NEGATIVE {
+            if let Some(value) = value_of(field).filter(|v| *v < 0.0) {
                 return Err(ParamError::Invalid {
-                    field: field.into(),
+                    field: field.to_string(),
                     value,
                     fix: "must be zero or positive".into(),
                 });
@@ -740,5 +742,16 @@ mod tests {
         let mut p = Params::default();
         p.integration.dt_s = 0.0;
         assert!(p.validate().unwrap_err().to_string().contains("integration.dt_s"));
+    }
+
+    #[test]
+    fn every_constrained_path_is_a_parameter() {
+        let paths = Params::paths();
+        for p in POSITIVE.iter().chain(NON_NEGATIVE) {
+            assert!(paths.iter().any(|q| q == p), "{p} is not a parameter path");
+        }
+        let mut p = Params::default();
+        p.grip.torsional_hz = Some(-1.0);
+        assert!(p.validate().unwrap_err().to_string().contains("grip.torsional_hz"));
     }
 }
