@@ -7,6 +7,7 @@ pub mod budget;
 pub mod cache;
 pub mod calibrate;
 pub mod columns;
+pub mod content;
 pub mod diff;
 pub mod digest;
 pub mod document;
