@@ -492,7 +492,7 @@ fn target_pct(plan: &Plan) -> f64 {
         .calibration
         .as_ref()
         .map(|c| c.target_pct)
-        .unwrap_or(5.0)
+        .unwrap_or(super::spec::DEFAULT_TARGET_PCT)
 }
 
 /// The calibration table and the calibrated hand models.

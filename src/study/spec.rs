@@ -289,8 +289,11 @@ pub struct Calibration {
     pub write_hands: String,
 }
 
+/// Default calibration target: every axis within ±5 % of the measurement.
+pub const DEFAULT_TARGET_PCT: f64 = 5.0;
+
 fn default_target() -> f64 {
-    5.0
+    DEFAULT_TARGET_PCT
 }
 fn default_budget() -> usize {
     200
