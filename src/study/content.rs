@@ -11,7 +11,7 @@ use super::output::default_report_dir;
 use super::result::{RunResult, MODEL_VERSION};
 use super::spec::{HandRef, Transform};
 use super::stored::SPECTRA_FILE;
-use super::tables::{f64_column, str_column};
+use super::tables::{bool_column, f64_column, str_column};
 use super::StudyError;
 use crate::metrics::G;
 use crate::presets::PRESET_GRIP;
@@ -195,23 +195,23 @@ pub fn document(
 }
 
 /// The ranking's rows as the report reads them.
-struct RankRow {
-    rank: Option<u32>,
-    variant: String,
-    concept: String,
-    a_hv: Option<f64>,
-    red: Option<f64>,
-    red_min: Option<f64>,
-    red_max: Option<f64>,
-    red_axes: [Option<f64>; 3],
-    a8: Option<f64>,
-    blow: Option<f64>,
-    tightening_ratio: Option<f64>,
-    flag: bool,
-    criterion: String,
+pub(crate) struct RankRow {
+    pub(crate) rank: Option<u32>,
+    pub(crate) variant: String,
+    pub(crate) concept: String,
+    pub(crate) a_hv: Option<f64>,
+    pub(crate) red: Option<f64>,
+    pub(crate) red_min: Option<f64>,
+    pub(crate) red_max: Option<f64>,
+    pub(crate) red_axes: [Option<f64>; 3],
+    pub(crate) a8: Option<f64>,
+    pub(crate) blow: Option<f64>,
+    pub(crate) tightening_ratio: Option<f64>,
+    pub(crate) flag: bool,
+    pub(crate) criterion: String,
 }
 
-fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
+pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
     let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
     let names = str_column(ranking, K::VARIANT)?;
     let concepts = str_column(ranking, K::CONCEPT)?;
@@ -229,12 +229,7 @@ fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
         col(K::REDUCTION_PCT[2])?,
     );
     let (a8, blow, tr) = (col(K::A8_MEAN)?, col(K::BLOW_RATE_HZ_MEAN)?, col(K::TIGHTENING_RATIO)?);
-    let flags: Vec<bool> = ranking
-        .column("tightening_flag")?
-        .bool()?
-        .iter()
-        .map(|b| b.unwrap_or(false))
-        .collect();
+    let flags = bool_column(ranking, K::TIGHTENING_FLAG)?;
     Ok((0..names.len())
         .map(|i| RankRow {
             rank: ranks[i],

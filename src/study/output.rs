@@ -44,6 +44,30 @@ pub fn default_cache_dir(report_dir: &Path) -> PathBuf {
         .join(".cache")
 }
 
+/// The files a report of the first version (whose manifest has no file
+/// list) may hold.
+const LEGACY_FILES: [&str; 19] = [
+    "results.json",
+    "runs.csv",
+    "runs.parquet",
+    "ranking.csv",
+    "validation.csv",
+    "calibration.csv",
+    "calibrated-hands.ron",
+    "report.md",
+    "report.html",
+    "spectra_x.png",
+    "spectra_x.svg",
+    "spectra_y.png",
+    "spectra_y.svg",
+    "spectra_z.png",
+    "spectra_z.svg",
+    "reductions.png",
+    "reductions.svg",
+    "bands.png",
+    "bands.svg",
+];
+
 /// A claimed, locked report target.
 #[derive(Debug)]
 pub struct Target {
@@ -192,11 +216,12 @@ fn manifest_files(dir: &Path) -> Result<Vec<String>, String> {
     if v.get("tool").and_then(|t| t.as_str()) != Some(TOOL) {
         return Err(format!("{MANIFEST} was not written by mitigate"));
     }
-    let files = v
-        .get("files")
-        .and_then(|f| f.as_array())
-        .ok_or_else(|| format!("{MANIFEST} does not list the report's files"))?;
-    let mut out: Vec<String> = files.iter().filter_map(|f| f.as_str().map(str::to_string)).collect();
+    let mut out: Vec<String> = match v.get("files").and_then(|f| f.as_array()) {
+        Some(files) => files.iter().filter_map(|f| f.as_str().map(str::to_string)).collect(),
+        // a report of mitigate 0.1 before manifests listed their files:
+        // the files that version wrote
+        None => LEGACY_FILES.iter().map(|f| f.to_string()).collect(),
+    };
     out.push(MANIFEST.into());
     Ok(out)
 }
@@ -379,6 +404,13 @@ mod tests {
         let f = d.path().join("file");
         std::fs::write(&f, "x").unwrap();
         assert!(why_not_replaceable(&f).unwrap().contains("file"));
+        let legacy = d.path().join("legacy");
+        std::fs::create_dir(&legacy).unwrap();
+        std::fs::write(legacy.join(MANIFEST), r#"{"tool":"mitigate"}"#).unwrap();
+        std::fs::write(legacy.join("runs.csv"), "x").unwrap();
+        assert!(why_not_replaceable(&legacy).is_none());
+        std::fs::write(legacy.join("notes.txt"), "x").unwrap();
+        assert!(why_not_replaceable(&legacy).is_some());
         let foreign = d.path().join("docs");
         std::fs::create_dir(&foreign).unwrap();
         std::fs::write(foreign.join("manifest.json"), r#"{"tool":"other","files":[]}"#).unwrap();

@@ -6,7 +6,7 @@
 //! report and never destroys the previous one. It runs nothing.
 
 use super::columns::ranking as K;
-use super::content::{document, Figures};
+use super::content::{document, rank_rows, Figures};
 use super::document::Document;
 use super::expand::{Plan, BASELINE};
 use super::measure::{self, Measured};
@@ -278,25 +278,15 @@ fn write_manifest(
 }
 
 fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
-    let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
-    let names = str_column(ranking, K::VARIANT)?;
-    let a = f64_column(ranking, K::A_HV_MEAN)?;
-    let red = f64_column(ranking, K::A_HV_REDUCTION_PCT)?;
-    let flag: Vec<bool> = ranking
-        .column("tightening_flag")?
-        .bool()?
-        .iter()
-        .map(|b| b.unwrap_or(false))
-        .collect();
-    let criterion = str_column(ranking, K::TIGHTENING_CRITERION)?;
-    Ok((0..names.len())
-        .map(|i| TopRow {
-            rank: ranks[i],
-            variant: names[i].clone(),
-            a_hv_mean: a[i],
-            reduction_pct: red[i],
-            tightening_flag: flag[i],
-            tightening_criterion: criterion[i].clone(),
+    Ok(rank_rows(ranking)?
+        .into_iter()
+        .map(|r| TopRow {
+            rank: r.rank,
+            variant: r.variant,
+            a_hv_mean: r.a_hv,
+            reduction_pct: r.red,
+            tightening_flag: r.flag,
+            tightening_criterion: r.criterion,
         })
         .collect())
 }

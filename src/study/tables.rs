@@ -345,6 +345,11 @@ pub fn f64_column(df: &DataFrame, name: &str) -> Result<Vec<Option<f64>>, StudyE
     Ok(df.column(name)?.f64()?.iter().collect())
 }
 
+/// Column of a frame as booleans (null = false).
+pub fn bool_column(df: &DataFrame, name: &str) -> Result<Vec<bool>, StudyError> {
+    Ok(df.column(name)?.bool()?.iter().map(|b| b.unwrap_or(false)).collect())
+}
+
 /// Column of a frame as strings.
 pub fn str_column(df: &DataFrame, name: &str) -> Result<Vec<String>, StudyError> {
     Ok(df
