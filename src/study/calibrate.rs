@@ -186,8 +186,10 @@ pub struct Calibrated {
     pub name: String,
     /// Index of the run of the best point.
     pub run: usize,
-    /// Grip frequencies x, y, z (Hz) and translational damping ratio.
-    pub hz: [f64; 4],
+    /// Grip restraint frequencies x, y, z, Hz.
+    pub grip_hz: [f64; 3],
+    /// Translational grip damping ratio.
+    pub damping_ratio: f64,
     pub measured_g: [f64; 3],
     pub model_g: [f64; 3],
     pub error_pct: [f64; 3],
@@ -207,15 +209,20 @@ fn score(model: [f64; 3], meas: [f64; 3]) -> f64 {
 }
 
 /// A grid point: grip frequencies x, y, z (Hz) and damping ratio of resolved parameters.
-fn grid_point(p: &crate::params::Params) -> [f64; 4] {
+fn grid_point(p: &crate::params::Params) -> GridPoint {
     [p.grip.x_hz, p.grip.y_hz, p.grip.z_hz, p.grip.damping_ratio]
 }
+
+/// A point of the search grid: grip frequencies x, y, z (Hz) and the
+/// translational damping ratio, as one vector so that the search can step
+/// all four at once.
+type GridPoint = [f64; 4];
 
 /// A finished run of the search: its run index, grid point and model Wh RMS (g).
 #[derive(Debug, Clone, Copy)]
 struct Evaluated {
     run: usize,
-    hz: [f64; 4],
+    hz: GridPoint,
     model_g: [f64; 3],
 }
 
@@ -278,7 +285,8 @@ pub fn best_points(
                  }| Calibrated {
                     name: name.clone(),
                     run,
-                    hz,
+                    grip_hz: [hz[0], hz[1], hz[2]],
+                    damping_ratio: hz[3],
                     measured_g: *meas,
                     model_g: model,
                     error_pct: [0, 1, 2].map(|k| 100.0 * (model[k] - meas[k]) / meas[k]),
@@ -514,9 +522,9 @@ pub fn calibration_table(
         best.iter().map(|b| b.name.clone()).collect::<Vec<_>>(),
     )];
     for (k, a) in AXES.iter().enumerate() {
-        cols.push(Column::new(format!("{a}_hz").into(), col(&|b| b.hz[k])));
+        cols.push(Column::new(format!("{a}_hz").into(), col(&|b| b.grip_hz[k])));
     }
-    cols.push(Column::new("damping_ratio".into(), col(&|b| b.hz[3])));
+    cols.push(Column::new("damping_ratio".into(), col(&|b| b.damping_ratio)));
     for (k, a) in AXES.iter().enumerate() {
         cols.push(Column::new(format!("measured_{a}_g").into(), col(&|b| b.measured_g[k])));
         cols.push(Column::new(format!("model_{a}_g").into(), col(&|b| b.model_g[k])));
@@ -535,10 +543,10 @@ pub fn calibration_table(
         .iter()
         .map(|b| HandModel {
             name: format!("cal-{}", b.name),
-            x_hz: b.hz[0],
-            y_hz: b.hz[1],
-            z_hz: b.hz[2],
-            damping_ratio: Some(b.hz[3]),
+            x_hz: b.grip_hz[0],
+            y_hz: b.grip_hz[1],
+            z_hz: b.grip_hz[2],
+            damping_ratio: Some(b.damping_ratio),
         })
         .collect();
     let n = best.len();
@@ -581,10 +589,10 @@ pub fn calibration_section(plan: &Plan, best: &[Calibrated], runs: usize, hands_
     for b in best {
         t.row(vec![
             b.name.clone(),
-            format::trimmed(b.hz[0], 4),
-            format::trimmed(b.hz[1], 4),
-            format::trimmed(b.hz[2], 4),
-            format::trimmed(b.hz[3], 4),
+            format::trimmed(b.grip_hz[0], 4),
+            format::trimmed(b.grip_hz[1], 4),
+            format::trimmed(b.grip_hz[2], 4),
+            format::trimmed(b.damping_ratio, 4),
             format!(
                 "{:.2} / {:.2} / {:.2}",
                 b.measured_g[0], b.measured_g[1], b.measured_g[2]

@@ -22,8 +22,7 @@ pub const MAX_STUDY_BYTES: u64 = 1 << 20;
 /// The swept values of a sweep point, by parameter path.
 pub type Point = Vec<(ParamPath, f64)>;
 
-/// Name of the implicit baseline variant.
-pub const BASELINE: &str = "baseline";
+pub use super::spec::BASELINE;
 
 /// A study file as read.
 #[derive(Debug, Clone)]
@@ -246,29 +245,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         swept: vec![],
     }];
     let mut transforms: Vec<Vec<Transform>> = vec![vec![]];
-    let mut seen: Vec<&str> = vec![];
-    for (vi, v) in s.variants.iter().enumerate() {
-        if v.name.trim().is_empty() {
-            return Err(file.error_at(
-                "Variant(",
-                vi,
-                format!("variant {} has an empty name; give it a unique name", vi + 1),
-            ));
-        }
-        if v.name == BASELINE {
-            return Err(at(
-                &v.name,
-                "the variant name `baseline` is reserved for the implicit baseline; rename the variant".into(),
-            ));
-        }
-        if seen.contains(&v.name.as_str()) {
-            return Err(file.error_at(
-                &v.name,
-                1,
-                format!("duplicate variant name `{}`; variant names must be unique", v.name),
-            ));
-        }
-        seen.push(&v.name);
+    for v in &s.variants {
         // check the transforms once on the baseline, with their location
         let mut probe = base.clone();
         for t in &v.transforms {

@@ -42,8 +42,8 @@ pub struct Study {
     /// Largest tolerated drop of the tightening proxy vs the baseline, %. Default 5.
     #[serde(default = "default_tightening_tolerance")]
     pub tightening_tolerance_pct: f64,
-    /// The mitigation concepts.
-    #[serde(default)]
+    /// The mitigation concepts (names unique).
+    #[serde(default, deserialize_with = "unique_variants")]
     pub variants: Vec<Variant>,
     /// Measured per-axis Wh RMS to compare with (validation) or to calibrate against.
     #[serde(default)]
@@ -55,6 +55,63 @@ pub struct Study {
     /// estimated hour of wall time), as `mitigate run --yes` does. Default false.
     #[serde(default)]
     pub confirm_large: bool,
+}
+
+/// Name of the implicit baseline variant (reserved).
+pub const BASELINE: &str = "baseline";
+
+// Checks made while the file is parsed, so that the parser reports them at
+// their own position in the file.
+
+fn known_preset<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    let s = String::deserialize(d)?;
+    crate::presets::preset(&s).map_err(serde::de::Error::custom)?;
+    Ok(s)
+}
+
+fn known_hand<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    let s = String::deserialize(d)?;
+    crate::presets::hand(&s).map_err(serde::de::Error::custom)?;
+    Ok(s)
+}
+
+fn variant_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    let s = String::deserialize(d)?;
+    if s.trim().is_empty() {
+        return Err(serde::de::Error::custom(
+            "a variant has an empty name; give it a unique name",
+        ));
+    }
+    if s == BASELINE {
+        return Err(serde::de::Error::custom(
+            "the variant name `baseline` is reserved for the implicit baseline; rename the variant",
+        ));
+    }
+    Ok(s)
+}
+
+fn unique_variants<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Variant>, D::Error> {
+    struct Unique;
+    impl<'de> serde::de::Visitor<'de> for Unique {
+        type Value = Vec<Variant>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a list of variants")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<Variant>, A::Error> {
+            let mut out: Vec<Variant> = vec![];
+            while let Some(v) = seq.next_element::<Variant>()? {
+                if out.iter().any(|o| o.name == v.name) {
+                    return Err(serde::de::Error::custom(format!(
+                        "duplicate variant name `{}`; variant names must be unique",
+                        v.name
+                    )));
+                }
+                out.push(v);
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_seq(Unique)
 }
 
 fn default_hands() -> Vec<HandRef> {
@@ -83,7 +140,8 @@ fn default_tightening_tolerance() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Baseline {
-    /// Preset name (`mitigate presets`).
+    /// Preset name (`mitigate presets`), checked when read.
+    #[serde(deserialize_with = "known_preset")]
     pub preset: String,
     /// Applied in order to the preset before the hand model.
     #[serde(default)]
@@ -93,8 +151,8 @@ pub struct Baseline {
 /// A hand model of the population.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum HandRef {
-    /// A built-in hand model (`sample-1` … `sample-5`, Table 3).
-    Preset(String),
+    /// A built-in hand model (`sample-1` … `sample-5`, Table 3), checked when read.
+    Preset(#[serde(deserialize_with = "known_hand")] String),
     /// A hand model given inline.
     Custom(HandModel),
     /// All hand models of a RON file (a list of `HandModel`), relative to the study file.
@@ -130,6 +188,8 @@ impl RankBy {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Variant {
+    /// Unique, not empty, not `baseline`; checked when read.
+    #[serde(deserialize_with = "variant_name")]
     pub name: String,
     #[serde(default)]
     pub description: String,
