@@ -573,18 +573,7 @@ pub fn calibration_section(plan: &Plan, best: &[Calibrated], runs: usize, hands_
             "worst %",
             "",
         ],
-        &[
-            Align::Left,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Left,
-            Align::Left,
-            Align::Left,
-            Align::Right,
-            Align::Left,
-        ],
+        &Align::columns("lrrrrlllrl"),
     );
     for b in best {
         t.row(vec![

@@ -134,16 +134,7 @@ pub fn document(
             "blow rate (Hz)",
             "anvil impulse (N m)",
         ],
-        &[
-            Align::Left,
-            Align::Left,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-        ],
+        &Align::columns("llrrrrrr"),
     );
     for r in results.iter().take(400) {
         let m = r.metrics();
@@ -332,19 +323,7 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
             "tightening ratio",
             "tightening check",
         ],
-        &[
-            Align::Right,
-            Align::Left,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Left,
-        ],
+        &Align::columns("rlrrrrrrrrl"),
     );
     for r in &rows {
         let is_base = r.variant == BASELINE;

@@ -60,6 +60,18 @@ pub enum Align {
     Right,
 }
 
+impl Align {
+    /// Alignments from a compact spec, one letter a column: `l` left, `r` right.
+    pub fn columns(spec: &str) -> Vec<Align> {
+        spec.chars()
+            .map(|c| match c {
+                'r' => Align::Right,
+                _ => Align::Left,
+            })
+            .collect()
+    }
+}
+
 /// A table: header, alignment per column, rows of cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
