@@ -1,14 +1,12 @@
 //! End-to-end tests of the `mitigate` binary: simulate, analyze, studies,
 //! bad input, cache and resume, diff, shards and merge, calibration.
 
-use assert_cmd::Command;
+mod common;
+
+use common::{mitigate, read, run_fresh, stderr_of};
 use serde_json::Value;
 use std::fs;
 use std::path::{Path, PathBuf};
-
-fn mitigate() -> Command {
-    Command::cargo_bin("mitigate").unwrap()
-}
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
@@ -27,14 +25,6 @@ fn analyze_json(file: &Path, window: &str) -> Value {
         .assert()
         .success();
     json_of(&a.get_output().stdout)
-}
-
-fn stderr_of(a: &assert_cmd::assert::Assert) -> String {
-    String::from_utf8_lossy(&a.get_output().stderr).to_string()
-}
-
-fn read(p: &Path) -> String {
-    fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 // ---------------------------------------------------------------- simulate
@@ -365,17 +355,6 @@ fn failed_runs_are_reported_and_the_others_go_on() {
     let stable = rows.iter().find(|r| cell(&h, r, "variant") == "stable").unwrap();
     assert_eq!(cell(&h, stable, "status"), "ok");
     assert!(read(&out.join("report.md")).contains("diverged"));
-}
-
-/// `mitigate run STUDY --out OUT --quiet --no-cache`.
-fn run_fresh(study: impl AsRef<std::ffi::OsStr>, out: impl AsRef<std::ffi::OsStr>) -> assert_cmd::assert::Assert {
-    mitigate()
-        .arg("run")
-        .arg(study)
-        .arg("--out")
-        .arg(out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
 }
 
 fn study_with(dir: &Path, name: &str, body: &str) -> PathBuf {

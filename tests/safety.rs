@@ -3,25 +3,15 @@
 //! size guard, thread clamp, record checks, diff, disk use, small defects
 //! and the report's sign convention.
 
-use assert_cmd::Command;
+mod common;
+
+use common::{mitigate, read, run_fresh as run, stderr_of};
 use serde_json::Value;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-fn mitigate() -> Command {
-    Command::cargo_bin("mitigate").unwrap()
-}
-
-fn stderr_of(a: &assert_cmd::assert::Assert) -> String {
-    String::from_utf8_lossy(&a.get_output().stderr).to_string()
-}
-
 fn stdout_of(a: &assert_cmd::assert::Assert) -> String {
     String::from_utf8_lossy(&a.get_output().stdout).to_string()
-}
-
-fn read(p: &Path) -> String {
-    fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 const HEAD: &str = "Study(title: \"t\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01, hands: [Preset(\"sample-1\")],\n";
@@ -38,16 +28,6 @@ fn small(dir: &Path) -> PathBuf {
         "s.ron",
         &format!("{HEAD} variants: [Variant(name: \"no-z\", transforms: [RemoveAxialImpact])])"),
     )
-}
-
-fn run(study: &Path, out: &Path) -> assert_cmd::assert::Assert {
-    mitigate()
-        .arg("run")
-        .arg(study)
-        .arg("--out")
-        .arg(out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
 }
 
 /// Names in `dir` starting with `prefix`.
@@ -90,7 +70,7 @@ fn a_foreign_directory_survives_out() {
     assert_eq!(read(&rep.join("notes.txt")), "mine");
     // a folder of reports (with its cache) is not a report
     let reports = d.path().join("reports");
-    run(&s, &reports.join("one")).success();
+    run(&s, reports.join("one")).success();
     fs::create_dir_all(reports.join(".cache")).unwrap();
     run(&s, &reports).code(2);
     assert!(reports.join("one/report.md").exists() && reports.join(".cache").exists());
@@ -175,7 +155,7 @@ fn leftovers_of_a_killed_run_are_cleaned_and_foreign_ones_kept() {
     let foreign = d.path().join(".rep.tmp-7");
     fs::create_dir(&foreign).unwrap();
     fs::write(foreign.join("mine.txt"), "x").unwrap();
-    run(&s, &d.path().join("rep")).success();
+    run(&s, d.path().join("rep")).success();
     assert!(!staged.exists());
     assert!(foreign.join("mine.txt").exists());
 }
