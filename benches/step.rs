@@ -108,7 +108,7 @@ fn small_study(c: &mut Criterion) {
     use mitigate::study::expand::{parse_study, plan};
     let src = r#"Study(title: "bench", baseline: Baseline(preset: "fixed-anvil"), duration_s: 0.5, window_s: 0.4,
         variants: [Variant(name: "no-z", transforms: [RemoveAxialImpact]),
-                   Variant(name: "iso", sweep: Some(Values(path: "mitigation.axial_isolator_hz", values: [20, 40, 80])))])"#;
+                   Variant(name: "iso", transforms: [Mechanism(Consistent)], sweep: Some(Values(path: "mitigation.isolator_hz", values: [20, 40, 80])))])"#;
     let plan = plan(parse_study(std::path::Path::new("bench.ron"), src.into()).unwrap()).unwrap();
     let settings = RunSettings {
         metrics: MetricsConfig::default(),

@@ -10,6 +10,8 @@ pub enum ParamError {
     UnknownPath { path: String, suggestion: String },
     #[error("parameter `{field}` = {value}: {fix}")]
     Invalid { field: String, value: f64, fix: String },
+    #[error("parameter `{path}` is a choice, not a number: {fix}")]
+    NotNumeric { path: String, fix: String },
     #[error("unknown preset `{name}`; known presets: {known}")]
     UnknownPreset { name: String, known: String },
     #[error("unknown hand model `{name}`; known hand models: {known}")]

@@ -116,18 +116,6 @@ pub struct Grip {
     pub roll_hz: f64,
     /// Extra roll restraint damping ratio, - [`bttau_grip`, the code's 0.5]. Default 0.5.
     pub roll_damping_ratio: f64,
-    /// Multiplier on the transverse grip stiffness (handle compliance), -. Default 1.
-    pub stiffness_scale_x: f64,
-    /// Multiplier on the vertical grip stiffness, -. Default 1.
-    pub stiffness_scale_y: f64,
-    /// Multiplier on the longitudinal grip stiffness, -. Default 1.
-    pub stiffness_scale_z: f64,
-    /// Multiplier on the transverse grip damping, -. Default 1.
-    pub damping_scale_x: f64,
-    /// Multiplier on the vertical grip damping, -. Default 1.
-    pub damping_scale_y: f64,
-    /// Multiplier on the longitudinal grip damping, -. Default 1.
-    pub damping_scale_z: f64,
     /// Longitudinal distance from CG to the grip point, m [`lg_h`]. Default 0.054.
     pub horizontal_m: f64,
     /// Vertical distance from CG to the grip point, m [`lg_v`]. Default 0.
@@ -164,6 +152,55 @@ pub struct Impact {
     pub damping_ratio: f64,
     /// Angular separation at which a strike starts, degrees (code 2°, text 1°). Default 2.
     pub engage_deg: f64,
+    /// Contact law of the hammer/anvil impact spring. Default `Published`.
+    pub law: ContactLaw,
+}
+
+/// The hammer/anvil contact law. All three share the stiffness
+/// J_ham·ω²/r² of `impact.frequency_hz`; they differ in the damping part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum ContactLaw {
+    /// As published: F = k·δ + b·δ̇ while δ > 0, b = 2·ζ·ω·J_ham/r². The
+    /// damping part can pull (F < 0 while the teeth separate) and the force
+    /// steps by b·δ̇ at first touch.
+    #[default]
+    Published,
+    /// The published spring-damper, clamped at zero: F = max(0, k·δ + b·δ̇).
+    /// Compressive only; still steps at first touch.
+    ClampedLinear,
+    /// Hunt–Crossley: F = max(0, k·δ·(1 + (3/2)·(1 − e)·δ̇/v₀)), v₀ the
+    /// approach speed at first touch, e = exp(−π·ζ/√(1 − ζ²)) the restitution
+    /// the published linear law has at the same `impact.damping_ratio` ζ
+    /// (e = 0.91 at ζ = 0.03). Continuous at touch, compressive only.
+    HuntCrossley,
+}
+
+/// Which form of the striking mechanism's axial force path the model uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum MechanismForm {
+    /// As published: the hammer's axial inertia sits in the 2×2 motor/hammer
+    /// matrix of the code, the hammer spring and floor push the housing, the
+    /// cam's axial reaction on the spindle does not (so the 200 N preload
+    /// loads the hand), and the spring's compression rate is the cam lift
+    /// rate minus the housing's velocity.
+    #[default]
+    Published,
+    /// Momentum-consistent: the mechanism is carried by the housing; the
+    /// kinetic energy of the hammer's axial motion (relative to its carrier,
+    /// which is the housing or an isolated carrier) couples motor, hammer,
+    /// carrier and housing (z, pitch) in one symmetric mass matrix, so the
+    /// net axial force of the mechanism on the housing is minus the rate of
+    /// change of the mechanism's own axial momentum, and the preload is
+    /// self-equilibrated. See `model::inertia`.
+    Consistent,
+}
+
+/// The striking mechanism's form.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Mechanism {
+    /// `Published` (default) or `Consistent`.
+    pub form: MechanismForm,
 }
 
 /// Motor torque control.
@@ -172,27 +209,59 @@ pub struct Impact {
 pub struct Control {
     /// Speed loop gain, N m s/rad [`Kp_wshaft`]. Default 2.
     pub speed_gain_nms: f64,
-    /// Additive housing roll-rate feedback, N m s/rad [`Kp_wcg`]. Default 0.
+    /// Additive housing roll-rate feedback, N m s/rad [`Kp_wcg`]: τ_mot += Kp_wcg·ω_roll;
+    /// the motor's reaction −τ_mot acts on the housing, so a positive gain opposes housing roll. Default 0.
     pub kp_wcg: f64,
-    /// Additive housing roll-acceleration feedback (one step delayed), N m s²/rad [`Kp_dwcg`]. Default 0.
+    /// Additive housing roll-acceleration feedback, N m s²/rad [`Kp_dwcg`]. Default 0.
+    /// Solved within the step: (J_cg + Kp_dwcg)·α = (other roll torques), so a
+    /// positive gain opposes housing roll like added inertia; J_cg + Kp_dwcg
+    /// must stay positive. (The published code's hint used the previous
+    /// step's acceleration, an algebraic loop that diverges for |Kp_dwcg| > J_cg.)
     pub kp_dwcg: f64,
+    /// Motor torque limit, N m (|τ_mot| ≤ limit); `None` = unlimited, as published. Default None.
+    pub torque_limit_nm: Option<f64>,
 }
 
-/// Mitigation hooks that are not in the published code; the defaults give
-/// the published behaviour bit for bit.
+/// Mitigation elements that are not in the published code; the defaults
+/// give the published behaviour bit for bit. Each element is hardware: it
+/// has mass, stiffness and damping and reacts against the tool or the hand.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Mitigation {
-    /// Share of the axial (z) hammer-spring + floor force that reaches the housing, - (1 = published, 0 = removed). Default 1.
+    /// Share of the mechanism's axial force path that reaches the housing, -
+    /// (1 = as built, 0 = ideal cut). Published form: scales the hammer-spring
+    /// + floor force on the housing. Consistent form: scales the inertial
+    /// coupling between the mechanism's axial motion and the housing (0 = the
+    /// mechanism rides on a free carrier of unbounded mass). Default 1.
     pub axial_transmission: f64,
-    /// Axial isolator frequency (seat mass on its mount), Hz; 0 = rigid seat, as published. Default 0.
-    pub axial_isolator_hz: f64,
-    /// Axial isolator damping ratio, -. Default 0.2.
-    pub axial_isolator_zeta: f64,
-    /// Mass of the isolated spring seat / striking-mechanism case, kg. Default 0.25.
-    pub axial_isolator_mass_kg: f64,
-    /// Extra viscous damping on the housing roll, N m s/rad. Default 0.
-    pub roll_damping_nms: f64,
+    /// Carrier isolator: natural frequency of the carrier (spindle, cam,
+    /// return-spring seat, floor) plus hammer on its axial mount, Hz; 0 = no
+    /// isolator (carrier rigid in the housing). Needs the consistent form. Default 0.
+    pub isolator_hz: f64,
+    /// Carrier isolator damping ratio, -. Default 0.2.
+    pub isolator_zeta: f64,
+    /// Carrier mass without the hammer, kg. Default 0.25: a steel spindle with
+    /// its planet carrier (≈ 0.15 kg), the return spring and its seat
+    /// (≈ 0.05 kg) and the floor bearing race (≈ 0.05 kg) of a ½" tool of
+    /// this size. Taken out of the tool's mass, not added to it.
+    pub carrier_mass_kg: f64,
+    /// Roll absorber: inertia on a torsional spring-damper about the housing
+    /// roll axis, kg m²; 0 = none. Added to the tool. Default 0.
+    pub absorber_inertia_kgm2: f64,
+    /// Roll absorber natural frequency on the housing held fixed, Hz. Default 40.
+    pub absorber_hz: f64,
+    /// Roll absorber damping ratio, -. Default 0.1.
+    pub absorber_zeta: f64,
+    /// Isolated handle: mass of the handle body held by the hand, kg; 0 = the
+    /// hand holds the housing, as published. Taken out of the tool's mass. Default 0.
+    pub handle_mass_kg: f64,
+    /// Handle mount natural frequencies (handle mass on its mount, housing
+    /// held fixed, hand removed), x / y / z, Hz. Default 200 each.
+    pub handle_x_hz: f64,
+    pub handle_y_hz: f64,
+    pub handle_z_hz: f64,
+    /// Handle mount damping ratio, -. Default 0.2.
+    pub handle_zeta: f64,
 }
 
 /// Time integration (explicit Euler) and the analysis window.
@@ -221,6 +290,7 @@ pub struct Params {
     pub sensor: Sensor,
     pub impact: Impact,
     pub control: Control,
+    pub mechanism: Mechanism,
     pub mitigation: Mitigation,
     pub integration: Integration,
 }
@@ -290,12 +360,6 @@ impl Default for Grip {
             torsional_damping_ratio: 0.01,
             roll_hz: 60.0,
             roll_damping_ratio: 0.5,
-            stiffness_scale_x: 1.0,
-            stiffness_scale_y: 1.0,
-            stiffness_scale_z: 1.0,
-            damping_scale_x: 1.0,
-            damping_scale_y: 1.0,
-            damping_scale_z: 1.0,
             horizontal_m: 54.0 / 1000.0,
             vertical_m: 0.0 / 1000.0,
         }
@@ -323,6 +387,7 @@ impl Default for Impact {
             frequency_hz: 1200.0,
             damping_ratio: 0.03,
             engage_deg: 2.0,
+            law: ContactLaw::Published,
         }
     }
 }
@@ -332,6 +397,7 @@ impl Default for Control {
             speed_gain_nms: 2.0,
             kp_wcg: 0.0,
             kp_dwcg: 0.0,
+            torque_limit_nm: None,
         }
     }
 }
@@ -339,10 +405,17 @@ impl Default for Mitigation {
     fn default() -> Self {
         Self {
             axial_transmission: 1.0,
-            axial_isolator_hz: 0.0,
-            axial_isolator_zeta: 0.2,
-            axial_isolator_mass_kg: 0.25,
-            roll_damping_nms: 0.0,
+            isolator_hz: 0.0,
+            isolator_zeta: 0.2,
+            carrier_mass_kg: 0.25,
+            absorber_inertia_kgm2: 0.0,
+            absorber_hz: 40.0,
+            absorber_zeta: 0.1,
+            handle_mass_kg: 0.0,
+            handle_x_hz: 200.0,
+            handle_y_hz: 200.0,
+            handle_z_hz: 200.0,
+            handle_zeta: 0.2,
         }
     }
 }
@@ -426,7 +499,12 @@ const POSITIVE: &[&str] = &[
     "integration.dt_s",
     "integration.duration_s",
     "integration.window_s",
-    "mitigation.axial_isolator_mass_kg",
+    "mitigation.carrier_mass_kg",
+    "mitigation.absorber_hz",
+    "mitigation.handle_x_hz",
+    "mitigation.handle_y_hz",
+    "mitigation.handle_z_hz",
+    "control.torque_limit_nm",
 ];
 
 /// Parameters that must be zero or positive.
@@ -445,20 +523,17 @@ const NON_NEGATIVE: &[&str] = &[
     "grip.torsional_damping_ratio",
     "grip.roll_hz",
     "grip.roll_damping_ratio",
-    "grip.stiffness_scale_x",
-    "grip.stiffness_scale_y",
-    "grip.stiffness_scale_z",
-    "grip.damping_scale_x",
-    "grip.damping_scale_y",
-    "grip.damping_scale_z",
     "tip.hz",
     "tip.damping_ratio",
     "impact.damping_ratio",
     "control.speed_gain_nms",
     "mitigation.axial_transmission",
-    "mitigation.axial_isolator_hz",
-    "mitigation.axial_isolator_zeta",
-    "mitigation.roll_damping_nms",
+    "mitigation.isolator_hz",
+    "mitigation.isolator_zeta",
+    "mitigation.absorber_inertia_kgm2",
+    "mitigation.absorber_zeta",
+    "mitigation.handle_mass_kg",
+    "mitigation.handle_zeta",
 ];
 
 impl Params {
@@ -477,6 +552,9 @@ impl Params {
     pub fn get(&self, path: &str) -> Result<Option<f64>, ParamError> {
         let v = serde_json::to_value(self).expect("params serialise");
         let leaf = lookup(&v, path).ok_or_else(|| unknown_path(path))?;
+        if leaf.is_string() {
+            return Err(not_numeric(path));
+        }
         Ok(leaf.as_f64())
     }
 
@@ -491,6 +569,9 @@ impl Params {
         }
         let mut v = serde_json::to_value(&*self).expect("params serialise");
         let leaf = lookup_mut(&mut v, path).ok_or_else(|| unknown_path(path))?;
+        if leaf.is_string() {
+            return Err(not_numeric(path));
+        }
         *leaf = serde_json::json!(value);
         *self = serde_json::from_value(v).expect("a numeric leaf keeps the structure valid");
         Ok(())
@@ -510,6 +591,17 @@ impl Params {
             "grip.torsional_hz" => Some(self.grip.z_hz),
             _ => None,
         }
+    }
+
+    /// Whether any element beyond the published model is present (the
+    /// model then integrates the extended equations, `model::extended`).
+    pub fn uses_extended_model(&self) -> bool {
+        let m = &self.mitigation;
+        self.mechanism.form != MechanismForm::Published
+            || self.impact.law != ContactLaw::Published
+            || m.isolator_hz > 0.0
+            || m.absorber_inertia_kgm2 > 0.0
+            || m.handle_mass_kg > 0.0
     }
 
     /// Total mass of the tool, kg [`m_cg`].
@@ -566,6 +658,51 @@ impl Params {
                 fix: "a transmission share lies between 0 (removed) and 1 (as published)".into(),
             });
         }
+        let m = &self.mitigation;
+        if m.isolator_hz > 0.0 && self.mechanism.form == MechanismForm::Published {
+            return Err(ParamError::Invalid {
+                field: "mitigation.isolator_hz".into(),
+                value: m.isolator_hz,
+                fix: "the carrier isolator is defined on the consistent mechanism (in the published form the cam's axial reaction never reaches the carrier); add the transform Mechanism(Consistent) or use --mechanism consistent".into(),
+            });
+        }
+        if m.isolator_hz > 0.0 && m.axial_transmission != 1.0 {
+            return Err(ParamError::Invalid {
+                field: "mitigation.axial_transmission".into(),
+                value: m.axial_transmission,
+                fix: "an isolated carrier is the physical form of the cut; leave axial_transmission at 1 with AxialIsolator".into(),
+            });
+        }
+        if m.isolator_hz > 0.0 && m.carrier_mass_kg + self.hammer.mass_kg >= self.total_mass_kg() {
+            return Err(ParamError::Invalid {
+                field: "mitigation.carrier_mass_kg".into(),
+                value: m.carrier_mass_kg,
+                fix: format!(
+                    "carrier and hammer must weigh less than the tool ({} kg)",
+                    self.total_mass_kg()
+                ),
+            });
+        }
+        if m.handle_mass_kg > 0.0 && m.handle_mass_kg >= 0.5 * self.total_mass_kg() {
+            return Err(ParamError::Invalid {
+                field: "mitigation.handle_mass_kg".into(),
+                value: m.handle_mass_kg,
+                fix: format!(
+                    "the handle is part of the tool; give less than half its mass ({} kg)",
+                    0.5 * self.total_mass_kg()
+                ),
+            });
+        }
+        if self.body.roll_inertia_kgm2 + self.control.kp_dwcg <= 0.0 {
+            return Err(ParamError::Invalid {
+                field: "control.kp_dwcg".into(),
+                value: self.control.kp_dwcg,
+                fix: format!(
+                    "the effective roll inertia J_cg + Kp_dwcg must stay positive: give Kp_dwcg > {} N m s²/rad (−J_cg)",
+                    -self.body.roll_inertia_kgm2
+                ),
+            });
+        }
         if self.impact.engage_deg >= 90.0 {
             return Err(ParamError::Invalid {
                 field: "impact.engage_deg".into(),
@@ -617,21 +754,40 @@ impl Params {
                 "hammer return spring",
             ),
             (two_pi * self.tip.hz, "tip restraint"),
-            (two_pi * self.mitigation.axial_isolator_hz, "axial isolator"),
+            (two_pi * self.mitigation.isolator_hz, "carrier isolator"),
         ];
-        let grip_scale = [
-            (self.grip.x_hz, self.grip.stiffness_scale_x),
-            (self.grip.y_hz, self.grip.stiffness_scale_y),
-            (self.grip.z_hz, self.grip.stiffness_scale_z),
-        ];
-        for (hz, s) in grip_scale {
-            cands.push((two_pi * hz * s.sqrt(), "grip restraint"));
+        for hz in [self.grip.x_hz, self.grip.y_hz, self.grip.z_hz] {
+            cands.push((two_pi * hz, "grip restraint"));
+        }
+        if self.mitigation.absorber_inertia_kgm2 > 0.0 {
+            cands.push((two_pi * self.mitigation.absorber_hz, "roll absorber"));
+        }
+        if self.mitigation.handle_mass_kg > 0.0 {
+            let m = &self.mitigation;
+            for hz in [m.handle_x_hz, m.handle_y_hz, m.handle_z_hz] {
+                cands.push((two_pi * hz, "handle mount"));
+            }
         }
         cands
             .into_iter()
             .fold((0.0, "none"), |a, b| if b.0 > a.0 { b } else { a })
     }
 }
+
+fn not_numeric(path: &str) -> ParamError {
+    let fix = match path {
+        "mechanism.form" => "use the transform Mechanism(Consistent) or `--mechanism consistent`",
+        "impact.law" => "use the transform ContactModel(law: ClampedLinear) (or HuntCrossley)",
+        _ => "set it in the study file's transforms",
+    };
+    ParamError::NotNumeric {
+        path: path.to_string(),
+        fix: fix.to_string(),
+    }
+}
+
+/// Numeric parameters that may be unset (`None`).
+const OPTIONAL: &[&str] = &["grip.torsional_hz", "control.torque_limit_nm"];
 
 fn unknown_path(path: &str) -> ParamError {
     let paths = Params::paths();
@@ -661,15 +817,20 @@ fn walk_leaves(v: &Value, prefix: &str, f: &mut dyn FnMut(String, &Value)) {
     }
 }
 
+/// The numeric parameters' paths (choices such as `mechanism.form` are set by transforms).
 fn collect_paths(v: &Value, prefix: &str, out: &mut Vec<String>) {
-    walk_leaves(v, prefix, &mut |p, _| out.push(p));
+    walk_leaves(v, prefix, &mut |p, leaf| {
+        if !leaf.is_string() {
+            out.push(p)
+        }
+    });
 }
 
 fn collect_leaves(v: &Value, prefix: &str, out: &mut Vec<(String, f64)>) {
     walk_leaves(v, prefix, &mut |p, leaf| match leaf {
         Value::Number(n) => out.push((p, n.as_f64().unwrap_or(f64::NAN))),
         // serde_json writes non-finite floats as null; an Option that is None is also null.
-        Value::Null if p != "grip.torsional_hz" => out.push((p, f64::NAN)),
+        Value::Null if !OPTIONAL.contains(&p.as_str()) => out.push((p, f64::NAN)),
         _ => {}
     });
 }

@@ -272,7 +272,7 @@ fn a_small_study_writes_the_whole_report() {
         "points",
         "blow_rate_hz",
         "anvil_impulse",
-        "mitigation.axial_isolator_hz",
+        "mitigation.isolator_hz",
     ] {
         assert!(h.contains(&c.to_string()), "runs.csv lacks {c}: {h:?}");
     }
@@ -285,9 +285,9 @@ fn a_small_study_writes_the_whole_report() {
     }
     let iso90 = rows
         .iter()
-        .find(|r| cell(&h, r, "variant") == "iso[axial_isolator_hz=90]")
+        .find(|r| cell(&h, r, "variant") == "iso[isolator_hz=90]")
         .unwrap();
-    assert_eq!(cell(&h, iso90, "mitigation.axial_isolator_hz"), "90.0");
+    assert_eq!(cell(&h, iso90, "mitigation.isolator_hz"), "90.0");
     let (h, rows) = csv_rows(&out.join("ranking.csv"));
     for c in [
         "rank",

@@ -292,7 +292,7 @@ fn row(r: &StepRecord) -> Row {
 fn library_rows(p: &mitigate::params::Params, n: usize) -> Vec<Row> {
     let model = Model::new(p).unwrap();
     let mut s = model.initial_state();
-    (0..n).map(|_| row(&model.step(&mut s))).collect()
+    (0..n).map(|_| row(&model.advance(&mut s))).collect()
 }
 
 /// Largest deviation per channel relative to the channel's peak.
@@ -439,18 +439,23 @@ fn fixed_anvil_invariants_over_half_a_second() {
 fn each_hook_changes_the_run_and_its_default_restores_it_bit_for_bit() {
     let p = preset("fixed-anvil").unwrap();
     let published = library_rows(&p, 30_000);
-    let hooks: [(&str, f64, f64); 5] = [
+    let hooks: [(&str, f64, f64); 6] = [
         ("mitigation.axial_transmission", 0.0, 1.0),
-        ("mitigation.axial_isolator_hz", 40.0, 0.0),
-        ("mitigation.roll_damping_nms", 5.0, 0.0),
+        ("mitigation.absorber_inertia_kgm2", 0.002, 0.0),
+        ("mitigation.handle_mass_kg", 0.2, 0.0),
         ("control.kp_wcg", 100.0, 0.0),
         ("control.kp_dwcg", 0.01, 0.0),
+        ("control.torque_limit_nm", 0.5, f64::NAN),
     ];
     for (path, on, default) in hooks {
         let mut q = p.clone();
         q.set(path, on).unwrap();
         assert_ne!(library_rows(&q, 30_000), published, "{path} = {on} has no effect");
-        q.set(path, default).unwrap();
+        if default.is_nan() {
+            q.control.torque_limit_nm = None;
+        } else {
+            q.set(path, default).unwrap();
+        }
         assert_eq!(q, p);
         assert_eq!(
             library_rows(&q, 30_000),

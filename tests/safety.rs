@@ -463,7 +463,7 @@ fn the_report_reads_at_a_glance() {
         d.path(),
         "g.ron",
         &format!(
-            "{HEAD} variants: [Variant(name: \"no-z\", transforms: [RemoveAxialImpact]), Variant(name: \"iso\", sweep: Some(Values(path: \"mitigation.axial_isolator_hz\", values: [120])))])"
+            "{HEAD} variants: [Variant(name: \"no-z\", transforms: [RemoveAxialImpact]), Variant(name: \"iso\", transforms: [Mechanism(Consistent)], sweep: Some(Values(path: \"mitigation.isolator_hz\", values: [120])))])"
         ),
     );
     let out = d.path().join("g");
@@ -484,12 +484,12 @@ fn the_report_reads_at_a_glance() {
     );
     assert!(md.contains("## Per hand"), "{md}");
     assert!(md.contains("| tightening check |"), "{md}");
-    assert!(md.contains("iso[axial_isolator_hz=120]"), "{md}");
+    assert!(md.contains("iso[isolator_hz=120]"), "{md}");
     for f in ["bands.png", "bands.svg", "spectra_x.png", "reductions.svg"] {
         assert!(out.join(f).exists(), "{f}");
     }
     let svg = read(&out.join("reductions.svg"));
-    assert!(svg.contains("iso[axial_isolator_hz=120]"), "the full name is drawn");
+    assert!(svg.contains("iso[isolator_hz=120]"), "the full name is drawn");
     let ranking = read(&out.join("ranking.csv"));
     let header = ranking.lines().next().unwrap();
     assert!(

@@ -565,16 +565,16 @@ mod tests {
         let p = parse(&format!(
             r#"{BASE} variants: [
                 Variant(name: "no-z", transforms: [RemoveAxialImpact]),
-                Variant(name: "iso", transforms: [], sweep: Some(Values(path: "mitigation.axial_isolator_hz", values: [20, 40]))),
+                Variant(name: "iso", transforms: [Mechanism(Consistent)], sweep: Some(Values(path: "mitigation.isolator_hz", values: [20, 40]))),
                 Variant(name: "grid", sweep: Some(Grid([Linear(path: "control.kp_wcg", from: 0, to: 1, steps: 3), Log(path: "grip.roll_hz", from: 10, to: 1000, steps: 3)]))),
             ])"#
         ))
         .unwrap();
         assert_eq!(p.variants.len(), 1 + 1 + 2 + 9);
         assert_eq!(p.runs.len(), p.variants.len() * 2);
-        assert_eq!(p.variants[2].name, "iso[axial_isolator_hz=20]");
+        assert_eq!(p.variants[2].name, "iso[isolator_hz=20]");
         assert_eq!(p.runs[2].params.mitigation.axial_transmission, 0.0);
-        assert_eq!(p.runs[4].params.mitigation.axial_isolator_hz, 20.0);
+        assert_eq!(p.runs[4].params.mitigation.isolator_hz, 20.0);
         let g = &p.variants[4 + 4].swept;
         assert_eq!(g[0], (ParamPath::new("control.kp_wcg").unwrap(), 0.5));
         assert!((g[1].1 - 100.0).abs() < 1e-9);

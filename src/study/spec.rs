@@ -3,7 +3,7 @@
 //! swept. Unknown fields are rejected everywhere.
 
 use crate::metrics::MetricsConfig;
-use crate::params::{ParamPath, Params};
+use crate::params::{ContactLaw, MechanismForm, ParamPath, Params};
 use crate::presets::HandModel;
 use serde::{Deserialize, Serialize};
 
@@ -201,61 +201,90 @@ pub struct Variant {
     pub sweep: Option<Sweep>,
 }
 
-/// A transformation of the model.
+/// A transformation of the model. Every mitigation is an element a
+/// designer could build; the published model's hooks stay reachable with
+/// `Set` / `Scale`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Transform {
-    /// Cuts the axial (z) force path from hammer spring and floor into the
-    /// housing (`mitigation.axial_transmission = 0`): the article's main
-    /// recommendation, since the z impact does not tighten the bolt.
+    /// The form of the striking mechanism: `Mechanism(Published)` (the
+    /// article's equations, default) or `Mechanism(Consistent)` (the cam's
+    /// axial reaction reaches the housing; momentum-consistent).
+    Mechanism(MechanismForm),
+    /// Cuts the mechanism's axial force path into the housing
+    /// (`mitigation.axial_transmission = 0`): the article's main
+    /// recommendation, since the z impact does not tighten the bolt. The
+    /// ideal; `AxialIsolator` is the hardware.
     RemoveAxialImpact,
-    /// Mounts the spring seat / striking mechanism (mass `seat_mass_kg`,
-    /// default 0.25 kg) on an axial spring-damper of natural frequency `hz`
-    /// and damping ratio `zeta`; the housing then feels only the mount force.
-    /// The hammer's axial motion stays prescribed by the cam (derivative
-    /// causality, as published), so a yielding seat also softens the floor
-    /// impact that brakes the hammer: in this model isolators raise the
-    /// anvil impulse and the transverse vibration while lowering y and z.
+    /// Mounts the carrier (spindle, cam, return-spring seat and floor, mass
+    /// `carrier_mass_kg`, default 0.25 kg) with the hammer on an axial
+    /// spring-damper in the housing: natural frequency `hz` of carrier plus
+    /// hammer on the mount, damping ratio `zeta`. Needs `Mechanism(Consistent)`.
     AxialIsolator {
         hz: f64,
         zeta: f64,
         #[serde(default)]
-        seat_mass_kg: Option<f64>,
+        carrier_mass_kg: Option<f64>,
     },
-    /// Extra viscous damping on the housing roll (`roll_nms`, N m s/rad, e.g.
-    /// a damped handle sleeve) and/or a new hammer/anvil contact damping
-    /// ratio (`contact_damping_ratio`, published 0.03).
-    RotationalDamping {
+    /// A tuned roll absorber: an inertia (`inertia_kgm2`, kg m²) on a
+    /// torsional spring-damper (`hz` with the housing held, damping ratio
+    /// `zeta`) about the housing's roll axis, reacting on the housing.
+    RollAbsorber { inertia_kgm2: f64, hz: f64, zeta: f64 },
+    /// The hammer/anvil contact law (`Published`, `ClampedLinear`,
+    /// `HuntCrossley`) and optionally its damping ratio (published 0.03).
+    ContactModel {
+        law: ContactLaw,
         #[serde(default)]
-        roll_nms: Option<f64>,
-        #[serde(default)]
-        contact_damping_ratio: Option<f64>,
+        damping_ratio: Option<f64>,
     },
     /// Additive motor torque from the housing roll rate (`kp_wcg`, N m s/rad)
-    /// and roll acceleration (`kp_dwcg`, N m s²/rad): the motor reacts
-    /// against the housing to cancel its roll.
-    MotorTorqueControl { kp_wcg: f64, kp_dwcg: f64 },
-    /// Handle impedance: per-axis multipliers (x, y, z) on the grip stiffness
-    /// and damping (a compliant or damped handle interface) and the grip and
-    /// sensor positions relative to the CG, m.
-    HandleImpedance {
+    /// and roll acceleration (`kp_dwcg`, N m s²/rad, solved within the
+    /// step), positive gains opposing housing roll; optionally a motor torque
+    /// limit (N m) and the speed-loop gain (N m s/rad, published 2).
+    MotorTorqueControl {
+        kp_wcg: f64,
+        kp_dwcg: f64,
         #[serde(default)]
-        stiffness_scale: Option<(f64, f64, f64)>,
+        torque_limit_nm: Option<f64>,
         #[serde(default)]
-        damping_scale: Option<(f64, f64, f64)>,
-        #[serde(default)]
-        grip_horizontal_m: Option<f64>,
-        #[serde(default)]
-        grip_vertical_m: Option<f64>,
-        #[serde(default)]
-        sensor_horizontal_m: Option<f64>,
-        #[serde(default)]
-        sensor_vertical_m: Option<f64>,
+        speed_gain_nms: Option<f64>,
     },
+    /// A handle body of `mass_kg` (taken out of the tool) on a spring-damper
+    /// per axis between housing and hand, natural frequencies `hz` (x, y, z)
+    /// of the handle on its mount, damping ratio `zeta`; the operator holds
+    /// the handle and the sensor sits on it.
+    IsolatedHandle { mass_kg: f64, hz: (f64, f64, f64), zeta: f64 },
+    /// Retired: damped the housing roll against the ground. Reading it is an
+    /// error that names the replacement (`RollAbsorber`, `ContactModel`).
+    RotationalDamping(#[serde(deserialize_with = "retired_rotational_damping")] Retired),
+    /// Retired: scaled the operator's own hand. Reading it is an error that
+    /// names the replacement (`IsolatedHandle`, or `Scale` on `grip.*` for
+    /// another operator).
+    HandleImpedance(#[serde(deserialize_with = "retired_handle_impedance")] Retired),
     /// Sets any parameter by its documented path.
     Set { path: ParamPath, value: f64 },
     /// Multiplies any parameter by a factor.
     Scale { path: ParamPath, factor: f64 },
+}
+
+/// A retired transformation: no value of it exists.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Retired {}
+
+fn retired_rotational_damping<'de, D: serde::Deserializer<'de>>(_: D) -> Result<Retired, D::Error> {
+    Err(serde::de::Error::custom(
+        "RotationalDamping is retired: its roll damper reacted against the ground, which a hand-held tool cannot do. \
+         Use RollAbsorber(inertia_kgm2: …, hz: …, zeta: …) for the housing roll, and \
+         ContactModel(law: ClampedLinear, damping_ratio: Some(…)) for the hammer/anvil contact",
+    ))
+}
+
+fn retired_handle_impedance<'de, D: serde::Deserializer<'de>>(_: D) -> Result<Retired, D::Error> {
+    Err(serde::de::Error::custom(
+        "HandleImpedance is retired: it scaled the operator's own hand, i.e. modelled a different operator, not a different tool. \
+         Use IsolatedHandle(mass_kg: …, hz: (x, y, z), zeta: …) for a handle on a mount, \
+         Scale(path: \"grip.x_hz\", factor: …) for another operator, and Set(path: \"grip.horizontal_m\", …) to move the grip",
+    ))
 }
 
 /// Expansion of one variant into many.
@@ -378,60 +407,52 @@ impl Transform {
     /// Applies the transformation to `p`.
     pub fn apply(&self, p: &mut Params) -> Result<(), crate::error::ParamError> {
         match self {
+            Transform::Mechanism(form) => p.mechanism.form = *form,
             Transform::RemoveAxialImpact => p.mitigation.axial_transmission = 0.0,
-            Transform::AxialIsolator { hz, zeta, seat_mass_kg } => {
-                p.mitigation.axial_isolator_hz = *hz;
-                p.mitigation.axial_isolator_zeta = *zeta;
-                if let Some(m) = seat_mass_kg {
-                    p.mitigation.axial_isolator_mass_kg = *m;
+            Transform::AxialIsolator {
+                hz,
+                zeta,
+                carrier_mass_kg,
+            } => {
+                p.mitigation.isolator_hz = *hz;
+                p.mitigation.isolator_zeta = *zeta;
+                if let Some(m) = carrier_mass_kg {
+                    p.mitigation.carrier_mass_kg = *m;
                 }
             }
-            Transform::RotationalDamping {
-                roll_nms,
-                contact_damping_ratio,
-            } => {
-                if let Some(b) = roll_nms {
-                    p.mitigation.roll_damping_nms = *b;
-                }
-                if let Some(z) = contact_damping_ratio {
+            Transform::RollAbsorber { inertia_kgm2, hz, zeta } => {
+                p.mitigation.absorber_inertia_kgm2 = *inertia_kgm2;
+                p.mitigation.absorber_hz = *hz;
+                p.mitigation.absorber_zeta = *zeta;
+            }
+            Transform::ContactModel { law, damping_ratio } => {
+                p.impact.law = *law;
+                if let Some(z) = damping_ratio {
                     p.impact.damping_ratio = *z;
                 }
             }
-            Transform::MotorTorqueControl { kp_wcg, kp_dwcg } => {
+            Transform::MotorTorqueControl {
+                kp_wcg,
+                kp_dwcg,
+                torque_limit_nm,
+                speed_gain_nms,
+            } => {
                 p.control.kp_wcg = *kp_wcg;
                 p.control.kp_dwcg = *kp_dwcg;
-            }
-            Transform::HandleImpedance {
-                stiffness_scale,
-                damping_scale,
-                grip_horizontal_m,
-                grip_vertical_m,
-                sensor_horizontal_m,
-                sensor_vertical_m,
-            } => {
-                if let Some((x, y, z)) = stiffness_scale {
-                    p.grip.stiffness_scale_x = *x;
-                    p.grip.stiffness_scale_y = *y;
-                    p.grip.stiffness_scale_z = *z;
+                if torque_limit_nm.is_some() {
+                    p.control.torque_limit_nm = *torque_limit_nm;
                 }
-                if let Some((x, y, z)) = damping_scale {
-                    p.grip.damping_scale_x = *x;
-                    p.grip.damping_scale_y = *y;
-                    p.grip.damping_scale_z = *z;
-                }
-                if let Some(v) = grip_horizontal_m {
-                    p.grip.horizontal_m = *v;
-                }
-                if let Some(v) = grip_vertical_m {
-                    p.grip.vertical_m = *v;
-                }
-                if let Some(v) = sensor_horizontal_m {
-                    p.sensor.horizontal_m = *v;
-                }
-                if let Some(v) = sensor_vertical_m {
-                    p.sensor.vertical_m = *v;
+                if let Some(k) = speed_gain_nms {
+                    p.control.speed_gain_nms = *k;
                 }
             }
+            Transform::IsolatedHandle { mass_kg, hz, zeta } => {
+                let m = &mut p.mitigation;
+                m.handle_mass_kg = *mass_kg;
+                (m.handle_x_hz, m.handle_y_hz, m.handle_z_hz) = *hz;
+                m.handle_zeta = *zeta;
+            }
+            Transform::RotationalDamping(r) | Transform::HandleImpedance(r) => match *r {},
             Transform::Set { path, value } => p.set(path.as_str(), *value)?,
             Transform::Scale { path, factor } => p.scale(path.as_str(), *factor)?,
         }
@@ -441,11 +462,15 @@ impl Transform {
     /// The transformation's name as the study file writes it.
     pub fn name(&self) -> &'static str {
         match self {
+            Transform::Mechanism(_) => "Mechanism",
             Transform::RemoveAxialImpact => "RemoveAxialImpact",
             Transform::AxialIsolator { .. } => "AxialIsolator",
-            Transform::RotationalDamping { .. } => "RotationalDamping",
+            Transform::RollAbsorber { .. } => "RollAbsorber",
+            Transform::ContactModel { .. } => "ContactModel",
             Transform::MotorTorqueControl { .. } => "MotorTorqueControl",
-            Transform::HandleImpedance { .. } => "HandleImpedance",
+            Transform::IsolatedHandle { .. } => "IsolatedHandle",
+            Transform::RotationalDamping(_) => "RotationalDamping",
+            Transform::HandleImpedance(_) => "HandleImpedance",
             Transform::Set { .. } => "Set",
             Transform::Scale { .. } => "Scale",
         }

@@ -11,9 +11,12 @@
 //! Names of the published code are given in brackets.
 
 use crate::error::{ParamError, SimError};
-use crate::params::Params;
+use crate::params::{ContactLaw, Params};
 use nalgebra::Matrix2;
 use std::f64::consts::PI;
+
+mod extended;
+pub mod inertia;
 
 /// Coefficients of one configuration, derived from [`Params`] exactly the way
 /// the published script derives them.
@@ -69,25 +72,21 @@ pub struct Model {
     kp_wshaft: f64,
     kp_wcg: f64,
     kp_dwcg: f64,
+    torque_limit: f64,
     motor_control: bool,
     engage_rad: f64,
     inv: [[f64; 2]; 2],
     axial_transmission: f64,
-    roll_damping: f64,
-    isolator: Option<Isolator>,
+    /// The extended equations (consistent mechanism, carrier isolator, roll
+    /// absorber, isolated handle, contact laws); `None` = the published loop.
+    ext: Option<Box<extended::Extended>>,
+    m_ham: f64,
     q_ham_0: f64,
     qp_ham_0: f64,
     j_mot: f64,
     j_ham: f64,
     phi_ham_0: f64,
     phi_anv_0: f64,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Isolator {
-    k: f64,
-    b: f64,
-    inv_m: f64,
 }
 
 /// The states of Figure 8 (and the code's book-keeping for the strike logic).
@@ -131,16 +130,24 @@ pub struct State {
     pub qtau_grip: [f64; 3],
     /// Tip restraint displacements x, y, z, m [`q_tran_T`, `q_vert_T`, `q_long_T`].
     pub q_tip: [f64; 3],
-    /// Axial isolator deflection, m (0 without isolator).
+    /// Carrier isolator deflection (carrier relative to the housing), m (0 without isolator).
     pub q_iso: f64,
-    /// Axial momentum of the isolated seat, kg m/s (0 without isolator).
-    pub p_seat: f64,
+    /// Carrier velocity relative to the housing, m/s (0 without isolator).
+    pub v_carrier: f64,
+    /// Isolated handle: mount deflections x, y, z (grip point of the housing minus handle), m.
+    pub handle_q: [f64; 3],
+    /// Isolated handle: absolute velocities x, y, z (y in the code's sign of `pcg_v`), m/s.
+    pub handle_v: [f64; 3],
+    /// Roll absorber: twist of the housing relative to the absorber inertia, rad.
+    pub absorber_twist: f64,
+    /// Roll absorber angular momentum, N m s.
+    pub absorber_h: f64,
+    /// Approach speed at first touch of the two teeth, m/s (Hunt–Crossley law).
+    pub onset_speed: [f64; 2],
     /// Revolution counters of the code [`n_ham`, `n_anv`, `n_anv2`].
     pub n_rev: [f64; 3],
     /// Strike events in progress at the two teeth [`imp_event1`, `imp_event2`].
     pub impact_event: [bool; 2],
-    /// Housing roll acceleration of the previous step, rad/s² (for `Kp_dwcg`).
-    pub roll_accel_prev: f64,
     /// Step index (0 for the code's `i = 1`).
     pub i: u64,
 }
@@ -167,6 +174,13 @@ pub struct StepRecord {
     pub w_mot: f64,
     /// Strike events in progress.
     pub impact_event: [bool; 2],
+    /// Net axial force of the striking mechanism on the housing, N: the
+    /// spring + floor force in the published form; minus the rate of change
+    /// of the mechanism's relative axial momentum in the consistent form
+    /// (the mount force with a carrier isolator).
+    pub f_mech_axial: f64,
+    /// Axial force of the hand and tip restraints on the housing, N.
+    pub f_ext_axial: f64,
 }
 
 /// Receives every step of a simulation.
@@ -219,12 +233,12 @@ impl Model {
         let w_tran = 2.0 * PI * p.grip.x_hz;
         let w_vert = 2.0 * PI * p.grip.y_hz;
         let zg = p.grip.damping_ratio;
-        let k_long = m_cg * w_long * w_long * p.grip.stiffness_scale_z;
-        let b_long = 2.0 * zg * w_long * m_cg * p.grip.damping_scale_z;
-        let k_tran = m_cg * w_tran * w_tran * p.grip.stiffness_scale_x;
-        let b_tran = 2.0 * zg * w_tran * m_cg * p.grip.damping_scale_x;
-        let k_vert = m_cg * w_vert * w_vert * p.grip.stiffness_scale_y;
-        let b_vert = 2.0 * zg * w_vert * m_cg * p.grip.damping_scale_y;
+        let k_long = m_cg * w_long * w_long;
+        let b_long = 2.0 * zg * w_long * m_cg;
+        let k_tran = m_cg * w_tran * w_tran;
+        let b_tran = 2.0 * zg * w_tran * m_cg;
+        let k_vert = m_cg * w_vert * w_vert;
+        let b_vert = 2.0 * zg * w_vert * m_cg;
 
         let w_tors = p.grip.torsional_hz.map(|f| 2.0 * PI * f).unwrap_or(w_long);
         let kttau_xyz = j_cg * w_tors * w_tors;
@@ -259,18 +273,9 @@ impl Model {
                 fix: "the motor/hammer mass matrix is singular; check the cam lead and inertias".into(),
             })?;
 
-        let isolator = (p.mitigation.axial_isolator_hz > 0.0).then(|| {
-            let w = two_pi * p.mitigation.axial_isolator_hz;
-            let m = p.mitigation.axial_isolator_mass_kg;
-            Isolator {
-                k: m * w * w,
-                b: 2.0 * p.mitigation.axial_isolator_zeta * w * m,
-                inv_m: 1.0 / m,
-            }
-        });
-
+        let _ = two_pi;
         let steps = p.steps();
-        Ok(Self {
+        let mut model = Self {
             dt: p.integration.dt_s,
             steps,
             window_start: steps - p.window_steps(),
@@ -321,19 +326,42 @@ impl Model {
             kp_wshaft: p.control.speed_gain_nms,
             kp_wcg: p.control.kp_wcg,
             kp_dwcg: p.control.kp_dwcg,
-            motor_control: p.control.kp_wcg != 0.0 || p.control.kp_dwcg != 0.0,
+            torque_limit: p.control.torque_limit_nm.unwrap_or(f64::INFINITY),
+            motor_control: p.control.kp_wcg != 0.0
+                || p.control.kp_dwcg != 0.0
+                || p.control.torque_limit_nm.is_some(),
             engage_rad: p.impact.engage_deg * PI / 180.0,
             inv: [[inv_m[(0, 0)], inv_m[(0, 1)]], [inv_m[(1, 0)], inv_m[(1, 1)]]],
             axial_transmission: p.mitigation.axial_transmission,
-            roll_damping: p.mitigation.roll_damping_nms,
-            isolator,
+            ext: None,
+            m_ham,
             q_ham_0,
             qp_ham_0,
             j_mot,
             j_ham,
             phi_ham_0: p.hammer.initial_angle_deg * PI / 180.0,
             phi_anv_0: p.anvil.initial_angle_deg * PI / 180.0,
-        })
+        };
+        if p.uses_extended_model() {
+            model.ext = Some(Box::new(extended::Extended::new(&model, p)?));
+        }
+        Ok(model)
+    }
+
+    /// Whether the configuration has a carrier isolator.
+    pub fn has_isolator(&self) -> bool {
+        self.ext.as_ref().is_some_and(|x| x.carrier.is_some())
+    }
+
+    /// Whether the configuration has an isolated handle.
+    pub fn has_handle(&self) -> bool {
+        self.ext.as_ref().is_some_and(|x| x.handle.is_some())
+    }
+
+    /// Whether this configuration integrates the extended equations
+    /// (`model::extended`) instead of the published loop.
+    pub fn is_extended(&self) -> bool {
+        self.ext.is_some()
     }
 
     /// The code's initial conditions.
@@ -359,10 +387,14 @@ impl Model {
             qtau_grip: [0.0; 3],
             q_tip: [0.0; 3],
             q_iso: 0.0,
-            p_seat: 0.0,
+            v_carrier: 0.0,
+            handle_q: [0.0; 3],
+            handle_v: [0.0; 3],
+            absorber_twist: 0.0,
+            absorber_h: 0.0,
+            onset_speed: [0.0; 2],
             n_rev: [1.0; 3],
             impact_event: [false; 2],
-            roll_accel_prev: 0.0,
             i: 0,
         }
     }
@@ -382,25 +414,27 @@ impl Model {
         [self.j_roll, self.j_pitch, self.j_yaw]
     }
 
-    /// One pass of the published loop body: computes the step's outputs from
-    /// `s` (resetting the impact springs as the code does) and advances `s`
-    /// by one explicit Euler step.
+    /// The state's velocities, as the published code derives them.
     #[inline(always)]
-    pub fn step(&self, s: &mut State) -> StepRecord {
-        let dt = self.dt;
-        // velocities
-        let v_cg = s.p_z * self.inv_m_cg;
-        let w_cg = s.h_roll * self.inv_j_roll;
-        let w_y = s.h_pitch * self.inv_j_pitch;
-        let vtran_cg = s.p_x * self.inv_m_cg;
-        let vvert_cg = s.p_y * self.inv_m_cg;
-        let w_vert = s.h_yaw * self.inv_j_yaw;
-        let w_mot = s.h_mot * self.inv_j_mot;
-        let w_shaft = self.g_p * w_mot;
-        let w_ham = s.h_ham * self.inv_j_ham;
-        let w_anv = s.h_anv * self.inv_j_anv;
+    fn velocities(&self, s: &State) -> Velocities {
+        Velocities {
+            v_cg: s.p_z * self.inv_m_cg,
+            w_cg: s.h_roll * self.inv_j_roll,
+            w_y: s.h_pitch * self.inv_j_pitch,
+            vtran_cg: s.p_x * self.inv_m_cg,
+            vvert_cg: s.p_y * self.inv_m_cg,
+            w_vert: s.h_yaw * self.inv_j_yaw,
+            w_mot: s.h_mot * self.inv_j_mot,
+            w_ham: s.h_ham * self.inv_j_ham,
+            w_anv: s.h_anv * self.inv_j_anv,
+        }
+    }
 
-        // angles of hammer and anvil teeth, wrapped by the code's counters
+    /// The strike logic of the two teeth: wraps the angles with the code's
+    /// counters, updates the strike events and returns the impact forces and
+    /// the impact springs' compression rates.
+    #[inline(always)]
+    fn strike(&self, s: &mut State, v: &Velocities, law: ContactLaw, hc_factor: f64) -> ([f64; 2], [f64; 2]) {
         let [n_ham, n_anv, n_anv2] = s.n_rev;
         let phiham_2pi = s.phi_ham - (n_ham - 1.0) * 2.0 * PI;
         let phianv_2pi = s.phi_anv - (n_anv - 1.0) * 2.0 * PI;
@@ -417,12 +451,12 @@ impl Model {
         }
         let phi_rel = [phiham_2pi - phianv_2pi, phiham_2pi - phianv2_2pi];
 
-        // strike logic for the two teeth
         let below_anvil = s.y_ham / self.y_ham_max <= 1.0;
-        let dq_contact = self.r_ham * (w_ham - w_anv + w_cg);
+        let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
         let mut f_p = [0.0f64; 2];
         let mut dq_p = [0.0f64; 2];
         for k in 0..2 {
+            let was = s.impact_event[k];
             if s.i > 0 {
                 // starts within the engage angle, continues while engaged,
                 // both only while the hammer is not above the anvil height
@@ -430,93 +464,167 @@ impl Model {
             }
             if s.impact_event[k] {
                 dq_p[k] = dq_contact;
+                if law == ContactLaw::HuntCrossley && !was {
+                    s.onset_speed[k] = dq_contact.max(HC_MIN_ONSET_SPEED);
+                }
                 if s.q_impact[k] > 0.0 {
-                    f_p[k] = self.kp_hi * s.q_impact[k] + self.bp_hi * dq_p[k];
+                    f_p[k] = match law {
+                        ContactLaw::Published => self.kp_hi * s.q_impact[k] + self.bp_hi * dq_p[k],
+                        ContactLaw::ClampedLinear => (self.kp_hi * s.q_impact[k] + self.bp_hi * dq_p[k]).max(0.0),
+                        ContactLaw::HuntCrossley => {
+                            (self.kp_hi * s.q_impact[k] * (1.0 + hc_factor * dq_p[k] / s.onset_speed[k])).max(0.0)
+                        }
+                    };
                 }
             } else {
                 s.q_impact[k] = 0.0;
             }
         }
-        let f_p_sum = f_p[0] + f_p[1];
+        (f_p, dq_p)
+    }
+
+    /// Horizontal and vertical components of the tooth forces on the housing.
+    #[inline(always)]
+    fn tooth_components(s: &State, f_p: [f64; 2]) -> (f64, f64) {
         // cos(φ+π) = -cos φ, sin(φ+π) = -sin φ: two transcendental calls, not
         // four (differs from the code's cos(phi_anv2) by rounding only)
-        let (fp_hor, fp_ver) = if f_p_sum != 0.0 || f_p[0] != 0.0 {
+        if f_p[0] + f_p[1] != 0.0 || f_p[0] != 0.0 {
             let (sin_a, cos_a) = s.phi_anv.sin_cos();
             (f_p[0] * cos_a - f_p[1] * cos_a, f_p[0] * sin_a - f_p[1] * sin_a)
         } else {
             (0.0, 0.0)
-        };
-
-        // motor speed controller (+ the additive housing-roll feedback)
-        let er_wmot = self.w_mot_0 - w_mot;
-        let mut tau_mot = self.kp_wshaft * er_wmot;
-        if self.motor_control {
-            tau_mot += self.kp_wcg * w_cg + self.kp_dwcg * s.roll_accel_prev;
         }
-        let tau_fric = self.bttau_fric * w_mot;
+    }
 
-        // torque from the grip onto the tool (roll)
-        let tau_grip = self.kttau_grip * s.q_roll_grip + self.bttau_grip * w_cg;
+    /// Velocity of the grip point on the housing, x / y / z (the code's
+    /// `dq_tran`, `dq_vert`, `dq_long`).
+    #[inline(always)]
+    fn grip_point_velocity(&self, v: &Velocities) -> [f64; 3] {
+        [
+            -self.lg_v * v.w_cg - self.lg_h * v.w_vert + v.vtran_cg,
+            self.lg_h * v.w_y + v.vvert_cg,
+            v.v_cg + self.lg_v * v.w_y,
+        ]
+    }
 
-        // xyz restraints at the handle
-        let dq_long = v_cg + self.lg_v * w_y;
-        let dq_tran = -self.lg_v * w_cg - self.lg_h * w_vert + vtran_cg;
-        let dq_vert = self.lg_h * w_y + vvert_cg;
-        let f_long = self.k_long * s.q_grip[2] + self.b_long * dq_long;
-        let f_tran = self.k_tran * s.q_grip[0] + self.b_tran * dq_tran;
-        let f_vert = self.k_vert * s.q_grip[1] + self.b_vert * dq_vert;
-        let tau_long = self.kttau_xyz * s.qtau_grip[2] + self.bttau_xyz * w_cg;
-        let tau_tran = self.kttau_xyz * s.qtau_grip[0] + self.bttau_xyz * w_y;
-        let tau_vert = self.kttau_xyz * s.qtau_grip[1] + self.bttau_xyz * w_vert;
+    /// The hand's translational restraint forces x / y / z for deflections
+    /// `q` and deflection rates `dq`.
+    #[inline(always)]
+    fn hand_forces(&self, q: &[f64; 3], dq: &[f64; 3]) -> [f64; 3] {
+        [
+            self.k_tran * q[0] + self.b_tran * dq[0],
+            self.k_vert * q[1] + self.b_vert * dq[1],
+            self.k_long * q[2] + self.b_long * dq[2],
+        ]
+    }
 
-        // tip restraints (translational only)
-        let dq_long_t = v_cg + self.l_cg * w_y;
-        let dq_tran_t = vtran_cg + self.lag_h * w_vert - self.l_cg * w_cg;
-        let dq_vert_t = vvert_cg - self.lag_h * w_y;
-        let f_long_t = self.k_tip * s.q_tip[2] + self.b_tip * dq_long_t;
-        let f_tran_t = self.k_tip * s.q_tip[0] + self.b_tip * dq_tran_t;
-        let f_vert_t = self.k_tip * s.q_tip[1] + self.b_tip * dq_vert_t;
+    /// Torsional restraints at the grip (about z, x, y) and the tip's
+    /// translational restraint with its deflection rates.
+    #[inline(always)]
+    fn restraints(&self, s: &State, v: &Velocities) -> Restraints {
+        let dq_tip = [
+            v.vtran_cg + self.lag_h * v.w_vert - self.l_cg * v.w_cg,
+            v.vvert_cg - self.lag_h * v.w_y,
+            v.v_cg + self.l_cg * v.w_y,
+        ];
+        Restraints {
+            tau_grip: self.kttau_grip * s.q_roll_grip + self.bttau_grip * v.w_cg,
+            tau_long: self.kttau_xyz * s.qtau_grip[2] + self.bttau_xyz * v.w_cg,
+            tau_tran: self.kttau_xyz * s.qtau_grip[0] + self.bttau_xyz * v.w_y,
+            tau_vert: self.kttau_xyz * s.qtau_grip[1] + self.bttau_xyz * v.w_vert,
+            f_tip: [
+                self.k_tip * s.q_tip[0] + self.b_tip * dq_tip[0],
+                self.k_tip * s.q_tip[1] + self.b_tip * dq_tip[1],
+                self.k_tip * s.q_tip[2] + self.b_tip * dq_tip[2],
+            ],
+            dq_tip,
+        }
+    }
 
-        // hammer spring, floor and (optional) isolated seat
-        let v_axis = v_cg + self.l_cg * w_y;
-        let v_seat = match self.isolator {
-            Some(iso) => s.p_seat * iso.inv_m,
-            None => v_axis,
-        };
-        let dq_ham = self.m_theta * (w_shaft - w_ham + w_cg) - v_seat;
-        let dqp_ham = -dq_ham;
-        let f_fric = self.mu * f_p_sum * sign(dq_ham);
+    /// Hammer return spring and floor forces for the spring's compression rate.
+    #[inline(always)]
+    fn hammer_springs(&self, s: &State, dq_ham: f64) -> (f64, f64) {
         let f_ham_spring = self.k_ham * s.q_ham + self.b_ham * dq_ham;
         let fp_ham_spring = if s.q_floor <= 0.0 {
             0.0
         } else {
-            self.kp_ham * s.q_floor + self.bp_ham * dqp_ham
+            self.kp_ham * s.q_floor + self.bp_ham * -dq_ham
         };
+        (f_ham_spring, fp_ham_spring)
+    }
+
+    /// The motor torque with the housing-roll feedback solved within the
+    /// step: `tau_ff` is the speed loop plus the roll-rate term, `roll_free`
+    /// the housing's roll torque without the motor's reaction, `j_eff` the
+    /// roll inertia the acceleration term sees; the torque limit applies last.
+    #[inline(always)]
+    fn feedback_torque(&self, tau_ff: f64, roll_free: f64) -> f64 {
+        let alpha = (roll_free - tau_ff) / (self.j_roll + self.kp_dwcg);
+        (tau_ff + self.kp_dwcg * alpha).clamp(-self.torque_limit, self.torque_limit)
+    }
+
+    /// Advances `s` by one step: the published loop body, or the extended
+    /// equations when the configuration has elements beyond the article.
+    #[inline(always)]
+    pub fn advance(&self, s: &mut State) -> StepRecord {
+        match &self.ext {
+            None => self.step(s),
+            Some(x) => self.step_extended(x, s),
+        }
+    }
+
+    /// One pass of the published loop body: computes the step's outputs from
+    /// `s` (resetting the impact springs as the code does) and advances `s`
+    /// by one explicit Euler step.
+    #[inline(always)]
+    pub fn step(&self, s: &mut State) -> StepRecord {
+        let dt = self.dt;
+        let v = self.velocities(s);
+        let (v_cg, w_cg, w_y, w_vert) = (v.v_cg, v.w_cg, v.w_y, v.w_vert);
+        let (w_mot, w_ham, w_anv) = (v.w_mot, v.w_ham, v.w_anv);
+        let w_shaft = self.g_p * w_mot;
+
+        let (f_p, dq_p) = self.strike(s, &v, ContactLaw::Published, 0.0);
+        let f_p_sum = f_p[0] + f_p[1];
+        let (fp_hor, fp_ver) = Self::tooth_components(s, f_p);
+
+        let er_wmot = self.w_mot_0 - w_mot;
+        let tau_fric = self.bttau_fric * w_mot;
+
+        // xyz restraints at the handle, torsional restraints and the tip
+        let [dq_tran, dq_vert, dq_long] = self.grip_point_velocity(&v);
+        let [f_tran, f_vert, f_long] = self.hand_forces(&s.q_grip, &[dq_tran, dq_vert, dq_long]);
+        let r = self.restraints(s, &v);
+        let [f_tran_t, f_vert_t, f_long_t] = r.f_tip;
+
+        // hammer spring and floor; the spring's compression rate is the cam
+        // lift rate minus the housing's axial velocity, as published
+        let v_axis = v_cg + self.l_cg * w_y;
+        let dq_ham = self.m_theta * (w_shaft - w_ham + w_cg) - v_axis;
+        let f_fric = self.mu * f_p_sum * sign(dq_ham);
+        let (f_ham_spring, fp_ham_spring) = self.hammer_springs(s, dq_ham);
         let f_axial = f_ham_spring - fp_ham_spring + f_fric;
-        let (f_axial_housing, dq_iso, dp_seat) = match self.isolator {
-            Some(iso) => {
-                let dq_iso = v_seat - v_axis;
-                let f_iso = iso.k * s.q_iso + iso.b * dq_iso;
-                (f_iso, dq_iso, f_axial - f_iso)
-            }
-            None if self.axial_transmission != 1.0 => (self.axial_transmission * f_axial, 0.0, 0.0),
-            None => (f_axial, 0.0, 0.0),
+        let f_axial_housing = if self.axial_transmission != 1.0 {
+            self.axial_transmission * f_axial
+        } else {
+            f_axial
         };
 
-        // rigid body
+        // rigid body; the motor's reaction torque closes the roll equation
         let dpm_cg = f_axial_housing - f_long - f_long_t;
-        let mut dpj_cg = -self.m_theta * (f_ham_spring - fp_ham_spring)
-            - self.l_cg * fp_hor
-            - tau_mot
-            - tau_grip
-            - self.lg_v * f_tran
-            - tau_long
-            + self.l_cg * f_tran_t;
-        if self.roll_damping != 0.0 {
-            dpj_cg -= self.roll_damping * w_cg;
-        }
+        let roll = |tau_mot: f64| {
+            -self.m_theta * (f_ham_spring - fp_ham_spring) - self.l_cg * fp_hor - tau_mot - r.tau_grip - self.lg_v * f_tran
+                - r.tau_long
+                + self.l_cg * f_tran_t
+        };
+        let tau_mot = if self.motor_control {
+            self.feedback_torque(self.kp_wshaft * er_wmot + self.kp_wcg * w_cg, roll(0.0))
+        } else {
+            self.kp_wshaft * er_wmot
+        };
+        let dpj_cg = roll(tau_mot);
         let dpj_y = -self.lg_h * f_vert - self.lg_v * f_long + self.l_cg * f_axial_housing + self.lag_h * fp_ver
-            - tau_tran
+            - r.tau_tran
             + self.lag_h * f_vert_t
             - self.l_cg * f_long_t;
 
@@ -529,7 +637,7 @@ impl Model {
         let dpj_anv = -self.bttau_load * w_anv + self.r_ham * f_p_sum;
         let dpcg_y = fp_hor - f_tran - f_tran_t;
         let dpcg_v = -fp_ver - f_vert - f_vert_t;
-        let dpj_z = self.lag_h * fp_hor - tau_vert - self.lag_h * f_tran_t;
+        let dpj_z = self.lag_h * fp_hor - r.tau_vert - self.lag_h * f_tran_t;
 
         // sensor accelerations
         let accel_long = dpm_cg * self.inv_m_cg + self.ls_v * dpj_y * self.inv_j_pitch;
@@ -548,13 +656,15 @@ impl Model {
             f_spring: f_ham_spring,
             w_mot,
             impact_event: s.impact_event,
+            f_mech_axial: f_axial_housing,
+            f_ext_axial: -f_long - f_long_t,
         };
 
         // explicit Euler update
         s.phi_ham += w_ham * dt;
         s.phi_anv += w_anv * dt;
         s.q_ham += dq_ham * dt;
-        s.q_floor += dqp_ham * dt;
+        s.q_floor += -dq_ham * dt;
         s.y_ham += dq_ham * dt;
         s.q_impact[0] += dq_p[0] * dt;
         s.q_impact[1] += dq_p[1] * dt;
@@ -567,9 +677,9 @@ impl Model {
         s.q_grip[2] += dq_long * dt;
         s.q_grip[0] += dq_tran * dt;
         s.q_grip[1] += dq_vert * dt;
-        s.q_tip[2] += dq_long_t * dt;
-        s.q_tip[0] += dq_tran_t * dt;
-        s.q_tip[1] += dq_vert_t * dt;
+        s.q_tip[2] += r.dq_tip[2] * dt;
+        s.q_tip[0] += r.dq_tip[0] * dt;
+        s.q_tip[1] += r.dq_tip[1] * dt;
         s.h_pitch += dpj_y * dt;
         s.h_yaw += dpj_z * dt;
         s.p_y += dpcg_v * dt;
@@ -577,14 +687,39 @@ impl Model {
         s.qtau_grip[2] += w_cg * dt;
         s.qtau_grip[0] += w_y * dt;
         s.qtau_grip[1] += w_vert * dt;
-        if self.isolator.is_some() {
-            s.q_iso += dq_iso * dt;
-            s.p_seat += dp_seat * dt;
-        }
-        s.roll_accel_prev = dpj_cg * self.inv_j_roll;
         s.i += 1;
         rec
     }
+}
+
+/// Hunt–Crossley: smallest approach speed used as v₀, m/s (a touch at lower
+/// speed is damped as if it came at this one).
+const HC_MIN_ONSET_SPEED: f64 = 1.0e-3;
+
+/// The state's velocities (names of the code).
+#[derive(Debug, Clone, Copy)]
+struct Velocities {
+    v_cg: f64,
+    w_cg: f64,
+    w_y: f64,
+    vtran_cg: f64,
+    vvert_cg: f64,
+    w_vert: f64,
+    w_mot: f64,
+    w_ham: f64,
+    w_anv: f64,
+}
+
+/// Restraint torques at the grip and forces at the tip.
+#[derive(Debug, Clone, Copy)]
+struct Restraints {
+    tau_grip: f64,
+    tau_long: f64,
+    tau_tran: f64,
+    tau_vert: f64,
+    /// Tip forces and deflection rates x / y / z.
+    f_tip: [f64; 3],
+    dq_tip: [f64; 3],
 }
 
 /// MATLAB's `sign`: -1, 0 or 1.
@@ -618,6 +753,13 @@ pub struct SimSummary {
     pub max_hammer_lift_m: f64,
     /// Mean motor speed in the window, RPM.
     pub mean_motor_rpm: f64,
+    /// Mean net axial force of the striking mechanism on the housing over the
+    /// window, N (see [`StepRecord::f_mech_axial`]).
+    pub housing_axial_force_mean_n: f64,
+    /// Carrier isolator travel: largest |deflection| over the run, mm (with an isolator).
+    pub isolator_travel_mm: Option<f64>,
+    /// Isolated handle travel: largest mount deflection (length of the x/y/z vector) over the run, mm.
+    pub handle_travel_mm: Option<f64>,
 }
 
 /// How often the state is checked for divergence, in steps.
@@ -628,6 +770,18 @@ const DIVERGENCE_LIMIT: f64 = 1.0e6;
 /// Runs one configuration from the code's initial state to the end, streaming
 /// every step to `obs`.
 pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, SimError> {
+    // one monomorphised loop per form, so the published loop has no branch
+    match &model.ext {
+        None => simulate_with(model, obs, |s: &mut State| model.step(s)),
+        Some(x) => simulate_with(model, obs, |s: &mut State| model.step_extended(x, s)),
+    }
+}
+
+fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
+    model: &Model,
+    obs: &mut O,
+    step: F,
+) -> Result<SimSummary, SimError> {
     let mut s = model.initial_state();
     let mut blows = 0u64;
     let mut counted = [false; 2];
@@ -636,8 +790,12 @@ pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, S
     let mut max_floor = 0.0f64;
     let mut max_impact = 0.0f64;
     let mut max_lift = 0.0f64;
+    let mut mech_force = 0.0;
+    let mut iso_travel = 0.0f64;
+    let mut handle_travel = 0.0f64;
+    let extended = model.is_extended();
     for i in 0..model.steps {
-        let rec = model.step(&mut s);
+        let rec = step(&mut s);
         obs.observe(i, &rec);
         let in_window = i >= model.window_start;
         for k in 0..2 {
@@ -656,6 +814,12 @@ pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, S
         if in_window {
             impulse += rec.f_impact[0] + rec.f_impact[1];
             speed_sum += rec.w_mot;
+            mech_force += rec.f_mech_axial;
+        }
+        if extended {
+            iso_travel = iso_travel.max(s.q_iso.abs());
+            let [a, b, c] = s.handle_q;
+            handle_travel = handle_travel.max((a * a + b * b + c * c).sqrt());
         }
         if i % DIVERGENCE_CHECK_EVERY == 0 {
             check_finite(&s, rec.t)?;
@@ -673,6 +837,9 @@ pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, S
         max_impact_penetration_m: max_impact,
         max_hammer_lift_m: max_lift,
         mean_motor_rpm: speed_sum / n_win * 60.0 / (2.0 * PI),
+        housing_axial_force_mean_n: mech_force / n_win,
+        isolator_travel_mm: model.has_isolator().then_some(iso_travel * 1e3),
+        handle_travel_mm: model.has_handle().then_some(handle_travel * 1e3),
     })
 }
 

@@ -1,0 +1,365 @@
+//! The extended equations: the published model's forces and restraints with
+//! the elements a designer can build added as bodies of their own, every
+//! rate solved from one constant mass matrix ([`super::inertia`]):
+//!
+//! - the **consistent mechanism** (the cam's axial reaction reaches the
+//!   housing; the spring's compression rate is the cam lift rate relative
+//!   to the carrier);
+//! - a **carrier isolator**: spindle, cam, return-spring seat and floor on
+//!   an axial spring-damper in the housing (stiffness (m_car + m_ham)·ω²);
+//! - a **roll absorber**: an inertia J_a on a torsional spring-damper about
+//!   the housing's roll axis (stiffness J_a·ω²), reacting on the housing;
+//! - an **isolated handle**: a handle body of its own mass on a
+//!   spring-damper per axis (stiffness m_hdl·ω²) between the housing's grip
+//!   point and the hand; the operator's hand model (Table 3) holds the
+//!   handle unchanged and the sensor sits on the handle, as ISO 5349-2
+//!   measures (the handle's rotation follows the housing: the mount is
+//!   taken stiff in torsion, so the hand's torsional restraints still act
+//!   on the housing and the sensor's offset from the grip point turns with it);
+//! - the **contact laws** of [`ContactLaw`];
+//! - the motor's roll feedback solved within the step through the mass
+//!   matrix ((J + Kp_dwcg) on the roll diagonal, −Kp_dwcg coupling the motor).
+//!
+//! Explicit Euler at the published step on the velocities, like the
+//! published loop; with none of the elements and the published form the
+//! equations are the published ones (tested against [`Model::step`]).
+
+use super::inertia::{Inertias, CARRIER, HAM, HANDLE, MOT, N, PITCH, ROLL, X, Y, YAW, Z};
+use super::{sign, Model, State, StepRecord};
+use crate::error::ParamError;
+use crate::params::{ContactLaw, MechanismForm, Params};
+use std::f64::consts::PI;
+
+/// A linear spring-damper, N/m and N s/m (or N m/rad and N m s/rad).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SpringDamper {
+    k: f64,
+    b: f64,
+}
+
+impl SpringDamper {
+    /// The spring-damper that puts `mass` at `hz` with damping ratio `zeta`.
+    fn tuned(mass: f64, hz: f64, zeta: f64) -> Self {
+        let w = 2.0 * PI * hz;
+        Self {
+            k: mass * w * w,
+            b: 2.0 * zeta * w * mass,
+        }
+    }
+
+    #[inline(always)]
+    fn force(&self, q: f64, dq: f64) -> f64 {
+        self.k * q + self.b * dq
+    }
+}
+
+/// Coefficients of the extended equations.
+#[derive(Debug, Clone)]
+pub(super) struct Extended {
+    consistent: bool,
+    law: ContactLaw,
+    /// (3/2)·(1 − e) of the Hunt–Crossley law.
+    hc_factor: f64,
+    /// Inverse of the mass matrix with the roll-acceleration feedback folded in.
+    m_eff_inv: [[f64; N]; N],
+    /// Inverse of the mass matrix (when the torque limit is reached).
+    m_inv: [[f64; N]; N],
+    /// The mass matrix's row of the housing's z (total axial momentum).
+    z_row: [f64; N],
+    pub(super) carrier: Option<SpringDamper>,
+    pub(super) handle: Option<[SpringDamper; 3]>,
+    absorber: Option<(SpringDamper, f64)>,
+}
+
+fn to_rows(m: &super::inertia::MassMatrix) -> [[f64; N]; N] {
+    let mut out = [[0.0; N]; N];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = m[(i, j)];
+        }
+    }
+    out
+}
+
+#[inline(always)]
+fn solve(inv: &[[f64; N]; N], q: &[f64; N]) -> [f64; N] {
+    let mut a = [0.0; N];
+    for (ai, row) in a.iter_mut().zip(inv) {
+        let mut sum = 0.0;
+        for (m, qj) in row.iter().zip(q) {
+            sum += m * qj;
+        }
+        *ai = sum;
+    }
+    a
+}
+
+impl Extended {
+    pub(super) fn new(model: &Model, p: &Params) -> Result<Self, ParamError> {
+        let mi = &p.mitigation;
+        let consistent = p.mechanism.form == MechanismForm::Consistent;
+        let inertias = Inertias {
+            consistent,
+            j_mot: model.j_mot,
+            j_ham: model.j_ham,
+            g_p: model.g_p,
+            m_theta: model.m_theta,
+            m_ham: model.m_ham,
+            m_cg: model.m_cg,
+            j_roll: model.j_roll,
+            j_pitch: model.j_pitch,
+            j_yaw: model.j_yaw,
+            l_cg: model.l_cg,
+            lg_h: model.lg_h,
+            lg_v: model.lg_v,
+            transmission: mi.axial_transmission,
+            carrier_mass: (mi.isolator_hz > 0.0).then_some(mi.carrier_mass_kg),
+            handle_mass: (mi.handle_mass_kg > 0.0).then_some(mi.handle_mass_kg),
+        };
+        let m = inertias.matrix();
+        let singular = |field: &str, value: f64, why: &str| ParamError::Invalid {
+            field: field.into(),
+            value,
+            fix: why.into(),
+        };
+        let m_inv = m.lu().try_inverse().ok_or_else(|| {
+            singular(
+                "mitigation.handle_mass_kg",
+                mi.handle_mass_kg,
+                "the mass matrix is singular; check the handle and carrier masses",
+            )
+        })?;
+        let mut m_eff = m;
+        m_eff[(MOT, ROLL)] -= model.kp_dwcg;
+        m_eff[(ROLL, ROLL)] += model.kp_dwcg;
+        let m_eff_inv = m_eff.lu().try_inverse().ok_or_else(|| {
+            singular(
+                "control.kp_dwcg",
+                model.kp_dwcg,
+                "the roll-acceleration feedback makes the mass matrix singular; lower |Kp_dwcg|",
+            )
+        })?;
+        let zeta = p.impact.damping_ratio;
+        let restitution = if zeta < 1.0 {
+            (-PI * zeta / (1.0 - zeta * zeta).sqrt()).exp()
+        } else {
+            0.0
+        };
+        let mut z_row = [0.0; N];
+        for (j, v) in z_row.iter_mut().enumerate() {
+            *v = m[(Z, j)];
+        }
+        Ok(Self {
+            consistent,
+            law: p.impact.law,
+            hc_factor: 1.5 * (1.0 - restitution),
+            m_eff_inv: to_rows(&m_eff_inv),
+            m_inv: to_rows(&m_inv),
+            z_row,
+            carrier: inertias.carrier_mass.map(|mc| {
+                SpringDamper::tuned(mc + model.m_ham, mi.isolator_hz, mi.isolator_zeta)
+            }),
+            handle: inertias.handle_mass.map(|mh| {
+                [mi.handle_x_hz, mi.handle_y_hz, mi.handle_z_hz]
+                    .map(|hz| SpringDamper::tuned(mh, hz, mi.handle_zeta))
+            }),
+            absorber: (mi.absorber_inertia_kgm2 > 0.0).then(|| {
+                let j = mi.absorber_inertia_kgm2;
+                (SpringDamper::tuned(j, mi.absorber_hz, mi.absorber_zeta), 1.0 / j)
+            }),
+        })
+    }
+}
+
+impl Model {
+    /// The generalised velocities of the extended model.
+    #[inline(always)]
+    fn generalised_velocities(&self, s: &State) -> [f64; N] {
+        let v = self.velocities(s);
+        let mut u = [0.0; N];
+        u[MOT] = v.w_mot;
+        u[HAM] = v.w_ham;
+        u[CARRIER] = s.v_carrier;
+        u[X] = v.vtran_cg;
+        u[Y] = v.vvert_cg;
+        u[Z] = v.v_cg;
+        u[ROLL] = v.w_cg;
+        u[PITCH] = v.w_y;
+        u[YAW] = v.w_vert;
+        for (k, i) in HANDLE.iter().enumerate() {
+            u[*i] = s.handle_v[k];
+        }
+        u
+    }
+
+    /// Total axial momentum of the tool (housing, carrier, hammer), kg m/s:
+    /// the z row of the mass matrix times the velocities (the published
+    /// form: the housing's momentum state).
+    pub fn axial_momentum(&self, s: &State) -> f64 {
+        match &self.ext {
+            None => s.p_z,
+            Some(x) => {
+                let u = self.generalised_velocities(s);
+                x.z_row.iter().zip(&u).map(|(m, v)| m * v).sum()
+            }
+        }
+    }
+
+    /// One explicit Euler step of the extended equations.
+    #[inline(always)]
+    pub(super) fn step_extended(&self, x: &Extended, s: &mut State) -> StepRecord {
+        let dt = self.dt;
+        let v = self.velocities(s);
+        let w_shaft = self.g_p * v.w_mot;
+
+        let (f_p, dq_p) = self.strike(s, &v, x.law, x.hc_factor);
+        let f_p_sum = f_p[0] + f_p[1];
+        let (fp_hor, fp_ver) = Self::tooth_components(s, f_p);
+
+        let tau_ff = self.kp_wshaft * (self.w_mot_0 - v.w_mot) + self.kp_wcg * v.w_cg;
+        let tau_fric = self.bttau_fric * v.w_mot;
+
+        // the hand holds the housing's grip point, or the handle on its mount
+        let grip = self.grip_point_velocity(&v);
+        let (f_body, dq_hand, f_hand, dq_mount) = match &x.handle {
+            None => {
+                let f = self.hand_forces(&s.q_grip, &grip);
+                (f, grip, f, [0.0; 3])
+            }
+            Some(mount) => {
+                let f_hand = self.hand_forces(&s.q_grip, &s.handle_v);
+                let dq_mount = [0, 1, 2].map(|k| grip[k] - s.handle_v[k]);
+                let f_mount = [0, 1, 2].map(|k| mount[k].force(s.handle_q[k], dq_mount[k]));
+                (f_mount, s.handle_v, f_hand, dq_mount)
+            }
+        };
+        let [fb_x, fb_y, fb_z] = f_body;
+        let r = self.restraints(s, &v);
+        let [f_tran_t, f_vert_t, f_long_t] = r.f_tip;
+
+        // hammer spring and floor between hammer and carrier
+        let v_axis = v.v_cg + self.l_cg * v.w_y;
+        let lift_rate = self.m_theta * (w_shaft - v.w_ham + v.w_cg);
+        let dq_ham = if x.consistent { lift_rate } else { lift_rate - v_axis };
+        let f_fric = self.mu * f_p_sum * sign(dq_ham);
+        let (f_ham_spring, fp_ham_spring) = self.hammer_springs(s, dq_ham);
+        let f_spring = f_ham_spring - fp_ham_spring;
+        let f_lift = f_spring + f_fric;
+        let f_mount = x.carrier.map_or(0.0, |c| c.force(s.q_iso, s.v_carrier));
+        let tau_absorber = x.absorber.map_or(0.0, |(a, inv_j)| {
+            a.force(s.absorber_twist, v.w_cg - s.absorber_h * inv_j)
+        });
+        // the published form pushes the housing with the spring + floor force
+        let f_pub = if x.consistent {
+            0.0
+        } else {
+            self.axial_transmission * f_lift
+        };
+
+        // generalised forces without the roll-acceleration feedback
+        let mut q = [0.0; N];
+        q[MOT] = tau_ff - tau_fric - self.g_p_m_theta * f_lift;
+        q[HAM] = self.m_theta * f_lift - self.r_ham * f_p_sum;
+        q[CARRIER] = -f_mount - if x.carrier.is_some() { f_fric } else { 0.0 };
+        q[X] = fp_hor - fb_x - f_tran_t;
+        q[Y] = -fp_ver - fb_y - f_vert_t;
+        q[Z] = f_pub - fb_z - f_long_t;
+        let roll_lift = if x.consistent { f_lift } else { f_spring };
+        q[ROLL] = -self.m_theta * roll_lift - self.l_cg * fp_hor - tau_ff - r.tau_grip - self.lg_v * fb_x - r.tau_long
+            + self.l_cg * f_tran_t
+            - tau_absorber;
+        q[PITCH] = -self.lg_h * fb_y - self.lg_v * fb_z + self.l_cg * f_pub + self.lag_h * fp_ver - r.tau_tran
+            + self.lag_h * f_vert_t
+            - self.l_cg * f_long_t;
+        q[YAW] = self.lag_h * fp_hor - r.tau_vert - self.lag_h * f_tran_t;
+        if x.handle.is_some() {
+            for (k, i) in HANDLE.iter().enumerate() {
+                q[*i] = f_body[k] - f_hand[k];
+            }
+        }
+        let mut a = solve(&x.m_eff_inv, &q);
+        let tau_mot = tau_ff + self.kp_dwcg * a[ROLL];
+        if tau_mot.abs() > self.torque_limit {
+            let extra = tau_mot.clamp(-self.torque_limit, self.torque_limit) - tau_ff;
+            q[MOT] += extra;
+            q[ROLL] -= extra;
+            a = solve(&x.m_inv, &q);
+        }
+        let dpj_anv = -self.bttau_load * v.w_anv + self.r_ham * f_p_sum;
+
+        // sensor: on the housing, or on the handle where the hand holds it
+        let (ls_h, ls_v, lin) = match x.handle {
+            None => (self.ls_h, self.ls_v, [a[X], a[Y], a[Z]]),
+            Some(_) => (
+                self.ls_h - self.lg_h,
+                self.ls_v - self.lg_v,
+                HANDLE.map(|i| a[i]),
+            ),
+        };
+        let accel_long = lin[2] + ls_v * a[PITCH];
+        let accel_tran = lin[0] - ls_v * a[ROLL] - ls_h * a[YAW];
+        let accel_vert = -lin[1] - ls_h * a[PITCH];
+        let f_ext_axial = -fb_z - f_long_t;
+        let f_mech_axial = match (x.consistent, x.carrier) {
+            (false, _) => f_pub,
+            (true, Some(_)) => f_mount + f_fric,
+            (true, None) => self.m_cg * a[Z] - q[Z],
+        };
+        let rec = StepRecord {
+            t: s.i as f64 * dt,
+            accel: [accel_tran, accel_vert, accel_long],
+            y_ham: s.y_ham,
+            f_impact: f_p,
+            phi_ham: s.phi_ham,
+            phi_anv: s.phi_anv,
+            f_floor: fp_ham_spring,
+            f_spring: f_ham_spring,
+            w_mot: v.w_mot,
+            impact_event: s.impact_event,
+            f_mech_axial,
+            f_ext_axial,
+        };
+
+        // explicit Euler update (momentum-like states are J·ω, m·v)
+        s.phi_ham += v.w_ham * dt;
+        s.phi_anv += v.w_anv * dt;
+        s.q_ham += dq_ham * dt;
+        s.q_floor += -dq_ham * dt;
+        s.y_ham += dq_ham * dt;
+        s.q_impact[0] += dq_p[0] * dt;
+        s.q_impact[1] += dq_p[1] * dt;
+        s.h_mot += self.j_mot * a[MOT] * dt;
+        s.h_ham += self.j_ham * a[HAM] * dt;
+        s.h_anv += dpj_anv * dt;
+        s.p_x += self.m_cg * a[X] * dt;
+        s.p_y += self.m_cg * a[Y] * dt;
+        s.p_z += self.m_cg * a[Z] * dt;
+        s.h_roll += self.j_roll * a[ROLL] * dt;
+        s.h_pitch += self.j_pitch * a[PITCH] * dt;
+        s.h_yaw += self.j_yaw * a[YAW] * dt;
+        s.q_roll_grip += v.w_cg * dt;
+        for k in 0..3 {
+            s.q_grip[k] += dq_hand[k] * dt;
+            s.q_tip[k] += r.dq_tip[k] * dt;
+        }
+        s.qtau_grip[2] += v.w_cg * dt;
+        s.qtau_grip[0] += v.w_y * dt;
+        s.qtau_grip[1] += v.w_vert * dt;
+        if x.carrier.is_some() {
+            s.q_iso += s.v_carrier * dt;
+            s.v_carrier += a[CARRIER] * dt;
+        }
+        if x.handle.is_some() {
+            for (k, i) in HANDLE.iter().enumerate() {
+                s.handle_q[k] += dq_mount[k] * dt;
+                s.handle_v[k] += a[*i] * dt;
+            }
+        }
+        if let Some((_, inv_j)) = x.absorber {
+            s.absorber_twist += (v.w_cg - s.absorber_h * inv_j) * dt;
+            s.absorber_h += tau_absorber * dt;
+        }
+        s.i += 1;
+        rec
+    }
+}
