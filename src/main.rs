@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand};
 use mitigate::error::{MetricsError, ParamError, SimError};
 use mitigate::metrics::{analyze_record, Metrics, MetricsConfig};
 use mitigate::model::SimSummary;
-use mitigate::params::Params;
+use mitigate::params::{MechanismForm, Params};
 use mitigate::presets::{self, Setup, PRESETS};
 use mitigate::record::{Record, RecordError};
 use mitigate::study::expand::BASELINE;
@@ -87,6 +87,22 @@ struct MetricArgs {
     json: bool,
 }
 
+/// `--mechanism`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MechanismArg {
+    Published,
+    Consistent,
+}
+
+impl From<MechanismArg> for MechanismForm {
+    fn from(m: MechanismArg) -> Self {
+        match m {
+            MechanismArg::Published => MechanismForm::Published,
+            MechanismArg::Consistent => MechanismForm::Consistent,
+        }
+    }
+}
+
 #[derive(Args)]
 struct SimulateArgs {
     /// Preset (see `mitigate presets`).
@@ -101,6 +117,10 @@ struct SimulateArgs {
     /// Parameter override group.field=value (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     sets: Vec<String>,
+    /// Striking mechanism: `published` (the article's equations) or
+    /// `consistent` (the cam's axial reaction reaches the housing).
+    #[arg(long, value_enum)]
+    mechanism: Option<MechanismArg>,
     /// Simulated time, s (default 5.5).
     #[arg(long)]
     duration: Option<f64>,
@@ -271,6 +291,7 @@ fn setup(a: &SimulateArgs) -> Result<Setup> {
         preset: a.preset.clone(),
         hand: a.hand.clone(),
         grip_hz,
+        mechanism: a.mechanism.map(Into::into),
         sets,
         duration_s: a.duration,
         window_s: a.window,
@@ -293,6 +314,12 @@ struct SimulateJson<'a> {
     max_hammer_lift_m: f64,
     max_floor_penetration_m: f64,
     max_impact_penetration_m: f64,
+    mechanism: MechanismForm,
+    housing_axial_force_mean_n: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    isolator_travel_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    handle_travel_mm: Option<f64>,
     #[serde(flatten)]
     metrics: &'a Metrics,
 }
@@ -353,6 +380,10 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
             max_hammer_lift_m: s.max_hammer_lift_m,
             max_floor_penetration_m: s.max_floor_penetration_m,
             max_impact_penetration_m: s.max_impact_penetration_m,
+            mechanism: p.mechanism.form,
+            housing_axial_force_mean_n: s.housing_axial_force_mean_n,
+            isolator_travel_mm: s.isolator_travel_mm,
+            handle_travel_mm: s.handle_travel_mm,
             metrics: m,
         };
         println!("{}", serde_json::to_string(&v)?);
@@ -369,6 +400,17 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
             s.anvil_impulse,
             s.mean_motor_rpm,
             s.max_hammer_lift_m * 1e3
+        );
+        println!(
+            "  mechanism {:?}: mean axial force on the housing {:.1} N{}{}",
+            p.mechanism.form,
+            s.housing_axial_force_mean_n,
+            s.isolator_travel_mm
+                .map(|t| format!(", carrier isolator travel {t:.2} mm"))
+                .unwrap_or_default(),
+            s.handle_travel_mm
+                .map(|t| format!(", handle travel {t:.2} mm"))
+                .unwrap_or_default()
         );
         print_metrics(m);
     }

@@ -230,7 +230,7 @@ pub struct Control {
 pub struct Mitigation {
     /// Share of the mechanism's axial force path that reaches the housing, -
     /// (1 = as built, 0 = ideal cut). Published form: scales the hammer-spring
-    /// + floor force on the housing. Consistent form: scales the inertial
+    /// and floor force on the housing. Consistent form: scales the inertial
     /// coupling between the mechanism's axial motion and the housing (0 = the
     /// mechanism rides on a free carrier of unbounded mass). Default 1.
     pub axial_transmission: f64,
@@ -763,9 +763,16 @@ impl Params {
             cands.push((two_pi * self.mitigation.absorber_hz, "roll absorber"));
         }
         if self.mitigation.handle_mass_kg > 0.0 {
+            // the handle carries its mount and the operator's hand spring
             let m = &self.mitigation;
-            for hz in [m.handle_x_hz, m.handle_y_hz, m.handle_z_hz] {
-                cands.push((two_pi * hz, "handle mount"));
+            let hand_share = self.total_mass_kg() / m.handle_mass_kg;
+            for (hz, grip_hz) in [
+                (m.handle_x_hz, self.grip.x_hz),
+                (m.handle_y_hz, self.grip.y_hz),
+                (m.handle_z_hz, self.grip.z_hz),
+            ] {
+                let w = two_pi * (hz * hz + hand_share * grip_hz * grip_hz).sqrt();
+                cands.push((w, "isolated handle on its mount and the hand"));
             }
         }
         cands

@@ -185,6 +185,8 @@ pub struct Setup {
     pub hand: Option<String>,
     /// Grip frequencies x, y, z, Hz.
     pub grip_hz: Option<[f64; 3]>,
+    /// The striking mechanism's form (default: the preset's, `Published`).
+    pub mechanism: Option<crate::params::MechanismForm>,
     /// Overrides by parameter path, applied in order after the hand.
     pub sets: Vec<(String, f64)>,
     /// Simulated time, s.
@@ -218,6 +220,9 @@ impl Setup {
             .apply(&mut p);
             name = format!("grip {x}/{y}/{z} Hz");
         }
+        if let Some(form) = self.mechanism {
+            p.mechanism.form = form;
+        }
         for (path, v) in &self.sets {
             p.set(path, *v)?;
         }
@@ -230,7 +235,7 @@ impl Setup {
         if let Some(w) = self.window_s {
             p.integration.window_s = w;
         }
-        p.validate()?;
+        crate::model::Model::new(&p)?;
         Ok((p, name))
     }
 }

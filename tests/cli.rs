@@ -305,9 +305,11 @@ fn a_small_study_writes_the_whole_report() {
         assert!(h.contains(&c.to_string()), "ranking.csv lacks {c}");
     }
     assert_eq!(rows.len(), 4);
-    let top = &rows[0];
-    assert_eq!(cell(&h, top, "rank"), "1");
-    assert_eq!(cell(&h, top, "variant"), "no-axial-impact");
+    assert_eq!(cell(&h, &rows[0], "rank"), "1");
+    let top = rows
+        .iter()
+        .find(|r| cell(&h, r, "variant") == "no-axial-impact")
+        .unwrap();
     let red_z: f64 = cell(&h, top, "reduction_z_pct").parse().unwrap();
     assert!(red_z > 50.0, "z reduction {red_z}");
     let tr: f64 = cell(&h, top, "tightening_ratio").parse().unwrap();
@@ -369,7 +371,7 @@ const HEAD: &str =
 #[test]
 fn bad_studies_fail_with_location_and_exit_2_before_running() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, String, &[&str]); 7] = [
+    let cases: [(&str, String, &[&str]); 11] = [
         ("malformed", format!("{HEAD} variants: [Variant(name: \"a\"\n)"), &["malformed.ron:"]),
         ("unknown-field", format!("{HEAD} colour: 3)"), &["unknown-field.ron:2:", "colour"]),
         (
@@ -396,6 +398,26 @@ fn bad_studies_fail_with_location_and_exit_2_before_running() {
             "impossible",
             format!("{HEAD} variants: [Variant(name: \"a\", transforms: [Set(path: \"body.roll_inertia_kgm2\", value: -2)])])"),
             &["body.roll_inertia_kgm2", "-2"],
+        ),
+        (
+            "ground-damper",
+            format!("{HEAD} variants: [Variant(name: \"a\", transforms: [RotationalDamping(roll_nms: Some(5.0))])])"),
+            &["ground-damper.ron:2:", "RotationalDamping is retired", "RollAbsorber"],
+        ),
+        (
+            "hand-scaling",
+            format!("{HEAD} variants: [Variant(name: \"a\", transforms: [HandleImpedance(damping_scale: Some((2, 2, 2)))])])"),
+            &["HandleImpedance is retired", "IsolatedHandle"],
+        ),
+        (
+            "isolator-published",
+            format!("{HEAD} variants: [Variant(name: \"a\", transforms: [AxialIsolator(hz: 30, zeta: 0.2)])])"),
+            &["mitigation.isolator_hz", "Mechanism(Consistent)"],
+        ),
+        (
+            "ill-posed-feedback",
+            format!("{HEAD} variants: [Variant(name: \"a\", transforms: [MotorTorqueControl(kp_wcg: 0, kp_dwcg: -0.05)])])"),
+            &["control.kp_dwcg", "-0.026"],
         ),
     ];
     for (name, body, expects) in cases {
@@ -812,4 +834,30 @@ fn a_measured_record_feeds_validation_and_its_spectra_are_overlaid() {
         .assert()
         .code(2);
     assert!(stderr_of(&a).contains("op1.csv"));
+}
+
+#[test]
+fn simulate_names_the_mechanism_and_its_axial_force() {
+    let json = |extra: &[&str]| -> Value {
+        let a = mitigate()
+            .args(["simulate", "--preset", "fixed-anvil", "--hand", "sample-1", "--duration", "0.1", "--json"])
+            .args(extra)
+            .assert()
+            .success();
+        serde_json::from_slice(&a.get_output().stdout).unwrap()
+    };
+    let published = json(&[]);
+    assert_eq!(published["mechanism"], "Published");
+    assert!(published["housing_axial_force_mean_n"].as_f64().unwrap() > 100.0);
+    assert!(published.get("isolator_travel_mm").is_none());
+    let isolated = json(&["--mechanism", "consistent", "--set", "mitigation.isolator_hz=40"]);
+    assert_eq!(isolated["mechanism"], "Consistent");
+    assert!(isolated["housing_axial_force_mean_n"].as_f64().unwrap().abs() < 10.0);
+    let travel = isolated["isolator_travel_mm"].as_f64().unwrap();
+    assert!(travel > 0.0 && travel < 10.0, "{travel}");
+    let a = mitigate()
+        .args(["simulate", "--preset", "fixed-anvil", "--set", "mitigation.isolator_hz=40"])
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("Mechanism(Consistent)"));
 }

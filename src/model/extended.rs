@@ -156,12 +156,11 @@ impl Extended {
             m_eff_inv: to_rows(&m_eff_inv),
             m_inv: to_rows(&m_inv),
             z_row,
-            carrier: inertias.carrier_mass.map(|mc| {
-                SpringDamper::tuned(mc + model.m_ham, mi.isolator_hz, mi.isolator_zeta)
-            }),
+            carrier: inertias
+                .carrier_mass
+                .map(|mc| SpringDamper::tuned(mc + model.m_ham, mi.isolator_hz, mi.isolator_zeta)),
             handle: inertias.handle_mass.map(|mh| {
-                [mi.handle_x_hz, mi.handle_y_hz, mi.handle_z_hz]
-                    .map(|hz| SpringDamper::tuned(mh, hz, mi.handle_zeta))
+                [mi.handle_x_hz, mi.handle_y_hz, mi.handle_z_hz].map(|hz| SpringDamper::tuned(mh, hz, mi.handle_zeta))
             }),
             absorber: (mi.absorber_inertia_kgm2 > 0.0).then(|| {
                 let j = mi.absorber_inertia_kgm2;
@@ -278,9 +277,10 @@ impl Model {
             }
         }
         let mut a = solve(&x.m_eff_inv, &q);
-        let tau_mot = tau_ff + self.kp_dwcg * a[ROLL];
+        let mut tau_mot = tau_ff + self.kp_dwcg * a[ROLL];
         if tau_mot.abs() > self.torque_limit {
-            let extra = tau_mot.clamp(-self.torque_limit, self.torque_limit) - tau_ff;
+            tau_mot = tau_mot.clamp(-self.torque_limit, self.torque_limit);
+            let extra = tau_mot - tau_ff;
             q[MOT] += extra;
             q[ROLL] -= extra;
             a = solve(&x.m_inv, &q);
@@ -290,11 +290,7 @@ impl Model {
         // sensor: on the housing, or on the handle where the hand holds it
         let (ls_h, ls_v, lin) = match x.handle {
             None => (self.ls_h, self.ls_v, [a[X], a[Y], a[Z]]),
-            Some(_) => (
-                self.ls_h - self.lg_h,
-                self.ls_v - self.lg_v,
-                HANDLE.map(|i| a[i]),
-            ),
+            Some(_) => (self.ls_h - self.lg_h, self.ls_v - self.lg_v, HANDLE.map(|i| a[i])),
         };
         let accel_long = lin[2] + ls_v * a[PITCH];
         let accel_tran = lin[0] - ls_v * a[ROLL] - ls_h * a[YAW];
@@ -318,6 +314,7 @@ impl Model {
             impact_event: s.impact_event,
             f_mech_axial,
             f_ext_axial,
+            tau_mot,
         };
 
         // explicit Euler update (momentum-like states are J·ω, m·v)

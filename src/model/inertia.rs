@@ -266,7 +266,7 @@ mod tests {
         let mut i = published_tool(true);
         i.handle_mass = Some(0.2);
         let m = i.matrix();
-        assert!(m.clone().lu().try_inverse().is_some());
+        assert!(m.lu().try_inverse().is_some());
         // z: m_cg − m_hdl, the handle's own row carries its mass
         assert!((m[(Z, Z)] - 3.3).abs() < 1e-12);
         assert_eq!(m[(HANDLE[2], HANDLE[2])], 0.2);

@@ -181,6 +181,8 @@ pub struct StepRecord {
     pub f_mech_axial: f64,
     /// Axial force of the hand and tip restraints on the housing, N.
     pub f_ext_axial: f64,
+    /// Motor torque, N m [`tau_mot`].
+    pub tau_mot: f64,
 }
 
 /// Receives every step of a simulation.
@@ -327,9 +329,7 @@ impl Model {
             kp_wcg: p.control.kp_wcg,
             kp_dwcg: p.control.kp_dwcg,
             torque_limit: p.control.torque_limit_nm.unwrap_or(f64::INFINITY),
-            motor_control: p.control.kp_wcg != 0.0
-                || p.control.kp_dwcg != 0.0
-                || p.control.torque_limit_nm.is_some(),
+            motor_control: p.control.kp_wcg != 0.0 || p.control.kp_dwcg != 0.0 || p.control.torque_limit_nm.is_some(),
             engage_rad: p.impact.engage_deg * PI / 180.0,
             inv: [[inv_m[(0, 0)], inv_m[(0, 1)]], [inv_m[(1, 0)], inv_m[(1, 1)]]],
             axial_transmission: p.mitigation.axial_transmission,
@@ -613,7 +613,11 @@ impl Model {
         // rigid body; the motor's reaction torque closes the roll equation
         let dpm_cg = f_axial_housing - f_long - f_long_t;
         let roll = |tau_mot: f64| {
-            -self.m_theta * (f_ham_spring - fp_ham_spring) - self.l_cg * fp_hor - tau_mot - r.tau_grip - self.lg_v * f_tran
+            -self.m_theta * (f_ham_spring - fp_ham_spring)
+                - self.l_cg * fp_hor
+                - tau_mot
+                - r.tau_grip
+                - self.lg_v * f_tran
                 - r.tau_long
                 + self.l_cg * f_tran_t
         };
@@ -658,6 +662,7 @@ impl Model {
             impact_event: s.impact_event,
             f_mech_axial: f_axial_housing,
             f_ext_axial: -f_long - f_long_t,
+            tau_mot,
         };
 
         // explicit Euler update
@@ -755,10 +760,13 @@ pub struct SimSummary {
     pub mean_motor_rpm: f64,
     /// Mean net axial force of the striking mechanism on the housing over the
     /// window, N (see [`StepRecord::f_mech_axial`]).
+    #[serde(default)]
     pub housing_axial_force_mean_n: f64,
     /// Carrier isolator travel: largest |deflection| over the run, mm (with an isolator).
+    #[serde(default)]
     pub isolator_travel_mm: Option<f64>,
     /// Isolated handle travel: largest mount deflection (length of the x/y/z vector) over the run, mm.
+    #[serde(default)]
     pub handle_travel_mm: Option<f64>,
 }
 

@@ -13,7 +13,7 @@
 //! runs shared by several samples are computed once.
 
 use super::document::{Align, Block, Section, Table, Text};
-use super::expand::{Plan, RunSpec, VariantInfo, BASELINE};
+use super::expand::{Plan, RunSpec, VariantInfo};
 use super::format;
 use super::measure::Measured;
 use super::result::{ExecStats, RunResult};
@@ -67,14 +67,17 @@ pub fn validation_table(
         return Ok(None);
     }
     let measured: Vec<[f64; 3]> = measured.iter().map(|m| m.g).collect();
-    let (mut sample, mut hand, mut axis, mut meas, mut model, mut err, mut pct, mut inside) =
-        (vec![], vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
-    for (m, g) in study.measurements.iter().zip(&measured) {
+    let (mut variant, mut sample, mut hand, mut axis, mut meas, mut model, mut err, mut pct, mut inside) =
+        (vec![], vec![], vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for (v, (m, g)) in plan
+        .variants
+        .iter()
+        .flat_map(|v| study.measurements.iter().zip(&measured).map(move |mg| (v, mg)))
+    {
         let h = m.hand.clone().unwrap_or_else(|| m.name.clone());
-        let run = results
-            .iter()
-            .find(|r| r.variant == BASELINE && r.hand == h && r.is_ok());
+        let run = results.iter().find(|r| r.variant == v.name && r.hand == h && r.is_ok());
         for k in 0..3 {
+            variant.push(v.name.clone());
             let model_g = run.and_then(|r| r.metrics()).map(|mt| mt.wh_rms.to_array()[k] / G);
             sample.push(m.name.clone());
             hand.push(h.clone());
@@ -91,6 +94,7 @@ pub fn validation_table(
     Ok(Some(DataFrame::new(
         n,
         vec![
+            Column::new("variant".into(), variant),
             Column::new("sample".into(), sample),
             Column::new("hand".into(), hand),
             Column::new("axis".into(), axis),
@@ -103,8 +107,11 @@ pub fn validation_table(
     )?))
 }
 
-/// The validation section of the report (Tables 2, 4 and 5 of the article).
+/// The validation section of the report (Tables 2, 4 and 5 of the
+/// article), for the baseline and for every variant (e.g. the other form of
+/// the striking mechanism), with a comparison of their errors per axis.
 pub fn validation_section(v: &DataFrame) -> Result<Section, StudyError> {
+    let variants = str_column(v, "variant")?;
     let samples = str_column(v, "sample")?;
     let axes = str_column(v, "axis")?;
     let meas = f64_column(v, "measured_g")?;
@@ -112,66 +119,124 @@ pub fn validation_section(v: &DataFrame) -> Result<Section, StudyError> {
     let err = f64_column(v, "error_g")?;
     let pct = f64_column(v, "error_pct")?;
     let mut names: Vec<String> = vec![];
-    for s in &samples {
+    let mut variant_names: Vec<String> = vec![];
+    for (s, vn) in samples.iter().zip(&variants) {
         if !names.contains(s) {
             names.push(s.clone());
         }
+        if !variant_names.contains(vn) {
+            variant_names.push(vn.clone());
+        }
     }
-    let cell = |name: &str, axis: &str, col: &[Option<f64>]| -> Option<f64> {
+    let rows = |vn: &str, a: &str| -> Vec<usize> {
         (0..samples.len())
-            .find(|&i| samples[i] == name && axes[i] == axis)
-            .and_then(|i| col[i])
+            .filter(|&i| variants[i] == vn && axes[i] == a)
+            .collect()
     };
     let mut sec = Section::new("Validation against measurements");
-    let mut table = |title: &str, col: &[Option<f64>], d: usize, mark: bool| {
-        sec.push(Block::Paragraph(Text::from(title)));
-        let mut t = Table::new(
-            &["sample", "x-axis", "y-axis", "z-axis"],
-            &[Align::Left, Align::Right, Align::Right, Align::Right],
+    sec.push(Block::Paragraph(Text::from("Measured Wh RMS, g (as Table 2):")));
+    sec.push(Block::Table(sample_table(
+        &names,
+        &variants,
+        &samples,
+        &axes,
+        &variant_names[0],
+        &meas,
+        None,
+        2,
+    )));
+    for vn in &variant_names {
+        let label = if variant_names.len() > 1 {
+            format!(" — {vn}")
+        } else {
+            String::new()
+        };
+        let mut table = |title: &str, col: &[Option<f64>], d: usize, mark: Option<&[Option<f64>]>| {
+            sec.push(Block::Paragraph(Text::from(format!("{title}{label}:"))));
+            sec.push(Block::Table(sample_table(
+                &names, &variants, &samples, &axes, vn, col, mark, d,
+            )));
+        };
+        table("Model Wh RMS, g (as Table 4)", &model, 3, None);
+        table("Error model − measured, g", &err, 3, None);
+        table(
+            "Error, % of measured (as Table 5; ✓ inside ±15 %, ✗ outside)",
+            &pct,
+            1,
+            Some(&pct),
         );
-        for n in &names {
-            let mut cells = vec![n.clone()];
-            cells.extend(AXES.iter().map(|a| {
-                let v = cell(n, a, col);
-                let m = if mark {
-                    match cell(n, a, &pct) {
-                        Some(p) if p.abs() <= TOLERANCE_PCT => " ✓",
-                        Some(_) => " ✗",
-                        None => "",
-                    }
-                } else {
-                    ""
-                };
-                format!("{}{m}", format::num(v, d))
-            }));
-            t.row(cells);
-        }
-        sec.push(Block::Table(t));
-    };
-    table("Measured Wh RMS, g (as Table 2):", &meas, 2, false);
-    table("Model Wh RMS, g (as Table 4):", &model, 3, false);
-    table("Error model − measured, g:", &err, 3, false);
-    table(
-        "Error, % of measured (as Table 5; ✓ inside ±15 %, ✗ outside):",
-        &pct,
-        1,
-        true,
+    }
+    let mut t = Table::new(
+        &["variant", "x-axis", "y-axis", "z-axis"],
+        &[Align::Left, Align::Right, Align::Right, Align::Right],
     );
     let mut summary = vec![];
-    for a in AXES {
-        let idx: Vec<usize> = (0..axes.len()).filter(|&i| axes[i] == a).collect();
-        let inside = idx
-            .iter()
-            .filter(|&&i| pct[i].map(|p| p.abs() <= TOLERANCE_PCT).unwrap_or(false))
-            .count();
-        let worst = idx.iter().filter_map(|&i| pct[i]).map(f64::abs).fold(0.0, f64::max);
-        summary.push(Text::from(format!(
-            "{a}-axis: {inside} of {} samples inside ±{TOLERANCE_PCT} % (largest error {worst:.1} %)",
-            idx.len()
-        )));
+    for vn in &variant_names {
+        let mut cells = vec![vn.clone()];
+        for a in AXES {
+            let idx = rows(vn, a);
+            let errs: Vec<f64> = idx.iter().filter_map(|&i| pct[i]).map(f64::abs).collect();
+            let inside = errs.iter().filter(|e| **e <= TOLERANCE_PCT).count();
+            let mean = (!errs.is_empty()).then(|| errs.iter().sum::<f64>() / errs.len() as f64);
+            cells.push(format!("{} ({inside}/{} inside)", format::num(mean, 1), idx.len()));
+            if variant_names.len() == 1 {
+                let worst = errs.iter().copied().fold(0.0, f64::max);
+                summary.push(Text::from(format!(
+                    "{a}-axis: {inside} of {} samples inside ±{TOLERANCE_PCT} % (largest error {worst:.1} %)",
+                    idx.len()
+                )));
+            }
+        }
+        t.row(cells);
     }
-    sec.push(Block::List(summary));
+    if variant_names.len() > 1 {
+        sec.push(Block::Paragraph(Text::from(
+            "Mean |error| over the samples per axis, % of measured (samples inside ±15 %):",
+        )));
+        sec.push(Block::Table(t));
+    } else {
+        sec.push(Block::List(summary));
+    }
     Ok(sec)
+}
+
+/// One table sample × axis of column `col` for variant `vn`, marked ✓/✗
+/// against ±15 % when `mark` holds the errors in %.
+#[allow(clippy::too_many_arguments)]
+fn sample_table(
+    names: &[String],
+    variants: &[String],
+    samples: &[String],
+    axes: &[String],
+    vn: &str,
+    col: &[Option<f64>],
+    mark: Option<&[Option<f64>]>,
+    d: usize,
+) -> Table {
+    let find = |name: &str, axis: &str| {
+        (0..samples.len()).find(|&i| variants[i] == vn && samples[i] == name && axes[i] == axis)
+    };
+    let mut t = Table::new(
+        &["sample", "x-axis", "y-axis", "z-axis"],
+        &[Align::Left, Align::Right, Align::Right, Align::Right],
+    );
+    for n in names {
+        let mut cells = vec![n.clone()];
+        cells.extend(AXES.iter().map(|a| {
+            let i = find(n, a);
+            let m = match (mark, i) {
+                (Some(p), Some(i)) => match p[i] {
+                    Some(p) if p.abs() <= TOLERANCE_PCT => " ✓",
+                    Some(_) => " ✗",
+                    None => "",
+                },
+                _ => "",
+            };
+            format!("{}{m}", format::num(i.and_then(|i| col[i]), d))
+        }));
+        t.row(cells);
+    }
+    t
 }
 
 type Key = [u64; 4];

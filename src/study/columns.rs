@@ -27,6 +27,14 @@ pub mod runs {
     pub const POINTS: &str = "points";
     pub const BLOW_RATE_HZ: &str = "blow_rate_hz";
     pub const ANVIL_IMPULSE: &str = "anvil_impulse";
+    /// Form of the striking mechanism (`Published`, `Consistent`).
+    pub const MECHANISM: &str = "mechanism";
+    /// Mean net axial force of the mechanism on the housing over the window, N.
+    pub const HOUSING_AXIAL_FORCE_MEAN_N: &str = "housing_axial_force_mean_n";
+    /// Carrier isolator travel (largest |deflection|), mm; empty without isolator.
+    pub const ISOLATOR_TRAVEL_MM: &str = "isolator_travel_mm";
+    /// Isolated handle travel (largest mount deflection), mm; empty without handle.
+    pub const HANDLE_TRAVEL_MM: &str = "handle_travel_mm";
     pub const HASH: &str = "hash";
 }
 

@@ -14,6 +14,7 @@ use super::stored::SPECTRA_FILE;
 use super::tables::{bool_column, f64_column, str_column};
 use super::StudyError;
 use crate::metrics::G;
+use crate::params::MechanismForm;
 use crate::presets::PRESET_GRIP;
 use polars::prelude::DataFrame;
 use std::fmt::Write as _;
@@ -93,6 +94,7 @@ pub fn document(
     if let Some(ranking) = ranking {
         sections.extend(ranking_sections(plan, ranking, results)?);
     }
+    sections.push(hardware_section(plan, results));
     sections.extend(validation);
     sections.extend(calibration);
     let mut f = Section::new("Figures");
@@ -294,7 +296,69 @@ fn headline_section(plan: &Plan, rows: &[RankRow]) -> Section {
     }
     let mut s = Section::new("Headline");
     s.push(Block::List(items));
+    s.push(Block::Paragraph(Text::from(mechanism_sentence(plan))));
     s
+}
+
+/// Per variant: the mechanism's form, its mean axial force on the housing
+/// and the travel of the isolating elements (largest over the hands).
+fn hardware_section(plan: &Plan, results: &[RunResult]) -> Section {
+    let mut sec = Section::new("Mechanism and hardware");
+    sec.push(Block::Paragraph(Text::from(
+        "Mean net axial force of the striking mechanism on the housing (mean over the hands; in the published form the hand carries it, in the consistent form it is the mechanism's momentum exchange and ≈ 0), and the largest travel of the carrier isolator and of the isolated handle over the hands: the stroke a designer has to provide.",
+    )));
+    let mut t = Table::new(
+        &[
+            "variant",
+            "mechanism",
+            "axial force on housing (N)",
+            "isolator travel (mm)",
+            "handle travel (mm)",
+        ],
+        &Align::columns("llrrr"),
+    );
+    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+    for v in &plan.variants {
+        let runs: Vec<&RunResult> = results.iter().filter(|r| r.variant == v.name).collect();
+        let sums: Vec<_> = runs.iter().filter_map(|r| r.computed().map(|c| c.summary)).collect();
+        let form = plan
+            .runs
+            .iter()
+            .find(|r| r.variant == v.name)
+            .map(|r| format!("{:?}", r.params.mechanism.form))
+            .unwrap_or_default();
+        let force = (!sums.is_empty())
+            .then(|| sums.iter().map(|s| s.housing_axial_force_mean_n).sum::<f64>() / sums.len() as f64);
+        t.row(vec![
+            v.name.clone(),
+            form,
+            fmt::num(force, 1),
+            fmt::num(max(&mut sums.iter().filter_map(|s| s.isolator_travel_mm)), 2),
+            fmt::num(max(&mut sums.iter().filter_map(|s| s.handle_travel_mm)), 2),
+        ]);
+    }
+    sec.push(Block::Table(t));
+    sec
+}
+
+/// Which form of the striking mechanism the runs use.
+fn mechanism_sentence(plan: &Plan) -> String {
+    let describe = |f: MechanismForm| {
+        match f {
+        MechanismForm::Published => "published (the article's equations: the hammer spring and floor push the housing, the cam's axial reaction does not)",
+        MechanismForm::Consistent => "consistent (the cam's axial reaction reaches the housing: the mechanism loads it only through its own momentum changes)",
+    }
+    };
+    match plan.mechanism_forms().as_slice() {
+        [(f, _)] => format!("Striking mechanism: {} in every run.", describe(*f)),
+        forms => {
+            let parts: Vec<String> = forms
+                .iter()
+                .map(|(f, vs)| format!("{} for {}", describe(*f), vs.join(", ")))
+                .collect();
+            format!("Striking mechanism: {}.", parts.join("; "))
+        }
+    }
 }
 
 fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> Result<Vec<Section>, StudyError> {
@@ -361,11 +425,55 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
         ]);
     }
     sec.push(Block::Table(t));
-    Ok(vec![
-        headline_section(plan, &rows),
-        sec,
-        per_hand_section(plan, &rows, results),
-    ])
+    let mut out = vec![headline_section(plan, &rows)];
+    out.extend(forms_section(plan, &rows));
+    out.push(sec);
+    out.push(per_hand_section(plan, &rows, results));
+    Ok(out)
+}
+
+/// When a study cuts the axial path in both forms of the mechanism, the
+/// share of a_hv the cut removes in each form, each against its own form's
+/// reference (the baseline; the variant that only switches the form), and
+/// whether the article's conclusion — the axial blow dominates — survives.
+fn forms_section(plan: &Plan, rows: &[RankRow]) -> Option<Section> {
+    let variants = &plan.file.study.variants;
+    let is = |v: &&super::spec::Variant, want: &[Transform]| v.sweep.is_none() && v.transforms == want;
+    let consistent = Transform::Mechanism(MechanismForm::Consistent);
+    let cut_pub = variants.iter().find(|v| is(v, &[Transform::RemoveAxialImpact]))?;
+    let cons = variants.iter().find(|v| is(v, std::slice::from_ref(&consistent)))?;
+    let cut_cons = variants.iter().find(|v| {
+        is(v, &[consistent.clone(), Transform::RemoveAxialImpact])
+            || is(v, &[Transform::RemoveAxialImpact, consistent.clone()])
+    })?;
+    let a = |name: &str| rows.iter().find(|r| r.variant == name).and_then(|r| r.a_hv);
+    let (b, cp, c, cc) = (a(BASELINE)?, a(&cut_pub.name)?, a(&cons.name)?, a(&cut_cons.name)?);
+    let share_pub = 100.0 * (1.0 - cp / b);
+    let share_cons = 100.0 * (1.0 - cc / c);
+    let holds = share_cons >= 0.5 * share_pub;
+    let mut sec = Section::new("The two forms of the striking mechanism");
+    sec.push(Block::Paragraph(Text::from(format!(
+        "In the published form, cutting the axial force path removes {share_pub:.1} % of a_hv ({} → {} m/s², `{}` against the baseline). \
+         In the momentum-consistent form, where the cam's axial reaction reaches the housing and the preload no longer loads the hand, \
+         the same cut removes {share_cons:.1} % ({} → {} m/s², `{}` against `{}`); switching the form alone changes a_hv from {} to {} m/s². {}",
+        fmt::num(Some(b), 2),
+        fmt::num(Some(cp), 2),
+        cut_pub.name,
+        fmt::num(Some(c), 2),
+        fmt::num(Some(cc), 2),
+        cut_cons.name,
+        cons.name,
+        fmt::num(Some(b), 2),
+        fmt::num(Some(c), 2),
+        if holds {
+            "The article's conclusion that the axial blow is a dominant contributor holds in both forms."
+        } else {
+            "This changes the article's conclusion: in the consistent form the axial blow is not a dominant contributor; \
+             most of what the published form attributes to it is the mechanism's unbalanced spring force on the housing. \
+             Compare the axial isolators of the consistent form with the consistent form alone, not with the published baseline."
+        }
+    ))));
+    Some(sec)
 }
 
 /// a_hv of every ranked variant for every hand, with its change.

@@ -72,6 +72,26 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// The variants per mechanism form, forms in first-seen order (the
+    /// baseline's first), variants in plan order.
+    pub fn mechanism_forms(&self) -> Vec<(crate::params::MechanismForm, Vec<String>)> {
+        let mut out: Vec<(crate::params::MechanismForm, Vec<String>)> = vec![];
+        for r in &self.runs {
+            let form = r.params.mechanism.form;
+            let k = match out.iter().position(|(f, _)| *f == form) {
+                Some(k) => k,
+                None => {
+                    out.push((form, vec![]));
+                    out.len() - 1
+                }
+            };
+            if !out[k].1.contains(&r.variant) {
+                out[k].1.push(r.variant.clone());
+            }
+        }
+        out
+    }
+
     /// The same study with the runs a search evaluated instead of the
     /// planned ones (a calibration decides its runs as it goes).
     pub fn with_runs(
@@ -329,7 +349,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
             for t in &transforms[vi] {
                 t.apply(&mut p).map_err(|e| at(&v.concept, e.to_string()))?;
             }
-            p.validate().map_err(|e| {
+            crate::model::Model::new(&p).map(|_| ()).map_err(|e| {
                 // at the field the error names when the file sets it, else at the variant
                 let field = match &e {
                     crate::error::ParamError::Invalid { field, .. } => Some(field.clone()),

@@ -256,6 +256,7 @@ fn write_manifest(
         shard,
         stats,
         files,
+        mechanism: plan.mechanism_forms(),
         runs: results
             .iter()
             .map(|r| ManifestRun {

@@ -253,7 +253,11 @@ pub enum Transform {
     /// per axis between housing and hand, natural frequencies `hz` (x, y, z)
     /// of the handle on its mount, damping ratio `zeta`; the operator holds
     /// the handle and the sensor sits on it.
-    IsolatedHandle { mass_kg: f64, hz: (f64, f64, f64), zeta: f64 },
+    IsolatedHandle {
+        mass_kg: f64,
+        hz: (f64, f64, f64),
+        zeta: f64,
+    },
     /// Retired: damped the housing roll against the ground. Reading it is an
     /// error that names the replacement (`RollAbsorber`, `ContactModel`).
     RotationalDamping(#[serde(deserialize_with = "retired_rotational_damping")] Retired),

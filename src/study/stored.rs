@@ -41,6 +41,9 @@ pub struct Manifest {
     /// proof that lets a later run replace the directory.
     #[serde(default)]
     pub files: Vec<String>,
+    /// The striking mechanism's form of the runs, with the variants that use it.
+    #[serde(default)]
+    pub mechanism: Vec<(crate::params::MechanismForm, Vec<String>)>,
     pub runs: Vec<ManifestRun>,
 }
 

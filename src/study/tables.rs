@@ -91,6 +91,30 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
             .map(|r| r.tightening().map(|t| t.anvil_impulse))
             .collect(),
     ));
+    let summary = |f: &dyn Fn(&crate::model::SimSummary) -> Option<f64>| -> Vec<Option<f64>> {
+        results
+            .iter()
+            .map(|r| r.computed().and_then(|c| f(&c.summary)))
+            .collect()
+    };
+    cols.push(Column::new(
+        R::MECHANISM.into(),
+        results
+            .iter()
+            .map(|r| {
+                plan.runs
+                    .iter()
+                    .find(|s| s.index == r.index)
+                    .map(|s| format!("{:?}", s.params.mechanism.form))
+            })
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(f64_col(
+        R::HOUSING_AXIAL_FORCE_MEAN_N,
+        summary(&|s| Some(s.housing_axial_force_mean_n)),
+    ));
+    cols.push(f64_col(R::ISOLATOR_TRAVEL_MM, summary(&|s| s.isolator_travel_mm)));
+    cols.push(f64_col(R::HANDLE_TRAVEL_MM, summary(&|s| s.handle_travel_mm)));
     for path in &plan.swept_paths {
         cols.push(f64_col(
             path.as_str(),

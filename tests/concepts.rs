@@ -1,0 +1,280 @@
+//! The mitigation concepts as hardware: limit cases (element infinitely
+//! stiff, or removed → the baseline it replaces) and balances (axial
+//! momentum, mean forces, contact forces), on short spans of the validated
+//! test condition (`fixed-anvil`, hand `sample-1`).
+
+use mitigate::metrics::MetricsConfig;
+use mitigate::model::{simulate, Model, Observer, StepRecord};
+use mitigate::params::{ContactLaw, MechanismForm, Params};
+use mitigate::presets::{hand, preset};
+use mitigate::simulation::run;
+
+/// The validated test condition with sample-1's hand, `duration_s` long,
+/// analysed over its second half.
+fn condition(duration_s: f64) -> Params {
+    let mut p = preset("fixed-anvil").unwrap();
+    hand("sample-1").unwrap().apply(&mut p);
+    p.integration.duration_s = duration_s;
+    p.integration.window_s = duration_s / 2.0;
+    p
+}
+
+fn consistent(duration_s: f64) -> Params {
+    let mut p = condition(duration_s);
+    p.mechanism.form = MechanismForm::Consistent;
+    p
+}
+
+/// Wh-weighted RMS per axis, m/s².
+fn wh(p: &Params) -> [f64; 3] {
+    run(p, &MetricsConfig::default(), 1.0)
+        .unwrap()
+        .metrics
+        .wh_rms
+        .to_array()
+}
+
+fn assert_close_per_axis(a: [f64; 3], b: [f64; 3], tol: f64, what: &str) {
+    for k in 0..3 {
+        let rel = (a[k] - b[k]).abs() / b[k];
+        assert!(
+            rel <= tol,
+            "{what}: axis {k}: {} vs {} ({:.3} %)",
+            a[k],
+            b[k],
+            100.0 * rel
+        );
+    }
+}
+
+const SPAN_S: f64 = 0.3;
+
+#[test]
+fn consistent_mechanism_balances_axial_momentum_at_every_step() {
+    let p = consistent(0.1);
+    let model = Model::new(&p).unwrap();
+    let mut s = model.initial_state();
+    let dt = p.integration.dt_s;
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    for _ in 0..100_000 {
+        let before = model.axial_momentum(&s);
+        let rec = model.advance(&mut s);
+        let change = model.axial_momentum(&s) - before;
+        worst = worst.max((change - dt * rec.f_ext_axial).abs());
+        scale = scale
+            .max(model.axial_momentum(&s).abs())
+            .max((dt * rec.f_ext_axial).abs());
+    }
+    assert!(scale > 0.0);
+    assert!(
+        worst <= 1e-9 * scale,
+        "momentum book-keeping off by {worst:e} (scale {scale:e})"
+    );
+}
+
+/// Mean of the mechanism's axial force on the housing over the window.
+fn mean_mechanism_force(p: &Params) -> f64 {
+    simulate(&Model::new(p).unwrap(), &mut ())
+        .unwrap()
+        .housing_axial_force_mean_n
+}
+
+#[test]
+fn consistent_preload_is_self_equilibrated_the_published_one_loads_the_hand() {
+    // at rest under the preload, nothing moves and nothing pushes the housing
+    for form in [MechanismForm::Published, MechanismForm::Consistent] {
+        let mut p = condition(0.01);
+        p.mechanism.form = form;
+        p.motor.speed_rpm = 1e-9;
+        p.hammer.initial_angle_deg = 0.0;
+        let model = Model::new(&p).unwrap();
+        let mut s = model.initial_state();
+        s.h_mot = 0.0;
+        s.h_ham = 0.0;
+        for _ in 0..1000 {
+            let rec = model.advance(&mut s);
+            assert!(rec.f_mech_axial.abs() < 1e-6, "{form:?}: {}", rec.f_mech_axial);
+        }
+    }
+    // while striking, the published mechanism pushes the housing on average
+    // (the hand spring carries it); the consistent one does not
+    let published = mean_mechanism_force(&condition(SPAN_S));
+    let consistent = mean_mechanism_force(&consistent(SPAN_S));
+    assert!(published > 100.0, "published mean axial force {published} N");
+    assert!(
+        consistent.abs() < 0.02 * published,
+        "consistent mean {consistent} N vs {published} N"
+    );
+}
+
+#[test]
+fn stiff_carrier_mount_is_the_rigid_consistent_mechanism() {
+    let rigid = consistent(SPAN_S);
+    let mut stiff = rigid.clone();
+    stiff.mitigation.isolator_hz = 5000.0;
+    stiff.mitigation.isolator_zeta = 0.2;
+    assert_close_per_axis(wh(&stiff), wh(&rigid), 0.005, "5 kHz carrier mount");
+}
+
+#[test]
+fn carrier_isolator_carries_no_mean_force_and_travels_a_bounded_stroke() {
+    let mut p = consistent(0.6);
+    p.mitigation.isolator_hz = 30.0;
+    p.mitigation.isolator_zeta = 0.2;
+    let s = simulate(&Model::new(&p).unwrap(), &mut ()).unwrap();
+    let travel = s.isolator_travel_mm.expect("an isolator reports its travel");
+    assert!(travel > 0.0 && travel < 5.0, "carrier travel {travel} mm");
+    // the mount carries the mechanism's momentum exchange only: a mean
+    // force of a few newtons at most, against ≈ 300 N of the published path
+    assert!(
+        s.housing_axial_force_mean_n.abs() < 5.0,
+        "{}",
+        s.housing_axial_force_mean_n
+    );
+    assert!(s.blows_in_window > 0);
+}
+
+#[test]
+fn carrier_isolator_needs_the_consistent_mechanism() {
+    let mut p = condition(0.01);
+    p.mitigation.isolator_hz = 30.0;
+    let e = Model::new(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("mitigation.isolator_hz") && e.contains("Mechanism(Consistent)"),
+        "{e}"
+    );
+}
+
+#[test]
+fn roll_absorber_limits_are_the_baseline() {
+    let base = condition(SPAN_S);
+    // a tiny inertia does nothing
+    let mut tiny = base.clone();
+    tiny.mitigation.absorber_inertia_kgm2 = 1e-9;
+    tiny.mitigation.absorber_hz = 40.0;
+    assert_close_per_axis(wh(&tiny), wh(&base), 0.005, "absorber of 1e-9 kg m²");
+    // a very stiff one is that inertia bolted to the housing
+    let mut stiff = base.clone();
+    stiff.mitigation.absorber_inertia_kgm2 = 0.002;
+    stiff.mitigation.absorber_hz = 10_000.0;
+    stiff.mitigation.absorber_zeta = 0.3;
+    // (the hand's torsional restraints are given as frequencies on J_cg:
+    // keep their stiffness and damping while the inertia grows)
+    let mut bolted = base.clone();
+    let (j, j_bolted) = (base.body.roll_inertia_kgm2, base.body.roll_inertia_kgm2 + 0.002);
+    let r = (j / j_bolted).sqrt();
+    let g = &mut bolted.grip;
+    g.torsional_hz = Some(g.z_hz * r);
+    g.torsional_damping_ratio *= r;
+    g.roll_hz *= r;
+    g.roll_damping_ratio *= r;
+    bolted.body.roll_inertia_kgm2 = j_bolted;
+    assert_close_per_axis(wh(&stiff), wh(&bolted), 0.005, "absorber at 10 kHz");
+}
+
+#[test]
+fn stiff_isolated_handle_is_the_baseline() {
+    let base = condition(SPAN_S);
+    let mut stiff = base.clone();
+    stiff.mitigation.handle_mass_kg = 0.2;
+    for hz in [
+        &mut stiff.mitigation.handle_x_hz,
+        &mut stiff.mitigation.handle_y_hz,
+        &mut stiff.mitigation.handle_z_hz,
+    ] {
+        *hz = 5000.0;
+    }
+    assert_close_per_axis(wh(&stiff), wh(&base), 0.005, "handle on 5 kHz mounts");
+    let s = simulate(&Model::new(&stiff).unwrap(), &mut ()).unwrap();
+    assert!(s.handle_travel_mm.unwrap() < 0.05, "{:?}", s.handle_travel_mm);
+}
+
+#[test]
+fn extended_equations_without_elements_are_the_published_ones() {
+    // an absorber of negligible inertia forces the extended equations while
+    // leaving the published tool
+    let base = condition(0.05);
+    let mut p = base.clone();
+    p.mitigation.absorber_inertia_kgm2 = 1e-15;
+    let (a, b) = (Model::new(&base).unwrap(), Model::new(&p).unwrap());
+    assert!(!a.is_extended() && b.is_extended());
+    let (mut sa, mut sb) = (a.initial_state(), b.initial_state());
+    let (mut worst, mut peak) = (0.0f64, 0.0f64);
+    for _ in 0..20_000 {
+        let (ra, rb) = (a.advance(&mut sa), b.advance(&mut sb));
+        for k in 0..3 {
+            worst = worst.max((ra.accel[k] - rb.accel[k]).abs());
+            peak = peak.max(ra.accel[k].abs());
+        }
+    }
+    assert!(worst <= 1e-6 * peak, "{worst} of {peak}");
+}
+
+struct ContactForces {
+    min: f64,
+    touches: usize,
+}
+
+impl Observer for ContactForces {
+    fn observe(&mut self, _: u64, rec: &StepRecord) {
+        for f in rec.f_impact {
+            self.min = self.min.min(f);
+            if f > 0.0 {
+                self.touches += 1;
+            }
+        }
+    }
+}
+
+#[test]
+fn compressive_laws_never_pull_the_published_one_does() {
+    let mut mins = vec![];
+    for law in [
+        ContactLaw::Published,
+        ContactLaw::ClampedLinear,
+        ContactLaw::HuntCrossley,
+    ] {
+        let mut p = condition(0.2);
+        p.impact.law = law;
+        p.impact.damping_ratio = 0.3;
+        let mut obs = ContactForces { min: 0.0, touches: 0 };
+        simulate(&Model::new(&p).unwrap(), &mut obs).unwrap();
+        assert!(obs.touches > 100, "{law:?} never struck");
+        mins.push(obs.min);
+    }
+    assert!(mins[0] < 0.0, "the published law pulls at ζ = 0.3: {}", mins[0]);
+    assert_eq!(mins[1], 0.0);
+    assert_eq!(mins[2], 0.0);
+}
+
+#[test]
+fn roll_acceleration_feedback_is_well_posed() {
+    // beyond J_cg the published one-step-delayed loop diverged; solved within
+    // the step it is added inertia
+    for kp in [0.05, 0.1, 1.0] {
+        let mut p = condition(0.1);
+        p.control.kp_dwcg = kp;
+        simulate(&Model::new(&p).unwrap(), &mut ()).unwrap();
+    }
+    let mut p = condition(0.1);
+    p.control.kp_dwcg = -0.03;
+    let e = p.validate().unwrap_err().to_string();
+    assert!(e.contains("control.kp_dwcg") && e.contains("-0.026"), "{e}");
+    // the torque limit holds
+    let mut p = condition(0.05);
+    p.control.kp_wcg = 100.0;
+    p.control.torque_limit_nm = Some(0.3);
+    for form in [MechanismForm::Published, MechanismForm::Consistent] {
+        p.mechanism.form = form;
+        let model = Model::new(&p).unwrap();
+        let mut s = model.initial_state();
+        let mut largest = 0.0f64;
+        for _ in 0..50_000 {
+            largest = largest.max(model.advance(&mut s).tau_mot.abs());
+        }
+        assert!(
+            largest <= 0.3 && largest > 0.29,
+            "{form:?}: |τ_mot| reached {largest} N m"
+        );
+    }
+}
