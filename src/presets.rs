@@ -235,7 +235,7 @@ impl Setup {
         if let Some(w) = self.window_s {
             p.integration.window_s = w;
         }
-        crate::model::Model::new(&p)?;
+        p.validate()?;
         Ok((p, name))
     }
 }
