@@ -840,7 +840,16 @@ fn a_measured_record_feeds_validation_and_its_spectra_are_overlaid() {
 fn simulate_names_the_mechanism_and_its_axial_force() {
     let json = |extra: &[&str]| -> Value {
         let a = mitigate()
-            .args(["simulate", "--preset", "fixed-anvil", "--hand", "sample-1", "--duration", "0.1", "--json"])
+            .args([
+                "simulate",
+                "--preset",
+                "fixed-anvil",
+                "--hand",
+                "sample-1",
+                "--duration",
+                "0.1",
+                "--json",
+            ])
             .args(extra)
             .assert()
             .success();
@@ -856,7 +865,13 @@ fn simulate_names_the_mechanism_and_its_axial_force() {
     let travel = isolated["isolator_travel_mm"].as_f64().unwrap();
     assert!(travel > 0.0 && travel < 10.0, "{travel}");
     let a = mitigate()
-        .args(["simulate", "--preset", "fixed-anvil", "--set", "mitigation.isolator_hz=40"])
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--set",
+            "mitigation.isolator_hz=40",
+        ])
         .assert()
         .code(2);
     assert!(stderr_of(&a).contains("Mechanism(Consistent)"));
