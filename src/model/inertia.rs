@@ -133,7 +133,7 @@ impl Inertias {
         if let Some(mh) = self.handle_mass {
             for (row, k) in HANDLE.iter().enumerate() {
                 m[(*k, *k)] = mh;
-                let (g_kin, g_pub) = (self.grip_kinematics(row), self.grip_arms(row));
+                let (g_kin, g_pub) = (self.grip_row(row, false), self.grip_row(row, true));
                 for i in 0..N {
                     for j in 0..N {
                         m[(i, j)] -= mh * g_pub[i] * g_kin[j];
@@ -144,35 +144,17 @@ impl Inertias {
         m
     }
 
-    /// Row `axis` (x, y, z) of G: the grip point's velocity on the housing.
-    fn grip_kinematics(&self, axis: usize) -> [f64; N] {
+    /// Row `axis` (x, y, z) of the grip point's velocity on the housing, G
+    /// (`arms = false`), or of the arms with which the published code applies
+    /// the grip force of that axis to the tool, Gₚ (`arms = true`: no yaw arm,
+    /// +l_g,v on roll).
+    fn grip_row(&self, axis: usize, arms: bool) -> [f64; N] {
         let mut g = [0.0; N];
         match axis {
             0 => {
                 g[X] = 1.0;
-                g[ROLL] = -self.lg_v;
-                g[YAW] = -self.lg_h;
-            }
-            1 => {
-                g[Y] = 1.0;
-                g[PITCH] = self.lg_h;
-            }
-            _ => {
-                g[Z] = 1.0;
-                g[PITCH] = self.lg_v;
-            }
-        }
-        g
-    }
-
-    /// Row `axis` of Gₚ: the arms with which the published code applies the
-    /// grip force of that axis to the tool (no yaw arm, +l_g,v on roll).
-    fn grip_arms(&self, axis: usize) -> [f64; N] {
-        let mut g = [0.0; N];
-        match axis {
-            0 => {
-                g[X] = 1.0;
-                g[ROLL] = self.lg_v;
+                g[ROLL] = if arms { self.lg_v } else { -self.lg_v };
+                g[YAW] = if arms { 0.0 } else { -self.lg_h };
             }
             1 => {
                 g[Y] = 1.0;

@@ -225,8 +225,6 @@ impl Model {
         let m_theta = p.hammer.cam_lead_m_per_rad;
         let m_ham = p.hammer.mass_kg;
         let r_ham = p.hammer.radius_m;
-        let two_pi = 2.0 * PI;
-
         let wttau_grip = 2.0 * PI * p.grip.roll_hz;
         let kttau_grip = j_cg * wttau_grip * wttau_grip;
         let bttau_grip = 2.0 * p.grip.roll_damping_ratio * wttau_grip * j_cg;
@@ -275,7 +273,6 @@ impl Model {
                 fix: "the motor/hammer mass matrix is singular; check the cam lead and inertias".into(),
             })?;
 
-        let _ = two_pi;
         let steps = p.steps();
         let mut model = Self {
             dt: p.integration.dt_s,
@@ -555,8 +552,8 @@ impl Model {
 
     /// The motor torque with the housing-roll feedback solved within the
     /// step: `tau_ff` is the speed loop plus the roll-rate term, `roll_free`
-    /// the housing's roll torque without the motor's reaction, `j_eff` the
-    /// roll inertia the acceleration term sees; the torque limit applies last.
+    /// the housing's roll torque without the motor's reaction; the
+    /// acceleration term sees J_cg + Kp_dwcg and the torque limit applies last.
     #[inline(always)]
     fn feedback_torque(&self, tau_ff: f64, roll_free: f64) -> f64 {
         let alpha = (roll_free - tau_ff) / (self.j_roll + self.kp_dwcg);

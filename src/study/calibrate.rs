@@ -135,17 +135,22 @@ pub fn validation_section(v: &DataFrame) -> Result<Section, StudyError> {
     };
     let mut sec = Section::new("Validation against measurements");
     sec.push(Block::Paragraph(Text::from("Measured Wh RMS, g (as Table 2):")));
+    // the row of (variant, sample, axis)
+    let find_in = |vn: String| {
+        let (variants, samples, axes) = (&variants, &samples, &axes);
+        move |name: &str, axis: &str| {
+            (0..samples.len()).find(|&i| variants[i] == vn && samples[i] == name && axes[i] == axis)
+        }
+    };
     sec.push(Block::Table(sample_table(
         &names,
-        &variants,
-        &samples,
-        &axes,
-        &variant_names[0],
+        &find_in(variant_names[0].clone()),
         &meas,
         None,
         2,
     )));
     for vn in &variant_names {
+        let find = find_in(vn.clone());
         let label = if variant_names.len() > 1 {
             format!(" — {vn}")
         } else {
@@ -153,9 +158,7 @@ pub fn validation_section(v: &DataFrame) -> Result<Section, StudyError> {
         };
         let mut table = |title: &str, col: &[Option<f64>], d: usize, mark: Option<&[Option<f64>]>| {
             sec.push(Block::Paragraph(Text::from(format!("{title}{label}:"))));
-            sec.push(Block::Table(sample_table(
-                &names, &variants, &samples, &axes, vn, col, mark, d,
-            )));
+            sec.push(Block::Table(sample_table(&names, &find, col, mark, d)));
         };
         table("Model Wh RMS, g (as Table 4)", &model, 3, None);
         table("Error model − measured, g", &err, 3, None);
@@ -200,22 +203,15 @@ pub fn validation_section(v: &DataFrame) -> Result<Section, StudyError> {
     Ok(sec)
 }
 
-/// One table sample × axis of column `col` for variant `vn`, marked ✓/✗
-/// against ±15 % when `mark` holds the errors in %.
-#[allow(clippy::too_many_arguments)]
+/// One table sample × axis of column `col`, `find` giving the row of a
+/// (sample, axis), marked ✓/✗ against ±15 % when `mark` holds the errors in %.
 fn sample_table(
     names: &[String],
-    variants: &[String],
-    samples: &[String],
-    axes: &[String],
-    vn: &str,
+    find: &dyn Fn(&str, &str) -> Option<usize>,
     col: &[Option<f64>],
     mark: Option<&[Option<f64>]>,
     d: usize,
 ) -> Table {
-    let find = |name: &str, axis: &str| {
-        (0..samples.len()).find(|&i| variants[i] == vn && samples[i] == name && axes[i] == axis)
-    };
     let mut t = Table::new(
         &["sample", "x-axis", "y-axis", "z-axis"],
         &[Align::Left, Align::Right, Align::Right, Align::Right],

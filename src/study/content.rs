@@ -318,15 +318,21 @@ fn hardware_section(plan: &Plan, results: &[RunResult]) -> Section {
         &Align::columns("llrrr"),
     );
     let max = |v: &mut dyn Iterator<Item = f64>| v.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+    // one pass over the results and the plan, not one per variant
+    let mut summaries: std::collections::HashMap<&str, Vec<crate::model::SimSummary>> = Default::default();
+    for r in results {
+        if let Some(c) = r.computed() {
+            summaries.entry(r.variant.as_str()).or_default().push(c.summary);
+        }
+    }
+    let by_form = plan.mechanism_forms();
+    let forms: std::collections::HashMap<&str, String> = by_form
+        .iter()
+        .flat_map(|(f, vs)| vs.iter().map(move |v| (v.as_str(), format!("{f:?}"))))
+        .collect();
     for v in &plan.variants {
-        let runs: Vec<&RunResult> = results.iter().filter(|r| r.variant == v.name).collect();
-        let sums: Vec<_> = runs.iter().filter_map(|r| r.computed().map(|c| c.summary)).collect();
-        let form = plan
-            .runs
-            .iter()
-            .find(|r| r.variant == v.name)
-            .map(|r| format!("{:?}", r.params.mechanism.form))
-            .unwrap_or_default();
+        let sums = summaries.get(v.name.as_str()).map_or(&[][..], Vec::as_slice);
+        let form = forms.get(v.name.as_str()).cloned().unwrap_or_default();
         let force = (!sums.is_empty())
             .then(|| sums.iter().map(|s| s.housing_axial_force_mean_n).sum::<f64>() / sums.len() as f64);
         t.row(vec![

@@ -76,7 +76,11 @@ impl Plan {
     /// baseline's first), variants in plan order.
     pub fn mechanism_forms(&self) -> Vec<(crate::params::MechanismForm, Vec<String>)> {
         let mut out: Vec<(crate::params::MechanismForm, Vec<String>)> = vec![];
+        let mut seen = std::collections::HashSet::new();
         for r in &self.runs {
+            if !seen.insert(r.variant.as_str()) {
+                continue;
+            }
             let form = r.params.mechanism.form;
             let k = match out.iter().position(|(f, _)| *f == form) {
                 Some(k) => k,
@@ -85,9 +89,7 @@ impl Plan {
                     out.len() - 1
                 }
             };
-            if !out[k].1.contains(&r.variant) {
-                out[k].1.push(r.variant.clone());
-            }
+            out[k].1.push(r.variant.clone());
         }
         out
     }

@@ -101,12 +101,7 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
         R::MECHANISM.into(),
         results
             .iter()
-            .map(|r| {
-                plan.runs
-                    .iter()
-                    .find(|s| s.index == r.index)
-                    .map(|s| format!("{:?}", s.params.mechanism.form))
-            })
+            .map(|r| plan.runs.get(r.index).map(|s| format!("{:?}", s.params.mechanism.form)))
             .collect::<Vec<_>>(),
     ));
     cols.push(f64_col(
