@@ -309,7 +309,6 @@ struct SimulateJson<'a> {
     duration_s: f64,
     blow_rate_hz: f64,
     blows_in_window: u64,
-    anvil_impulse: f64,
     mean_motor_rpm: f64,
     max_hammer_lift_m: f64,
     max_floor_penetration_m: f64,
@@ -320,6 +319,8 @@ struct SimulateJson<'a> {
     isolator_travel_mm: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     handle_travel_mm: Option<f64>,
+    #[serde(flatten)]
+    tightening: mitigate::simulation::Tightening,
     #[serde(flatten)]
     metrics: &'a Metrics,
 }
@@ -375,7 +376,6 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
             duration_s: p.integration.duration_s,
             blow_rate_hz: s.blow_rate_hz,
             blows_in_window: s.blows_in_window,
-            anvil_impulse: s.anvil_impulse,
             mean_motor_rpm: s.mean_motor_rpm,
             max_hammer_lift_m: s.max_hammer_lift_m,
             max_floor_penetration_m: s.max_floor_penetration_m,
@@ -384,6 +384,7 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
             housing_axial_force_mean_n: s.housing_axial_force_mean_n,
             isolator_travel_mm: s.isolator_travel_mm,
             handle_travel_mm: s.handle_travel_mm,
+            tightening: outcome.tightening(),
             metrics: m,
         };
         println!("{}", serde_json::to_string(&v)?);
@@ -395,12 +396,27 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
             wall_s / s.steps as f64 * 1e9
         );
         println!(
-            "  blow rate {:.2} Hz, anvil impulse {:.3} N m, motor {:.0} RPM, hammer lift up to {:.2} mm",
+            "  blow rate {:.2} Hz, mean reaction torque {:.3} N m, motor {:.0} RPM, hammer lift up to {:.2} mm",
             s.blow_rate_hz,
-            s.anvil_impulse,
+            s.mean_reaction_torque_nm,
             s.mean_motor_rpm,
             s.max_hammer_lift_m * 1e3
         );
+        if let Some(b) = s.blows {
+            println!(
+                "  per blow: energy {:.3} J (min {:.3}), peak torque {:.1} N m (min {:.1}), impulse {:.4} N m s (min {:.4})",
+                b.energy_j.mean, b.energy_j.min, b.peak_torque_nm.mean, b.peak_torque_nm.min, b.impulse_nms.mean, b.impulse_nms.min
+            );
+        }
+        if let Some(tq) = s.joint_torque_nm {
+            println!(
+                "  joint: {tq:.1} N m at the end; target {}",
+                match (s.time_to_target_s, s.blows_to_target) {
+                    (Some(t), Some(n)) => format!("reached after {n} blows, {t:.3} s"),
+                    _ => "not reached".to_string(),
+                }
+            );
+        }
         println!(
             "  mechanism {:?}: mean axial force on the housing {:.1} N{}{}",
             p.mechanism.form,

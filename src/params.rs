@@ -264,6 +264,61 @@ pub struct Mitigation {
     pub handle_zeta: f64,
 }
 
+/// A bolted joint on the anvil, the load of ISO 5393:2017: the anvil drives
+/// it through the socket's torsional spring-damper; the joint only turns
+/// forward (thread and under-head friction hold the angle it was driven to)
+/// and resists with a torque rising linearly with the angle turned, from
+/// its snug torque. Its joint rate is the angle over which the torque rises
+/// from 10 % to 100 % of the target: ISO 5393:2017 calls a joint hard at 27°
+/// and soft at 324° or more (the 1994 edition spoke of 30° and 720° from
+/// snug). Without a target torque there is no joint: the anvil drives the
+/// viscous load of [`Anvil`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Joint {
+    /// Target torque, N m; `None` = no joint. Default None (presets
+    /// `hard-joint`, `soft-joint`: 50 N m, see [`crate::presets`]).
+    pub target_torque_nm: Option<f64>,
+    /// Snug torque as a share of the target: the joint's torque when the run
+    /// starts (the joint has been run down to snug), -. Default 0.1.
+    pub snug_share: f64,
+    /// Joint rate: angle over which the torque rises from 10 % to 100 % of
+    /// the target, degrees. Default 27 (ISO 5393:2017 hard joint).
+    pub rate_deg: f64,
+    /// Torsional stiffness of the socket between the anvil's square drive and
+    /// the bolt head, N m/rad. Default 5 000: a ½" square drive (shear
+    /// modulus 80 GPa, polar constant 0.141·a⁴ of a 12.7 mm square, 40 mm
+    /// engaged length: 7 300 N m/rad) in series with the socket's body.
+    pub socket_stiffness_nm_per_rad: f64,
+    /// Socket damping ratio on the anvil-joint two-inertia mode, -. Default 0.1.
+    pub socket_damping_ratio: f64,
+    /// Inertia on the joint's side of the socket (bolt head, the socket's
+    /// hexagon), kg m². Default 1e-5 (≈ 0.1 kg at a radius of gyration of 10 mm).
+    pub inertia_kgm2: f64,
+}
+
+impl Joint {
+    /// The joint's stiffness: 90 % of the target over the joint rate, N m/rad
+    /// (`None` without a joint).
+    pub fn stiffness_nm_per_rad(&self) -> Option<f64> {
+        self.target_torque_nm
+            .map(|t| 0.9 * t / (self.rate_deg * std::f64::consts::PI / 180.0))
+    }
+}
+
+impl Default for Joint {
+    fn default() -> Self {
+        Self {
+            target_torque_nm: None,
+            snug_share: 0.1,
+            rate_deg: 27.0,
+            socket_stiffness_nm_per_rad: 5000.0,
+            socket_damping_ratio: 0.1,
+            inertia_kgm2: 1e-5,
+        }
+    }
+}
+
 /// Time integration (explicit Euler) and the analysis window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -292,6 +347,7 @@ pub struct Params {
     pub control: Control,
     pub mechanism: Mechanism,
     pub mitigation: Mitigation,
+    pub joint: Joint,
     pub integration: Integration,
 }
 
@@ -505,6 +561,10 @@ const POSITIVE: &[&str] = &[
     "mitigation.handle_y_hz",
     "mitigation.handle_z_hz",
     "control.torque_limit_nm",
+    "joint.target_torque_nm",
+    "joint.rate_deg",
+    "joint.socket_stiffness_nm_per_rad",
+    "joint.inertia_kgm2",
 ];
 
 /// Parameters that must be zero or positive.
@@ -534,6 +594,8 @@ const NON_NEGATIVE: &[&str] = &[
     "mitigation.absorber_zeta",
     "mitigation.handle_mass_kg",
     "mitigation.handle_zeta",
+    "joint.snug_share",
+    "joint.socket_damping_ratio",
 ];
 
 impl Params {
@@ -602,6 +664,14 @@ impl Params {
             || m.isolator_hz > 0.0
             || m.absorber_inertia_kgm2 > 0.0
             || m.handle_mass_kg > 0.0
+            || self.joint.target_torque_nm.is_some()
+    }
+
+    /// Reduced inertia of the anvil and the joint's side of the socket, kg m².
+    pub fn socket_reduced_inertia_kgm2(&self) -> f64 {
+        let (a, j) = (self.anvil.inertia_kgm2, self.joint.inertia_kgm2);
+        // a held anvil (1e20) leaves the joint's side alone
+        j / (1.0 + j / a)
     }
 
     /// Total mass of the tool, kg [`m_cg`].
@@ -703,6 +773,13 @@ impl Params {
                 ),
             });
         }
+        if self.joint.target_torque_nm.is_some() && self.joint.snug_share >= 1.0 {
+            return Err(ParamError::Invalid {
+                field: "joint.snug_share".into(),
+                value: self.joint.snug_share,
+                fix: "the snug torque is a share of the target below 1 (ISO 5393 measures the rate from 10 %)".into(),
+            });
+        }
         if self.impact.engage_deg >= 90.0 {
             return Err(ParamError::Invalid {
                 field: "impact.engage_deg".into(),
@@ -759,6 +836,10 @@ impl Params {
         for hz in [self.grip.x_hz, self.grip.y_hz, self.grip.z_hz] {
             cands.push((two_pi * hz, "grip restraint"));
         }
+        if self.joint.target_torque_nm.is_some() {
+            let w = (self.joint.socket_stiffness_nm_per_rad / self.socket_reduced_inertia_kgm2()).sqrt();
+            cands.push((w, "socket between anvil and joint"));
+        }
         if self.mitigation.absorber_inertia_kgm2 > 0.0 {
             cands.push((two_pi * self.mitigation.absorber_hz, "roll absorber"));
         }
@@ -794,7 +875,7 @@ fn not_numeric(path: &str) -> ParamError {
 }
 
 /// Numeric parameters that may be unset (`None`).
-const OPTIONAL: &[&str] = &["grip.torsional_hz", "control.torque_limit_nm"];
+const OPTIONAL: &[&str] = &["grip.torsional_hz", "control.torque_limit_nm", "joint.target_torque_nm"];
 
 fn unknown_path(path: &str) -> ParamError {
     let paths = Params::paths();

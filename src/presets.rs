@@ -47,6 +47,42 @@ fn free_spin() -> Params {
     p
 }
 
+/// Target torque of the joint presets, N m. The article's tool is a ½"
+/// cordless impact wrench (Milwaukee M18FHIWF12, Hilti SIW 6AT-A22 class),
+/// but its published hammer (J_ham = 70e-6 kg m²) carries only about 0.6 J
+/// per blow at 13 500 RPM: its peak impact torque on the held anvil is about
+/// 72 N m (fixed-anvil, sample-1), and through the 5 kN m/rad socket it
+/// drives the hard joint to about 72 N m before its blows stall (measured
+/// over 6 s). A target of 50 N m — the tightening torque of an M10 8.8 bolt
+/// (VDI 2230, µ = 0.14: 49 N m) — is about 70 % of that, the margin at which
+/// a tool is rated for a joint.
+pub const JOINT_TARGET_TORQUE_NM: f64 = 50.0;
+/// ISO 5393:2017 joint rates: the angle of the rise from 10 % to 100 % of
+/// the target on a hard and on a soft joint, degrees.
+pub const HARD_JOINT_DEG: f64 = 27.0;
+pub const SOFT_JOINT_DEG: f64 = 324.0;
+/// Anvil with a ½" impact socket on its drive, kg m²: the article's anvil
+/// (10.5e-6) and the drive end of a 30 mm socket (≈ 20e-6).
+pub const SOCKETED_ANVIL_INERTIA: f64 = 30.5e-6;
+
+fn joint(rate_deg: f64) -> Params {
+    let mut p = fixed_anvil();
+    p.anvil.inertia_kgm2 = SOCKETED_ANVIL_INERTIA;
+    // bearing drag only: the joint is the load
+    p.anvil.load_time_constant_s = 1.0;
+    p.joint.target_torque_nm = Some(JOINT_TARGET_TORQUE_NM);
+    p.joint.rate_deg = rate_deg;
+    p
+}
+
+fn hard_joint() -> Params {
+    joint(HARD_JOINT_DEG)
+}
+
+fn soft_joint() -> Params {
+    joint(SOFT_JOINT_DEG)
+}
+
 /// The presets, in the order `mitigate presets` lists them.
 pub const PRESETS: &[Preset] = &[
     Preset {
@@ -68,6 +104,16 @@ pub const PRESETS: &[Preset] = &[
         name: "free-spin",
         description: "no load: as appendix, J_anv = 10.5e-6 kg m², τ_load = 5 ms",
         build: free_spin,
+    },
+    Preset {
+        name: "hard-joint",
+        description: "tightening (ISO 5393:2017): as fixed-anvil, the anvil with a socket (J = 30.5e-6 kg m²) drives a hard joint (10 % → 100 % of 50 N m within 27°) through 5 kN m/rad",
+        build: hard_joint,
+    },
+    Preset {
+        name: "soft-joint",
+        description: "tightening (ISO 5393:2017): as hard-joint on a soft joint (10 % → 100 % of 50 N m over 324°)",
+        build: soft_joint,
     },
 ];
 

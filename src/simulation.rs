@@ -20,13 +20,91 @@ impl Observer for MetricsObserver {
     }
 }
 
-/// Tightening proxy and strike statistics of a run.
+/// What a run delivers to the bolt: strike statistics, the per-blow
+/// quantities and, with a joint load, the tightening itself.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Tightening {
     /// Strikes per second in the window, Hz (one per impact event).
     pub blow_rate_hz: f64,
-    /// Mean angular impulse delivered to the anvil per second, r_ham·∫(F_p1+F_p2)dt / T, N m.
-    pub anvil_impulse: f64,
+    /// Mean angular impulse on the anvil per second, r_ham·∫(F_p1+F_p2)dt / T,
+    /// N m: the mean reaction torque (what the motor draws); not a guard.
+    #[serde(alias = "anvil_impulse")]
+    pub mean_reaction_torque_nm: f64,
+    /// Hammer kinetic energy relative to the anvil at impact onset, J: mean
+    /// and smallest over the blows in the window.
+    #[serde(default)]
+    pub energy_per_blow_j: Option<f64>,
+    #[serde(default)]
+    pub energy_per_blow_min_j: Option<f64>,
+    /// Peak impact torque r_ham·max(F_p1+F_p2) per blow, N m: mean and smallest.
+    #[serde(default)]
+    pub peak_torque_nm: Option<f64>,
+    #[serde(default)]
+    pub peak_torque_min_nm: Option<f64>,
+    /// Angular impulse per blow, N m s: mean and smallest.
+    #[serde(default)]
+    pub impulse_per_blow_nms: Option<f64>,
+    #[serde(default)]
+    pub impulse_per_blow_min_nms: Option<f64>,
+    /// Joint load: torque held at the end of the run, N m.
+    #[serde(default)]
+    pub joint_torque_nm: Option<f64>,
+    /// Joint load: blows and time from the start until the target torque is held.
+    #[serde(default)]
+    pub blows_to_target: Option<u64>,
+    #[serde(default)]
+    pub time_to_target_s: Option<f64>,
+}
+
+/// The quantity that says whether a variant still tightens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TighteningMetric {
+    /// Mean hammer kinetic energy relative to the anvil at impact onset, J
+    /// (the default on the held anvil).
+    EnergyPerBlow,
+    /// Mean peak impact torque per blow, N m.
+    PeakTorque,
+    /// Time until the joint holds its target torque, s (the default when the
+    /// baseline carries a joint load; shorter is better).
+    TimeToTarget,
+}
+
+impl TighteningMetric {
+    /// Its value in a run (`None` when the run has none: no blow in the
+    /// window, or the target not reached).
+    pub fn value(self, t: &Tightening) -> Option<f64> {
+        match self {
+            Self::EnergyPerBlow => t.energy_per_blow_j,
+            Self::PeakTorque => t.peak_torque_nm,
+            Self::TimeToTarget => t.time_to_target_s,
+        }
+    }
+
+    /// A variant's tightening against its reference: the metric's ratio,
+    /// oriented so that 1 = as good and below 1 = worse (the inverse ratio of
+    /// times). A variant without the value (no blow; target not reached)
+    /// scores 0; `None` when the reference has none.
+    pub fn ratio(self, variant: Option<f64>, reference: Option<f64>) -> Option<f64> {
+        let r = reference.filter(|r| *r > 0.0)?;
+        Some(match (self, variant) {
+            (_, None) => 0.0,
+            (Self::TimeToTarget, Some(v)) => r / v,
+            (_, Some(v)) => v / r,
+        })
+    }
+
+    /// What it is, for a sentence.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::EnergyPerBlow => {
+                "the mean hammer kinetic energy relative to the anvil at impact onset (energy per blow)"
+            }
+            Self::PeakTorque => "the mean peak impact torque per blow",
+            Self::TimeToTarget => {
+                "the time until the joint holds its target torque (ratio = reference time / variant time)"
+            }
+        }
+    }
 }
 
 /// Everything one run computes.
@@ -39,9 +117,20 @@ pub struct Outcome {
 
 impl Outcome {
     pub fn tightening(&self) -> Tightening {
+        let s = &self.summary;
+        let b = s.blows;
         Tightening {
-            blow_rate_hz: self.summary.blow_rate_hz,
-            anvil_impulse: self.summary.anvil_impulse,
+            blow_rate_hz: s.blow_rate_hz,
+            mean_reaction_torque_nm: s.mean_reaction_torque_nm,
+            energy_per_blow_j: b.map(|b| b.energy_j.mean),
+            energy_per_blow_min_j: b.map(|b| b.energy_j.min),
+            peak_torque_nm: b.map(|b| b.peak_torque_nm.mean),
+            peak_torque_min_nm: b.map(|b| b.peak_torque_nm.min),
+            impulse_per_blow_nms: b.map(|b| b.impulse_nms.mean),
+            impulse_per_blow_min_nms: b.map(|b| b.impulse_nms.min),
+            joint_torque_nm: s.joint_torque_nm,
+            blows_to_target: s.blows_to_target,
+            time_to_target_s: s.time_to_target_s,
         }
     }
 }

@@ -50,7 +50,13 @@ fn simulate_json_reports_steps_blow_rate_and_metrics() {
     assert_eq!(v["steps"], 500_001);
     let blow = v["blow_rate_hz"].as_f64().unwrap();
     assert!((blow - 43.7).abs() < 2.0, "blow rate {blow}");
-    for k in ["wall_s", "a_hv", "anvil_impulse"] {
+    for k in [
+        "wall_s",
+        "a_hv",
+        "mean_reaction_torque_nm",
+        "energy_per_blow_j",
+        "peak_torque_nm",
+    ] {
         assert!(v[k].as_f64().unwrap() > 0.0, "{k}");
     }
     for axis in ["x", "y", "z"] {
@@ -271,7 +277,12 @@ fn a_small_study_writes_the_whole_report() {
         "a8",
         "points",
         "blow_rate_hz",
-        "anvil_impulse",
+        "mean_reaction_torque_nm",
+        "energy_per_blow_j",
+        "peak_torque_nm",
+        "impulse_per_blow_nms",
+        "tightening_ratio",
+        "reference",
         "mitigation.isolator_hz",
     ] {
         assert!(h.contains(&c.to_string()), "runs.csv lacks {c}: {h:?}");
@@ -313,11 +324,14 @@ fn a_small_study_writes_the_whole_report() {
     let red_z: f64 = cell(&h, top, "reduction_z_pct").parse().unwrap();
     assert!(red_z > 50.0, "z reduction {red_z}");
     let tr: f64 = cell(&h, top, "tightening_ratio").parse().unwrap();
+    let base = rows.iter().find(|r| cell(&h, r, "variant") == "baseline").unwrap();
+    // cutting the axial path does not weaken the blow (energy per blow)
     assert!(
-        (tr - 1.0).abs() < 0.05 && cell(&h, top, "tightening_flag") == "false",
+        tr > 0.95 && cell(&h, top, "tightening_flag") == "false",
         "tightening {tr}"
     );
-    let base = rows.iter().find(|r| cell(&h, r, "variant") == "baseline").unwrap();
+    assert_eq!(cell(&h, top, "tightening_metric"), "energy_per_blow_j");
+    assert!(!cell(&h, base, "pareto").is_empty());
     assert_eq!(cell(&h, base, "a_hv_reduction_pct"), "0.0");
     // the report tells how to rerun and embeds its plots
     let md = read(&out.join("report.md"));
@@ -371,7 +385,22 @@ const HEAD: &str =
 #[test]
 fn bad_studies_fail_with_location_and_exit_2_before_running() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, String, &[&str]); 11] = [
+    let cases: [(&str, String, &[&str]); 14] = [
+        (
+            "time-without-joint",
+            format!("{HEAD} tightening_metric: Some(TimeToTarget))"),
+            &["tightening_metric", "joint", "hard-joint", "EnergyPerBlow"],
+        ),
+        (
+            "unknown-reference",
+            format!("{HEAD} variants: [Variant(name: \"a\", reference: Some(\"b\"))])"),
+            &["reference `b`", "no earlier variant"],
+        ),
+        (
+            "swept-reference",
+            format!("{HEAD} variants: [Variant(name: \"a\", sweep: Some(Values(path: \"grip.z_hz\", values: [50, 60]))),\nVariant(name: \"b\", reference: Some(\"a\"))])"),
+            &["reference `a`", "swept"],
+        ),
         ("malformed", format!("{HEAD} variants: [Variant(name: \"a\"\n)"), &["malformed.ron:"]),
         ("unknown-field", format!("{HEAD} colour: 3)"), &["unknown-field.ron:2:", "colour"]),
         (
@@ -875,4 +904,57 @@ fn simulate_names_the_mechanism_and_its_axial_force() {
         .assert()
         .code(2);
     assert!(stderr_of(&a).contains("Mechanism(Consistent)"));
+}
+
+#[test]
+fn reductions_and_tightening_are_measured_against_the_named_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = study_with(
+        dir.path(),
+        "ref.ron",
+        r#"Study(title: "t", baseline: Baseline(preset: "hard-joint"), hands: [Preset("sample-1"), Preset("sample-4")],
+            duration_s: 0.8, window_s: 0.3,
+            variants: [
+                Variant(name: "consistent", transforms: [Mechanism(Consistent)]),
+                Variant(name: "iso", reference: Some("consistent"), transforms: [Mechanism(Consistent), AxialIsolator(hz: 60, zeta: 0.2)]),
+            ])"#,
+    );
+    let out = dir.path().join("out");
+    run_fresh(&study, &out).success();
+    let (rh, runs) = csv_rows(&out.join("runs.csv"));
+    let value = |v: &str, hand: &str, col: &str| -> f64 {
+        let r = runs
+            .iter()
+            .find(|r| cell(&rh, r, "variant") == v && cell(&rh, r, "hand") == hand)
+            .unwrap();
+        cell(&rh, r, col).parse().unwrap()
+    };
+    let (h, rows) = csv_rows(&out.join("ranking.csv"));
+    let iso = rows.iter().find(|r| cell(&h, r, "variant") == "iso").unwrap();
+    assert_eq!(cell(&h, iso, "reference"), "consistent");
+    assert_eq!(cell(&h, iso, "tightening_metric"), "time_to_target_s");
+    let hands = ["sample-1", "sample-4"];
+    let red: f64 = hands
+        .iter()
+        .map(|hd| 100.0 * (1.0 - value("iso", hd, "a_hv") / value("consistent", hd, "a_hv")))
+        .sum::<f64>()
+        / 2.0;
+    let got: f64 = cell(&h, iso, "a_hv_reduction_pct").parse().unwrap();
+    assert!((got - red).abs() < 1e-9, "{got} vs {red}");
+    // time to target: reference time over the variant's, per hand, then the mean and the worst
+    let ratios: Vec<f64> = hands
+        .iter()
+        .map(|hd| value("consistent", hd, "time_to_target_s") / value("iso", hd, "time_to_target_s"))
+        .collect();
+    for (hd, r) in hands.iter().zip(&ratios) {
+        assert!((value("iso", hd, "tightening_ratio") - r).abs() < 1e-12);
+    }
+    let mean: f64 = cell(&h, iso, "tightening_ratio").parse().unwrap();
+    let min: f64 = cell(&h, iso, "tightening_ratio_min").parse().unwrap();
+    assert!((mean - (ratios[0] + ratios[1]) / 2.0).abs() < 1e-12);
+    assert!((min - ratios[0].min(ratios[1])).abs() < 1e-12);
+    assert_eq!(cell(&h, iso, "tightening_flag") == "true", min < 0.95);
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("Vibration against tightening") && md.contains("(against `consistent`)"));
+    assert!(out.join("pareto.png").exists() && out.join("pareto.svg").exists());
 }

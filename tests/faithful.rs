@@ -429,7 +429,7 @@ fn fixed_anvil_invariants_over_half_a_second() {
         "{}",
         summary.max_impact_penetration_m
     );
-    assert!(summary.anvil_impulse > 0.0);
+    assert!(summary.mean_reaction_torque_nm > 0.0);
     // run to run identical
     let again = simulate(&model, &mut ()).unwrap();
     assert_eq!(summary, again);

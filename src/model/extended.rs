@@ -69,6 +69,26 @@ pub(super) struct Extended {
     pub(super) carrier: Option<SpringDamper>,
     pub(super) handle: Option<[SpringDamper; 3]>,
     absorber: Option<(SpringDamper, f64)>,
+    pub(super) joint: Option<JointLoad>,
+}
+
+/// The bolted joint of [`crate::params::Joint`] behind the socket.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct JointLoad {
+    socket: SpringDamper,
+    inv_j: f64,
+    /// Snug torque, N m, and stiffness, N m/rad.
+    snug: f64,
+    k: f64,
+    pub(super) target: f64,
+}
+
+impl JointLoad {
+    /// The torque the joint holds at `angle` past snug, N m.
+    #[inline(always)]
+    pub(super) fn torque(&self, angle: f64) -> f64 {
+        self.snug + self.k * angle
+    }
 }
 
 fn to_rows(m: &super::inertia::MassMatrix) -> [[f64; N]; N] {
@@ -161,6 +181,21 @@ impl Extended {
                 .map(|mc| SpringDamper::tuned(mc + model.m_ham, mi.isolator_hz, mi.isolator_zeta)),
             handle: inertias.handle_mass.map(|mh| {
                 [mi.handle_x_hz, mi.handle_y_hz, mi.handle_z_hz].map(|hz| SpringDamper::tuned(mh, hz, mi.handle_zeta))
+            }),
+            joint: p.joint.target_torque_nm.map(|target| {
+                let j = &p.joint;
+                let k_s = j.socket_stiffness_nm_per_rad;
+                let j_red = p.socket_reduced_inertia_kgm2();
+                JointLoad {
+                    socket: SpringDamper {
+                        k: k_s,
+                        b: 2.0 * j.socket_damping_ratio * (k_s * j_red).sqrt(),
+                    },
+                    inv_j: 1.0 / j.inertia_kgm2,
+                    snug: j.snug_share * target,
+                    k: j.stiffness_nm_per_rad().unwrap_or(0.0),
+                    target,
+                }
             }),
             absorber: (mi.absorber_inertia_kgm2 > 0.0).then(|| {
                 let j = mi.absorber_inertia_kgm2;
@@ -285,7 +320,12 @@ impl Model {
             q[ROLL] -= extra;
             a = solve(&x.m_inv, &q);
         }
-        let dpj_anv = -self.bttau_load * v.w_anv + self.r_ham * f_p_sum;
+        // the socket drives the joint; the joint's reaction goes to the workpiece
+        let (tau_socket, w_joint) = x.joint.map_or((0.0, 0.0), |j| {
+            let w_j = s.joint_h * j.inv_j;
+            (j.socket.force(s.socket_twist, v.w_anv - w_j), w_j)
+        });
+        let dpj_anv = -self.bttau_load * v.w_anv + self.r_ham * f_p_sum - tau_socket;
 
         // sensor: on the housing, or on the handle where the hand holds it
         let (ls_h, ls_v, lin) = match x.handle {
@@ -315,6 +355,9 @@ impl Model {
             f_mech_axial,
             f_ext_axial,
             tau_mot,
+            w_ham: v.w_ham,
+            w_anv: v.w_anv,
+            joint_torque: x.joint.map_or(0.0, |j| j.torque(s.joint_angle)),
         };
 
         // explicit Euler update (momentum-like states are J·ω, m·v)
@@ -351,6 +394,13 @@ impl Model {
                 s.handle_q[k] += dq_mount[k] * dt;
                 s.handle_v[k] += a[*i] * dt;
             }
+        }
+        if let Some(j) = x.joint {
+            // the joint turns only forward: friction holds it when the socket
+            // torque falls below what the joint resists with
+            s.joint_h = (s.joint_h + (tau_socket - j.torque(s.joint_angle)) * dt).max(0.0);
+            s.joint_angle += w_joint * dt;
+            s.socket_twist += (v.w_anv - w_joint) * dt;
         }
         if let Some((_, inv_j)) = x.absorber {
             s.absorber_twist += (v.w_cg - s.absorber_h * inv_j) * dt;

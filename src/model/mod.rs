@@ -142,6 +142,12 @@ pub struct State {
     pub absorber_twist: f64,
     /// Roll absorber angular momentum, N m s.
     pub absorber_h: f64,
+    /// Joint: angle turned past snug, rad (0 without a joint).
+    pub joint_angle: f64,
+    /// Joint: angular momentum of the joint's side of the socket, N m s (never negative: the joint only turns forward).
+    pub joint_h: f64,
+    /// Socket twist, anvil minus joint side, rad.
+    pub socket_twist: f64,
     /// Approach speed at first touch of the two teeth, m/s (Hunt–Crossley law).
     pub onset_speed: [f64; 2],
     /// Revolution counters of the code [`n_ham`, `n_anv`, `n_anv2`].
@@ -183,6 +189,11 @@ pub struct StepRecord {
     pub f_ext_axial: f64,
     /// Motor torque, N m [`tau_mot`].
     pub tau_mot: f64,
+    /// Hammer and anvil angular velocities, rad/s [`w_ham`, `w_anv`].
+    pub w_ham: f64,
+    pub w_anv: f64,
+    /// Torque the joint holds (snug + stiffness × angle turned), N m; 0 without a joint.
+    pub joint_torque: f64,
 }
 
 /// Receives every step of a simulation.
@@ -389,6 +400,9 @@ impl Model {
             handle_v: [0.0; 3],
             absorber_twist: 0.0,
             absorber_h: 0.0,
+            joint_angle: 0.0,
+            joint_h: 0.0,
+            socket_twist: 0.0,
             onset_speed: [0.0; 2],
             n_rev: [1.0; 3],
             impact_event: [false; 2],
@@ -660,6 +674,9 @@ impl Model {
             f_mech_axial: f_axial_housing,
             f_ext_axial: -f_long - f_long_t,
             tau_mot,
+            w_ham,
+            w_anv,
+            joint_torque: 0.0,
         };
 
         // explicit Euler update
@@ -746,8 +763,24 @@ pub struct SimSummary {
     /// Blow rate in the window, Hz.
     pub blow_rate_hz: f64,
     /// Mean angular impulse delivered to the anvil per second in the window,
-    /// r_ham·∫(F_p1+F_p2)dt / T, N m.
-    pub anvil_impulse: f64,
+    /// r_ham·∫(F_p1+F_p2)dt / T, N m: in periodic operation the mean motor
+    /// torque times the reduction (less friction), i.e. the mean reaction
+    /// torque the operator holds — what the motor draws, not what reaches a bolt.
+    #[serde(alias = "anvil_impulse")]
+    pub mean_reaction_torque_nm: f64,
+    /// Per blow, over the blows whose first contact falls in the window (see
+    /// [`BlowStats`]); `None` when no blow fell in the window.
+    #[serde(default)]
+    pub blows: Option<BlowStats>,
+    /// Joint: the torque it holds at the end of the run, N m (with a joint).
+    #[serde(default)]
+    pub joint_torque_nm: Option<f64>,
+    /// Joint: blows from the start of the run until it holds its target torque.
+    #[serde(default)]
+    pub blows_to_target: Option<u64>,
+    /// Joint: time from the start of the run until it holds its target torque, s.
+    #[serde(default)]
+    pub time_to_target_s: Option<f64>,
     /// Largest floor and impact spring penetrations seen, m.
     pub max_floor_penetration_m: f64,
     pub max_impact_penetration_m: f64,
@@ -765,6 +798,80 @@ pub struct SimSummary {
     /// Isolated handle travel: largest mount deflection (length of the x/y/z vector) over the run, mm.
     #[serde(default)]
     pub handle_travel_mm: Option<f64>,
+}
+
+/// Mean and smallest value over the blows.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeanMin {
+    pub mean: f64,
+    pub min: f64,
+}
+
+/// What the blows deliver. A blow is a strike event at one tooth with
+/// contact force (the count of `blows_in_window`); the two teeth lie π apart,
+/// so during a blow the other tooth carries no force.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BlowStats {
+    /// Hammer kinetic energy relative to the anvil at impact onset (the first
+    /// step of the strike event), ½·J_ham·(ω_ham − ω_anv)², J.
+    pub energy_j: MeanMin,
+    /// Peak impact torque r_ham·max(F_p1 + F_p2) over the blow, N m.
+    pub peak_torque_nm: MeanMin,
+    /// Angular impulse of the blow, r_ham·∫(F_p1 + F_p2) dt, N m s.
+    pub impulse_nms: MeanMin,
+}
+
+/// Book-keeping of the blows of a run (per tooth: the blow in progress).
+#[derive(Debug, Clone)]
+struct BlowTally {
+    onset_w_rel: [f64; 2],
+    open: [bool; 2],
+    peak: [f64; 2],
+    impulse: [f64; 2],
+    onset_energy: [f64; 2],
+    n: u64,
+    sum: [f64; 3],
+    min: [f64; 3],
+}
+
+impl BlowTally {
+    fn new() -> Self {
+        Self {
+            onset_w_rel: [0.0; 2],
+            open: [false; 2],
+            peak: [0.0; 2],
+            impulse: [0.0; 2],
+            onset_energy: [0.0; 2],
+            n: 0,
+            sum: [0.0; 3],
+            min: [f64::INFINITY; 3],
+        }
+    }
+
+    /// Ends the blow in progress at tooth `k`, if any.
+    fn close(&mut self, k: usize, r_ham: f64, dt: f64) {
+        if std::mem::take(&mut self.open[k]) {
+            let vals = [self.onset_energy[k], r_ham * self.peak[k], r_ham * self.impulse[k] * dt];
+            self.n += 1;
+            for (j, v) in vals.into_iter().enumerate() {
+                self.sum[j] += v;
+                self.min[j] = self.min[j].min(v);
+            }
+        }
+    }
+
+    fn stats(&self) -> Option<BlowStats> {
+        let n = self.n as f64;
+        let mm = |j: usize| MeanMin {
+            mean: self.sum[j] / n,
+            min: self.min[j],
+        };
+        (self.n > 0).then(|| BlowStats {
+            energy_j: mm(0),
+            peak_torque_nm: mm(1),
+            impulse_nms: mm(2),
+        })
+    }
 }
 
 /// How often the state is checked for divergence, in steps.
@@ -789,7 +896,12 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
 ) -> Result<SimSummary, SimError> {
     let mut s = model.initial_state();
     let mut blows = 0u64;
+    let mut all_blows = 0u64;
     let mut counted = [false; 2];
+    let mut was_event = [false; 2];
+    let mut tally = BlowTally::new();
+    let joint = model.ext.as_ref().and_then(|x| x.joint);
+    let mut to_target: Option<(u64, f64)> = None;
     let mut impulse = 0.0;
     let mut speed_sum = 0.0;
     let mut max_floor = 0.0f64;
@@ -804,13 +916,33 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
         obs.observe(i, &rec);
         let in_window = i >= model.window_start;
         for k in 0..2 {
+            if rec.impact_event[k] && !was_event[k] {
+                tally.onset_w_rel[k] = rec.w_ham - rec.w_anv;
+            }
+            was_event[k] = rec.impact_event[k];
             if !rec.impact_event[k] {
                 counted[k] = false;
+                tally.close(k, model.r_ham, model.dt);
             } else if rec.f_impact[k] > 0.0 && !counted[k] {
                 counted[k] = true;
+                all_blows += 1;
                 if in_window {
                     blows += 1;
+                    let w = tally.onset_w_rel[k];
+                    tally.open[k] = true;
+                    tally.onset_energy[k] = 0.5 * model.j_ham * w * w;
+                    tally.peak[k] = 0.0;
+                    tally.impulse[k] = 0.0;
                 }
+            }
+            if tally.open[k] {
+                tally.peak[k] = tally.peak[k].max(rec.f_impact[k]);
+                tally.impulse[k] += rec.f_impact[k];
+            }
+        }
+        if let Some(j) = joint {
+            if to_target.is_none() && rec.joint_torque >= j.target {
+                to_target = Some((all_blows, rec.t));
             }
         }
         max_lift = max_lift.max(rec.y_ham);
@@ -831,13 +963,20 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
         }
     }
     check_finite(&s, model.steps as f64 * model.dt)?;
+    for k in 0..2 {
+        tally.close(k, model.r_ham, model.dt);
+    }
     let n_win = (model.steps - model.window_start) as f64;
     let t_win = n_win * model.dt;
     Ok(SimSummary {
         steps: model.steps,
         blows_in_window: blows,
         blow_rate_hz: blows as f64 / t_win,
-        anvil_impulse: model.r_ham * impulse * model.dt / t_win,
+        mean_reaction_torque_nm: model.r_ham * impulse * model.dt / t_win,
+        blows: tally.stats(),
+        joint_torque_nm: joint.map(|j| j.torque(s.joint_angle)),
+        blows_to_target: to_target.map(|t| t.0),
+        time_to_target_s: to_target.map(|t| t.1),
         max_floor_penetration_m: max_floor,
         max_impact_penetration_m: max_impact,
         max_hammer_lift_m: max_lift,

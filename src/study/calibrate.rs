@@ -13,7 +13,7 @@
 //! runs shared by several samples are computed once.
 
 use super::document::{Align, Block, Section, Table, Text};
-use super::expand::{Plan, RunSpec, VariantInfo};
+use super::expand::{Plan, RunSpec, VariantInfo, BASELINE};
 use super::format;
 use super::measure::Measured;
 use super::result::{ExecStats, RunResult};
@@ -370,6 +370,7 @@ fn grid_variant(hz: [f64; 4]) -> VariantInfo {
         concept: "calibration".into(),
         description: "grip restraint frequencies of the calibration search".into(),
         swept: calibrated_paths().into_iter().zip(hz).collect(),
+        reference: BASELINE.into(),
     }
 }
 

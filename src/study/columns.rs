@@ -26,7 +26,34 @@ pub mod runs {
     pub const A8: &str = "a8";
     pub const POINTS: &str = "points";
     pub const BLOW_RATE_HZ: &str = "blow_rate_hz";
-    pub const ANVIL_IMPULSE: &str = "anvil_impulse";
+    /// The old proxy: mean angular impulse on the anvil per second, N m.
+    pub const MEAN_REACTION_TORQUE_NM: &str = "mean_reaction_torque_nm";
+    /// Per blow in the window, mean and smallest: energy (J), peak torque
+    /// (N m), angular impulse (N m s).
+    pub const ENERGY_PER_BLOW_J: &str = "energy_per_blow_j";
+    pub const ENERGY_PER_BLOW_MIN_J: &str = "energy_per_blow_min_j";
+    pub const PEAK_TORQUE_NM: &str = "peak_torque_nm";
+    pub const PEAK_TORQUE_MIN_NM: &str = "peak_torque_min_nm";
+    pub const IMPULSE_PER_BLOW_NMS: &str = "impulse_per_blow_nms";
+    pub const IMPULSE_PER_BLOW_MIN_NMS: &str = "impulse_per_blow_min_nms";
+    /// Joint load: torque at the end (N m), blows and time to target (s); empty without joint or target.
+    pub const JOINT_TORQUE_NM: &str = "joint_torque_nm";
+    pub const BLOWS_TO_TARGET: &str = "blows_to_target";
+    pub const TIME_TO_TARGET_S: &str = "time_to_target_s";
+    /// The variant the run is measured against, and its tightening ratio
+    /// with the same hand (the study's metric against the reference's).
+    pub const REFERENCE: &str = "reference";
+    pub const TIGHTENING_RATIO: &str = "tightening_ratio";
+
+    /// The column of a tightening metric.
+    pub fn metric_column(m: crate::simulation::TighteningMetric) -> &'static str {
+        use crate::simulation::TighteningMetric as T;
+        match m {
+            T::EnergyPerBlow => ENERGY_PER_BLOW_J,
+            T::PeakTorque => PEAK_TORQUE_NM,
+            T::TimeToTarget => TIME_TO_TARGET_S,
+        }
+    }
     /// Form of the striking mechanism (`Published`, `Consistent`).
     pub const MECHANISM: &str = "mechanism";
     /// Mean net axial force of the mechanism on the housing over the window, N.
@@ -46,6 +73,7 @@ pub mod ranking {
     pub const RANK: &str = "rank";
     pub const VARIANT: &str = "variant";
     pub const CONCEPT: &str = "concept";
+    pub const REFERENCE: &str = "reference";
     pub const N_HANDS: &str = "n_hands";
     pub const N_FAILED: &str = "n_failed";
     pub const A_HV_MEAN: &str = "a_hv_mean";
@@ -58,11 +86,17 @@ pub mod ranking {
     pub const A8_MEAN: &str = "a8_mean";
     pub const POINTS_MEAN: &str = "points_mean";
     pub const BLOW_RATE_HZ_MEAN: &str = "blow_rate_hz_mean";
-    pub const ANVIL_IMPULSE_MEAN: &str = "anvil_impulse_mean";
+    pub const MEAN_REACTION_TORQUE_NM_MEAN: &str = "mean_reaction_torque_nm_mean";
+    pub const ENERGY_PER_BLOW_J_MEAN: &str = "energy_per_blow_j_mean";
+    pub const PEAK_TORQUE_NM_MEAN: &str = "peak_torque_nm_mean";
+    pub const TIME_TO_TARGET_S_MEAN: &str = "time_to_target_s_mean";
+    pub const TIGHTENING_METRIC: &str = "tightening_metric";
     pub const TIGHTENING_RATIO: &str = "tightening_ratio";
+    pub const TIGHTENING_RATIO_MIN: &str = "tightening_ratio_min";
     pub const BLOW_RATE_RATIO: &str = "blow_rate_ratio";
     pub const TIGHTENING_FLAG: &str = "tightening_flag";
     pub const TIGHTENING_CRITERION: &str = "tightening_criterion";
+    pub const PARETO: &str = "pareto";
 
     /// Name of the rank metric's column for a metric column of `runs.csv`.
     pub fn rank_metric(metric: &str) -> String {
@@ -74,7 +108,7 @@ pub mod ranking {
     }
 
     /// Every column but the rank metric's, in file order, documented.
-    pub const ALL: [ColumnDoc; 24] = [
+    pub const ALL: [ColumnDoc; 31] = [
         doc(
             RANK,
             "",
@@ -82,18 +116,19 @@ pub mod ranking {
         ),
         doc(VARIANT, "", "variant name (sweep points carry their values)"),
         doc(CONCEPT, "", "variant name in the study file"),
+        doc(REFERENCE, "", "the variant the changes are measured against"),
         doc(N_HANDS, "", "hands with a finished run"),
         doc(N_FAILED, "", "runs that failed"),
         doc(A_HV_MEAN, "m/s²", "vibration total value, mean over hands"),
         doc(
             A_HV_RATIO,
             "",
-            "a_hv against the baseline with the same hand, mean over hands",
+            "a_hv against the reference with the same hand, mean over hands",
         ),
         doc(
             A_HV_REDUCTION_PCT,
             "%",
-            "a_hv reduction against the baseline (positive = less), mean",
+            "a_hv reduction against the reference (positive = less), mean",
         ),
         doc(A_HV_REDUCTION_MIN_PCT, "%", "smallest a_hv reduction over hands"),
         doc(A_HV_REDUCTION_MAX_PCT, "%", "largest a_hv reduction over hands"),
@@ -107,17 +142,43 @@ pub mod ranking {
         doc(POINTS_MEAN, "", "HSE exposure points, mean over hands"),
         doc(BLOW_RATE_HZ_MEAN, "Hz", "strikes per second, mean over hands"),
         doc(
-            ANVIL_IMPULSE_MEAN,
+            MEAN_REACTION_TORQUE_NM_MEAN,
             "N m",
-            "mean angular impulse on the anvil per second",
+            "mean angular impulse on the anvil per second (the old proxy: what the motor draws)",
         ),
-        doc(TIGHTENING_RATIO, "", "anvil impulse against the baseline's"),
-        doc(BLOW_RATE_RATIO, "", "blow rate against the baseline's"),
+        doc(
+            ENERGY_PER_BLOW_J_MEAN,
+            "J",
+            "hammer kinetic energy relative to the anvil at impact onset, mean over blows and hands",
+        ),
+        doc(PEAK_TORQUE_NM_MEAN, "N m", "peak impact torque per blow, mean over blows and hands"),
+        doc(
+            TIME_TO_TARGET_S_MEAN,
+            "s",
+            "time until the joint holds its target torque, mean over the hands that reached it",
+        ),
+        doc(TIGHTENING_METRIC, "", "the study's tightening guard"),
+        doc(
+            TIGHTENING_RATIO,
+            "",
+            "tightening metric against the reference's with the same hand (1 = as good; times inverted; 0 = target not reached), mean over hands",
+        ),
+        doc(TIGHTENING_RATIO_MIN, "", "smallest tightening ratio over the hands"),
+        doc(
+            BLOW_RATE_RATIO,
+            "",
+            "blow rate against the reference's, mean over hands",
+        ),
         doc(
             TIGHTENING_FLAG,
             "",
-            "true when a tightening criterion fell below tolerance",
+            "true when, for some hand, a tightening criterion fell below tolerance",
         ),
         doc(TIGHTENING_CRITERION, "", "which criterion fired"),
+        doc(
+            PARETO,
+            "",
+            "true when no other variant reduces a_hv more without tightening worse, or tightens better without less reduction",
+        ),
     ];
 }

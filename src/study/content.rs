@@ -9,7 +9,7 @@ use super::expand::{Plan, BASELINE};
 use super::format as fmt;
 use super::output::default_report_dir;
 use super::result::{RunResult, MODEL_VERSION};
-use super::spec::{HandRef, Transform};
+use super::spec::{HandRef, TighteningMetric, Transform};
 use super::stored::SPECTRA_FILE;
 use super::tables::{bool_column, f64_column, str_column};
 use super::StudyError;
@@ -134,9 +134,12 @@ pub fn document(
             "z",
             "a_hv (m/s²)",
             "blow rate (Hz)",
-            "anvil impulse (N m)",
+            "energy per blow (J)",
+            "peak torque (N m)",
+            "mean reaction torque (N m)",
+            "time to target (s)",
         ],
-        &Align::columns("llrrrrrr"),
+        &Align::columns("llrrrrrrrrr"),
     );
     for r in results.iter().take(400) {
         let m = r.metrics();
@@ -148,7 +151,10 @@ pub fn document(
             fmt::num(m.map(|m| m.wh_rms.z / G), 3),
             fmt::num(m.map(|m| m.a_hv), 3),
             fmt::num(r.tightening().map(|t| t.blow_rate_hz), 1),
-            fmt::num(r.tightening().map(|t| t.anvil_impulse), 3),
+            fmt::num(r.tightening().and_then(|t| t.energy_per_blow_j), 3),
+            fmt::num(r.tightening().and_then(|t| t.peak_torque_nm), 1),
+            fmt::num(r.tightening().map(|t| t.mean_reaction_torque_nm), 3),
+            fmt::num(r.tightening().and_then(|t| t.time_to_target_s), 3),
         ]);
     }
     pr.push(Block::Table(t));
@@ -192,6 +198,7 @@ pub(crate) struct RankRow {
     pub(crate) rank: Option<u32>,
     pub(crate) variant: String,
     pub(crate) concept: String,
+    pub(crate) reference: String,
     pub(crate) a_hv: Option<f64>,
     pub(crate) red: Option<f64>,
     pub(crate) red_min: Option<f64>,
@@ -200,14 +207,20 @@ pub(crate) struct RankRow {
     pub(crate) a8: Option<f64>,
     pub(crate) blow: Option<f64>,
     pub(crate) tightening_ratio: Option<f64>,
+    pub(crate) tightening_ratio_min: Option<f64>,
+    pub(crate) energy: Option<f64>,
+    pub(crate) peak_torque: Option<f64>,
+    pub(crate) time_to_target: Option<f64>,
     pub(crate) flag: bool,
     pub(crate) criterion: String,
+    pub(crate) pareto: bool,
 }
 
 pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
     let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
     let names = str_column(ranking, K::VARIANT)?;
     let concepts = str_column(ranking, K::CONCEPT)?;
+    let references = str_column(ranking, K::REFERENCE)?;
     let criteria = str_column(ranking, K::TIGHTENING_CRITERION)?;
     let col = |n: &str| f64_column(ranking, n);
     let (a, red, rmin, rmax) = (
@@ -223,11 +236,19 @@ pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError>
     );
     let (a8, blow, tr) = (col(K::A8_MEAN)?, col(K::BLOW_RATE_HZ_MEAN)?, col(K::TIGHTENING_RATIO)?);
     let flags = bool_column(ranking, K::TIGHTENING_FLAG)?;
+    let pareto = bool_column(ranking, K::PARETO)?;
+    let (trmin, energy, peak, ttt) = (
+        col(K::TIGHTENING_RATIO_MIN)?,
+        col(K::ENERGY_PER_BLOW_J_MEAN)?,
+        col(K::PEAK_TORQUE_NM_MEAN)?,
+        col(K::TIME_TO_TARGET_S_MEAN)?,
+    );
     Ok((0..names.len())
         .map(|i| RankRow {
             rank: ranks[i],
             variant: names[i].clone(),
             concept: concepts[i].clone(),
+            reference: references[i].clone(),
             a_hv: a[i],
             red: red[i],
             red_min: rmin[i],
@@ -236,8 +257,13 @@ pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError>
             a8: a8[i],
             blow: blow[i],
             tightening_ratio: tr[i],
+            tightening_ratio_min: trmin[i],
+            energy: energy[i],
+            peak_torque: peak[i],
+            time_to_target: ttt[i],
             flag: flags[i],
             criterion: criteria[i].clone(),
+            pareto: pareto[i],
         })
         .collect())
 }
@@ -250,7 +276,7 @@ fn hours_to_eav(a_hv: f64) -> f64 {
 /// One sentence per best concept: the change of a_hv over the operators and
 /// what it means for the daily time to the exposure action value.
 fn headline_section(plan: &Plan, rows: &[RankRow]) -> Section {
-    let base = rows.iter().find(|r| r.variant == BASELINE).and_then(|r| r.a_hv);
+    let a_hv_of = |name: &str| rows.iter().find(|r| r.variant == name).and_then(|r| r.a_hv);
     let mut concepts: Vec<&str> = vec![];
     let mut best: Vec<&RankRow> = vec![];
     for r in rows.iter().filter(|r| r.rank.is_some() && r.variant != BASELINE) {
@@ -262,7 +288,14 @@ fn headline_section(plan: &Plan, rows: &[RankRow]) -> Section {
     let n_hands = plan.hands.len();
     let mut items = vec![];
     for r in best.iter().take(plan.file.study.top_spectra.max(1)) {
-        let (Some(a), Some(b)) = (r.a_hv, base) else { continue };
+        let (Some(a), Some(b)) = (r.a_hv, a_hv_of(&r.reference)) else {
+            continue;
+        };
+        let against = if r.reference == BASELINE {
+            String::new()
+        } else {
+            format!(" (against `{}`)", r.reference)
+        };
         let spread = match (r.red_min, r.red_max) {
             (Some(lo), Some(hi)) if n_hands > 1 => format!(
                 ", {} … {} over the {n_hands} operators",
@@ -275,15 +308,16 @@ fn headline_section(plan: &Plan, rows: &[RankRow]) -> Section {
         let verb = if t1 >= t0 { "rises" } else { "falls" };
         let tight = if r.flag {
             format!(
-                " ⚠ Tightening may suffer: {} below the baseline's (tightening ratio {}).",
+                " ⚠ Tightening may suffer: {} below the reference's (tightening ratio {}, {} for the worst hand).",
                 r.criterion,
-                fmt::num(r.tightening_ratio, 2)
+                fmt::num(r.tightening_ratio, 2),
+                fmt::num(r.tightening_ratio_min, 2)
             )
         } else {
             String::new()
         };
         items.push(Text::new().strong(r.variant.as_str()).plain(format!(
-            ": a_hv {} → {} m/s², {}{spread}; the daily trigger time to the exposure action value (2.5 m/s² A(8)) {verb} from {} to {}.{tight}",
+            "{against}: a_hv {} → {} m/s², {}{spread}; the daily trigger time to the exposure action value (2.5 m/s² A(8)) {verb} from {} to {}.{tight}",
             fmt::num(Some(b), 2),
             fmt::num(Some(a), 2),
             fmt::change_of_reduction(r.red),
@@ -371,30 +405,64 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
     let s = &plan.file.study;
     let rows = rank_rows(ranking)?;
     let mut sec = Section::new("Ranking");
+    let metric = plan.tightening_metric;
+    let references: Vec<&str> = {
+        let mut v: Vec<&str> = rows
+            .iter()
+            .map(|r| r.reference.as_str())
+            .filter(|r| *r != BASELINE)
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let against = if references.is_empty() {
+        "against the baseline with the same hand".to_string()
+    } else {
+        format!(
+            "against each variant's reference with the same hand (the baseline, or the variant named in the `against` column: {})",
+            references.join(", ")
+        )
+    };
     sec.push(Block::Paragraph(Text::from(format!(
-        "Ranked by the mean {} over the hand population (lower is better). Changes are per hand against the baseline with the same hand, then averaged: \
-         −50 % (×0.50) means half the baseline's vibration, +190 % (×2.90) almost three times as much; the range is over the hands. \
-         Wh-weighted RMS after ISO 5349-1; a_hv in m/s². The tightening proxy is the mean angular impulse delivered to the anvil per second; \
-         ⚠ marks a variant whose proxy or blow rate drops more than {}% below the baseline's, naming the criterion that fired.",
+        "Ranked by the mean {} over the hand population (lower is better). Changes are per hand {against}, then averaged: \
+         −50 % (×0.50) means half the reference's vibration, +190 % (×2.90) almost three times as much; the range is over the hands. \
+         Wh-weighted RMS after ISO 5349-1; a_hv in m/s². Tightening is measured by {}; the tightening ratio is it against the reference with the same hand \
+         (mean over hands, worst hand in brackets); ⚠ marks a variant for which, with some hand, it{} drops more than {}% below the reference's, naming the criterion that fired. \
+         ◆ marks the Pareto front of a_hv reduction against tightening ratio.",
         s.rank_by.column(),
+        metric.describe(),
+        if metric == TighteningMetric::TimeToTarget { "" } else { " or the blow rate" },
         s.tightening_tolerance_pct
     ))));
-    let mut t = Table::new(
-        &[
-            "rank",
-            "variant",
-            "a_hv (m/s²)",
-            "a_hv change (range over hands)",
-            "x change",
-            "y change",
-            "z change",
-            "A(8) (m/s²)",
-            "blow rate (Hz)",
-            "tightening ratio",
-            "tightening check",
-        ],
-        &Align::columns("rlrrrrrrrrl"),
-    );
+    let value_header = match metric {
+        TighteningMetric::EnergyPerBlow => "energy per blow (J)",
+        TighteningMetric::PeakTorque => "peak torque (N m)",
+        TighteningMetric::TimeToTarget => "time to target (s)",
+    };
+    let mut header = vec!["rank", "variant"];
+    if !references.is_empty() {
+        header.push("against");
+    }
+    header.extend([
+        "a_hv (m/s²)",
+        "a_hv change (range over hands)",
+        "x change",
+        "y change",
+        "z change",
+        "A(8) (m/s²)",
+        "blow rate (Hz)",
+        value_header,
+        "tightening ratio (worst hand)",
+        "tightening check",
+        "front",
+    ]);
+    let align = if references.is_empty() {
+        "rlrrrrrrrrrlc"
+    } else {
+        "rllrrrrrrrrrlc"
+    };
+    let mut t = Table::new(&header, &Align::columns(align));
     for r in &rows {
         let is_base = r.variant == BASELINE;
         let range = match (r.red_min, r.red_max) {
@@ -408,9 +476,19 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
                 fmt::change_of_reduction(v)
             }
         };
-        t.row(vec![
+        let mut cells = vec![
             r.rank.map(|r| r.to_string()).unwrap_or_else(|| "–".into()),
             r.variant.clone(),
+        ];
+        if !references.is_empty() {
+            cells.push(if is_base { String::new() } else { r.reference.clone() });
+        }
+        let value = match metric {
+            TighteningMetric::EnergyPerBlow => fmt::num(r.energy, 3),
+            TighteningMetric::PeakTorque => fmt::num(r.peak_torque, 1),
+            TighteningMetric::TimeToTarget => fmt::num(r.time_to_target, 3),
+        };
+        cells.extend([
             fmt::num(r.a_hv, 3),
             format!("{}{range}", change(r.red)),
             change(r.red_axes[0]),
@@ -418,7 +496,12 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
             change(r.red_axes[2]),
             fmt::num(r.a8, 3),
             fmt::num(r.blow, 1),
-            fmt::num(r.tightening_ratio, 3),
+            value,
+            format!(
+                "{} ({})",
+                fmt::num(r.tightening_ratio, 3),
+                fmt::num(r.tightening_ratio_min, 3)
+            ),
             if is_base {
                 "reference".to_string()
             } else if r.flag {
@@ -428,14 +511,48 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
             } else {
                 "–".to_string()
             },
+            if r.pareto { "◆".to_string() } else { String::new() },
         ]);
+        t.row(cells);
     }
     sec.push(Block::Table(t));
     let mut out = vec![headline_section(plan, &rows)];
     out.extend(forms_section(plan, &rows));
     out.push(sec);
+    out.push(front_section(plan, &rows));
     out.push(per_hand_section(plan, &rows, results));
     Ok(out)
+}
+
+/// The Pareto front of vibration against tightening, in a sentence.
+fn front_section(plan: &Plan, rows: &[RankRow]) -> Section {
+    let mut sec = Section::new("Vibration against tightening");
+    let front: Vec<&RankRow> = rows.iter().filter(|r| r.pareto).collect();
+    let describe = |r: &&RankRow| {
+        format!(
+            "`{}` ({} a_hv, tightening ratio {})",
+            r.variant,
+            fmt::change_of_reduction(r.red),
+            fmt::num(r.tightening_ratio, 2)
+        )
+    };
+    let text = if front.is_empty() {
+        "No variant has both an a_hv reduction and a tightening ratio, so there is no front.".to_string()
+    } else {
+        let only_base = front.iter().all(|r| r.variant == BASELINE);
+        format!(
+            "The front of a_hv reduction against tightening ratio (tightening by {}; figure `pareto`): {}. {}",
+            plan.tightening_metric.describe(),
+            front.iter().map(describe).collect::<Vec<_>>().join("; "),
+            if only_base {
+                "No variant lowers the vibration without tightening worse: the baseline alone is on the front."
+            } else {
+                "Every other variant is dominated: some variant on the front removes at least as much vibration and tightens at least as well."
+            }
+        )
+    };
+    sec.push(Block::Paragraph(Text::from(text)));
+    sec
 }
 
 /// When a study cuts the axial path in both forms of the mechanism, the
@@ -487,7 +604,7 @@ fn per_hand_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sec
     const MAX_ROWS: usize = 40;
     let mut sec = Section::new("Per hand");
     let mut p = Text::new().plain(
-        "a_hv (m/s²) of each variant with each hand model, and its change against the baseline with the same hand",
+        "a_hv (m/s²) of each variant with each hand model, and its change against its reference (the baseline unless named) with the same hand",
     );
     if rows.len() > MAX_ROWS {
         p = p
@@ -513,7 +630,7 @@ fn per_hand_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sec
         cells.extend(
             plan.hands
                 .iter()
-                .map(|h| match (a_hv(&r.variant, h), a_hv(BASELINE, h)) {
+                .map(|h| match (a_hv(&r.variant, h), a_hv(&r.reference, h)) {
                     (Some(a), Some(b)) if r.variant != BASELINE && b > 0.0 => {
                         format!("{} ({})", fmt::num(Some(a), 2), fmt::signed_pct(100.0 * (a / b - 1.0)))
                     }

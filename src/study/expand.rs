@@ -6,7 +6,7 @@
 use super::budget::{machine_memory_bytes, machine_threads, sweep_points, Estimate, Shape};
 use super::digest::sha256_hex;
 use super::format;
-use super::spec::{HandRef, LhsDim, Study, Sweep, Transform};
+use super::spec::{HandRef, LhsDim, Study, Sweep, TighteningMetric, Transform};
 use super::StudyError;
 use crate::params::{ParamPath, Params};
 use crate::presets::{self, HandModel};
@@ -44,6 +44,13 @@ pub struct VariantInfo {
     pub description: String,
     /// Swept parameter values of this point.
     pub swept: Point,
+    /// The variant its changes are measured against.
+    #[serde(default = "baseline_name")]
+    pub reference: String,
+}
+
+fn baseline_name() -> String {
+    BASELINE.to_string()
 }
 
 /// One run: a variant with a hand, fully resolved.
@@ -69,6 +76,8 @@ pub struct Plan {
     pub swept_paths: Vec<ParamPath>,
     /// What the study will cost (made before any expansion).
     pub estimate: Estimate,
+    /// The tightening guard (the study's, or its default for the baseline).
+    pub tightening_metric: TighteningMetric,
 }
 
 impl Plan {
@@ -110,6 +119,7 @@ impl Plan {
             runs,
             swept_paths,
             estimate: self.estimate,
+            tightening_metric: self.tightening_metric,
         }
     }
 }
@@ -265,6 +275,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         concept: BASELINE.into(),
         description: "the baseline configuration, no mitigation".into(),
         swept: vec![],
+        reference: BASELINE.into(),
     }];
     let mut transforms: Vec<Vec<Transform>> = vec![vec![]];
     for v in &s.variants {
@@ -323,6 +334,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
                 concept: v.name.clone(),
                 description: v.description.clone(),
                 swept: point,
+                reference: v.reference.clone().unwrap_or_else(baseline_name),
             });
             transforms.push(ts);
         }
@@ -339,6 +351,46 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
             ));
         }
     }
+
+    // references: the baseline or an earlier variant of a single point
+    for (i, v) in s.variants.iter().enumerate() {
+        let Some(r) = &v.reference else { continue };
+        let earlier = s.variants[..i].iter().find(|e| &e.name == r);
+        let ok = r == BASELINE || earlier.is_some_and(|e| e.sweep.is_none());
+        if !ok {
+            let why = if r == &v.name {
+                "a variant cannot be its own reference".to_string()
+            } else if earlier.is_some() {
+                format!("`{r}` is swept; a reference must be one configuration")
+            } else {
+                format!("no earlier variant is named `{r}`")
+            };
+            return Err(at(
+                &v.name,
+                format!(
+                    "variant `{}`: reference `{r}`: {why}; name `baseline` or an earlier, unswept variant",
+                    v.name
+                ),
+            ));
+        }
+    }
+
+    // the tightening guard
+    let has_joint = base.joint.target_torque_nm.is_some();
+    let tightening_metric = match s.tightening_metric {
+        Some(TighteningMetric::TimeToTarget) if !has_joint => {
+            return Err(at(
+                "tightening_metric",
+                format!(
+                    "tightening_metric = TimeToTarget needs a joint load on the baseline (preset `hard-joint` or `soft-joint`, or Set(path: \"joint.target_torque_nm\", ...)); preset `{}` has none: use EnergyPerBlow or PeakTorque",
+                    s.baseline.preset
+                ),
+            ))
+        }
+        Some(m) => m,
+        None if has_joint => TighteningMetric::TimeToTarget,
+        None => TighteningMetric::EnergyPerBlow,
+    };
 
     // runs: variant-major, hand-minor
     let mut runs = Vec::new();
@@ -393,6 +445,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         runs,
         swept_paths,
         estimate,
+        tightening_metric,
     })
 }
 

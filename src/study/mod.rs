@@ -16,6 +16,7 @@ pub mod expand;
 pub mod format;
 pub mod measure;
 pub mod output;
+pub mod pareto;
 pub mod plots;
 pub mod render;
 pub mod report;

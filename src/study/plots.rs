@@ -264,6 +264,104 @@ pub fn changes(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<
     both_sized(stem, size, &|r| d.go(r), &|r| d.go(r))
 }
 
+/// A point of the vibration-against-tightening scatter.
+pub struct TradeOff {
+    pub label: String,
+    /// a_hv reduction against the reference, %.
+    pub reduction_pct: f64,
+    /// Tightening ratio against the reference, -.
+    pub tightening_ratio: f64,
+    /// On the Pareto front.
+    pub front: bool,
+}
+
+/// a_hv reduction (x) against tightening ratio (y), every point labelled,
+/// the front joined in order of reduction, the reference at (0, 1) marked
+/// by the cross of its lines.
+pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Result<(), StudyError> {
+    let span = |v: &mut dyn Iterator<Item = f64>, must: (f64, f64)| {
+        let (lo, hi) = v.fold(must, |(lo, hi), x| (lo.min(x), hi.max(x)));
+        let pad = 0.1 * (hi - lo).max(1e-3);
+        (lo - pad, hi + pad)
+    };
+    let x = span(&mut points.iter().map(|p| p.reduction_pct), (0.0, 0.0));
+    let y = span(&mut points.iter().map(|p| p.tightening_ratio), (1.0, 1.0));
+    let mut front: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.front)
+        .map(|p| (p.reduction_pct, p.tightening_ratio))
+        .collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    struct Draw<'a> {
+        title: &'a str,
+        metric: &'a str,
+        points: &'a [TradeOff],
+        front: Vec<(f64, f64)>,
+        x: (f64, f64),
+        y: (f64, f64),
+    }
+    impl Draw<'_> {
+        fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            let mut chart = ChartBuilder::on(root)
+                .caption(self.title, ("sans-serif", 22))
+                .margin(12)
+                .margin_right(40)
+                .x_label_area_size(45)
+                .y_label_area_size(75)
+                .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc("a_hv reduction against the reference (%)")
+                .y_desc(format!("tightening ratio ({})", self.metric))
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 17))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            let grey = RGBColor(150, 150, 150);
+            chart
+                .draw_series([
+                    PathElement::new(vec![(0.0, self.y.0), (0.0, self.y.1)], grey.stroke_width(1)),
+                    PathElement::new(vec![(self.x.0, 1.0), (self.x.1, 1.0)], grey.stroke_width(1)),
+                ])
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(segments(&self.front, PALETTE[1].stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label("Pareto front")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[1].stroke_width(3)));
+            for p in self.points {
+                let color = if p.front { PALETTE[1] } else { PALETTE[2] };
+                let at = (p.reduction_pct, p.tightening_ratio);
+                chart
+                    .draw_series([Circle::new(at, 5, color.filled())])
+                    .map_err(|e| e.to_string())?;
+                chart
+                    .draw_series([plotters::element::Text::new(
+                        p.label.clone(),
+                        at,
+                        ("sans-serif", 12)
+                            .into_font()
+                            .color(&BLACK)
+                            .pos(Pos::new(HPos::Left, VPos::Bottom)),
+                    )])
+                    .map_err(|e| e.to_string())?;
+            }
+            draw_legend(&mut chart)
+        }
+    }
+    let d = Draw {
+        title,
+        metric,
+        points,
+        front,
+        x,
+        y,
+    };
+    both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
+}
+
 /// One-third-octave band levels of one configuration, per axis.
 pub struct BandSeries {
     pub label: String,

@@ -15,7 +15,7 @@ use super::plots::{self, Series};
 use super::render::{Html, Markdown, Renderer};
 use super::result::{ExecStats, RunResult, MODEL_VERSION};
 use super::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
-use super::tables::{self, f64_column, str_column};
+use super::tables::{self, bool_column, f64_column, str_column};
 use super::StudyError;
 use crate::metrics::{Spectrum, AXES, AXIS_NAMES};
 use polars::prelude::DataFrame;
@@ -401,6 +401,32 @@ fn draw_figures(
             "reductions".into(),
             "Per-axis change of the Wh-weighted RMS against the baseline, mean over hands (below zero = less vibration)"
                 .into(),
+        ));
+    }
+    // vibration against tightening: every ranked variant (the best 30) and the baseline
+    let red = f64_column(ranking, K::A_HV_REDUCTION_PCT)?;
+    let tr = f64_column(ranking, K::TIGHTENING_RATIO)?;
+    let front = bool_column(ranking, K::PARETO)?;
+    let trade: Vec<plots::TradeOff> = (0..names.len())
+        .filter_map(|i| {
+            Some(plots::TradeOff {
+                label: names[i].clone(),
+                reduction_pct: red[i]?,
+                tightening_ratio: tr[i]?,
+                front: front[i],
+            })
+        })
+        .take(30)
+        .collect();
+    if trade.len() > 1 {
+        let metric = super::columns::runs::metric_column(plan.tightening_metric);
+        plots::pareto(&dir.join("pareto"), "Vibration against tightening", metric, &trade)?;
+        figures.items.push((
+            "pareto".into(),
+            format!(
+                "a_hv reduction against tightening ratio ({metric}, against the reference), mean over hands; \
+                 the reference at (0, 1), the Pareto front joined"
+            ),
         ));
     }
     // one-third-octave bands of the baseline and the best variants

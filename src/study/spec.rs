@@ -5,6 +5,7 @@
 use crate::metrics::MetricsConfig;
 use crate::params::{ContactLaw, MechanismForm, ParamPath, Params};
 use crate::presets::HandModel;
+pub use crate::simulation::TighteningMetric;
 use serde::{Deserialize, Serialize};
 
 /// A study: what question, on which baseline, for which hands, which variants.
@@ -39,7 +40,13 @@ pub struct Study {
     /// How many of the best variants are overlaid on the baseline's spectra. Default 3.
     #[serde(default = "default_top")]
     pub top_spectra: usize,
-    /// Largest tolerated drop of the tightening proxy vs the baseline, %. Default 5.
+    /// What says whether a variant still tightens (its ratio to the
+    /// reference's is `tightening_ratio`). Default: `EnergyPerBlow`, or
+    /// `TimeToTarget` when the baseline carries a joint load.
+    #[serde(default)]
+    pub tightening_metric: Option<TighteningMetric>,
+    /// Largest tolerated drop of the tightening metric (and of the blow
+    /// rate, for the per-blow metrics) against the reference, %. Default 5.
     #[serde(default = "default_tightening_tolerance")]
     pub tightening_tolerance_pct: f64,
     /// The mitigation concepts (names unique).
@@ -193,6 +200,11 @@ pub struct Variant {
     pub name: String,
     #[serde(default)]
     pub description: String,
+    /// The variant its changes are measured against (reductions, tightening
+    /// ratio): `baseline` (default) or an earlier, unswept variant — e.g. the
+    /// same concept on another joint, or the consistent mechanism alone.
+    #[serde(default)]
+    pub reference: Option<String>,
     /// Applied in order after the hand model.
     #[serde(default)]
     pub transforms: Vec<Transform>,

@@ -2,12 +2,13 @@
 //! group-by over the hand population joined against the baseline).
 
 use super::columns::{ranking as K, runs as R};
-use super::expand::{Plan, BASELINE};
+use super::expand::Plan;
 use super::result::{RunResult, STATUS_OK};
-use super::spec::RankBy;
+use super::spec::{RankBy, TighteningMetric};
 use super::StudyError;
 use crate::metrics::AXES;
 use crate::metrics::{Spectra, Spectrum, Xyz};
+use crate::simulation::Tightening;
 use polars::prelude::*;
 
 fn f64_col(name: &str, v: Vec<Option<f64>>) -> Column {
@@ -80,17 +81,58 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
             }),
         ));
     }
+    let tight = |f: &dyn Fn(&Tightening) -> Option<f64>| -> Vec<Option<f64>> {
+        results.iter().map(|r| r.tightening().and_then(|t| f(&t))).collect()
+    };
+    cols.push(f64_col(R::BLOW_RATE_HZ, tight(&|t| Some(t.blow_rate_hz))));
     cols.push(f64_col(
-        R::BLOW_RATE_HZ,
-        results.iter().map(|r| r.tightening().map(|t| t.blow_rate_hz)).collect(),
+        R::MEAN_REACTION_TORQUE_NM,
+        tight(&|t| Some(t.mean_reaction_torque_nm)),
     ));
+    cols.push(f64_col(R::ENERGY_PER_BLOW_J, tight(&|t| t.energy_per_blow_j)));
+    cols.push(f64_col(R::ENERGY_PER_BLOW_MIN_J, tight(&|t| t.energy_per_blow_min_j)));
+    cols.push(f64_col(R::PEAK_TORQUE_NM, tight(&|t| t.peak_torque_nm)));
+    cols.push(f64_col(R::PEAK_TORQUE_MIN_NM, tight(&|t| t.peak_torque_min_nm)));
+    cols.push(f64_col(R::IMPULSE_PER_BLOW_NMS, tight(&|t| t.impulse_per_blow_nms)));
     cols.push(f64_col(
-        R::ANVIL_IMPULSE,
+        R::IMPULSE_PER_BLOW_MIN_NMS,
+        tight(&|t| t.impulse_per_blow_min_nms),
+    ));
+    cols.push(f64_col(R::JOINT_TORQUE_NM, tight(&|t| t.joint_torque_nm)));
+    cols.push(Column::new(
+        R::BLOWS_TO_TARGET.into(),
         results
             .iter()
-            .map(|r| r.tightening().map(|t| t.anvil_impulse))
-            .collect(),
+            .map(|r| r.tightening().and_then(|t| t.blows_to_target))
+            .collect::<Vec<_>>(),
     ));
+    cols.push(f64_col(R::TIME_TO_TARGET_S, tight(&|t| t.time_to_target_s)));
+    // each run against its reference with the same hand
+    let reference: std::collections::HashMap<&str, &str> = plan
+        .variants
+        .iter()
+        .map(|v| (v.name.as_str(), v.reference.as_str()))
+        .collect();
+    let by_key: std::collections::HashMap<(&str, &str), &RunResult> = results
+        .iter()
+        .map(|r| ((r.variant.as_str(), r.hand.as_str()), r))
+        .collect();
+    let metric = plan.tightening_metric;
+    let refs: Vec<Option<String>> = results
+        .iter()
+        .map(|r| reference.get(r.variant.as_str()).map(|s| s.to_string()))
+        .collect();
+    let ratios: Vec<Option<f64>> = results
+        .iter()
+        .zip(&refs)
+        .map(|(r, reference)| {
+            let t = r.tightening()?;
+            let base = by_key.get(&(reference.as_deref()?, r.hand.as_str()))?.tightening()?;
+            metric.ratio(metric.value(&t), metric.value(&base))
+        })
+        .collect();
+    cols.push(Column::new(R::REFERENCE.into(), refs));
+    cols.push(f64_col(R::TIGHTENING_RATIO, ratios));
     let summary = |f: &dyn Fn(&crate::model::SimSummary) -> Option<f64>| -> Vec<Option<f64>> {
         results
             .iter()
@@ -142,28 +184,36 @@ pub fn ranking_frame(
                 K::VARIANT.into(),
                 plan.variants.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
             ),
+            Column::new(
+                K::REFERENCE.into(),
+                plan.variants.iter().map(|v| v.reference.clone()).collect::<Vec<_>>(),
+            ),
             Column::new("order".into(), (0..plan.variants.len() as u32).collect::<Vec<_>>()),
         ],
     )?;
     let ok = runs.clone().lazy().filter(col(R::STATUS).eq(lit(STATUS_OK)));
-    let base = ok.clone().filter(col(R::VARIANT).eq(lit(BASELINE))).select([
+    let base = ok.clone().select([
+        col(R::VARIANT).alias("ref_variant"),
         col(R::HAND),
         col(R::A_HV).alias("base_a_hv"),
         col(R::WH_RMS[0]).alias("base_x"),
         col(R::WH_RMS[1]).alias("base_y"),
         col(R::WH_RMS[2]).alias("base_z"),
-        col(R::ANVIL_IMPULSE).alias("base_impulse"),
         col(R::BLOW_RATE_HZ).alias("base_blow"),
     ]);
     let reduction = |v: &str, b: &str| lit(100.0) * (lit(1.0) - col(v) / col(b));
     let joined = ok
-        .join(base, [col(R::HAND)], [col(R::HAND)], JoinArgs::new(JoinType::Inner))
+        .join(
+            base,
+            [col(R::REFERENCE), col(R::HAND)],
+            [col("ref_variant"), col(R::HAND)],
+            JoinArgs::new(JoinType::Inner),
+        )
         .with_columns([
             reduction(R::A_HV, "base_a_hv").alias("red"),
             reduction(R::WH_RMS[0], "base_x").alias("red_x"),
             reduction(R::WH_RMS[1], "base_y").alias("red_y"),
             reduction(R::WH_RMS[2], "base_z").alias("red_z"),
-            (col(R::ANVIL_IMPULSE) / col("base_impulse")).alias("impulse_ratio"),
             (col(R::BLOW_RATE_HZ) / col("base_blow")).alias("blow_ratio"),
         ]);
     let metric = rank_by.column();
@@ -184,9 +234,16 @@ pub fn ranking_frame(
         col(R::A8).mean().alias(K::A8_MEAN),
         col(R::POINTS).mean().alias(K::POINTS_MEAN),
         col(R::BLOW_RATE_HZ).mean().alias(K::BLOW_RATE_HZ_MEAN),
-        col(R::ANVIL_IMPULSE).mean().alias(K::ANVIL_IMPULSE_MEAN),
-        col("impulse_ratio").mean().alias(K::TIGHTENING_RATIO),
+        col(R::MEAN_REACTION_TORQUE_NM)
+            .mean()
+            .alias(K::MEAN_REACTION_TORQUE_NM_MEAN),
+        col(R::ENERGY_PER_BLOW_J).mean().alias(K::ENERGY_PER_BLOW_J_MEAN),
+        col(R::PEAK_TORQUE_NM).mean().alias(K::PEAK_TORQUE_NM_MEAN),
+        col(R::TIME_TO_TARGET_S).mean().alias(K::TIME_TO_TARGET_S_MEAN),
+        col(R::TIGHTENING_RATIO).mean().alias(K::TIGHTENING_RATIO),
+        col(R::TIGHTENING_RATIO).min().alias(K::TIGHTENING_RATIO_MIN),
         col("blow_ratio").mean().alias(K::BLOW_RATE_RATIO),
+        col("blow_ratio").min().alias("blow_ratio_min"),
     ]);
     let failed = runs.clone().lazy().group_by([col(R::VARIANT)]).agg([col(R::STATUS)
         .neq(lit(STATUS_OK))
@@ -194,6 +251,14 @@ pub fn ranking_frame(
         .sum()
         .alias(K::N_FAILED)]);
     let limit = 1.0 - tolerance_pct / 100.0;
+    // the blow rate guards the per-blow metrics; a time to target already includes it
+    let blow_guard = plan.tightening_metric != TighteningMetric::TimeToTarget;
+    let metric_low = col(K::TIGHTENING_RATIO_MIN).lt(lit(limit)).fill_null(lit(false));
+    let blow_low = col("blow_ratio_min")
+        .lt(lit(limit))
+        .fill_null(lit(false))
+        .and(lit(blow_guard));
+    let metric_label = lit(super::columns::runs::metric_column(plan.tightening_metric));
     let ranked = order
         .lazy()
         .join(agg, [col(R::VARIANT)], [col(R::VARIANT)], JoinArgs::new(JoinType::Left))
@@ -204,24 +269,17 @@ pub fn ranking_frame(
             JoinArgs::new(JoinType::Left),
         )
         .with_columns([
-            col(K::TIGHTENING_RATIO)
-                .lt(lit(limit))
-                .or(col(K::BLOW_RATE_RATIO).lt(lit(limit)))
-                .fill_null(lit(false))
-                .alias(K::TIGHTENING_FLAG),
-            when(
-                col(K::TIGHTENING_RATIO)
-                    .lt(lit(limit))
-                    .and(col(K::BLOW_RATE_RATIO).lt(lit(limit))),
-            )
-            .then(lit("anvil impulse and blow rate"))
-            .when(col(K::TIGHTENING_RATIO).lt(lit(limit)))
-            .then(lit("anvil impulse"))
-            .when(col(K::BLOW_RATE_RATIO).lt(lit(limit)))
-            .then(lit("blow rate"))
-            .otherwise(lit(""))
-            .alias(K::TIGHTENING_CRITERION),
+            metric_low.clone().or(blow_low.clone()).alias(K::TIGHTENING_FLAG),
+            when(metric_low.clone().and(blow_low.clone()))
+                .then(metric_label.clone() + lit(" and blow rate"))
+                .when(metric_low)
+                .then(metric_label.clone())
+                .when(blow_low)
+                .then(lit("blow rate"))
+                .otherwise(lit(""))
+                .alias(K::TIGHTENING_CRITERION),
             (lit(1.0) - col(K::A_HV_REDUCTION_PCT) / lit(100.0)).alias(K::A_HV_RATIO),
+            metric_label.alias(K::TIGHTENING_METRIC),
         ])
         .sort(
             ["rank_metric", "order"],
@@ -238,6 +296,7 @@ pub fn ranking_frame(
             col(K::RANK),
             col(R::VARIANT),
             col(R::CONCEPT),
+            col(K::REFERENCE),
             col(K::N_HANDS).fill_null(lit(0u32)),
             col(K::N_FAILED),
             col("rank_metric").alias(K::rank_metric(metric)),
@@ -255,13 +314,28 @@ pub fn ranking_frame(
             col(K::A8_MEAN),
             col(K::POINTS_MEAN),
             col(K::BLOW_RATE_HZ_MEAN),
-            col(K::ANVIL_IMPULSE_MEAN),
+            col(K::MEAN_REACTION_TORQUE_NM_MEAN),
+            col(K::ENERGY_PER_BLOW_J_MEAN),
+            col(K::PEAK_TORQUE_NM_MEAN),
+            col(K::TIME_TO_TARGET_S_MEAN),
+            col(K::TIGHTENING_METRIC),
             col(K::TIGHTENING_RATIO),
+            col(K::TIGHTENING_RATIO_MIN),
             col(K::BLOW_RATE_RATIO),
             col(K::TIGHTENING_FLAG),
             col(K::TIGHTENING_CRITERION),
         ])
         .collect()?;
+    // the front of (a_hv reduction, tightening ratio), both to be maximised
+    let red = f64_column(&ranked, K::A_HV_REDUCTION_PCT)?;
+    let tr = f64_column(&ranked, K::TIGHTENING_RATIO)?;
+    let points: Vec<(f64, f64)> = red
+        .iter()
+        .zip(&tr)
+        .map(|(a, b)| (a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN)))
+        .collect();
+    let mut ranked = ranked;
+    ranked.with_column(Column::new(K::PARETO.into(), super::pareto::front(&points)))?;
     Ok(ranked)
 }
 
@@ -399,11 +473,11 @@ mod tests {
         let ranking = ranking_frame(&p, &runs, RankBy::AHv, 5.0).unwrap();
         let names: Vec<String> = ranking.get_column_names().iter().map(|n| n.to_string()).collect();
         let mut expected: Vec<String> = K::ALL.iter().map(|c| c.name.to_string()).collect();
-        expected.insert(5, K::rank_metric(RankBy::AHv.column()));
+        expected.insert(6, K::rank_metric(RankBy::AHv.column()));
         assert_eq!(names, expected);
         for c in R::WH_RMS
             .iter()
-            .chain([R::A_HV, R::A8, R::BLOW_RATE_HZ, R::ANVIL_IMPULSE, R::STATUS].iter())
+            .chain([R::A_HV, R::A8, R::BLOW_RATE_HZ, R::MEAN_REACTION_TORQUE_NM, R::STATUS].iter())
         {
             assert!(runs.column(c).is_ok(), "{c}");
         }
