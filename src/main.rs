@@ -307,7 +307,6 @@ struct SimulateJson<'a> {
     wall_s: f64,
     ns_per_step: f64,
     duration_s: f64,
-    blow_rate_hz: f64,
     blows_in_window: u64,
     mean_motor_rpm: f64,
     max_hammer_lift_m: f64,
@@ -374,7 +373,6 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
             wall_s,
             ns_per_step: wall_s / s.steps as f64 * 1e9,
             duration_s: p.integration.duration_s,
-            blow_rate_hz: s.blow_rate_hz,
             blows_in_window: s.blows_in_window,
             mean_motor_rpm: s.mean_motor_rpm,
             max_hammer_lift_m: s.max_hammer_lift_m,
@@ -397,22 +395,29 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
         );
         println!(
             "  blow rate {:.2} Hz, mean reaction torque {:.3} N m, motor {:.0} RPM, hammer lift up to {:.2} mm",
-            s.blow_rate_hz,
-            s.mean_reaction_torque_nm,
+            s.tightening.blow_rate_hz,
+            s.tightening.mean_reaction_torque_nm,
             s.mean_motor_rpm,
             s.max_hammer_lift_m * 1e3
         );
-        if let Some(b) = s.blows {
+        let t = &s.tightening;
+        if let (Some(e), Some(e0), Some(p), Some(p0), Some(i), Some(i0)) = (
+            t.energy_per_blow_j,
+            t.energy_per_blow_min_j,
+            t.peak_torque_nm,
+            t.peak_torque_min_nm,
+            t.impulse_per_blow_nms,
+            t.impulse_per_blow_min_nms,
+        ) {
             println!(
-                "  per blow: energy {:.3} J (min {:.3}), peak torque {:.1} N m (min {:.1}), impulse {:.4} N m s (min {:.4})",
-                b.energy_j.mean, b.energy_j.min, b.peak_torque_nm.mean, b.peak_torque_nm.min, b.impulse_nms.mean, b.impulse_nms.min
+                "  per blow: energy {e:.3} J (min {e0:.3}), peak torque {p:.1} N m (min {p0:.1}), impulse {i:.4} N m s (min {i0:.4})"
             );
         }
-        if let Some(tq) = s.joint_torque_nm {
+        if let Some(tq) = t.joint_torque_nm {
             println!(
                 "  joint: {tq:.1} N m at the end; target {}",
-                match (s.time_to_target_s, s.blows_to_target) {
-                    (Some(t), Some(n)) => format!("reached after {n} blows, {t:.3} s"),
+                match (t.time_to_target_s, t.blows_to_target) {
+                    (Some(time), Some(n)) => format!("reached after {n} blows, {time:.3} s"),
                     _ => "not reached".to_string(),
                 }
             );

@@ -4,6 +4,7 @@
 
 use crate::error::SimError;
 use crate::metrics::{Metrics, MetricsConfig, MetricsStream, Spectra};
+pub use crate::model::Tightening;
 use crate::model::{simulate, Model, Observer, SimSummary, StepRecord};
 use crate::params::Params;
 use serde::{Deserialize, Serialize};
@@ -18,42 +19,6 @@ impl Observer for MetricsObserver {
     fn observe(&mut self, i: u64, rec: &StepRecord) {
         self.stream.push(i, rec.accel);
     }
-}
-
-/// What a run delivers to the bolt: strike statistics, the per-blow
-/// quantities and, with a joint load, the tightening itself.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Tightening {
-    /// Strikes per second in the window, Hz (one per impact event).
-    pub blow_rate_hz: f64,
-    /// Mean angular impulse on the anvil per second, r_ham·∫(F_p1+F_p2)dt / T,
-    /// N m: the mean reaction torque (what the motor draws); not a guard.
-    #[serde(alias = "anvil_impulse")]
-    pub mean_reaction_torque_nm: f64,
-    /// Hammer kinetic energy relative to the anvil at impact onset, J: mean
-    /// and smallest over the blows in the window.
-    #[serde(default)]
-    pub energy_per_blow_j: Option<f64>,
-    #[serde(default)]
-    pub energy_per_blow_min_j: Option<f64>,
-    /// Peak impact torque r_ham·max(F_p1+F_p2) per blow, N m: mean and smallest.
-    #[serde(default)]
-    pub peak_torque_nm: Option<f64>,
-    #[serde(default)]
-    pub peak_torque_min_nm: Option<f64>,
-    /// Angular impulse per blow, N m s: mean and smallest.
-    #[serde(default)]
-    pub impulse_per_blow_nms: Option<f64>,
-    #[serde(default)]
-    pub impulse_per_blow_min_nms: Option<f64>,
-    /// Joint load: torque held at the end of the run, N m.
-    #[serde(default)]
-    pub joint_torque_nm: Option<f64>,
-    /// Joint load: blows and time from the start until the target torque is held.
-    #[serde(default)]
-    pub blows_to_target: Option<u64>,
-    #[serde(default)]
-    pub time_to_target_s: Option<f64>,
 }
 
 /// The quantity that says whether a variant still tightens.
@@ -117,21 +82,7 @@ pub struct Outcome {
 
 impl Outcome {
     pub fn tightening(&self) -> Tightening {
-        let s = &self.summary;
-        let b = s.blows;
-        Tightening {
-            blow_rate_hz: s.blow_rate_hz,
-            mean_reaction_torque_nm: s.mean_reaction_torque_nm,
-            energy_per_blow_j: b.map(|b| b.energy_j.mean),
-            energy_per_blow_min_j: b.map(|b| b.energy_j.min),
-            peak_torque_nm: b.map(|b| b.peak_torque_nm.mean),
-            peak_torque_min_nm: b.map(|b| b.peak_torque_nm.min),
-            impulse_per_blow_nms: b.map(|b| b.impulse_nms.mean),
-            impulse_per_blow_min_nms: b.map(|b| b.impulse_nms.min),
-            joint_torque_nm: s.joint_torque_nm,
-            blows_to_target: s.blows_to_target,
-            time_to_target_s: s.time_to_target_s,
-        }
+        self.summary.tightening
     }
 }
 

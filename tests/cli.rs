@@ -613,7 +613,7 @@ fn diff_is_silent_on_a_rerun_and_detects_a_changed_parameter() {
     let d = mitigate().arg("diff").arg(&c).arg(&a).assert().code(1);
     let text = String::from_utf8_lossy(&d.get_output().stdout).to_string();
     assert!(
-        text.contains("tightening.blow_rate_hz") && text.contains("params.motor.speed_rpm"),
+        text.contains("summary.blow_rate_hz") && text.contains("params.motor.speed_rpm"),
         "{text}"
     );
     let d = mitigate().arg("diff").arg(&c).arg(&a).arg("--json").assert().code(1);
@@ -623,7 +623,7 @@ fn diff_is_silent_on_a_rerun_and_detects_a_changed_parameter() {
         .as_array()
         .unwrap()
         .iter()
-        .any(|c| c["metric"] == "tightening.blow_rate_hz" && c["change_pct"].as_f64().unwrap() < -5.0));
+        .any(|c| c["metric"] == "summary.blow_rate_hz" && c["change_pct"].as_f64().unwrap() < -5.0));
 }
 
 #[test]

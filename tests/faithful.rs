@@ -411,9 +411,9 @@ fn fixed_anvil_invariants_over_half_a_second() {
     // two strikes per shaft revolution: 13 500 / 10.29 / 60 · 2 ≈ 43.7 Hz
     let expected = 13500.0 / 10.29 / 60.0 * 2.0;
     assert!(
-        (summary.blow_rate_hz - expected).abs() / expected < 0.05,
+        (summary.tightening.blow_rate_hz - expected).abs() / expected < 0.05,
         "blow rate {} vs {expected}",
-        summary.blow_rate_hz
+        summary.tightening.blow_rate_hz
     );
     // the hammer overshoots the 4 mm anvil height (Fig. 14)
     assert!(summary.max_hammer_lift_m > 4.0e-3, "{}", summary.max_hammer_lift_m);
@@ -429,7 +429,7 @@ fn fixed_anvil_invariants_over_half_a_second() {
         "{}",
         summary.max_impact_penetration_m
     );
-    assert!(summary.mean_reaction_torque_nm > 0.0);
+    assert!(summary.tightening.mean_reaction_torque_nm > 0.0);
     // run to run identical
     let again = simulate(&model, &mut ()).unwrap();
     assert_eq!(summary, again);

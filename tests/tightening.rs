@@ -70,24 +70,14 @@ fn check_energy(name: &str) {
     let e = energies_from_trajectory(&p, &t.recs);
     assert_eq!(e.len() as u64, s.blows_in_window, "{name}: blows");
     assert!(e.len() >= 10, "{name}: only {} blows", e.len());
-    let b = s.blows.unwrap();
+    let t = s.tightening;
+    let (got, got_min) = (t.energy_per_blow_j.unwrap(), t.energy_per_blow_min_j.unwrap());
     let mean = e.iter().sum::<f64>() / e.len() as f64;
     let min = e.iter().cloned().fold(f64::INFINITY, f64::min);
     // the angles' increments reproduce ω to rounding of φ (≈ 1e-16·φ/dt)
-    assert!(
-        (b.energy_j.mean - mean).abs() <= 1e-6 * mean,
-        "{name}: {} vs {mean}",
-        b.energy_j.mean
-    );
-    assert!(
-        (b.energy_j.min - min).abs() <= 1e-6 * min,
-        "{name}: {} vs {min}",
-        b.energy_j.min
-    );
-    assert!(
-        b.energy_j.min <= b.energy_j.mean && b.energy_j.mean > 0.1,
-        "{name}: {b:?}"
-    );
+    assert!((got - mean).abs() <= 1e-6 * mean, "{name}: {got} vs {mean}");
+    assert!((got_min - min).abs() <= 1e-6 * min, "{name}: {got_min} vs {min}");
+    assert!(got_min <= got && got > 0.1, "{name}: {t:?}");
 }
 
 #[test]
@@ -105,7 +95,7 @@ fn peak_torque_and_impulse_follow_the_contact_force() {
     let s = simulate(&model, &mut t).unwrap();
     let start = (p.steps() - p.window_steps()) as usize;
     let r = p.hammer.radius_m;
-    let b = s.blows.unwrap();
+    let b = s.tightening;
     // all blows lie inside the run, so the sum of blow impulses is the window's
     // impulse up to the blows cut by the window's edges
     let total: f64 = t.recs[start..]
@@ -114,23 +104,24 @@ fn peak_torque_and_impulse_follow_the_contact_force() {
         .sum::<f64>()
         * p.integration.dt_s
         * r;
-    let per_blow = b.impulse_nms.mean * s.blows_in_window as f64;
+    let per_blow = b.impulse_per_blow_nms.unwrap() * s.blows_in_window as f64;
     assert!((per_blow - total).abs() <= 0.1 * total, "{per_blow} vs {total}");
     let peak = t.recs[start..]
         .iter()
         .map(|x| x.f_impact[0].max(x.f_impact[1]))
         .fold(0.0, f64::max)
         * r;
-    assert!(
-        b.peak_torque_nm.mean <= peak && b.peak_torque_nm.mean > 0.8 * peak,
-        "{b:?} vs {peak}"
-    );
+    let mean_peak = b.peak_torque_nm.unwrap();
+    assert!(mean_peak <= peak && mean_peak > 0.8 * peak, "{b:?} vs {peak}");
+    assert!(b.peak_torque_min_nm.unwrap() <= mean_peak);
+    assert!(b.impulse_per_blow_min_nms.unwrap() <= b.impulse_per_blow_nms.unwrap());
 }
 
 #[test]
 fn hard_joint_reaches_its_target_in_fewer_blows_than_a_soft_one() {
     let hard = simulate(&Model::new(&setup("hard-joint", 6.0, 1.0)).unwrap(), &mut ()).unwrap();
     let soft = simulate(&Model::new(&setup("soft-joint", 6.0, 1.0)).unwrap(), &mut ()).unwrap();
+    let (hard, soft) = (hard.tightening, soft.tightening);
     let (nh, ns) = (hard.blows_to_target.unwrap(), soft.blows_to_target.unwrap());
     assert!(nh < ns, "hard {nh} blows, soft {ns}");
     assert!(hard.time_to_target_s.unwrap() < soft.time_to_target_s.unwrap());
@@ -196,11 +187,8 @@ fn the_old_proxy_is_the_mean_reaction_torque() {
     let r = p.hammer.radius_m * m.contact / m.n;
     let cam = p.hammer.cam_lead_m_per_rad * m.axial / m.n;
     let motor = m.motor / m.n * p.gear.reduction;
-    assert!(
-        (s.mean_reaction_torque_nm - r).abs() <= 1e-9 * r,
-        "{} vs {r}",
-        s.mean_reaction_torque_nm
-    );
+    let proxy = s.tightening.mean_reaction_torque_nm;
+    assert!((proxy - r).abs() <= 1e-9 * r, "{proxy} vs {r}");
     for (what, v) in [("cam", cam), ("motor", motor)] {
         assert!((v - r).abs() <= 5e-3 * r, "{what}: {v} vs {r}");
     }

@@ -760,27 +760,9 @@ pub struct SimSummary {
     pub steps: u64,
     /// Strikes whose first contact falls in the window.
     pub blows_in_window: u64,
-    /// Blow rate in the window, Hz.
-    pub blow_rate_hz: f64,
-    /// Mean angular impulse delivered to the anvil per second in the window,
-    /// r_ham·∫(F_p1+F_p2)dt / T, N m: in periodic operation the mean motor
-    /// torque times the reduction (less friction), i.e. the mean reaction
-    /// torque the operator holds — what the motor draws, not what reaches a bolt.
-    #[serde(alias = "anvil_impulse")]
-    pub mean_reaction_torque_nm: f64,
-    /// Per blow, over the blows whose first contact falls in the window (see
-    /// [`BlowStats`]); `None` when no blow fell in the window.
-    #[serde(default)]
-    pub blows: Option<BlowStats>,
-    /// Joint: the torque it holds at the end of the run, N m (with a joint).
-    #[serde(default)]
-    pub joint_torque_nm: Option<f64>,
-    /// Joint: blows from the start of the run until it holds its target torque.
-    #[serde(default)]
-    pub blows_to_target: Option<u64>,
-    /// Joint: time from the start of the run until it holds its target torque, s.
-    #[serde(default)]
-    pub time_to_target_s: Option<f64>,
+    /// What the blows deliver (per blow, the old proxy, the joint).
+    #[serde(flatten)]
+    pub tightening: Tightening,
     /// Largest floor and impact spring penetrations seen, m.
     pub max_floor_penetration_m: f64,
     pub max_impact_penetration_m: f64,
@@ -800,25 +782,45 @@ pub struct SimSummary {
     pub handle_travel_mm: Option<f64>,
 }
 
-/// Mean and smallest value over the blows.
+/// What a run delivers to the bolt: strike statistics, the per-blow
+/// quantities over the blows whose first contact falls in the window (a blow
+/// is a strike event at one tooth with contact force, the count of
+/// `blows_in_window`; the two teeth lie π apart, so during a blow the other
+/// tooth carries no force) and, with a joint load, the tightening itself.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct MeanMin {
-    pub mean: f64,
-    pub min: f64,
-}
-
-/// What the blows deliver. A blow is a strike event at one tooth with
-/// contact force (the count of `blows_in_window`); the two teeth lie π apart,
-/// so during a blow the other tooth carries no force.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct BlowStats {
+pub struct Tightening {
+    /// Strikes per second in the window, Hz.
+    pub blow_rate_hz: f64,
+    /// Mean angular impulse on the anvil per second, r_ham·∫(F_p1+F_p2)dt / T,
+    /// N m: in periodic operation m_θ·mean(F_spring − F_floor), the mean motor
+    /// torque times the reduction (less friction) — the mean reaction torque,
+    /// what the motor draws, not what reaches a bolt; not a guard.
+    #[serde(alias = "anvil_impulse")]
+    pub mean_reaction_torque_nm: f64,
     /// Hammer kinetic energy relative to the anvil at impact onset (the first
-    /// step of the strike event), ½·J_ham·(ω_ham − ω_anv)², J.
-    pub energy_j: MeanMin,
-    /// Peak impact torque r_ham·max(F_p1 + F_p2) over the blow, N m.
-    pub peak_torque_nm: MeanMin,
-    /// Angular impulse of the blow, r_ham·∫(F_p1 + F_p2) dt, N m s.
-    pub impulse_nms: MeanMin,
+    /// step of the strike event), ½·J_ham·(ω_ham − ω_anv)², J: mean and smallest.
+    #[serde(default)]
+    pub energy_per_blow_j: Option<f64>,
+    #[serde(default)]
+    pub energy_per_blow_min_j: Option<f64>,
+    /// Peak impact torque r_ham·max(F_p1 + F_p2) over the blow, N m: mean and smallest.
+    #[serde(default)]
+    pub peak_torque_nm: Option<f64>,
+    #[serde(default)]
+    pub peak_torque_min_nm: Option<f64>,
+    /// Angular impulse of the blow, r_ham·∫(F_p1 + F_p2) dt, N m s: mean and smallest.
+    #[serde(default)]
+    pub impulse_per_blow_nms: Option<f64>,
+    #[serde(default)]
+    pub impulse_per_blow_min_nms: Option<f64>,
+    /// Joint load: the torque it holds at the end of the run, N m.
+    #[serde(default)]
+    pub joint_torque_nm: Option<f64>,
+    /// Joint load: blows and time from the start of the run until it holds its target torque (s).
+    #[serde(default)]
+    pub blows_to_target: Option<u64>,
+    #[serde(default)]
+    pub time_to_target_s: Option<f64>,
 }
 
 /// Book-keeping of the blows of a run (per tooth: the blow in progress).
@@ -860,17 +862,13 @@ impl BlowTally {
         }
     }
 
-    fn stats(&self) -> Option<BlowStats> {
-        let n = self.n as f64;
-        let mm = |j: usize| MeanMin {
-            mean: self.sum[j] / n,
-            min: self.min[j],
-        };
-        (self.n > 0).then(|| BlowStats {
-            energy_j: mm(0),
-            peak_torque_nm: mm(1),
-            impulse_nms: mm(2),
-        })
+    /// Mean and smallest of quantity `j` (energy, peak torque, impulse).
+    fn mean_min(&self, j: usize) -> (Option<f64>, Option<f64>) {
+        if self.n == 0 {
+            (None, None)
+        } else {
+            (Some(self.sum[j] / self.n as f64), Some(self.min[j]))
+        }
     }
 }
 
@@ -968,15 +966,23 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
     }
     let n_win = (model.steps - model.window_start) as f64;
     let t_win = n_win * model.dt;
+    let ((e, e_min), (pk, pk_min), (imp, imp_min)) = (tally.mean_min(0), tally.mean_min(1), tally.mean_min(2));
     Ok(SimSummary {
         steps: model.steps,
         blows_in_window: blows,
-        blow_rate_hz: blows as f64 / t_win,
-        mean_reaction_torque_nm: model.r_ham * impulse * model.dt / t_win,
-        blows: tally.stats(),
-        joint_torque_nm: joint.map(|j| j.torque(s.joint_angle)),
-        blows_to_target: to_target.map(|t| t.0),
-        time_to_target_s: to_target.map(|t| t.1),
+        tightening: Tightening {
+            blow_rate_hz: blows as f64 / t_win,
+            mean_reaction_torque_nm: model.r_ham * impulse * model.dt / t_win,
+            energy_per_blow_j: e,
+            energy_per_blow_min_j: e_min,
+            peak_torque_nm: pk,
+            peak_torque_min_nm: pk_min,
+            impulse_per_blow_nms: imp,
+            impulse_per_blow_min_nms: imp_min,
+            joint_torque_nm: joint.map(|j| j.torque(s.joint_angle)),
+            blows_to_target: to_target.map(|t| t.0),
+            time_to_target_s: to_target.map(|t| t.1),
+        },
         max_floor_penetration_m: max_floor,
         max_impact_penetration_m: max_impact,
         max_hammer_lift_m: max_lift,

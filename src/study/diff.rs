@@ -1,6 +1,6 @@
 //! `mitigate diff`: compares two reports number by number. Every number of
-//! every run in `results.json` (metrics, exposure, bands, peaks, tightening,
-//! summary), every run's spectra in `spectra.parquet`, every resolved
+//! every run in `results.json` (metrics, exposure, bands, peaks,
+//! summary with the tightening quantities), every run's spectra in `spectra.parquet`, every resolved
 //! parameter in `manifest.json`, and the report-level fields (model version,
 //! study hash, run count); runs are matched by (variant, hand).
 

@@ -30,7 +30,6 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
         hash,
         outcome: match outcome {
             Ok(o) => Outcome::Computed(Box::new(Computed {
-                tightening: o.tightening(),
                 summary: o.summary,
                 metrics: o.metrics,
                 spectra: Some(o.spectra),

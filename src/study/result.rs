@@ -38,7 +38,7 @@ pub struct Computed {
     /// Amplitude spectra; kept in the cache and in a report's
     /// `spectra.parquet`, absent when read back from `results.json` alone.
     pub spectra: Option<Spectra>,
-    pub tightening: Tightening,
+    /// The run's summary, with what it delivers to the bolt (`summary.tightening`).
     pub summary: SimSummary,
 }
 
@@ -75,7 +75,7 @@ impl RunResult {
         self.computed().and_then(|c| c.spectra.as_ref())
     }
     pub fn tightening(&self) -> Option<Tightening> {
-        self.computed().map(|c| c.tightening)
+        self.computed().map(|c| c.summary.tightening)
     }
     pub fn is_ok(&self) -> bool {
         self.computed().is_some()
@@ -124,7 +124,6 @@ struct StoredRun {
     metrics: Option<Metrics>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     spectra: Option<Spectra>,
-    tightening: Option<Tightening>,
     summary: Option<SimSummary>,
     wall_s: f64,
     #[serde(default)]
@@ -133,18 +132,12 @@ struct StoredRun {
 
 impl From<RunResult> for StoredRun {
     fn from(r: RunResult) -> Self {
-        let (status, metrics, spectra, tightening, summary) = match r.outcome {
+        let (status, metrics, spectra, summary) = match r.outcome {
             Outcome::Computed(c) => {
                 let c = *c;
-                (
-                    StoredStatus::Ok,
-                    Some(c.metrics),
-                    c.spectra,
-                    Some(c.tightening),
-                    Some(c.summary),
-                )
+                (StoredStatus::Ok, Some(c.metrics), c.spectra, Some(c.summary))
             }
-            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None),
+            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None),
         };
         StoredRun {
             index: r.index,
@@ -156,7 +149,6 @@ impl From<RunResult> for StoredRun {
             status,
             metrics,
             spectra,
-            tightening,
             summary,
             wall_s: r.wall_s,
             cached: r.cached,
@@ -168,11 +160,10 @@ impl TryFrom<StoredRun> for RunResult {
     type Error = String;
     fn try_from(s: StoredRun) -> Result<Self, String> {
         let outcome = match s.status {
-            StoredStatus::Ok => match (s.metrics, s.tightening, s.summary) {
-                (Some(metrics), Some(tightening), Some(summary)) => Outcome::Computed(Box::new(Computed {
+            StoredStatus::Ok => match (s.metrics, s.summary) {
+                (Some(metrics), Some(summary)) => Outcome::Computed(Box::new(Computed {
                     metrics,
                     spectra: s.spectra,
-                    tightening,
                     summary,
                 })),
                 _ => return Err(format!("run {} is marked ok but lacks its metrics", s.index)),
