@@ -66,6 +66,39 @@ fn segments(pts: &[(f64, f64)], style: ShapeStyle) -> impl Iterator<Item = PathE
     pts.windows(2).map(move |w| PathElement::new(vec![w[0], w[1]], style))
 }
 
+/// A white canvas with a titled linear x/y chart and its labelled mesh.
+#[allow(clippy::type_complexity)]
+fn xy_chart<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    String,
+> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .margin_right(40)
+        .x_label_area_size(45)
+        .y_label_area_size(75)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
 /// A spectrum to overlay, with its legend label.
 pub struct Series<'a> {
     pub label: String,
@@ -95,23 +128,14 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            let mut chart = ChartBuilder::on(root)
-                .caption(self.title, ("sans-serif", 22))
-                .margin(12)
-                .margin_right(40)
-                .x_label_area_size(45)
-                .y_label_area_size(75)
-                .build_cartesian_2d(0.0..self.max_hz, 0.0..self.y_max)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc("Frequency (Hz)")
-                .y_desc("Wh-weighted amplitude (m/s²)")
-                .label_style(("sans-serif", 15))
-                .axis_desc_style(("sans-serif", 17))
-                .draw()
-                .map_err(|e| e.to_string())?;
+            let mut chart = xy_chart(
+                root,
+                self.title,
+                0.0..self.max_hz,
+                0.0..self.y_max,
+                "Frequency (Hz)",
+                "Wh-weighted amplitude (m/s²)",
+            )?;
             for (i, s) in self.series.iter().enumerate().rev() {
                 let color = PALETTE[i % PALETTE.len()];
                 let pts: Vec<(f64, f64)> = s
@@ -302,23 +326,14 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            let mut chart = ChartBuilder::on(root)
-                .caption(self.title, ("sans-serif", 22))
-                .margin(12)
-                .margin_right(40)
-                .x_label_area_size(45)
-                .y_label_area_size(75)
-                .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc("a_hv reduction against the reference (%)")
-                .y_desc(format!("tightening ratio ({})", self.metric))
-                .label_style(("sans-serif", 15))
-                .axis_desc_style(("sans-serif", 17))
-                .draw()
-                .map_err(|e| e.to_string())?;
+            let mut chart = xy_chart(
+                root,
+                self.title,
+                self.x.0..self.x.1,
+                self.y.0..self.y.1,
+                "a_hv reduction against the reference (%)",
+                &format!("tightening ratio ({})", self.metric),
+            )?;
             let grey = RGBColor(150, 150, 150);
             chart
                 .draw_series([
