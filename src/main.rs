@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand};
 use mitigate::error::{MetricsError, ParamError, SimError};
 use mitigate::metrics::{analyze_record, Metrics, MetricsConfig};
 use mitigate::model::SimSummary;
-use mitigate::params::{MechanismForm, Params};
+use mitigate::params::{IntegrationScheme, MechanismForm, Params};
 use mitigate::presets::{self, Setup, PRESETS};
 use mitigate::record::{Record, RecordError};
 use mitigate::study::expand::BASELINE;
@@ -103,6 +103,22 @@ impl From<MechanismArg> for MechanismForm {
     }
 }
 
+/// `--scheme`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SchemeArg {
+    Published,
+    Converged,
+}
+
+impl From<SchemeArg> for IntegrationScheme {
+    fn from(m: SchemeArg) -> Self {
+        match m {
+            SchemeArg::Published => IntegrationScheme::PublishedEuler,
+            SchemeArg::Converged => IntegrationScheme::Converged,
+        }
+    }
+}
+
 #[derive(Args)]
 struct SimulateArgs {
     /// Preset (see `mitigate presets`).
@@ -121,6 +137,10 @@ struct SimulateArgs {
     /// `consistent` (the cam's axial reaction reaches the housing).
     #[arg(long, value_enum)]
     mechanism: Option<MechanismArg>,
+    /// Time stepping: `published` (the article's explicit Euler, default) or
+    /// `converged` (semi-implicit Euler with the contacts located in the step).
+    #[arg(long, value_enum)]
+    scheme: Option<SchemeArg>,
     /// Simulated time, s (default 5.5).
     #[arg(long)]
     duration: Option<f64>,
@@ -292,6 +312,7 @@ fn setup(a: &SimulateArgs) -> Result<Setup> {
         hand: a.hand.clone(),
         grip_hz,
         mechanism: a.mechanism.map(Into::into),
+        scheme: a.scheme.map(Into::into),
         sets,
         duration_s: a.duration,
         window_s: a.window,

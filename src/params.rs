@@ -319,10 +319,29 @@ impl Default for Joint {
     }
 }
 
-/// Time integration (explicit Euler) and the analysis window.
+/// How the equations are stepped in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum IntegrationScheme {
+    /// The published explicit Euler: every state from the step's starting
+    /// velocities and forces, contacts switched at step boundaries. Faithful,
+    /// but not converged at 1 µs on every axis.
+    #[default]
+    PublishedEuler,
+    /// Semi-implicit (symplectic) Euler — momenta first, displacements with
+    /// the new velocities — with the model's contacts located inside the
+    /// step: a tooth contact that starts or ends within a step contributes
+    /// for the part of the step it lasts (linear crossing of the strike
+    /// window edge, of zero compression, of the floor), so the stiff springs
+    /// neither gain energy nor switch a step late.
+    Converged,
+}
+
+/// Time integration and the analysis window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Integration {
+    /// `PublishedEuler` (default) or `Converged`.
+    pub scheme: IntegrationScheme,
     /// Euler step, s [`dt`]. Default 1e-6.
     pub dt_s: f64,
     /// Simulated time, s [`t_final`]. Default 5.5.
@@ -478,6 +497,7 @@ impl Default for Mitigation {
 impl Default for Integration {
     fn default() -> Self {
         Self {
+            scheme: IntegrationScheme::PublishedEuler,
             dt_s: 1.0e-6,
             duration_s: 5.5,
             window_s: 5.0,
@@ -866,6 +886,7 @@ fn not_numeric(path: &str) -> ParamError {
     let fix = match path {
         "mechanism.form" => "use the transform Mechanism(Consistent) or `--mechanism consistent`",
         "impact.law" => "use the transform ContactModel(law: ClampedLinear) (or HuntCrossley)",
+        "integration.scheme" => "use the study field `scheme: Converged` or `--scheme converged`",
         _ => "set it in the study file's transforms",
     };
     ParamError::NotNumeric {

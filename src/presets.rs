@@ -233,6 +233,8 @@ pub struct Setup {
     pub grip_hz: Option<[f64; 3]>,
     /// The striking mechanism's form (default: the preset's, `Published`).
     pub mechanism: Option<crate::params::MechanismForm>,
+    /// The time-stepping scheme (default: the preset's, `PublishedEuler`).
+    pub scheme: Option<crate::params::IntegrationScheme>,
     /// Overrides by parameter path, applied in order after the hand.
     pub sets: Vec<(String, f64)>,
     /// Simulated time, s.
@@ -268,6 +270,9 @@ impl Setup {
         }
         if let Some(form) = self.mechanism {
             p.mechanism.form = form;
+        }
+        if let Some(scheme) = self.scheme {
+            p.integration.scheme = scheme;
         }
         for (path, v) in &self.sets {
             p.set(path, *v)?;

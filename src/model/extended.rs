@@ -241,12 +241,12 @@ impl Model {
 
     /// One explicit Euler step of the extended equations.
     #[inline(always)]
-    pub(super) fn step_extended(&self, x: &Extended, s: &mut State) -> StepRecord {
+    pub(super) fn step_extended<const SEMI: bool>(&self, x: &Extended, s: &mut State) -> StepRecord {
         let dt = self.dt;
         let v = self.velocities(s);
         let w_shaft = self.g_p * v.w_mot;
 
-        let (f_p, dq_p) = self.strike(s, &v, x.law, x.hc_factor);
+        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, x.law, x.hc_factor);
         let f_p_sum = f_p[0] + f_p[1];
         let (fp_hor, fp_ver) = Self::tooth_components(s, f_p);
 
@@ -276,7 +276,7 @@ impl Model {
         let lift_rate = self.m_theta * (w_shaft - v.w_ham + v.w_cg);
         let dq_ham = if x.consistent { lift_rate } else { lift_rate - v_axis };
         let f_fric = self.mu * f_p_sum * sign(dq_ham);
-        let (f_ham_spring, fp_ham_spring) = self.hammer_springs(s, dq_ham);
+        let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham);
         let f_spring = f_ham_spring - fp_ham_spring;
         let f_lift = f_spring + f_fric;
         let f_mount = x.carrier.map_or(0.0, |c| c.force(s.q_iso, s.v_carrier));
@@ -360,14 +360,10 @@ impl Model {
             joint_torque: x.joint.map_or(0.0, |j| j.torque(s.joint_angle)),
         };
 
-        // explicit Euler update (momentum-like states are J·ω, m·v)
-        s.phi_ham += v.w_ham * dt;
-        s.phi_anv += v.w_anv * dt;
-        s.q_ham += dq_ham * dt;
-        s.q_floor += -dq_ham * dt;
-        s.y_ham += dq_ham * dt;
-        s.q_impact[0] += dq_p[0] * dt;
-        s.q_impact[1] += dq_p[1] * dt;
+        // the displacement rates at the step's start (explicit, as published)
+        let car_rate0 = s.v_carrier;
+        let abs_rate0 = x.absorber.map_or(0.0, |(_, inv_j)| v.w_cg - s.absorber_h * inv_j);
+        // Euler update of the momentum-like states (J·ω, m·v)
         s.h_mot += self.j_mot * a[MOT] * dt;
         s.h_ham += self.j_ham * a[HAM] * dt;
         s.h_anv += dpj_anv * dt;
@@ -377,21 +373,11 @@ impl Model {
         s.h_roll += self.j_roll * a[ROLL] * dt;
         s.h_pitch += self.j_pitch * a[PITCH] * dt;
         s.h_yaw += self.j_yaw * a[YAW] * dt;
-        s.q_roll_grip += v.w_cg * dt;
-        for k in 0..3 {
-            s.q_grip[k] += dq_hand[k] * dt;
-            s.q_tip[k] += r.dq_tip[k] * dt;
-        }
-        s.qtau_grip[2] += v.w_cg * dt;
-        s.qtau_grip[0] += v.w_y * dt;
-        s.qtau_grip[1] += v.w_vert * dt;
         if x.carrier.is_some() {
-            s.q_iso += s.v_carrier * dt;
             s.v_carrier += a[CARRIER] * dt;
         }
         if x.handle.is_some() {
             for (k, i) in HANDLE.iter().enumerate() {
-                s.handle_q[k] += dq_mount[k] * dt;
                 s.handle_v[k] += a[*i] * dt;
             }
         }
@@ -399,12 +385,50 @@ impl Model {
             // the joint turns only forward: friction holds it when the socket
             // torque falls below what the joint resists with
             s.joint_h = (s.joint_h + (tau_socket - j.torque(s.joint_angle)) * dt).max(0.0);
+        }
+        if x.absorber.is_some() {
+            s.absorber_h += tau_absorber * dt;
+        }
+        // and of the displacements, with the starting velocities or (SEMI) the new ones
+        let (v, rates, dq_hand, dq_mount, car_rate, abs_rate, w_joint) = if SEMI {
+            let v1 = self.velocities(s);
+            let mut r1 = self.displacement_rates(s, &v1);
+            if x.consistent {
+                r1.dq_ham += v1.v_cg + self.l_cg * v1.w_y;
+            }
+            let grip = r1.grip;
+            let (hand, mount) = match x.handle {
+                None => (grip, [0.0; 3]),
+                Some(_) => (s.handle_v, [0, 1, 2].map(|k| grip[k] - s.handle_v[k])),
+            };
+            let abs1 = x.absorber.map_or(0.0, |(_, inv_j)| v1.w_cg - s.absorber_h * inv_j);
+            let w_j1 = x.joint.map_or(0.0, |j| s.joint_h * j.inv_j);
+            (v1, r1, hand, mount, s.v_carrier, abs1, w_j1)
+        } else {
+            let r0 = super::Rates {
+                dq_ham,
+                dq_p,
+                grip: dq_hand,
+                tip: r.dq_tip,
+            };
+            (v, r0, dq_hand, dq_mount, car_rate0, abs_rate0, w_joint)
+        };
+        let rates = super::Rates { grip: dq_hand, ..rates };
+        self.move_displacements(s, &v, &rates);
+        if x.carrier.is_some() {
+            s.q_iso += car_rate * dt;
+        }
+        if x.handle.is_some() {
+            for k in 0..3 {
+                s.handle_q[k] += dq_mount[k] * dt;
+            }
+        }
+        if x.joint.is_some() {
             s.joint_angle += w_joint * dt;
             s.socket_twist += (v.w_anv - w_joint) * dt;
         }
-        if let Some((_, inv_j)) = x.absorber {
-            s.absorber_twist += (v.w_cg - s.absorber_h * inv_j) * dt;
-            s.absorber_h += tau_absorber * dt;
+        if x.absorber.is_some() {
+            s.absorber_twist += abs_rate * dt;
         }
         s.i += 1;
         rec

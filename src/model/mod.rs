@@ -11,7 +11,7 @@
 //! Names of the published code are given in brackets.
 
 use crate::error::{ParamError, SimError};
-use crate::params::{ContactLaw, Params};
+use crate::params::{ContactLaw, IntegrationScheme, Params};
 use nalgebra::Matrix2;
 use std::f64::consts::PI;
 
@@ -77,6 +77,8 @@ pub struct Model {
     engage_rad: f64,
     inv: [[f64; 2]; 2],
     axial_transmission: f64,
+    /// The converged scheme (semi-implicit Euler, contacts located in the step).
+    converged: bool,
     /// The extended equations (consistent mechanism, carrier isolator, roll
     /// absorber, isolated handle, contact laws); `None` = the published loop.
     ext: Option<Box<extended::Extended>>,
@@ -341,6 +343,7 @@ impl Model {
             engage_rad: p.impact.engage_deg * PI / 180.0,
             inv: [[inv_m[(0, 0)], inv_m[(0, 1)]], [inv_m[(1, 0)], inv_m[(1, 1)]]],
             axial_transmission: p.mitigation.axial_transmission,
+            converged: p.integration.scheme == IntegrationScheme::Converged,
             ext: None,
             m_ham,
             q_ham_0,
@@ -445,7 +448,13 @@ impl Model {
     /// counters, updates the strike events and returns the impact forces and
     /// the impact springs' compression rates.
     #[inline(always)]
-    fn strike(&self, s: &mut State, v: &Velocities, law: ContactLaw, hc_factor: f64) -> ([f64; 2], [f64; 2]) {
+    fn strike<const LOCATE: bool>(
+        &self,
+        s: &mut State,
+        v: &Velocities,
+        law: ContactLaw,
+        hc_factor: f64,
+    ) -> ([f64; 2], [f64; 2]) {
         let [n_ham, n_anv, n_anv2] = s.n_rev;
         let phiham_2pi = s.phi_ham - (n_ham - 1.0) * 2.0 * PI;
         let phianv_2pi = s.phi_anv - (n_anv - 1.0) * 2.0 * PI;
@@ -463,6 +472,7 @@ impl Model {
         let phi_rel = [phiham_2pi - phianv_2pi, phiham_2pi - phianv2_2pi];
 
         let below_anvil = s.y_ham / self.y_ham_max <= 1.0;
+        let lift_rate = self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg) - (v.v_cg + self.l_cg * v.w_y);
         let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
         let mut f_p = [0.0f64; 2];
         let mut dq_p = [0.0f64; 2];
@@ -478,13 +488,51 @@ impl Model {
                 if law == ContactLaw::HuntCrossley && !was {
                     s.onset_speed[k] = dq_contact.max(HC_MIN_ONSET_SPEED);
                 }
-                if s.q_impact[k] > 0.0 {
-                    f_p[k] = match law {
-                        ContactLaw::Published => self.kp_hi * s.q_impact[k] + self.bp_hi * dq_p[k],
-                        ContactLaw::ClampedLinear => (self.kp_hi * s.q_impact[k] + self.bp_hi * dq_p[k]).max(0.0),
-                        ContactLaw::HuntCrossley => {
-                            (self.kp_hi * s.q_impact[k] * (1.0 + hc_factor * dq_p[k] / s.onset_speed[k])).max(0.0)
-                        }
+                // where the hammer's lift goes in this step (LOCATE only)
+                let dy = if LOCATE { lift_rate * self.dt } else { 0.0 };
+                if LOCATE && !was {
+                    // the event began inside the last step, when the hammer
+                    // crossed the window's edge or dropped below the anvil's
+                    // height, whichever came later: the spring has been
+                    // compressing since then
+                    let dphi = ((v.w_ham - v.w_anv) * self.dt).abs();
+                    let by_angle = if dphi > 0.0 {
+                        (self.engage_rad - phi_rel[k].abs()) / dphi
+                    } else {
+                        1.0
+                    };
+                    let by_drop = if dy < 0.0 {
+                        (self.y_ham_max - s.y_ham) / -dy
+                    } else {
+                        1.0
+                    };
+                    s.q_impact[k] = dq_contact * by_angle.min(by_drop).clamp(0.0, 1.0) * self.dt;
+                }
+                let force = |q: f64| match law {
+                    ContactLaw::Published => self.kp_hi * q + self.bp_hi * dq_contact,
+                    ContactLaw::ClampedLinear => (self.kp_hi * q + self.bp_hi * dq_contact).max(0.0),
+                    ContactLaw::HuntCrossley => {
+                        (self.kp_hi * q * (1.0 + hc_factor * dq_contact / s.onset_speed[k])).max(0.0)
+                    }
+                };
+                let q = s.q_impact[k];
+                if q > 0.0 {
+                    let q_end = q + dq_contact * self.dt;
+                    // the teeth part inside the step (zero compression, or
+                    // the hammer lifting over the anvil): the force acts for
+                    // the share of the step the contact lasts, at its mean
+                    // compression there
+                    let to_zero = if q_end < 0.0 { q / (q - q_end) } else { 1.0 };
+                    let to_lift = if s.y_ham + dy > self.y_ham_max {
+                        ((self.y_ham_max - s.y_ham) / dy).max(0.0)
+                    } else {
+                        1.0
+                    };
+                    let share = to_zero.min(to_lift);
+                    f_p[k] = if LOCATE && share < 1.0 {
+                        share * force(q + 0.5 * share * (q_end - q))
+                    } else {
+                        force(q)
                     };
                 }
             } else {
@@ -529,15 +577,21 @@ impl Model {
         ]
     }
 
+    /// Velocity of the tip point x / y / z (the code's `dq_tran_T`, …).
+    #[inline(always)]
+    fn tip_velocity(&self, v: &Velocities) -> [f64; 3] {
+        [
+            v.vtran_cg + self.lag_h * v.w_vert - self.l_cg * v.w_cg,
+            v.vvert_cg - self.lag_h * v.w_y,
+            v.v_cg + self.l_cg * v.w_y,
+        ]
+    }
+
     /// Torsional restraints at the grip (about z, x, y) and the tip's
     /// translational restraint with its deflection rates.
     #[inline(always)]
     fn restraints(&self, s: &State, v: &Velocities) -> Restraints {
-        let dq_tip = [
-            v.vtran_cg + self.lag_h * v.w_vert - self.l_cg * v.w_cg,
-            v.vvert_cg - self.lag_h * v.w_y,
-            v.v_cg + self.l_cg * v.w_y,
-        ];
+        let dq_tip = self.tip_velocity(v);
         Restraints {
             tau_grip: self.kttau_grip * s.q_roll_grip + self.bttau_grip * v.w_cg,
             tau_long: self.kttau_xyz * s.qtau_grip[2] + self.bttau_xyz * v.w_cg,
@@ -554,14 +608,39 @@ impl Model {
 
     /// Hammer return spring and floor forces for the spring's compression rate.
     #[inline(always)]
-    fn hammer_springs(&self, s: &State, dq_ham: f64) -> (f64, f64) {
+    fn hammer_springs<const LOCATE: bool>(&self, s: &State, dq_ham: f64) -> (f64, f64) {
         let f_ham_spring = self.k_ham * s.q_ham + self.b_ham * dq_ham;
-        let fp_ham_spring = if s.q_floor <= 0.0 {
+        let floor = |q: f64| self.kp_ham * q + self.bp_ham * -dq_ham;
+        let fp_ham_spring = if LOCATE {
+            // the floor contact located inside the step: the force acts for
+            // the share of the step the hammer is on the floor, at its mean
+            // compression there
+            let (q0, q1) = (s.q_floor, s.q_floor - dq_ham * self.dt);
+            match (q0 > 0.0, q1 > 0.0) {
+                (true, true) => floor(q0),
+                (false, false) => 0.0,
+                (true, false) => q0 / (q0 - q1) * floor(0.5 * q0),
+                (false, true) => q1 / (q1 - q0) * floor(0.5 * q1),
+            }
+        } else if s.q_floor <= 0.0 {
             0.0
         } else {
-            self.kp_ham * s.q_floor + self.bp_ham * -dq_ham
+            floor(s.q_floor)
         };
         (f_ham_spring, fp_ham_spring)
+    }
+
+    /// The displacement rates of the published states for velocities `v`
+    /// (the strike events as they stand in `s`).
+    #[inline(always)]
+    fn displacement_rates(&self, s: &State, v: &Velocities) -> Rates {
+        let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
+        Rates {
+            dq_ham: self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg) - (v.v_cg + self.l_cg * v.w_y),
+            dq_p: s.impact_event.map(|e| if e { dq_contact } else { 0.0 }),
+            grip: self.grip_point_velocity(v),
+            tip: self.tip_velocity(v),
+        }
     }
 
     /// The motor torque with the housing-roll feedback solved within the
@@ -578,9 +657,11 @@ impl Model {
     /// equations when the configuration has elements beyond the article.
     #[inline(always)]
     pub fn advance(&self, s: &mut State) -> StepRecord {
-        match &self.ext {
-            None => self.step(s),
-            Some(x) => self.step_extended(x, s),
+        match (&self.ext, self.converged) {
+            (None, false) => self.step(s),
+            (None, true) => self.step_with::<true>(s),
+            (Some(x), false) => self.step_extended::<false>(x, s),
+            (Some(x), true) => self.step_extended::<true>(x, s),
         }
     }
 
@@ -589,13 +670,21 @@ impl Model {
     /// by one explicit Euler step.
     #[inline(always)]
     pub fn step(&self, s: &mut State) -> StepRecord {
+        self.step_with::<false>(s)
+    }
+
+    /// One step of the published equations: explicit Euler (`SEMI = false`,
+    /// the published loop) or the converged scheme (`SEMI = true`:
+    /// semi-implicit Euler with the contacts located inside the step).
+    #[inline(always)]
+    fn step_with<const SEMI: bool>(&self, s: &mut State) -> StepRecord {
         let dt = self.dt;
         let v = self.velocities(s);
-        let (v_cg, w_cg, w_y, w_vert) = (v.v_cg, v.w_cg, v.w_y, v.w_vert);
+        let (v_cg, w_cg, w_y) = (v.v_cg, v.w_cg, v.w_y);
         let (w_mot, w_ham, w_anv) = (v.w_mot, v.w_ham, v.w_anv);
         let w_shaft = self.g_p * w_mot;
 
-        let (f_p, dq_p) = self.strike(s, &v, ContactLaw::Published, 0.0);
+        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, ContactLaw::Published, 0.0);
         let f_p_sum = f_p[0] + f_p[1];
         let (fp_hor, fp_ver) = Self::tooth_components(s, f_p);
 
@@ -613,7 +702,7 @@ impl Model {
         let v_axis = v_cg + self.l_cg * w_y;
         let dq_ham = self.m_theta * (w_shaft - w_ham + w_cg) - v_axis;
         let f_fric = self.mu * f_p_sum * sign(dq_ham);
-        let (f_ham_spring, fp_ham_spring) = self.hammer_springs(s, dq_ham);
+        let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham);
         let f_axial = f_ham_spring - fp_ham_spring + f_fric;
         let f_axial_housing = if self.axial_transmission != 1.0 {
             self.axial_transmission * f_axial
@@ -679,35 +768,57 @@ impl Model {
             joint_torque: 0.0,
         };
 
-        // explicit Euler update
-        s.phi_ham += w_ham * dt;
-        s.phi_anv += w_anv * dt;
-        s.q_ham += dq_ham * dt;
-        s.q_floor += -dq_ham * dt;
-        s.y_ham += dq_ham * dt;
-        s.q_impact[0] += dq_p[0] * dt;
-        s.q_impact[1] += dq_p[1] * dt;
+        // Euler update of the momenta (every right-hand side is computed
+        // above, so the order of the updates does not change a bit)
         s.p_z += dpm_cg * dt;
         s.h_roll += dpj_cg * dt;
         s.h_mot += dpj_mot * dt;
         s.h_ham += dpj_ham * dt;
         s.h_anv += dpj_anv * dt;
-        s.q_roll_grip += w_cg * dt;
-        s.q_grip[2] += dq_long * dt;
-        s.q_grip[0] += dq_tran * dt;
-        s.q_grip[1] += dq_vert * dt;
-        s.q_tip[2] += r.dq_tip[2] * dt;
-        s.q_tip[0] += r.dq_tip[0] * dt;
-        s.q_tip[1] += r.dq_tip[1] * dt;
         s.h_pitch += dpj_y * dt;
         s.h_yaw += dpj_z * dt;
         s.p_y += dpcg_v * dt;
         s.p_x += dpcg_y * dt;
-        s.qtau_grip[2] += w_cg * dt;
-        s.qtau_grip[0] += w_y * dt;
-        s.qtau_grip[1] += w_vert * dt;
+        // and of the displacements: with the step's starting velocities
+        // (explicit, as published) or with the new ones (semi-implicit)
+        let (v, rates) = if SEMI {
+            let v1 = self.velocities(s);
+            (v1, self.displacement_rates(s, &v1))
+        } else {
+            (
+                v,
+                Rates {
+                    dq_ham,
+                    dq_p,
+                    grip: [dq_tran, dq_vert, dq_long],
+                    tip: r.dq_tip,
+                },
+            )
+        };
+        self.move_displacements(s, &v, &rates);
         s.i += 1;
         rec
+    }
+
+    /// The displacement part of an Euler step.
+    #[inline(always)]
+    fn move_displacements(&self, s: &mut State, v: &Velocities, r: &Rates) {
+        let dt = self.dt;
+        s.phi_ham += v.w_ham * dt;
+        s.phi_anv += v.w_anv * dt;
+        s.q_ham += r.dq_ham * dt;
+        s.q_floor += -r.dq_ham * dt;
+        s.y_ham += r.dq_ham * dt;
+        s.q_impact[0] += r.dq_p[0] * dt;
+        s.q_impact[1] += r.dq_p[1] * dt;
+        s.q_roll_grip += v.w_cg * dt;
+        for k in 0..3 {
+            s.q_grip[k] += r.grip[k] * dt;
+            s.q_tip[k] += r.tip[k] * dt;
+        }
+        s.qtau_grip[2] += v.w_cg * dt;
+        s.qtau_grip[0] += v.w_y * dt;
+        s.qtau_grip[1] += v.w_vert * dt;
     }
 }
 
@@ -727,6 +838,18 @@ struct Velocities {
     w_mot: f64,
     w_ham: f64,
     w_anv: f64,
+}
+
+/// Rates of the published displacement states.
+#[derive(Debug, Clone, Copy)]
+struct Rates {
+    /// Hammer spring compression rate (the lift rate), m/s.
+    dq_ham: f64,
+    /// Impact spring compression rates, m/s.
+    dq_p: [f64; 2],
+    /// Grip and tip point velocities x / y / z, m/s.
+    grip: [f64; 3],
+    tip: [f64; 3],
 }
 
 /// Restraint torques at the grip and forces at the tip.
@@ -881,9 +1004,11 @@ const DIVERGENCE_LIMIT: f64 = 1.0e6;
 /// every step to `obs`.
 pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, SimError> {
     // one monomorphised loop per form, so the published loop has no branch
-    match &model.ext {
-        None => simulate_with(model, obs, |s: &mut State| model.step(s)),
-        Some(x) => simulate_with(model, obs, |s: &mut State| model.step_extended(x, s)),
+    match (&model.ext, model.converged) {
+        (None, false) => simulate_with(model, obs, |s: &mut State| model.step(s)),
+        (None, true) => simulate_with(model, obs, |s: &mut State| model.step_with::<true>(s)),
+        (Some(x), false) => simulate_with(model, obs, |s: &mut State| model.step_extended::<false>(x, s)),
+        (Some(x), true) => simulate_with(model, obs, |s: &mut State| model.step_extended::<true>(x, s)),
     }
 }
 
