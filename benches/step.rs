@@ -113,6 +113,7 @@ fn small_study(c: &mut Criterion) {
     let settings = RunSettings {
         metrics: MetricsConfig::default(),
         daily_hours: 1.0,
+        error_levels: None,
     };
     let mut g = c.benchmark_group("study");
     g.sample_size(10);

@@ -141,6 +141,12 @@ struct SimulateArgs {
     /// `converged` (semi-implicit Euler with the contacts located in the step).
     #[arg(long, value_enum)]
     scheme: Option<SchemeArg>,
+    /// Rerun at dt/2 (and dt/4) and estimate each metric's discretization error.
+    #[arg(long)]
+    error_estimate: bool,
+    /// Step levels of the error estimate: 3 (dt, dt/2, dt/4) or 2.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
+    error_levels: u8,
     /// Simulated time, s (default 5.5).
     #[arg(long)]
     duration: Option<f64>,
@@ -341,6 +347,9 @@ struct SimulateJson<'a> {
     handle_travel_mm: Option<f64>,
     #[serde(flatten)]
     tightening: mitigate::simulation::Tightening,
+    scheme: IntegrationScheme,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    errors: Option<mitigate::simulation::ErrorBars>,
     #[serde(flatten)]
     metrics: &'a Metrics,
 }
@@ -384,6 +393,17 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
         None => mitigate::simulation::run(&p, &cfg, a.metrics.daily_hours)?,
     };
     let wall_s = t0.elapsed().as_secs_f64();
+    let errors = if a.error_estimate {
+        Some(mitigate::simulation::error_bars(
+            &p,
+            &cfg,
+            a.metrics.daily_hours,
+            a.error_levels,
+            &outcome.metrics,
+        )?)
+    } else {
+        None
+    };
     let s: SimSummary = outcome.summary;
     let m = &outcome.metrics;
     if a.metrics.json {
@@ -404,6 +424,8 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
             isolator_travel_mm: s.isolator_travel_mm,
             handle_travel_mm: s.handle_travel_mm,
             tightening: outcome.tightening(),
+            scheme: p.integration.scheme,
+            errors,
             metrics: m,
         };
         println!("{}", serde_json::to_string(&v)?);
@@ -455,6 +477,29 @@ fn simulate(a: SimulateArgs) -> Result<u8> {
                 .unwrap_or_default()
         );
         print_metrics(m);
+        println!("  scheme {:?}, dt = {:e} s", p.integration.scheme, p.integration.dt_s);
+        if let Some(e) = &errors {
+            let one = |name: &str, x: Option<mitigate::convergence::Estimate>| match x {
+                Some(x) => format!(
+                    "{name} ±{:.2} %{}",
+                    x.err_pct,
+                    match x.method {
+                        mitigate::convergence::Method::Richardson =>
+                            format!(" (order {:.2})", x.observed_order.unwrap_or(f64::NAN)),
+                        mitigate::convergence::Method::FormalOrder => " (formal order, Fs 3)".to_string(),
+                    }
+                ),
+                None => format!("{name} –"),
+            };
+            println!(
+                "  discretization error ({} levels): {}, {}, {}, {}",
+                e.levels,
+                one("x", e.wh_rms[0]),
+                one("y", e.wh_rms[1]),
+                one("z", e.wh_rms[2]),
+                one("a_hv", e.a_hv)
+            );
+        }
     }
     Ok(0)
 }

@@ -2,6 +2,7 @@
 //! Pure: no I/O, no threads; the caller may add its own [`Observer`] (a
 //! trajectory writer, say) to see every step.
 
+use crate::convergence::{estimate, Estimate};
 use crate::error::SimError;
 use crate::metrics::{Metrics, MetricsConfig, MetricsStream, Spectra};
 pub use crate::model::Tightening;
@@ -129,6 +130,53 @@ pub fn run_with<O: Observer>(
         summary,
         metrics,
         spectra,
+    })
+}
+
+/// Estimated discretization errors of a run's Wh RMS per axis and a_hv
+/// (see [`crate::convergence`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ErrorBars {
+    /// Step levels used: 2 (dt, dt/2) or 3 (dt, dt/2, dt/4).
+    pub levels: u8,
+    pub wh_rms: [Option<Estimate>; 3],
+    pub a_hv: Option<Estimate>,
+}
+
+/// Runs `params` at its step and at `levels − 1` halvings of it: the run at
+/// the given step with the error of its metrics. `levels` is 2 or 3.
+pub fn run_estimated(
+    params: &Params,
+    cfg: &MetricsConfig,
+    daily_hours: f64,
+    levels: u8,
+) -> Result<(Outcome, ErrorBars), SimError> {
+    let base = run(params, cfg, daily_hours)?;
+    let bars = error_bars(params, cfg, daily_hours, levels, &base.metrics)?;
+    Ok((base, bars))
+}
+
+/// The error bars of a run whose metrics at its own step are `base`: the
+/// same run at dt/2 (and dt/4), then [`estimate`].
+pub fn error_bars(
+    params: &Params,
+    cfg: &MetricsConfig,
+    daily_hours: f64,
+    levels: u8,
+    base: &Metrics,
+) -> Result<ErrorBars, SimError> {
+    let values = |m: &Metrics| [m.wh_rms.x, m.wh_rms.y, m.wh_rms.z, m.a_hv];
+    let mut series: Vec<[f64; 4]> = vec![values(base)];
+    let mut p = params.clone();
+    for _ in 1..levels.clamp(2, 3) {
+        p.integration.dt_s /= 2.0;
+        series.push(values(&run(&p, cfg, daily_hours)?.metrics));
+    }
+    let of = |k: usize| estimate(&series.iter().map(|v| v[k]).collect::<Vec<_>>());
+    Ok(ErrorBars {
+        levels: series.len() as u8,
+        wh_rms: [of(0), of(1), of(2)],
+        a_hv: of(3),
     })
 }
 

@@ -385,7 +385,12 @@ const HEAD: &str =
 #[test]
 fn bad_studies_fail_with_location_and_exit_2_before_running() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, String, &[&str]); 14] = [
+    let cases: [(&str, String, &[&str]); 15] = [
+        (
+            "error-levels",
+            format!("{HEAD} error_estimate: true, error_levels: 4)"),
+            &["error_levels = 4", "give 3"],
+        ),
         (
             "time-without-joint",
             format!("{HEAD} tightening_metric: Some(TimeToTarget))"),
@@ -957,4 +962,56 @@ fn reductions_and_tightening_are_measured_against_the_named_reference() {
     let md = read(&out.join("report.md"));
     assert!(md.contains("Vibration against tightening") && md.contains("(against `consistent`)"));
     assert!(out.join("pareto.png").exists() && out.join("pareto.svg").exists());
+}
+
+#[test]
+fn error_estimates_give_error_bars_and_ties() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = study_with(
+        dir.path(),
+        "err.ron",
+        r#"Study(title: "t", baseline: Baseline(preset: "fixed-anvil"), hands: [Preset("sample-1")],
+            duration_s: 0.3, window_s: 0.2, error_estimate: true, error_levels: 2,
+            variants: [
+                Variant(name: "no-axial-impact", transforms: [RemoveAxialImpact]),
+                Variant(name: "same", transforms: [Scale(path: "grip.damping_ratio", factor: 1.0001)]),
+            ])"#,
+    );
+    let out = dir.path().join("out");
+    run_fresh(&study, &out).success();
+    let (rh, runs) = csv_rows(&out.join("runs.csv"));
+    for r in &runs {
+        for c in [
+            "wh_rms_x_err_pct",
+            "wh_rms_y_err_pct",
+            "wh_rms_z_err_pct",
+            "a_hv_err_pct",
+        ] {
+            let e: f64 = cell(&rh, r, c).parse().unwrap();
+            assert!(e > 0.0 && e < 100.0, "{c} = {e}");
+        }
+        assert!(cell(&rh, r, "err_method").ends_with("-2"));
+    }
+    let (h, rows) = csv_rows(&out.join("ranking.csv"));
+    let row = |v: &str| rows.iter().find(|r| cell(&h, r, "variant") == v).unwrap();
+    assert_eq!(cell(&h, row("same"), "within_error"), "true");
+    assert_eq!(cell(&h, row("same"), "within_error_of"), "baseline");
+    let cut = row("no-axial-impact");
+    assert_eq!(cell(&h, cut, "within_error"), "false");
+    let (red, err): (f64, f64) = (
+        cell(&h, cut, "a_hv_reduction_pct").parse().unwrap(),
+        cell(&h, cut, "a_hv_reduction_err_pct").parse().unwrap(),
+    );
+    assert!(red > err && err > 0.0, "{red} ± {err}");
+    let manifest: Value = serde_json::from_str(&read(&out.join("manifest.json"))).unwrap();
+    assert_eq!(manifest["error_levels"], 2);
+    assert_eq!(manifest["scheme"], "PublishedEuler");
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("## Numerical error") && md.contains("Not distinguishable at this time step"));
+    assert!(md.contains("`same` and `baseline`") && md.contains("formal order 1"));
+    // a study without the estimate leaves the columns empty and says how to get them
+    let plain = dir.path().join("plain");
+    run_small(&plain, &[]).success();
+    let md = read(&plain.join("report.md"));
+    assert!(md.contains("scheme: Converged") && md.contains("error_estimate: true"));
 }

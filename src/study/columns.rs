@@ -23,6 +23,11 @@ pub mod runs {
     /// Wh-weighted RMS per axis, m/s² (`wh_rms_x`, …).
     pub const WH_RMS: [&str; 3] = ["wh_rms_x", "wh_rms_y", "wh_rms_z"];
     pub const A_HV: &str = "a_hv";
+    /// Estimated discretization error of the Wh RMS per axis and of a_hv, %
+    /// of the value (empty without `error_estimate`), and how it was estimated.
+    pub const WH_RMS_ERR_PCT: [&str; 3] = ["wh_rms_x_err_pct", "wh_rms_y_err_pct", "wh_rms_z_err_pct"];
+    pub const A_HV_ERR_PCT: &str = "a_hv_err_pct";
+    pub const ERR_METHOD: &str = "err_method";
     pub const A8: &str = "a8";
     pub const POINTS: &str = "points";
     pub const BLOW_RATE_HZ: &str = "blow_rate_hz";
@@ -44,6 +49,14 @@ pub mod runs {
     /// with the same hand (the study's metric against the reference's).
     pub const REFERENCE: &str = "reference";
     pub const TIGHTENING_RATIO: &str = "tightening_ratio";
+
+    /// The error column of a metric column (`a_hv`, `wh_rms_x`, …).
+    pub fn err_column(metric: &str) -> Option<&'static str> {
+        if metric == A_HV {
+            return Some(A_HV_ERR_PCT);
+        }
+        WH_RMS.iter().position(|c| *c == metric).map(|k| WH_RMS_ERR_PCT[k])
+    }
 
     /// The column of a tightening metric.
     pub fn metric_column(m: crate::simulation::TighteningMetric) -> &'static str {
@@ -97,6 +110,11 @@ pub mod ranking {
     pub const TIGHTENING_FLAG: &str = "tightening_flag";
     pub const TIGHTENING_CRITERION: &str = "tightening_criterion";
     pub const PARETO: &str = "pareto";
+    pub const A_HV_REDUCTION_ERR_PCT: &str = "a_hv_reduction_err_pct";
+    pub const REDUCTION_ERR_PCT: [&str; 3] = ["reduction_x_err_pct", "reduction_y_err_pct", "reduction_z_err_pct"];
+    pub const RANK_METRIC_ERR_PCT: &str = "rank_metric_err_pct";
+    pub const WITHIN_ERROR: &str = "within_error";
+    pub const WITHIN_ERROR_OF: &str = "within_error_of";
 
     /// Name of the rank metric's column for a metric column of `runs.csv`.
     pub fn rank_metric(metric: &str) -> String {
@@ -108,7 +126,7 @@ pub mod ranking {
     }
 
     /// Every column but the rank metric's, in file order, documented.
-    pub const ALL: [ColumnDoc; 31] = [
+    pub const ALL: [ColumnDoc; 38] = [
         doc(
             RANK,
             "",
@@ -176,9 +194,28 @@ pub mod ranking {
         ),
         doc(TIGHTENING_CRITERION, "", "which criterion fired"),
         doc(
+            A_HV_REDUCTION_ERR_PCT,
+            "%",
+            "error bar of the a_hv reduction (percentage points): (a/a_ref)·(err_a + err_ref), mean over hands; empty without error_estimate",
+        ),
+        doc(REDUCTION_ERR_PCT[0], "%", "error bar of the x reduction, percentage points"),
+        doc(REDUCTION_ERR_PCT[1], "%", "error bar of the y reduction, percentage points"),
+        doc(REDUCTION_ERR_PCT[2], "%", "error bar of the z reduction, percentage points"),
+        doc(
+            RANK_METRIC_ERR_PCT,
+            "%",
+            "estimated discretization error of the rank metric, % of it, mean over hands",
+        ),
+        doc(
             PARETO,
             "",
             "true when no other variant reduces a_hv more without tightening worse, or tightens better without less reduction",
         ),
+        doc(
+            WITHIN_ERROR,
+            "",
+            "true when the difference from the reference, or from the next better variant, lies inside the combined error: not distinguishable at this step",
+        ),
+        doc(WITHIN_ERROR_OF, "", "the variant it cannot be told from"),
     ];
 }

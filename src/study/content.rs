@@ -214,6 +214,10 @@ pub(crate) struct RankRow {
     pub(crate) flag: bool,
     pub(crate) criterion: String,
     pub(crate) pareto: bool,
+    /// Error bar of the a_hv reduction, percentage points.
+    pub(crate) red_err: Option<f64>,
+    /// The variant it cannot be told from at this step.
+    pub(crate) within_error_of: Option<String>,
 }
 
 pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
@@ -237,6 +241,9 @@ pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError>
     let (a8, blow, tr) = (col(K::A8_MEAN)?, col(K::BLOW_RATE_HZ_MEAN)?, col(K::TIGHTENING_RATIO)?);
     let flags = bool_column(ranking, K::TIGHTENING_FLAG)?;
     let pareto = bool_column(ranking, K::PARETO)?;
+    let red_err = col(K::A_HV_REDUCTION_ERR_PCT)?;
+    let within = bool_column(ranking, K::WITHIN_ERROR)?;
+    let within_of = str_column(ranking, K::WITHIN_ERROR_OF)?;
     let (trmin, energy, peak, ttt) = (
         col(K::TIGHTENING_RATIO_MIN)?,
         col(K::ENERGY_PER_BLOW_J_MEAN)?,
@@ -264,6 +271,8 @@ pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError>
             flag: flags[i],
             criterion: criteria[i].clone(),
             pareto: pareto[i],
+            red_err: red_err[i],
+            within_error_of: within[i].then(|| within_of[i].clone()),
         })
         .collect())
 }
@@ -456,11 +465,12 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
         "tightening ratio (worst hand)",
         "tightening check",
         "front",
+        "within error of",
     ]);
     let align = if references.is_empty() {
-        "rlrrrrrrrrrlc"
+        "rlrrrrrrrrrlcl"
     } else {
-        "rllrrrrrrrrrlc"
+        "rllrrrrrrrrrlcl"
     };
     let mut t = Table::new(&header, &Align::columns(align));
     for r in &rows {
@@ -468,6 +478,10 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
         let range = match (r.red_min, r.red_max) {
             (Some(lo), Some(hi)) if !is_base => format!(" ({} … {})", fmt::signed_pct(-hi), fmt::signed_pct(-lo)),
             _ => String::new(),
+        };
+        let bar = match fmt::error_bar(r.red_err) {
+            b if is_base || b.is_empty() => String::new(),
+            b => format!(" {b}"),
         };
         let change = |v: Option<f64>| {
             if is_base {
@@ -490,7 +504,7 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
         };
         cells.extend([
             fmt::num(r.a_hv, 3),
-            format!("{}{range}", change(r.red)),
+            format!("{}{bar}{range}", change(r.red)),
             change(r.red_axes[0]),
             change(r.red_axes[1]),
             change(r.red_axes[2]),
@@ -512,6 +526,7 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
                 "–".to_string()
             },
             if r.pareto { "◆".to_string() } else { String::new() },
+            r.within_error_of.as_ref().map(|o| format!("≈ {o}")).unwrap_or_default(),
         ]);
         t.row(cells);
     }
@@ -520,8 +535,82 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
     out.extend(forms_section(plan, &rows));
     out.push(sec);
     out.push(front_section(plan, &rows));
+    out.push(error_section(plan, &rows, results));
     out.push(per_hand_section(plan, &rows, results));
     Ok(out)
+}
+
+/// What the time step does to the numbers: the default story, or the
+/// study's own error estimates, the method used and the ties.
+fn error_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Section {
+    use crate::convergence::{Method, FS_FORMAL, FS_OBSERVED};
+    use crate::params::IntegrationScheme;
+    let s = &plan.file.study;
+    let dt = plan.runs.first().map_or(1e-6, |r| r.params.integration.dt_s);
+    let mut sec = Section::new("Numerical error");
+    let scheme = match s.scheme {
+        IntegrationScheme::PublishedEuler => "the published explicit Euler",
+        IntegrationScheme::Converged => "the converged scheme (semi-implicit Euler, contacts located inside the step)",
+    };
+    let story = match s.scheme {
+        IntegrationScheme::PublishedEuler => format!(
+            "The runs use {scheme} at dt = {dt:e} s, which is not converged on every axis: on the held anvil it reads the x axis \
+             several per cent low (by a different amount for each hand) and y and z within about 1.5 %, and event timing adds a jitter of 1-2 %. \
+             For converged numbers set `scheme: Converged` (its Wh RMS changes by less than 0.5 % when the step is halved), \
+             and `error_estimate: true` for an error bar on each number."
+        ),
+        IntegrationScheme::Converged => format!(
+            "The runs use {scheme} at dt = {dt:e} s, whose Wh RMS changes by less than 0.5 % when the step is halved; \
+             `error_estimate: true` gives each number its error bar."
+        ),
+    };
+    sec.push(Block::Paragraph(Text::from(story)));
+    let bars: Vec<&crate::simulation::ErrorBars> = results
+        .iter()
+        .filter_map(|r| r.computed())
+        .filter_map(|c| c.errors.as_ref())
+        .collect();
+    if bars.is_empty() {
+        return sec;
+    }
+    let estimates: Vec<crate::convergence::Estimate> = bars
+        .iter()
+        .flat_map(|b| b.wh_rms.iter().chain([&b.a_hv]).flatten().copied())
+        .collect();
+    let richardson = estimates.iter().filter(|e| e.method == Method::Richardson).count();
+    let worst = |k: usize| {
+        bars.iter()
+            .filter_map(|b| if k < 3 { b.wh_rms[k] } else { b.a_hv })
+            .map(|e| e.err_pct)
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+    };
+    sec.push(Block::Paragraph(Text::from(format!(
+        "Each run was rerun at dt/2{} (error_levels = {}). Of the {} estimated values (Wh RMS x, y, z and a_hv per run), {richardson} use Richardson \
+         extrapolation with the observed order (safety factor {FS_OBSERVED}), the other {} the formal order 1 with safety factor {FS_FORMAL} \
+         (two levels, or an observed order outside 0.5-3: non-monotone, as event timing makes it), as Roache's grid convergence index does. \
+         Largest estimated error over the runs: x {} %, y {} %, z {} %, a_hv {} % (per run in `runs.csv`, `*_err_pct`; error bars of the reductions in `ranking.csv`).",
+        if s.error_levels == 3 { " and dt/4" } else { "" },
+        s.error_levels,
+        estimates.len(),
+        estimates.len() - richardson,
+        fmt::num(worst(0), 2),
+        fmt::num(worst(1), 2),
+        fmt::num(worst(2), 2),
+        fmt::num(worst(3), 2),
+    ))));
+    let ties: Vec<String> = rows
+        .iter()
+        .filter_map(|r| r.within_error_of.as_ref().map(|o| format!("`{}` and `{o}`", r.variant)))
+        .collect();
+    sec.push(Block::Paragraph(Text::from(if ties.is_empty() {
+        "Every ranked difference (from the reference and from the next better variant) is larger than the combined error.".to_string()
+    } else {
+        format!(
+            "Not distinguishable at this time step (the difference lies inside the combined error): {}.",
+            ties.join("; ")
+        )
+    })));
+    sec
 }
 
 /// The Pareto front of vibration against tightening, in a sentence.

@@ -19,7 +19,11 @@ pub fn compute(spec: &RunSpec, settings: &RunSettings) -> RunResult {
 /// Computes one run whose hash is already known.
 fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunResult {
     let t0 = Instant::now();
-    let outcome = simulation::run(&spec.params, &settings.metrics, settings.daily_hours);
+    let outcome = match settings.error_levels {
+        None => simulation::run(&spec.params, &settings.metrics, settings.daily_hours).map(|o| (o, None)),
+        Some(levels) => simulation::run_estimated(&spec.params, &settings.metrics, settings.daily_hours, levels)
+            .map(|(o, e)| (o, Some(e))),
+    };
     let wall_s = t0.elapsed().as_secs_f64();
     RunResult {
         index: spec.index,
@@ -29,10 +33,11 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
         swept: spec.swept.clone(),
         hash,
         outcome: match outcome {
-            Ok(o) => Outcome::Computed(Box::new(Computed {
+            Ok((o, errors)) => Outcome::Computed(Box::new(Computed {
                 summary: o.summary,
                 metrics: o.metrics,
                 spectra: Some(o.spectra),
+                errors,
             })),
             Err(e) => Outcome::Failed { reason: e.to_string() },
         },

@@ -212,6 +212,16 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
     }
     base.integration.duration_s = s.duration_s;
     base.integration.window_s = s.window_s;
+    base.integration.scheme = s.scheme;
+    if !(2..=3).contains(&s.error_levels) {
+        return Err(at(
+            "error_levels",
+            format!(
+                "error_levels = {}: give 3 (dt, dt/2, dt/4) or 2 (dt, dt/2)",
+                s.error_levels
+            ),
+        ));
+    }
     check_positive(&file, "duration_s", s.duration_s)?;
     check_positive(&file, "window_s", s.window_s)?;
     check_positive(&file, "daily_hours", s.daily_hours)?;
@@ -261,7 +271,13 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
     };
     let estimate = Estimate::of(Shape {
         runs,
-        steps_per_run: base.steps() as f64,
+        // an error estimate reruns at dt/2 (and dt/4)
+        steps_per_run: base.steps() as f64
+            * if s.error_estimate {
+                [1.0, 1.0, 3.0, 7.0][s.error_levels as usize]
+            } else {
+                1.0
+            },
         window_s: s.window_s,
         spectrum_max_hz: s.metrics.spectrum_max_hz.max(s.metrics.peak_max_hz),
         lowpass_hz: s.metrics.lowpass_hz,

@@ -62,6 +62,14 @@ pub fn change_of_reduction(reduction_pct: Option<f64>) -> String {
     }
 }
 
+/// An error bar in percentage points, `±1.2 pp`.
+pub fn error_bar(pp: Option<f64>) -> String {
+    match pp {
+        Some(e) if e.is_finite() => format!("±{e:.1} pp"),
+        _ => String::new(),
+    }
+}
+
 /// A duration given in hours, as `28 min`, `2 h 05 min`, `more than 24 h`.
 pub fn hours(h: f64) -> String {
     if !h.is_finite() || h > 24.0 {

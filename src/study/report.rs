@@ -257,6 +257,8 @@ fn write_manifest(
         stats,
         files,
         mechanism: plan.mechanism_forms(),
+        scheme: plan.file.study.scheme,
+        error_levels: plan.file.study.error_estimate.then_some(plan.file.study.error_levels),
         runs: results
             .iter()
             .map(|r| ManifestRun {

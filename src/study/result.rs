@@ -7,7 +7,7 @@ use super::digest::hex;
 use super::expand::{Point, RunSpec};
 use crate::metrics::{Metrics, MetricsConfig, Spectra};
 use crate::model::SimSummary;
-use crate::simulation::Tightening;
+use crate::simulation::{ErrorBars, Tightening};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -40,6 +40,8 @@ pub struct Computed {
     pub spectra: Option<Spectra>,
     /// The run's summary, with what it delivers to the bolt (`summary.tightening`).
     pub summary: SimSummary,
+    /// Discretization errors, when the study asked for them.
+    pub errors: Option<ErrorBars>,
 }
 
 /// Everything a study keeps of one run.
@@ -125,6 +127,8 @@ struct StoredRun {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     spectra: Option<Spectra>,
     summary: Option<SimSummary>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    errors: Option<ErrorBars>,
     wall_s: f64,
     #[serde(default)]
     cached: bool,
@@ -132,12 +136,12 @@ struct StoredRun {
 
 impl From<RunResult> for StoredRun {
     fn from(r: RunResult) -> Self {
-        let (status, metrics, spectra, summary) = match r.outcome {
+        let (status, metrics, spectra, summary, errors) = match r.outcome {
             Outcome::Computed(c) => {
                 let c = *c;
-                (StoredStatus::Ok, Some(c.metrics), c.spectra, Some(c.summary))
+                (StoredStatus::Ok, Some(c.metrics), c.spectra, Some(c.summary), c.errors)
             }
-            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None),
+            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None),
         };
         StoredRun {
             index: r.index,
@@ -150,6 +154,7 @@ impl From<RunResult> for StoredRun {
             metrics,
             spectra,
             summary,
+            errors,
             wall_s: r.wall_s,
             cached: r.cached,
         }
@@ -165,6 +170,7 @@ impl TryFrom<StoredRun> for RunResult {
                     metrics,
                     spectra: s.spectra,
                     summary,
+                    errors: s.errors,
                 })),
                 _ => return Err(format!("run {} is marked ok but lacks its metrics", s.index)),
             },
@@ -189,6 +195,8 @@ impl TryFrom<StoredRun> for RunResult {
 pub struct RunSettings {
     pub metrics: MetricsConfig,
     pub daily_hours: f64,
+    /// Step levels of the error estimate (2 or 3); `None` = no estimate.
+    pub error_levels: Option<u8>,
 }
 
 /// Content hash of one run: model version, resolved parameters, metric settings.
@@ -198,6 +206,10 @@ pub fn run_hash(spec: &RunSpec, settings: &RunSettings) -> String {
     h.update(serde_json::to_vec(&spec.params).expect("params serialise"));
     h.update(serde_json::to_vec(&settings.metrics).expect("config serialises"));
     h.update(settings.daily_hours.to_bits().to_le_bytes());
+    if let Some(levels) = settings.error_levels {
+        h.update(b"error-levels");
+        h.update([levels]);
+    }
     hex(&h.finalize())
 }
 

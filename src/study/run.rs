@@ -307,5 +307,6 @@ fn settings_of(plan: &Plan) -> RunSettings {
     RunSettings {
         metrics: plan.file.study.metrics.clone(),
         daily_hours: plan.file.study.daily_hours,
+        error_levels: plan.file.study.error_estimate.then_some(plan.file.study.error_levels),
     }
 }

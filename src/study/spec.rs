@@ -3,7 +3,7 @@
 //! swept. Unknown fields are rejected everywhere.
 
 use crate::metrics::MetricsConfig;
-use crate::params::{ContactLaw, MechanismForm, ParamPath, Params};
+use crate::params::{ContactLaw, IntegrationScheme, MechanismForm, ParamPath, Params};
 use crate::presets::HandModel;
 pub use crate::simulation::TighteningMetric;
 use serde::{Deserialize, Serialize};
@@ -40,6 +40,19 @@ pub struct Study {
     /// How many of the best variants are overlaid on the baseline's spectra. Default 3.
     #[serde(default = "default_top")]
     pub top_spectra: usize,
+    /// Time stepping of every run: `PublishedEuler` (default, the article's)
+    /// or `Converged` (semi-implicit Euler with the contacts located in the step).
+    #[serde(default)]
+    pub scheme: IntegrationScheme,
+    /// Rerun every run at dt/2 (and dt/4) and give each Wh RMS and a_hv an
+    /// estimated discretization error (`*_err_pct`), each reduction an error
+    /// bar and the ranking its ties. Costs 3× (two levels) or 7× (three). Default false.
+    #[serde(default)]
+    pub error_estimate: bool,
+    /// Step levels of the error estimate: 3 (dt, dt/2, dt/4: Richardson with
+    /// the observed order) or 2 (dt, dt/2: formal order, F_s = 3). Default 3.
+    #[serde(default = "default_error_levels")]
+    pub error_levels: u8,
     /// What says whether a variant still tightens (its ratio to the
     /// reference's is `tightening_ratio`). Default: `EnergyPerBlow`, or
     /// `TimeToTarget` when the baseline carries a joint load.
@@ -137,6 +150,9 @@ fn default_daily_hours() -> f64 {
     1.0
 }
 fn default_top() -> usize {
+    3
+}
+fn default_error_levels() -> u8 {
     3
 }
 fn default_tightening_tolerance() -> f64 {

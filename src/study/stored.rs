@@ -44,6 +44,11 @@ pub struct Manifest {
     /// The striking mechanism's form of the runs, with the variants that use it.
     #[serde(default)]
     pub mechanism: Vec<(crate::params::MechanismForm, Vec<String>)>,
+    /// The time-stepping scheme of the runs and the error estimate's step levels (none: no estimate).
+    #[serde(default)]
+    pub scheme: crate::params::IntegrationScheme,
+    #[serde(default)]
+    pub error_levels: Option<u8>,
     pub runs: Vec<ManifestRun>,
 }
 

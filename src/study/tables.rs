@@ -81,6 +81,23 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
             }),
         ));
     }
+    let err = |f: &dyn Fn(&crate::simulation::ErrorBars) -> Option<f64>| -> Vec<Option<f64>> {
+        results
+            .iter()
+            .map(|r| r.computed().and_then(|c| c.errors.as_ref()).and_then(f))
+            .collect()
+    };
+    for k in 0..3 {
+        cols.push(f64_col(R::WH_RMS_ERR_PCT[k], err(&|e| e.wh_rms[k].map(|x| x.err_pct))));
+    }
+    cols.push(f64_col(R::A_HV_ERR_PCT, err(&|e| e.a_hv.map(|x| x.err_pct))));
+    cols.push(Column::new(
+        R::ERR_METHOD.into(),
+        results
+            .iter()
+            .map(|r| r.computed().and_then(|c| c.errors.as_ref()).map(err_method))
+            .collect::<Vec<_>>(),
+    ));
     let tight = |f: &dyn Fn(&Tightening) -> Option<f64>| -> Vec<Option<f64>> {
         results.iter().map(|r| r.tightening().and_then(|t| f(&t))).collect()
     };
@@ -168,6 +185,22 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
     Ok(DataFrame::new(n, cols)?)
 }
 
+/// How a run's errors were estimated: `richardson` (observed order, F_s
+/// 1.25, for every metric), `formal` (formal order, F_s 3) or `mixed`.
+fn err_method(e: &crate::simulation::ErrorBars) -> String {
+    use crate::convergence::Method;
+    let methods: Vec<Method> = e.wh_rms.iter().chain([&e.a_hv]).flatten().map(|x| x.method).collect();
+    let label = |m: Method| match m {
+        Method::Richardson => "richardson",
+        Method::FormalOrder => "formal",
+    };
+    match methods.first() {
+        Some(m) if methods.iter().all(|x| x == m) => format!("{}-{}", label(*m), e.levels),
+        Some(_) => format!("mixed-{}", e.levels),
+        None => String::new(),
+    }
+}
+
 /// One row per variant, ranked by the study's metric (mean over hands,
 /// lower is better), with reductions against the baseline per hand and the
 /// tightening check.
@@ -200,7 +233,13 @@ pub fn ranking_frame(
         col(R::WH_RMS[1]).alias("base_y"),
         col(R::WH_RMS[2]).alias("base_z"),
         col(R::BLOW_RATE_HZ).alias("base_blow"),
+        col(R::A_HV_ERR_PCT).alias("base_a_hv_err"),
+        col(R::WH_RMS_ERR_PCT[0]).alias("base_x_err"),
+        col(R::WH_RMS_ERR_PCT[1]).alias("base_y_err"),
+        col(R::WH_RMS_ERR_PCT[2]).alias("base_z_err"),
     ]);
+    // the reduction's error bar in percentage points: (a/b)·(err_a + err_b)
+    let red_err = |v: &str, b: &str, ve: &str, be: &str| col(v) / col(b) * (col(ve) + col(be));
     let reduction = |v: &str, b: &str| lit(100.0) * (lit(1.0) - col(v) / col(b));
     let joined = ok
         .join(
@@ -215,6 +254,10 @@ pub fn ranking_frame(
             reduction(R::WH_RMS[1], "base_y").alias("red_y"),
             reduction(R::WH_RMS[2], "base_z").alias("red_z"),
             (col(R::BLOW_RATE_HZ) / col("base_blow")).alias("blow_ratio"),
+            red_err(R::A_HV, "base_a_hv", R::A_HV_ERR_PCT, "base_a_hv_err").alias("red_err"),
+            red_err(R::WH_RMS[0], "base_x", R::WH_RMS_ERR_PCT[0], "base_x_err").alias("red_x_err"),
+            red_err(R::WH_RMS[1], "base_y", R::WH_RMS_ERR_PCT[1], "base_y_err").alias("red_y_err"),
+            red_err(R::WH_RMS[2], "base_z", R::WH_RMS_ERR_PCT[2], "base_z_err").alias("red_z_err"),
         ]);
     let metric = rank_by.column();
     let agg = joined.group_by([col(R::VARIANT)]).agg([
@@ -244,6 +287,13 @@ pub fn ranking_frame(
         col(R::TIGHTENING_RATIO).min().alias(K::TIGHTENING_RATIO_MIN),
         col("blow_ratio").mean().alias(K::BLOW_RATE_RATIO),
         col("blow_ratio").min().alias("blow_ratio_min"),
+        col("red_err").mean().alias(K::A_HV_REDUCTION_ERR_PCT),
+        col("red_x_err").mean().alias(K::REDUCTION_ERR_PCT[0]),
+        col("red_y_err").mean().alias(K::REDUCTION_ERR_PCT[1]),
+        col("red_z_err").mean().alias(K::REDUCTION_ERR_PCT[2]),
+        col(R::err_column(metric).unwrap_or(R::A_HV_ERR_PCT))
+            .mean()
+            .alias(K::RANK_METRIC_ERR_PCT),
     ]);
     let failed = runs.clone().lazy().group_by([col(R::VARIANT)]).agg([col(R::STATUS)
         .neq(lit(STATUS_OK))
@@ -324,6 +374,11 @@ pub fn ranking_frame(
             col(K::BLOW_RATE_RATIO),
             col(K::TIGHTENING_FLAG),
             col(K::TIGHTENING_CRITERION),
+            col(K::A_HV_REDUCTION_ERR_PCT),
+            col(K::REDUCTION_ERR_PCT[0]),
+            col(K::REDUCTION_ERR_PCT[1]),
+            col(K::REDUCTION_ERR_PCT[2]),
+            col(K::RANK_METRIC_ERR_PCT),
         ])
         .collect()?;
     // the front of (a_hv reduction, tightening ratio), both to be maximised
@@ -336,6 +391,40 @@ pub fn ranking_frame(
         .collect();
     let mut ranked = ranked;
     ranked.with_column(Column::new(K::PARETO.into(), super::pareto::front(&points)))?;
+    // ties: inside the combined error of the reference, or of the next better variant
+    let names = str_column(&ranked, K::VARIANT)?;
+    let refs = str_column(&ranked, K::REFERENCE)?;
+    let m = f64_column(&ranked, &K::rank_metric(metric))?;
+    let m_err = f64_column(&ranked, K::RANK_METRIC_ERR_PCT)?;
+    let (red_col, red_err_col) = match R::WH_RMS.iter().position(|c| *c == metric) {
+        Some(k) => (K::REDUCTION_PCT[k], K::REDUCTION_ERR_PCT[k]),
+        None => (K::A_HV_REDUCTION_PCT, K::A_HV_REDUCTION_ERR_PCT),
+    };
+    let (red, red_e) = (f64_column(&ranked, red_col)?, f64_column(&ranked, red_err_col)?);
+    let mut within = vec![false; names.len()];
+    let mut of: Vec<Option<String>> = vec![None; names.len()];
+    for i in 0..names.len() {
+        if names[i] == super::expand::BASELINE || m[i].is_none() {
+            continue;
+        }
+        if let (Some(r), Some(e)) = (red[i], red_e[i]) {
+            if r.abs() <= e {
+                within[i] = true;
+                of[i] = Some(refs[i].clone());
+                continue;
+            }
+        }
+        if i > 0 {
+            if let (Some(a), Some(ea), Some(b), Some(eb)) = (m[i], m_err[i], m[i - 1], m_err[i - 1]) {
+                if (a - b).abs() <= (a * ea + b * eb) / 100.0 {
+                    within[i] = true;
+                    of[i] = Some(names[i - 1].clone());
+                }
+            }
+        }
+    }
+    ranked.with_column(Column::new(K::WITHIN_ERROR.into(), within))?;
+    ranked.with_column(Column::new(K::WITHIN_ERROR_OF.into(), of))?;
     Ok(ranked)
 }
 
