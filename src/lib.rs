@@ -11,6 +11,7 @@ pub mod metrics;
 pub mod model;
 pub mod params;
 pub mod presets;
+pub mod sensitivity;
 pub mod record;
 pub mod simulation;
 pub mod study;
