@@ -566,7 +566,11 @@ fn list_presets(paths: bool) {
 }
 
 fn load_plan(study: &std::path::Path) -> Result<mitigate::study::expand::Plan> {
-    Ok(plan(read_study(study)?)?)
+    let plan = plan(read_study(study)?)?;
+    for w in &plan.warnings {
+        eprintln!("warning: {}: {w}", study.display());
+    }
+    Ok(plan)
 }
 
 fn run(a: RunArgs) -> Result<u8> {

@@ -51,7 +51,9 @@ pub fn morris_design(dims: usize, trajectories: usize, levels: usize, seed: u64)
         let up: Vec<bool> = (0..dims).map(|_| rng.random::<bool>()).collect();
         let mut order: Vec<usize> = (0..dims).collect();
         order.shuffle(&mut rng);
-        let mut x: Vec<f64> = (0..dims).map(|i| if up[i] { base[i] } else { base[i] + delta }).collect();
+        let mut x: Vec<f64> = (0..dims)
+            .map(|i| if up[i] { base[i] } else { base[i] + delta })
+            .collect();
         rows.push(x.clone());
         for &i in &order {
             x[i] = if up[i] { base[i] + delta } else { base[i] };
@@ -120,7 +122,9 @@ pub fn morris_indices(rows: &[Vec<f64>], y: &[f64], levels: usize, resamples: us
 pub fn saltelli_design(dims: usize, n: usize, second_order: bool, seed: u32) -> Vec<Vec<f64>> {
     let mut rows = Vec::with_capacity(saltelli_runs(dims, n, second_order));
     for i in 0..n as u32 {
-        let a: Vec<f64> = (0..dims as u32).map(|k| sobol_burley::sample(i, k, seed) as f64).collect();
+        let a: Vec<f64> = (0..dims as u32)
+            .map(|k| sobol_burley::sample(i, k, seed) as f64)
+            .collect();
         let b: Vec<f64> = (0..dims as u32)
             .map(|k| sobol_burley::sample(i, dims as u32 + k, seed) as f64)
             .collect();
@@ -176,7 +180,9 @@ fn blocks(y: &[f64], dims: usize, second_order: bool) -> Blocks {
     Blocks {
         a: (0..n).map(|i| z(y[i * step])).collect(),
         b: (0..n).map(|i| z(y[i * step + step - 1])).collect(),
-        ab: (0..dims).map(|j| (0..n).map(|i| z(y[i * step + 1 + j])).collect()).collect(),
+        ab: (0..dims)
+            .map(|j| (0..n).map(|i| z(y[i * step + 1 + j])).collect())
+            .collect(),
         ba: if second_order {
             (0..dims)
                 .map(|j| (0..n).map(|i| z(y[i * step + 1 + dims + j])).collect())
@@ -237,18 +243,17 @@ pub fn sobol_indices(y: &[f64], dims: usize, second_order: bool, resamples: usiz
     let with = |which: usize, v: &[f64]| -> Vec<WithCi> {
         v.iter()
             .enumerate()
-            .map(|(k, x)| WithCi { value: *x, ci: ci(which, k) })
+            .map(|(k, x)| WithCi {
+                value: *x,
+                ci: ci(which, k),
+            })
             .collect()
     };
     let pairs: Vec<(usize, usize)> = (0..dims).flat_map(|j| (j + 1..dims).map(move |k| (j, k))).collect();
     Sobol {
         s1: with(0, &s1),
         st: with(1, &st),
-        s2: pairs
-            .iter()
-            .zip(with(2, &s2))
-            .map(|(&(j, k), w)| (j, k, w))
-            .collect(),
+        s2: pairs.iter().zip(with(2, &s2)).map(|(&(j, k), w)| (j, k, w)).collect(),
     }
 }
 
@@ -334,7 +339,10 @@ mod tests {
             assert_eq!(changed, vec![0, 1, 2, 3, 4], "each coordinate once");
             for x in traj.iter().flatten() {
                 let k = x * 3.0;
-                assert!((k - k.round()).abs() < 1e-12 && (0.0..=1.0).contains(x), "on the grid: {x}");
+                assert!(
+                    (k - k.round()).abs() < 1e-12 && (0.0..=1.0).contains(x),
+                    "on the grid: {x}"
+                );
             }
         }
         assert_eq!(rows, morris_design(5, 7, levels, 11));

@@ -1015,3 +1015,114 @@ fn error_estimates_give_error_bars_and_ties() {
     let md = read(&plain.join("report.md"));
     assert!(md.contains("scheme: Converged") && md.contains("error_estimate: true"));
 }
+
+#[test]
+fn sensitivity_designs_write_their_samples_and_indices() {
+    let dir = tempfile::tempdir().unwrap();
+    let dims = r#"dims: [LhsDim(path: "grip.z_hz", low: 55, high: 135), LhsDim(path: "tip.hz", low: 50, high: 150, log: true)]"#;
+    let morris = study_with(
+        dir.path(),
+        "morris.ron",
+        &format!(
+            r#"Study(title: "m", baseline: Baseline(preset: "fixed-anvil"), hands: [Preset("sample-1")], duration_s: 0.06, window_s: 0.05,
+                variants: [Variant(name: "m", sweep: Some(Morris({dims}, trajectories: 3, levels: 4, seed: 5)))])"#
+        ),
+    );
+    let out = dir.path().join("morris-out");
+    run_fresh(&morris, &out).success();
+    let (sh, samples) = csv_rows(&out.join("samples.csv"));
+    assert_eq!(samples.len(), 3 * (2 + 1), "r(D+1) runs");
+    let (rh, runs) = csv_rows(&out.join("runs.csv"));
+    assert_eq!(runs.len(), 1 + 3 * 3, "the design and the baseline");
+    // trajectories consecutive: each step changes one coordinate by Δ = 2/3
+    for t in 0..3 {
+        for j in 0..2 {
+            let (a, b) = (&samples[t * 3 + j], &samples[t * 3 + j + 1]);
+            let moved: Vec<f64> = ["u_grip.z_hz", "u_tip.hz"]
+                .iter()
+                .map(|c| cell(&sh, b, c).parse::<f64>().unwrap() - cell(&sh, a, c).parse::<f64>().unwrap())
+                .filter(|d| d.abs() > 1e-12)
+                .collect();
+            assert_eq!(moved.len(), 1);
+            assert!((moved[0].abs() - 2.0 / 3.0).abs() < 1e-12);
+        }
+    }
+    // the physical value is the one the run used (runs.csv's swept column)
+    for s in &samples {
+        let run = runs
+            .iter()
+            .find(|r| cell(&rh, r, "run") == cell(&sh, s, "run"))
+            .unwrap();
+        assert_eq!(cell(&rh, run, "tip.hz"), cell(&sh, s, "tip.hz"));
+        let u: f64 = cell(&sh, s, "u_tip.hz").parse().unwrap();
+        let x: f64 = cell(&sh, s, "tip.hz").parse().unwrap();
+        assert!((x - (50f64.ln() + u * (150f64.ln() - 50f64.ln())).exp()).abs() < 1e-9);
+    }
+    let (h, idx) = csv_rows(&out.join("sensitivity.csv"));
+    assert_eq!(
+        h,
+        ["hand", "output", "parameter", "index", "value", "ci_low", "ci_high"]
+    );
+    assert_eq!(idx.len(), 5 * 2 * 3, "5 outputs × 2 parameters × (μ, μ*, σ)");
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("## Sensitivity") && md.contains("ranked by mu_star"));
+    assert!(out.join("sensitivity.png").exists() && out.join("sensitivity.svg").exists());
+    // same seed, same numbers
+    let again = dir.path().join("morris-again");
+    run_fresh(&morris, &again).success();
+    assert_eq!(read(&out.join("sensitivity.csv")), read(&again.join("sensitivity.csv")));
+
+    let sobol = study_with(
+        dir.path(),
+        "sobol.ron",
+        &format!(
+            r#"Study(title: "s", baseline: Baseline(preset: "fixed-anvil"), hands: [Preset("sample-1")], duration_s: 0.06, window_s: 0.05,
+                variants: [Variant(name: "s", sweep: Some(Sobol({dims}, n: 6, second_order: true, seed: 3)))])"#
+        ),
+    );
+    let out = dir.path().join("sobol-out");
+    let a = run_fresh(&sobol, &out).success();
+    assert!(stderr_of(&a).contains("not a power of two"), "{}", stderr_of(&a));
+    let (sh, samples) = csv_rows(&out.join("samples.csv"));
+    assert_eq!(samples.len(), 6 * (2 * 2 + 2), "N(2D+2) runs");
+    // SALib's layout per base point: A, AB_1, AB_2, BA_1, BA_2, B
+    let u = |r: &[String], c: &str| cell(&sh, r, c).to_string();
+    for i in 0..6 {
+        let p = &samples[i * 6..(i + 1) * 6];
+        let (a, b) = (&p[0], &p[5]);
+        assert_eq!(
+            (u(&p[1], "u_grip.z_hz"), u(&p[1], "u_tip.hz")),
+            (u(b, "u_grip.z_hz"), u(a, "u_tip.hz"))
+        );
+        assert_eq!(
+            (u(&p[2], "u_grip.z_hz"), u(&p[2], "u_tip.hz")),
+            (u(a, "u_grip.z_hz"), u(b, "u_tip.hz"))
+        );
+        assert_eq!(
+            (u(&p[3], "u_grip.z_hz"), u(&p[3], "u_tip.hz")),
+            (u(a, "u_grip.z_hz"), u(b, "u_tip.hz"))
+        );
+        assert_eq!(
+            (u(&p[4], "u_grip.z_hz"), u(&p[4], "u_tip.hz")),
+            (u(b, "u_grip.z_hz"), u(a, "u_tip.hz"))
+        );
+    }
+    let (_, idx) = csv_rows(&out.join("sensitivity.csv"));
+    assert_eq!(
+        idx.len(),
+        5 * (2 * 2 + 1),
+        "5 outputs × (S1, ST per parameter + one S2)"
+    );
+
+    // odd levels are refused before any run
+    let odd = study_with(
+        dir.path(),
+        "odd.ron",
+        &format!(
+            r#"Study(title: "o", baseline: Baseline(preset: "fixed-anvil"), duration_s: 0.02, window_s: 0.01,
+                variants: [Variant(name: "m", sweep: Some(Morris({dims}, trajectories: 3, levels: 5, seed: 5)))])"#
+        ),
+    );
+    let a = mitigate().arg("check").arg(&odd).assert().code(2);
+    assert!(stderr_of(&a).contains("levels = 5") && stderr_of(&a).contains("even"));
+}

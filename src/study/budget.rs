@@ -45,6 +45,10 @@ pub fn sweep_points(sw: &Sweep) -> u128 {
         Sweep::Grid(axes) => axes.iter().map(sweep_points).fold(1u128, u128::saturating_mul),
         Sweep::LatinHypercube { dims, .. } if dims.is_empty() => 0,
         Sweep::LatinHypercube { samples, .. } => *samples as u128,
+        Sweep::Morris { dims, trajectories, .. } => crate::sensitivity::morris_runs(dims.len(), *trajectories) as u128,
+        Sweep::Sobol {
+            dims, n, second_order, ..
+        } => crate::sensitivity::saltelli_runs(dims.len(), *n, *second_order) as u128,
     }
 }
 

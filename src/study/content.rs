@@ -20,6 +20,9 @@ use polars::prelude::DataFrame;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// Longest ranking and hardware tables of a report (the CSV files hold all).
+const MAX_TABLE_ROWS: usize = 100;
+
 /// Figures of the report, as (file stem, caption), in order.
 pub struct Figures {
     pub items: Vec<(String, String)>,
@@ -41,6 +44,7 @@ pub fn document(
     ranking: Option<&DataFrame>,
     validation: Option<Section>,
     calibration: Option<Section>,
+    sensitivity: Option<&super::sensitivity::Analysis>,
     figures: &Figures,
     out: &Path,
 ) -> Result<Document, StudyError> {
@@ -95,6 +99,7 @@ pub fn document(
         sections.extend(ranking_sections(plan, ranking, results)?);
     }
     sections.push(hardware_section(plan, results));
+    sections.extend(sensitivity.map(|a| sensitivity_section(plan, a)));
     sections.extend(validation);
     sections.extend(calibration);
     let mut f = Section::new("Figures");
@@ -191,6 +196,122 @@ pub fn document(
         title: s.title.clone(),
         sections,
     })
+}
+
+/// The sensitivity analysis: per hand and output, the parameters ranked by
+/// μ* (Morris) or ST (Sobol), with notes where the design is too small.
+fn sensitivity_section(plan: &Plan, a: &super::sensitivity::Analysis) -> Section {
+    let mut sec = Section::new("Sensitivity");
+    let d = plan.design.as_ref();
+    let runs = d.map_or(0, |d| d.variants.len());
+    sec.push(Block::Paragraph(
+        Text::new()
+            .plain(format!(
+                "{} design of `{}`: {runs} runs per hand over {} parameters. ",
+                a.method,
+                d.map_or("", |d| d.concept.as_str()),
+                d.map_or(0, |d| d.dims().len())
+            ))
+            .plain(if a.method == "Morris" {
+                "μ* (mean absolute elementary effect, in the output's unit per step of Δ of the parameter's range) ranks influence; σ large against μ* means interaction or non-linearity, |μ| close to μ* a monotone effect. "
+            } else {
+                "S1 is the share of the output's variance a parameter causes alone (Saltelli 2010), ST with all its interactions (Jansen 1999). "
+            })
+            .plain("Intervals are bootstrap 95 % intervals; every index is in ")
+            .code("sensitivity.csv")
+            .plain(", the design in ")
+            .code("samples.csv")
+            .plain("."),
+    ));
+    let mut notes = vec![];
+    for skipped in &a.skipped {
+        notes.push(format!("not computed: {skipped}"));
+    }
+    let mut keys: Vec<(String, String)> = vec![];
+    for r in &a.rows {
+        let k = (r.hand.clone(), r.output.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    for (hand, output) in keys {
+        let of = |index: &str| -> Vec<&super::sensitivity::Row> {
+            a.rows
+                .iter()
+                .filter(|r| r.hand == hand && r.output == output && r.index == index)
+                .collect()
+        };
+        let mut ranked = of(a.rank_index);
+        ranked.sort_by(|x, y| y.value.total_cmp(&x.value));
+        let (header, second): (&[&str], &str) = if a.method == "Morris" {
+            (&["parameter", "μ*", "95 % interval", "μ", "σ"], "mu")
+        } else {
+            (&["parameter", "ST", "95 % interval", "S1", "S1 interval"], "S1")
+        };
+        let mut t = Table::new(header, &Align::columns("lrrrr"));
+        let interval = |ci: Option<(f64, f64)>| {
+            ci.map_or(String::new(), |(l, h)| {
+                format!("{} … {}", fmt::num(Some(l), 3), fmt::num(Some(h), 3))
+            })
+        };
+        for r in &ranked {
+            let other = of(second).into_iter().find(|x| x.parameter == r.parameter);
+            let third = if a.method == "Morris" {
+                of("sigma")
+                    .into_iter()
+                    .find(|x| x.parameter == r.parameter)
+                    .map(|x| fmt::num(Some(x.value), 3))
+                    .unwrap_or_default()
+            } else {
+                interval(other.and_then(|x| x.ci))
+            };
+            t.row(vec![
+                r.parameter.clone(),
+                fmt::num(Some(r.value), 3),
+                interval(r.ci),
+                fmt::num(other.map(|x| x.value), 3),
+                third,
+            ]);
+        }
+        for r in a.rows.iter().filter(|r| r.hand == hand && r.output == output) {
+            if let Some((lo, hi)) = r.ci {
+                let half = 0.5 * (hi - lo);
+                if half > r.value.abs() && r.index != "S2" {
+                    notes.push(format!(
+                        "{output} ({hand}): {} of `{}` = {} has an interval wider than itself (±{}): too few runs to tell it from zero",
+                        r.index,
+                        r.parameter,
+                        fmt::num(Some(r.value), 3),
+                        fmt::num(Some(half), 3)
+                    ));
+                }
+                if hi < 0.0 {
+                    notes.push(format!(
+                        "{output} ({hand}): {} of `{}` = {} is negative beyond its interval: the estimator's sampling error dominates; add base points",
+                        r.index,
+                        r.parameter,
+                        fmt::num(Some(r.value), 3)
+                    ));
+                }
+            }
+        }
+        sec.push(Block::Paragraph(
+            Text::new()
+                .strong(output.to_string())
+                .plain(format!(" ({hand}), ranked by {}:", a.rank_index)),
+        ));
+        sec.push(Block::Table(t));
+    }
+    if !notes.is_empty() {
+        const MAX_NOTES: usize = 30;
+        let n = notes.len();
+        let mut items: Vec<Text> = notes.into_iter().take(MAX_NOTES).map(Text::from).collect();
+        if n > MAX_NOTES {
+            items.push(Text::from(format!("… and {} more", n - MAX_NOTES)));
+        }
+        sec.push(Block::List(items));
+    }
+    sec
 }
 
 /// The ranking's rows as the report reads them.
@@ -373,7 +494,13 @@ fn hardware_section(plan: &Plan, results: &[RunResult]) -> Section {
         .iter()
         .flat_map(|(f, vs)| vs.iter().map(move |v| (v.as_str(), format!("{f:?}"))))
         .collect();
-    for v in &plan.variants {
+    if plan.variants.len() > MAX_TABLE_ROWS {
+        sec.push(Block::Paragraph(Text::from(format!(
+            "The first {MAX_TABLE_ROWS} of {} variants (every run's values in runs.csv).",
+            plan.variants.len()
+        ))));
+    }
+    for v in plan.variants.iter().take(MAX_TABLE_ROWS) {
         let sums = summaries.get(v.name.as_str()).map_or(&[][..], Vec::as_slice);
         let form = forms.get(v.name.as_str()).cloned().unwrap_or_default();
         let force = (!sums.is_empty())
@@ -473,7 +600,25 @@ fn ranking_sections(plan: &Plan, ranking: &DataFrame, results: &[RunResult]) -> 
         "rllrrrrrrrrrlcl"
     };
     let mut t = Table::new(&header, &Align::columns(align));
-    for r in &rows {
+    // the best rows and the baseline; every row in ranking.csv
+    let shown: Vec<&RankRow> = rows
+        .iter()
+        .enumerate()
+        .filter(|(i, r)| *i < MAX_TABLE_ROWS || r.variant == BASELINE)
+        .map(|(_, r)| r)
+        .collect();
+    if rows.len() > shown.len() {
+        sec.push(Block::Paragraph(
+            Text::new()
+                .plain(format!(
+                    "The best {MAX_TABLE_ROWS} of {} variants and the baseline; all in ",
+                    rows.len()
+                ))
+                .code("ranking.csv")
+                .plain("."),
+        ));
+    }
+    for r in shown {
         let is_base = r.variant == BASELINE;
         let range = match (r.red_min, r.red_max) {
             (Some(lo), Some(hi)) if !is_base => format!(" ({} … {})", fmt::signed_pct(-hi), fmt::signed_pct(-lo)),

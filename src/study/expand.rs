@@ -78,6 +78,31 @@ pub struct Plan {
     pub estimate: Estimate,
     /// The tightening guard (the study's, or its default for the baseline).
     pub tightening_metric: TighteningMetric,
+    /// The study's sensitivity design (Morris or Sobol), if it has one.
+    pub design: Option<Design>,
+    /// What the study may want to change, though it can run as it is.
+    pub warnings: Vec<String>,
+}
+
+/// A Morris or Sobol design: its sweep, the unit-cube rows in run order and
+/// the variant of each row.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// Name of the variant in the study file.
+    pub concept: String,
+    pub sweep: Sweep,
+    pub unit: Vec<Vec<f64>>,
+    pub variants: Vec<String>,
+}
+
+impl Design {
+    /// The design's dimensions.
+    pub fn dims(&self) -> &[LhsDim] {
+        match &self.sweep {
+            Sweep::Morris { dims, .. } | Sweep::Sobol { dims, .. } => dims,
+            _ => &[],
+        }
+    }
 }
 
 impl Plan {
@@ -120,6 +145,8 @@ impl Plan {
             swept_paths,
             estimate: self.estimate,
             tightening_metric: self.tightening_metric,
+            design: None,
+            warnings: self.warnings.clone(),
         }
     }
 }
@@ -294,6 +321,8 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         reference: BASELINE.into(),
     }];
     let mut transforms: Vec<Vec<Transform>> = vec![vec![]];
+    let mut design: Option<Design> = None;
+    let mut warnings: Vec<String> = vec![];
     for v in &s.variants {
         // check the transforms once on the baseline, with their location
         let mut probe = base.clone();
@@ -310,8 +339,37 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
                 pts
             }
         };
+        let is_design = v.sweep.as_ref().is_some_and(Sweep::is_design);
+        if is_design {
+            let sw = v.sweep.as_ref().expect("a design");
+            if let Some(d) = &design {
+                let d: &Design = d;
+                return Err(at(
+                    &v.name,
+                    format!(
+                        "variant `{}`: a study holds one sensitivity design and `{}` has one already; split the study",
+                        v.name, d.concept
+                    ),
+                ));
+            }
+            if let Sweep::Sobol { n, .. } = sw {
+                if !n.is_power_of_two() {
+                    warnings.push(format!(
+                        "variant `{}`: Sobol n = {n} is not a power of two; the Sobol' sequence balances its points only at powers of two (use {})",
+                        v.name,
+                        n.next_power_of_two()
+                    ));
+                }
+            }
+            design = Some(Design {
+                concept: v.name.clone(),
+                sweep: sw.clone(),
+                unit: design_rows(&file, sw)?,
+                variants: (0..points.len()).map(|k| design_name(&v.name, k)).collect(),
+            });
+        }
         let mut seen_points: std::collections::HashMap<Vec<(ParamPath, u64)>, usize> = Default::default();
-        for (k, point) in points.iter().enumerate() {
+        for (k, point) in points.iter().enumerate().filter(|_| !is_design) {
             let key: Vec<(ParamPath, u64)> = point.iter().map(|(p, x)| (p.clone(), x.to_bits())).collect();
             if let Some(first) = seen_points.insert(key, k) {
                 let args: Vec<String> = point
@@ -330,8 +388,10 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
                 ));
             }
         }
-        for point in points {
-            let name = if point.is_empty() {
+        for (k, point) in points.into_iter().enumerate() {
+            let name = if is_design {
+                design_name(&v.name, k)
+            } else if point.is_empty() {
                 v.name.clone()
             } else {
                 let args: Vec<String> = point
@@ -462,7 +522,14 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         swept_paths,
         estimate,
         tightening_metric,
+        design,
+        warnings,
     })
+}
+
+/// Name of the `k`-th point of a sensitivity design (its row in run order).
+fn design_name(concept: &str, k: usize) -> String {
+    format!("{concept}#{k:05}")
 }
 
 fn check_positive(file: &StudyFile, field: &str, v: f64) -> Result<(), StudyError> {
@@ -591,26 +658,118 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Point>, StudyError> 
             Ok(points)
         }
         Sweep::LatinHypercube { dims, samples, seed } => {
-            for d in dims {
-                if d.low.is_nan() || d.high.is_nan() || d.low >= d.high || (d.log && d.low <= 0.0) {
-                    return Err(file.error_at(
-                        d.path.as_str(),
-                        0,
-                        format!(
-                            "Latin hypercube dimension `{}` needs low < high{} (got {} … {})",
-                            d.path,
-                            if d.log { " and low > 0 for log" } else { "" },
-                            d.low,
-                            d.high
-                        ),
-                    ));
-                }
-            }
+            check_dims(file, dims, "Latin hypercube")?;
             if dims.is_empty() {
                 return Ok(vec![]);
             }
             Ok(latin_hypercube(dims, *samples, *seed))
         }
+        Sweep::Morris { dims, .. } | Sweep::Sobol { dims, .. } => {
+            let rows = design_rows(file, sw)?;
+            Ok(rows
+                .iter()
+                .map(|u| dims.iter().zip(u).map(|(d, &x)| (d.path.clone(), d.at(x))).collect())
+                .collect())
+        }
+    }
+}
+
+/// Checks the dimensions of a Latin hypercube or a sensitivity design.
+fn check_dims(file: &StudyFile, dims: &[LhsDim], what: &str) -> Result<(), StudyError> {
+    for d in dims {
+        if d.low.is_nan() || d.high.is_nan() || d.low >= d.high || (d.log && d.low <= 0.0) {
+            return Err(file.error_at(
+                d.path.as_str(),
+                0,
+                format!(
+                    "{what} dimension `{}` needs low < high{} (got {} … {})",
+                    d.path,
+                    if d.log { " and low > 0 for log" } else { "" },
+                    d.low,
+                    d.high
+                ),
+            ));
+        }
+    }
+    for (i, d) in dims.iter().enumerate() {
+        if dims[..i].iter().any(|e| e.path == d.path) {
+            return Err(file.error_at(
+                d.path.as_str(),
+                0,
+                format!("{what}: the dimension `{}` appears twice", d.path),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The unit-cube rows of a Morris or Sobol design, in run order, after
+/// checking its settings; `None`-like empty for other sweeps.
+pub fn design_rows(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<f64>>, StudyError> {
+    use crate::sensitivity as sa;
+    let err = |field: &str, msg: String| file.error_at(field, 0, msg);
+    match sw {
+        Sweep::Morris {
+            dims,
+            trajectories,
+            levels,
+            seed,
+            ..
+        } => {
+            check_dims(file, dims, "Morris")?;
+            if dims.is_empty() {
+                return Err(err("Morris", "a Morris design needs at least one dimension".into()));
+            }
+            if *levels < 2 || levels % 2 == 1 {
+                return Err(err(
+                    "levels",
+                    format!(
+                        "Morris levels = {levels}: give an even number of grid levels (SALib warns that odd ones bias the design; 4 is usual)"
+                    ),
+                ));
+            }
+            if *trajectories < 2 {
+                return Err(err(
+                    "trajectories",
+                    format!("Morris trajectories = {trajectories}: give at least 2 (10-50 is usual) so that σ and the interval exist"),
+                ));
+            }
+            Ok(sa::morris_design(dims.len(), *trajectories, *levels, *seed))
+        }
+        Sweep::Sobol {
+            dims,
+            n,
+            second_order,
+            seed,
+            ..
+        } => {
+            check_dims(file, dims, "Sobol")?;
+            if dims.is_empty() {
+                return Err(err("Sobol", "a Sobol design needs at least one dimension".into()));
+            }
+            if *n < 2 || *n > sa::SOBOL_MAX_POINTS {
+                return Err(err(
+                    "Sobol",
+                    format!(
+                        "Sobol n = {n}: give a number of base points from 2 to {} (a power of two)",
+                        sa::SOBOL_MAX_POINTS
+                    ),
+                ));
+            }
+            if 2 * dims.len() > sa::SOBOL_MAX_DIMS {
+                return Err(err(
+                    "Sobol",
+                    format!(
+                        "Sobol: {} dimensions need a {}-dimensional sequence; at most {} are available",
+                        dims.len(),
+                        2 * dims.len(),
+                        sa::SOBOL_MAX_DIMS / 2
+                    ),
+                ));
+            }
+            Ok(sa::saltelli_design(dims.len(), *n, *second_order, *seed))
+        }
+        _ => Ok(vec![]),
     }
 }
 
@@ -625,14 +784,7 @@ pub fn latin_hypercube(dims: &[LhsDim], n: usize, seed: u64) -> Vec<Point> {
         strata.shuffle(&mut rng);
         let col = strata
             .into_iter()
-            .map(|k| {
-                let u = (k as f64 + rng.random::<f64>()) / n as f64;
-                if d.log {
-                    (d.low.ln() + u * (d.high.ln() - d.low.ln())).exp()
-                } else {
-                    d.low + u * (d.high - d.low)
-                }
-            })
+            .map(|k| d.at((k as f64 + rng.random::<f64>()) / n as f64))
             .collect();
         columns.push(col);
     }

@@ -22,6 +22,7 @@ pub mod render;
 pub mod report;
 pub mod result;
 pub mod run;
+pub mod sensitivity;
 pub mod spec;
 pub mod stored;
 pub mod tables;

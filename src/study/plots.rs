@@ -288,6 +288,104 @@ pub fn changes(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<
     both_sized(stem, size, &|r| d.go(r), &|r| d.go(r))
 }
 
+/// One output's bars: its name and, per parameter, the index with its interval.
+pub type IndexSeries = (String, Vec<(f64, Option<(f64, f64)>)>);
+
+/// Bars of one index per parameter, one bar per output, each with its
+/// confidence interval as a whisker.
+pub fn sensitivity(
+    stem: &Path,
+    title: &str,
+    index: &str,
+    parameters: &[String],
+    series: &[IndexSeries],
+) -> Result<(), StudyError> {
+    let hi = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|(v, ci)| ci.map_or(*v, |c| c.1.max(*v))))
+        .fold(0.0f64, f64::max)
+        .max(1e-12)
+        * 1.25;
+    let lo = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|(v, ci)| ci.map_or(*v, |c| c.0.min(*v))))
+        .fold(0.0f64, f64::min);
+    let longest = parameters.iter().map(|p| p.chars().count()).max().unwrap_or(0);
+    let label_area = (longest as f64 * 6.5) as u32 + 20;
+    struct Draw<'a> {
+        title: &'a str,
+        index: &'a str,
+        parameters: &'a [String],
+        series: &'a [IndexSeries],
+        lo: f64,
+        hi: f64,
+        label_area: u32,
+    }
+    impl Draw<'_> {
+        fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            let n = self.parameters.len().max(1);
+            let mut chart = ChartBuilder::on(root)
+                .caption(self.title, ("sans-serif", 22))
+                .margin(12)
+                .x_label_area_size(self.label_area)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..n as f64, self.lo..self.hi)
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(0)
+                .y_desc(self.index)
+                .label_style(("sans-serif", 13))
+                .axis_desc_style(("sans-serif", 15))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            let m = self.series.len().max(1);
+            let w = 0.8 / m as f64;
+            for (s, (name, vals)) in self.series.iter().enumerate() {
+                let color = PALETTE[(s + 1) % PALETTE.len()];
+                chart
+                    .draw_series(vals.iter().enumerate().map(|(i, (v, _))| {
+                        let x0 = i as f64 + 0.1 + s as f64 * w;
+                        Rectangle::new([(x0, 0.0f64.min(*v)), (x0 + w * 0.9, 0.0f64.max(*v))], color.filled())
+                    }))
+                    .map_err(|e| e.to_string())?
+                    .label(name.clone())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
+                chart
+                    .draw_series(vals.iter().enumerate().filter_map(|(i, (_, ci))| {
+                        let xc = i as f64 + 0.1 + s as f64 * w + w * 0.45;
+                        ci.map(|(a, b)| PathElement::new(vec![(xc, a), (xc, b)], BLACK.stroke_width(1)))
+                    }))
+                    .map_err(|e| e.to_string())?;
+            }
+            let label_style = ("sans-serif", 12)
+                .into_font()
+                .transform(FontTransform::Rotate270)
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Right, VPos::Center));
+            for (i, p) in self.parameters.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(i as f64 + 0.5, self.lo));
+                root.draw(&Text::new(p.clone(), (px, py + 6), label_style.clone()))
+                    .map_err(|e| e.to_string())?;
+            }
+            draw_legend(&mut chart)
+        }
+    }
+    let d = Draw {
+        title,
+        index,
+        parameters,
+        series,
+        lo,
+        hi,
+        label_area,
+    };
+    let size = (SIZE.0, SIZE.1 + label_area.saturating_sub(150));
+    both_sized(stem, size, &|r| d.go(r), &|r| d.go(r))
+}
+
 /// A point of the vibration-against-tightening scatter.
 pub struct TradeOff {
     pub label: String,

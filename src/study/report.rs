@@ -184,7 +184,7 @@ fn calibration_report(
         Ok(v)
     })?;
     let section = super::calibrate::calibration_section(plan, &best, results.len(), &cal.write_hands);
-    let doc = document(plan, results, None, None, Some(section), &figures, out)?;
+    let doc = document(plan, results, None, None, Some(section), None, &figures, out)?;
     write_documents(&doc, dir)
 }
 
@@ -206,15 +206,106 @@ fn ranking_report(
         let mut v = v.clone();
         tables::write_csv(&mut v, &dir.join("validation.csv"))?;
     }
-    let figures = draw_figures(plan, results, measured, &ranking, dir)?;
+    let mut figures = draw_figures(plan, results, measured, &ranking, dir)?;
+    let analysis = super::sensitivity::analyze(plan, results);
+    if let Some(a) = &analysis {
+        tables::write_csv(
+            &mut super::sensitivity::sensitivity_frame(a)?,
+            &dir.join("sensitivity.csv"),
+        )?;
+        draw_sensitivity(plan, a, dir, &mut figures)?;
+    }
+    if let Some(mut samples) = super::sensitivity::samples_frame(plan)? {
+        tables::write_csv(&mut samples, &dir.join("samples.csv"))?;
+    }
     let top = top_rows(&ranking)?;
     let section = validation
         .as_ref()
         .map(super::calibrate::validation_section)
         .transpose()?;
-    let doc = document(plan, results, Some(&ranking), section, None, &figures, out)?;
+    let doc = document(
+        plan,
+        results,
+        Some(&ranking),
+        section,
+        None,
+        analysis.as_ref(),
+        &figures,
+        out,
+    )?;
     write_documents(&doc, dir)?;
     Ok(top)
+}
+
+/// The sensitivity figure: the rank index (μ* or ST) of every parameter for
+/// every output, first hand, with its interval.
+fn draw_sensitivity(
+    plan: &Plan,
+    a: &super::sensitivity::Analysis,
+    dir: &Path,
+    figures: &mut Figures,
+) -> Result<(), StudyError> {
+    let Some(hand) = plan.hands.first() else {
+        return Ok(());
+    };
+    let params: Vec<String> = plan
+        .design
+        .as_ref()
+        .map(|d| d.dims().iter().map(|x| x.path.to_string()).collect())
+        .unwrap_or_default();
+    let mut outputs: Vec<String> = vec![];
+    for r in a.rows.iter().filter(|r| &r.hand == hand) {
+        if !outputs.contains(&r.output) {
+            outputs.push(r.output.clone());
+        }
+    }
+    // the Wh outputs share their unit; the tightening metric has its own (Sobol indices have none)
+    let comparable: Vec<&String> = outputs
+        .iter()
+        .filter(|o| a.method == "Sobol" || o.starts_with("wh_rms") || o.as_str() == "a_hv")
+        .collect();
+    let series: Vec<plots::IndexSeries> = comparable
+        .iter()
+        .map(|o| {
+            let vals = params
+                .iter()
+                .map(|p| {
+                    a.rows
+                        .iter()
+                        .find(|r| &r.hand == hand && &r.output == *o && &r.parameter == p && r.index == a.rank_index)
+                        .map_or((f64::NAN, None), |r| (r.value, r.ci))
+                })
+                .collect();
+            (o.to_string(), vals)
+        })
+        .collect();
+    if series.is_empty() || params.is_empty() {
+        return Ok(());
+    }
+    let label = if a.method == "Morris" {
+        "μ* (mean |elementary effect|, m/s² per unit-cube step)"
+    } else {
+        "total-order index ST"
+    };
+    plots::sensitivity(
+        &dir.join("sensitivity"),
+        &format!("{} sensitivity ({hand})", a.method),
+        label,
+        &params,
+        &series,
+    )?;
+    figures.items.push((
+        "sensitivity".into(),
+        format!(
+            "{} by parameter and output ({hand}), with the bootstrap 95 % interval",
+            if a.method == "Morris" {
+                "Morris μ*"
+            } else {
+                "Sobol' total-order index ST"
+            }
+        ),
+    ));
+    Ok(())
 }
 
 /// Renders the document as `report.md` and as `report.html` with its

@@ -347,6 +347,48 @@ pub enum Sweep {
         samples: usize,
         seed: u64,
     },
+    /// Morris screening: `trajectories` one-at-a-time trajectories (r) on a
+    /// grid of `levels` (p, even; default 4) over the dimensions, step
+    /// Δ = p/(2(p − 1)) of each range: r·(D + 1) runs. The report gives μ,
+    /// μ* and σ of the elementary effects per output, with a bootstrap
+    /// interval of μ* (`resamples`, default 100).
+    Morris {
+        dims: Vec<LhsDim>,
+        trajectories: usize,
+        #[serde(default = "default_morris_levels")]
+        levels: usize,
+        seed: u64,
+        #[serde(default = "default_resamples")]
+        resamples: usize,
+    },
+    /// Sobol' indices: Saltelli's design from an Owen-scrambled Sobol'
+    /// sequence (seeded) with `n` base points (N, a power of two): N·(D + 2)
+    /// runs, N·(2D + 2) with `second_order`. The report gives S1 and ST (and
+    /// S2) per output with bootstrap intervals (`resamples`, default 100).
+    Sobol {
+        dims: Vec<LhsDim>,
+        n: usize,
+        #[serde(default)]
+        second_order: bool,
+        seed: u32,
+        #[serde(default = "default_resamples")]
+        resamples: usize,
+    },
+}
+
+fn default_morris_levels() -> usize {
+    4
+}
+fn default_resamples() -> usize {
+    100
+}
+
+impl Sweep {
+    /// Whether the sweep is a sensitivity design (Morris or Sobol): its
+    /// points are named by their position and may repeat.
+    pub fn is_design(&self) -> bool {
+        matches!(self, Sweep::Morris { .. } | Sweep::Sobol { .. })
+    }
 }
 
 /// One dimension of a Latin hypercube.
@@ -359,6 +401,17 @@ pub struct LhsDim {
     /// Sample uniformly in log space.
     #[serde(default)]
     pub log: bool,
+}
+
+impl LhsDim {
+    /// The physical value at unit coordinate `u` (linear, or in log space).
+    pub fn at(&self, u: f64) -> f64 {
+        if self.log {
+            (self.low.ln() + u * (self.high.ln() - self.low.ln())).exp()
+        } else {
+            self.low + u * (self.high - self.low)
+        }
+    }
 }
 
 /// Measured per-axis Wh-weighted RMS of one operator or record, g.
