@@ -209,83 +209,17 @@ fn both_sized(
 /// Grouped bars of the per-axis change (%) of the Wh RMS of each variant
 /// against the baseline: below zero is less vibration.
 pub fn changes(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<(), StudyError> {
-    let lo = rows.iter().flat_map(|r| r.1).fold(0.0f64, f64::min).min(-1.0);
-    let hi = rows.iter().flat_map(|r| r.1).fold(0.0f64, f64::max).max(1.0);
-    let pad = 0.08 * (hi - lo).max(1.0);
-    // headroom for the legend above the tallest bar
-    let hi = hi + 0.25 * (hi - lo).max(1.0);
-    // room for the longest name, drawn in full
-    let longest = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
-    let label_font = if longest > 40 { 10 } else { 12 };
-    let label_area = (longest as f64 * label_font as f64 * 0.5) as u32 + 20;
-    let size = (SIZE.0, SIZE.1 + label_area.saturating_sub(200));
-    struct Draw<'a> {
-        title: &'a str,
-        rows: &'a [(String, [f64; 3])],
-        lo: f64,
-        hi: f64,
-        label_area: u32,
-        label_font: u32,
-    }
-    impl Draw<'_> {
-        fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            let n = self.rows.len().max(1);
-            let mut chart = ChartBuilder::on(root)
-                .caption(self.title, ("sans-serif", 22))
-                .margin(12)
-                .x_label_area_size(self.label_area)
-                .y_label_area_size(70)
-                .build_cartesian_2d(0.0..n as f64, self.lo..self.hi)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .disable_x_mesh()
-                .x_labels(0)
-                .y_desc("Wh RMS change vs baseline (%), below 0 = less vibration")
-                .label_style(("sans-serif", 13))
-                .axis_desc_style(("sans-serif", 15))
-                .draw()
-                .map_err(|e| e.to_string())?;
-            for axis in 0..3 {
-                let color = PALETTE[axis + 1];
-                let w = 0.8 / 3.0;
-                chart
-                    .draw_series(self.rows.iter().enumerate().map(|(i, r)| {
-                        let x0 = i as f64 + 0.1 + axis as f64 * w;
-                        let v = r.1[axis];
-                        Rectangle::new([(x0, 0.0f64.min(v)), (x0 + w * 0.95, 0.0f64.max(v))], color.filled())
-                    }))
-                    .map_err(|e| e.to_string())?
-                    .label(AXIS_NAMES[axis])
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
-            }
-            chart
-                .draw_series(LineSeries::new(vec![(0.0, 0.0), (n as f64, 0.0)], BLACK))
-                .map_err(|e| e.to_string())?;
-            // variant names in full under their groups, turned to read upwards
-            let label_style = ("sans-serif", self.label_font)
-                .into_font()
-                .transform(FontTransform::Rotate270)
-                .color(&BLACK)
-                .pos(Pos::new(HPos::Right, VPos::Center));
-            for (i, r) in self.rows.iter().enumerate() {
-                let (px, py) = chart.backend_coord(&(i as f64 + 0.5, self.lo));
-                root.draw(&Text::new(r.0.clone(), (px, py + 6), label_style.clone()))
-                    .map_err(|e| e.to_string())?;
-            }
-            draw_legend(&mut chart)
-        }
-    }
-    let d = Draw {
+    let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
+    let series: Vec<IndexSeries> = (0..3)
+        .map(|k| (AXIS_NAMES[k].to_string(), rows.iter().map(|r| (r.1[k], None)).collect()))
+        .collect();
+    grouped_bars(
+        stem,
         title,
-        rows,
-        lo: lo - pad,
-        hi: hi + pad,
-        label_area,
-        label_font,
-    };
-    both_sized(stem, size, &|r| d.go(r), &|r| d.go(r))
+        "Wh RMS change vs reference (%), below 0 = less vibration",
+        &labels,
+        &series,
+    )
 }
 
 /// One output's bars: its name and, per parameter, the index with its interval.
@@ -300,31 +234,54 @@ pub fn sensitivity(
     parameters: &[String],
     series: &[IndexSeries],
 ) -> Result<(), StudyError> {
-    let hi = series
-        .iter()
-        .flat_map(|s| s.1.iter().map(|(v, ci)| ci.map_or(*v, |c| c.1.max(*v))))
-        .fold(0.0f64, f64::max)
-        .max(1e-12)
-        * 1.25;
-    let lo = series
-        .iter()
-        .flat_map(|s| s.1.iter().map(|(v, ci)| ci.map_or(*v, |c| c.0.min(*v))))
-        .fold(0.0f64, f64::min);
-    let longest = parameters.iter().map(|p| p.chars().count()).max().unwrap_or(0);
-    let label_area = (longest as f64 * 6.5) as u32 + 20;
+    grouped_bars(stem, title, index, parameters, series)
+}
+
+/// Grouped bars: one group per label (its name drawn in full below it,
+/// turned to read upwards), one bar per series with its interval as a
+/// whisker where it has one, a zero line, and headroom for the legend.
+fn grouped_bars(
+    stem: &Path,
+    title: &str,
+    y_desc: &str,
+    labels: &[String],
+    series: &[IndexSeries],
+) -> Result<(), StudyError> {
+    let ends = |v: &(f64, Option<(f64, f64)>)| match v.1 {
+        Some((l, h)) => [v.0.min(l), v.0.max(h)],
+        None => [v.0, v.0],
+    };
+    let all = || {
+        series
+            .iter()
+            .flat_map(|s| s.1.iter().flat_map(ends))
+            .filter(|x| x.is_finite())
+    };
+    let lo = all().fold(0.0f64, f64::min);
+    let hi = all().fold(0.0f64, f64::max);
+    let span = (hi - lo).max(1e-9);
+    let pad = 0.08 * span;
+    // headroom for the legend above the tallest bar
+    let (lo, hi) = (lo - pad, hi + 0.25 * span + pad);
+    // room for the longest name, drawn in full
+    let longest = labels.iter().map(|r| r.chars().count()).max().unwrap_or(0);
+    let label_font = if longest > 40 { 10 } else { 12 };
+    let label_area = (longest as f64 * label_font as f64 * 0.5) as u32 + 20;
+    let size = (SIZE.0, SIZE.1 + label_area.saturating_sub(200));
     struct Draw<'a> {
         title: &'a str,
-        index: &'a str,
-        parameters: &'a [String],
+        y_desc: &'a str,
+        labels: &'a [String],
         series: &'a [IndexSeries],
         lo: f64,
         hi: f64,
         label_area: u32,
+        label_font: u32,
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
             root.fill(&WHITE).map_err(|e| e.to_string())?;
-            let n = self.parameters.len().max(1);
+            let n = self.labels.len().max(1);
             let mut chart = ChartBuilder::on(root)
                 .caption(self.title, ("sans-serif", 22))
                 .margin(12)
@@ -336,38 +293,49 @@ pub fn sensitivity(
                 .configure_mesh()
                 .disable_x_mesh()
                 .x_labels(0)
-                .y_desc(self.index)
+                .y_desc(self.y_desc)
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 15))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            let m = self.series.len().max(1);
-            let w = 0.8 / m as f64;
+            let w = 0.8 / self.series.len().max(1) as f64;
             for (s, (name, vals)) in self.series.iter().enumerate() {
                 let color = PALETTE[(s + 1) % PALETTE.len()];
+                let x0 = |i: usize| i as f64 + 0.1 + s as f64 * w;
                 chart
-                    .draw_series(vals.iter().enumerate().map(|(i, (v, _))| {
-                        let x0 = i as f64 + 0.1 + s as f64 * w;
-                        Rectangle::new([(x0, 0.0f64.min(*v)), (x0 + w * 0.9, 0.0f64.max(*v))], color.filled())
-                    }))
+                    .draw_series(
+                        vals.iter()
+                            .enumerate()
+                            .filter(|(_, v)| v.0.is_finite())
+                            .map(|(i, (v, _))| {
+                                Rectangle::new(
+                                    [(x0(i), 0.0f64.min(*v)), (x0(i) + w * 0.95, 0.0f64.max(*v))],
+                                    color.filled(),
+                                )
+                            }),
+                    )
                     .map_err(|e| e.to_string())?
                     .label(name.clone())
                     .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
                 chart
                     .draw_series(vals.iter().enumerate().filter_map(|(i, (_, ci))| {
-                        let xc = i as f64 + 0.1 + s as f64 * w + w * 0.45;
+                        let xc = x0(i) + w * 0.475;
                         ci.map(|(a, b)| PathElement::new(vec![(xc, a), (xc, b)], BLACK.stroke_width(1)))
                     }))
                     .map_err(|e| e.to_string())?;
             }
-            let label_style = ("sans-serif", 12)
+            chart
+                .draw_series(LineSeries::new(vec![(0.0, 0.0), (n as f64, 0.0)], BLACK))
+                .map_err(|e| e.to_string())?;
+            // names in full under their groups, turned to read upwards
+            let label_style = ("sans-serif", self.label_font)
                 .into_font()
                 .transform(FontTransform::Rotate270)
                 .color(&BLACK)
                 .pos(Pos::new(HPos::Right, VPos::Center));
-            for (i, p) in self.parameters.iter().enumerate() {
+            for (i, r) in self.labels.iter().enumerate() {
                 let (px, py) = chart.backend_coord(&(i as f64 + 0.5, self.lo));
-                root.draw(&Text::new(p.clone(), (px, py + 6), label_style.clone()))
+                root.draw(&Text::new(r.clone(), (px, py + 6), label_style.clone()))
                     .map_err(|e| e.to_string())?;
             }
             draw_legend(&mut chart)
@@ -375,14 +343,14 @@ pub fn sensitivity(
     }
     let d = Draw {
         title,
-        index,
-        parameters,
+        y_desc,
+        labels,
         series,
         lo,
         hi,
         label_area,
+        label_font,
     };
-    let size = (SIZE.0, SIZE.1 + label_area.saturating_sub(150));
     both_sized(stem, size, &|r| d.go(r), &|r| d.go(r))
 }
 

@@ -492,7 +492,7 @@ fn draw_figures(
         )?;
         figures.items.push((
             "reductions".into(),
-            "Per-axis change of the Wh-weighted RMS against the baseline, mean over hands (below zero = less vibration)"
+            "Per-axis change of the Wh-weighted RMS against each variant's reference (the baseline unless named), mean over hands (below zero = less vibration)"
                 .into(),
         ));
     }
