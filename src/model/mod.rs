@@ -1012,6 +1012,7 @@ pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, S
     }
 }
 
+#[inline(never)]
 fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
     model: &Model,
     obs: &mut O,
