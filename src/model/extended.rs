@@ -246,7 +246,7 @@ impl Model {
         let v = self.velocities(s);
         let w_shaft = self.g_p * v.w_mot;
 
-        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, x.law, x.hc_factor);
+        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, x.law, x.hc_factor, x.consistent);
         let f_p_sum = f_p[0] + f_p[1];
         let (fp_hor, fp_ver) = Self::tooth_components(s, f_p);
 

@@ -454,6 +454,7 @@ impl Model {
         v: &Velocities,
         law: ContactLaw,
         hc_factor: f64,
+        consistent: bool,
     ) -> ([f64; 2], [f64; 2]) {
         let [n_ham, n_anv, n_anv2] = s.n_rev;
         let phiham_2pi = s.phi_ham - (n_ham - 1.0) * 2.0 * PI;
@@ -472,7 +473,14 @@ impl Model {
         let phi_rel = [phiham_2pi - phianv_2pi, phiham_2pi - phianv2_2pi];
 
         let below_anvil = s.y_ham / self.y_ham_max <= 1.0;
-        let lift_rate = self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg) - (v.v_cg + self.l_cg * v.w_y);
+        // the hammer's lift rate relative to its carrier (consistent form)
+        // or to the housing's axial motion, as the spring sees it (published)
+        let cam = self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg);
+        let lift_rate = if consistent {
+            cam
+        } else {
+            cam - (v.v_cg + self.l_cg * v.w_y)
+        };
         let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
         let mut f_p = [0.0f64; 2];
         let mut dq_p = [0.0f64; 2];
@@ -684,7 +692,7 @@ impl Model {
         let (w_mot, w_ham, w_anv) = (v.w_mot, v.w_ham, v.w_anv);
         let w_shaft = self.g_p * w_mot;
 
-        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, ContactLaw::Published, 0.0);
+        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, ContactLaw::Published, 0.0, false);
         let f_p_sum = f_p[0] + f_p[1];
         let (fp_hor, fp_ver) = Self::tooth_components(s, f_p);
 
