@@ -244,7 +244,6 @@ impl Model {
     pub(super) fn step_extended<const SEMI: bool>(&self, x: &Extended, s: &mut State) -> StepRecord {
         let dt = self.dt;
         let v = self.velocities(s);
-        let w_shaft = self.g_p * v.w_mot;
 
         let (f_p, dq_p) = self.strike::<SEMI>(s, &v, x.law, x.hc_factor, x.consistent);
         let f_p_sum = f_p[0] + f_p[1];
@@ -272,9 +271,7 @@ impl Model {
         let [f_tran_t, f_vert_t, f_long_t] = r.f_tip;
 
         // hammer spring and floor between hammer and carrier
-        let v_axis = v.v_cg + self.l_cg * v.w_y;
-        let lift_rate = self.m_theta * (w_shaft - v.w_ham + v.w_cg);
-        let dq_ham = if x.consistent { lift_rate } else { lift_rate - v_axis };
+        let dq_ham = self.spring_rate(&v, x.consistent);
         let f_fric = self.mu * f_p_sum * sign(dq_ham);
         let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham);
         let f_spring = f_ham_spring - fp_ham_spring;
@@ -390,20 +387,21 @@ impl Model {
             s.absorber_h += tau_absorber * dt;
         }
         // and of the displacements, with the starting velocities or (SEMI) the new ones
-        let (v, rates, dq_hand, dq_mount, car_rate, abs_rate, w_joint) = if SEMI {
+        let (v, rates, dq_mount, car_rate, abs_rate, w_joint) = if SEMI {
             let v1 = self.velocities(s);
-            let mut r1 = self.displacement_rates(s, &v1);
-            if x.consistent {
-                r1.dq_ham += v1.v_cg + self.l_cg * v1.w_y;
-            }
+            let mut r1 = self.displacement_rates(s, &v1, x.consistent);
+            // the hand follows the handle when there is one
             let grip = r1.grip;
-            let (hand, mount) = match x.handle {
-                None => (grip, [0.0; 3]),
-                Some(_) => (s.handle_v, [0, 1, 2].map(|k| grip[k] - s.handle_v[k])),
+            let mount = match x.handle {
+                None => [0.0; 3],
+                Some(_) => {
+                    r1.grip = s.handle_v;
+                    [0, 1, 2].map(|k| grip[k] - s.handle_v[k])
+                }
             };
             let abs1 = x.absorber.map_or(0.0, |(_, inv_j)| v1.w_cg - s.absorber_h * inv_j);
             let w_j1 = x.joint.map_or(0.0, |j| s.joint_h * j.inv_j);
-            (v1, r1, hand, mount, s.v_carrier, abs1, w_j1)
+            (v1, r1, mount, s.v_carrier, abs1, w_j1)
         } else {
             let r0 = super::Rates {
                 dq_ham,
@@ -411,9 +409,8 @@ impl Model {
                 grip: dq_hand,
                 tip: r.dq_tip,
             };
-            (v, r0, dq_hand, dq_mount, car_rate0, abs_rate0, w_joint)
+            (v, r0, dq_mount, car_rate0, abs_rate0, w_joint)
         };
-        let rates = super::Rates { grip: dq_hand, ..rates };
         self.move_displacements(s, &v, &rates);
         if x.carrier.is_some() {
             s.q_iso += car_rate * dt;

@@ -473,14 +473,7 @@ impl Model {
         let phi_rel = [phiham_2pi - phianv_2pi, phiham_2pi - phianv2_2pi];
 
         let below_anvil = s.y_ham / self.y_ham_max <= 1.0;
-        // the hammer's lift rate relative to its carrier (consistent form)
-        // or to the housing's axial motion, as the spring sees it (published)
-        let cam = self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg);
-        let lift_rate = if consistent {
-            cam
-        } else {
-            cam - (v.v_cg + self.l_cg * v.w_y)
-        };
+        let lift_rate = self.spring_rate(v, consistent);
         let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
         let mut f_p = [0.0f64; 2];
         let mut dq_p = [0.0f64; 2];
@@ -638,13 +631,26 @@ impl Model {
         (f_ham_spring, fp_ham_spring)
     }
 
-    /// The displacement rates of the published states for velocities `v`
-    /// (the strike events as they stand in `s`).
+    /// The return spring's compression rate (the hammer's lift rate): the
+    /// cam's lift rate relative to the carrier in the consistent form, minus
+    /// the housing's axial velocity as published [`dq_ham`].
     #[inline(always)]
-    fn displacement_rates(&self, s: &State, v: &Velocities) -> Rates {
+    fn spring_rate(&self, v: &Velocities, consistent: bool) -> f64 {
+        let cam = self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg);
+        if consistent {
+            cam
+        } else {
+            cam - (v.v_cg + self.l_cg * v.w_y)
+        }
+    }
+
+    /// The displacement rates of the published states for velocities `v`
+    /// (the strike events as they stand in `s`; the spring's rate of the form).
+    #[inline(always)]
+    fn displacement_rates(&self, s: &State, v: &Velocities, consistent: bool) -> Rates {
         let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
         Rates {
-            dq_ham: self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg) - (v.v_cg + self.l_cg * v.w_y),
+            dq_ham: self.spring_rate(v, consistent),
             dq_p: s.impact_event.map(|e| if e { dq_contact } else { 0.0 }),
             grip: self.grip_point_velocity(v),
             tip: self.tip_velocity(v),
@@ -688,9 +694,8 @@ impl Model {
     fn step_with<const SEMI: bool>(&self, s: &mut State) -> StepRecord {
         let dt = self.dt;
         let v = self.velocities(s);
-        let (v_cg, w_cg, w_y) = (v.v_cg, v.w_cg, v.w_y);
+        let w_cg = v.w_cg;
         let (w_mot, w_ham, w_anv) = (v.w_mot, v.w_ham, v.w_anv);
-        let w_shaft = self.g_p * w_mot;
 
         let (f_p, dq_p) = self.strike::<SEMI>(s, &v, ContactLaw::Published, 0.0, false);
         let f_p_sum = f_p[0] + f_p[1];
@@ -707,8 +712,7 @@ impl Model {
 
         // hammer spring and floor; the spring's compression rate is the cam
         // lift rate minus the housing's axial velocity, as published
-        let v_axis = v_cg + self.l_cg * w_y;
-        let dq_ham = self.m_theta * (w_shaft - w_ham + w_cg) - v_axis;
+        let dq_ham = self.spring_rate(&v, false);
         let f_fric = self.mu * f_p_sum * sign(dq_ham);
         let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham);
         let f_axial = f_ham_spring - fp_ham_spring + f_fric;
@@ -791,7 +795,7 @@ impl Model {
         // (explicit, as published) or with the new ones (semi-implicit)
         let (v, rates) = if SEMI {
             let v1 = self.velocities(s);
-            (v1, self.displacement_rates(s, &v1))
+            (v1, self.displacement_rates(s, &v1, false))
         } else {
             (
                 v,
