@@ -98,10 +98,7 @@ pub struct Design {
 impl Design {
     /// The design's dimensions.
     pub fn dims(&self) -> &[LhsDim] {
-        match &self.sweep {
-            Sweep::Morris { dims, .. } | Sweep::Sobol { dims, .. } => dims,
-            _ => &[],
-        }
+        self.sweep.dims()
     }
 }
 
@@ -329,9 +326,15 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
         for t in &v.transforms {
             apply_located(&file, t, &mut probe)?;
         }
-        let points = match &v.sweep {
-            None => vec![vec![]],
-            Some(sw) => {
+        // a sensitivity design's unit-cube rows, made once: its points and its record
+        let design_unit = match &v.sweep {
+            Some(sw) if sw.is_design() => Some(design_rows(&file, sw)?),
+            _ => None,
+        };
+        let points = match (&v.sweep, &design_unit) {
+            (None, _) => vec![vec![]],
+            (Some(sw), Some(rows)) => design_points(sw, rows),
+            (Some(sw), None) => {
                 let pts = expand_sweep(&file, sw)?;
                 if pts.is_empty() {
                     return Err(at(&v.name, format!("the sweep of variant `{}` is empty", v.name)));
@@ -339,11 +342,9 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
                 pts
             }
         };
-        let is_design = v.sweep.as_ref().is_some_and(Sweep::is_design);
-        if is_design {
-            let sw = v.sweep.as_ref().expect("a design");
+        let is_design = design_unit.is_some();
+        if let (Some(sw), Some(unit)) = (&v.sweep, design_unit) {
             if let Some(d) = &design {
-                let d: &Design = d;
                 return Err(at(
                     &v.name,
                     format!(
@@ -364,7 +365,7 @@ pub fn plan(file: StudyFile) -> Result<Plan, StudyError> {
             design = Some(Design {
                 concept: v.name.clone(),
                 sweep: sw.clone(),
-                unit: design_rows(&file, sw)?,
+                unit,
                 variants: (0..points.len()).map(|k| design_name(&v.name, k)).collect(),
             });
         }
@@ -664,14 +665,25 @@ fn expand_sweep(file: &StudyFile, sw: &Sweep) -> Result<Vec<Point>, StudyError> 
             }
             Ok(latin_hypercube(dims, *samples, *seed))
         }
-        Sweep::Morris { dims, .. } | Sweep::Sobol { dims, .. } => {
-            let rows = design_rows(file, sw)?;
-            Ok(rows
-                .iter()
-                .map(|u| dims.iter().zip(u).map(|(d, &x)| (d.path.clone(), d.at(x))).collect())
-                .collect())
-        }
+        Sweep::Morris { .. } | Sweep::Sobol { .. } => Ok(design_points(sw, &design_rows(file, sw)?)),
     }
+}
+
+/// The physical points of a design's unit-cube rows.
+fn design_points(sw: &Sweep, rows: &[Vec<f64>]) -> Vec<Point> {
+    let dims = sw.dims();
+    rows.iter()
+        .map(|u| dims.iter().zip(u).map(|(d, &x)| (d.path.clone(), d.at(x))).collect())
+        .collect()
+}
+
+/// A design's dimensions checked as a Latin hypercube's, and not empty.
+fn check_design_dims(file: &StudyFile, dims: &[LhsDim], what: &str) -> Result<(), StudyError> {
+    check_dims(file, dims, what)?;
+    if dims.is_empty() {
+        return Err(file.error_at(what, 0, format!("a {what} design needs at least one dimension")));
+    }
+    Ok(())
 }
 
 /// Checks the dimensions of a Latin hypercube or a sensitivity design.
@@ -716,10 +728,7 @@ pub fn design_rows(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<f64>>, StudyE
             seed,
             ..
         } => {
-            check_dims(file, dims, "Morris")?;
-            if dims.is_empty() {
-                return Err(err("Morris", "a Morris design needs at least one dimension".into()));
-            }
+            check_design_dims(file, dims, "Morris")?;
             if *levels < 2 || levels % 2 == 1 {
                 return Err(err(
                     "levels",
@@ -743,10 +752,7 @@ pub fn design_rows(file: &StudyFile, sw: &Sweep) -> Result<Vec<Vec<f64>>, StudyE
             seed,
             ..
         } => {
-            check_dims(file, dims, "Sobol")?;
-            if dims.is_empty() {
-                return Err(err("Sobol", "a Sobol design needs at least one dimension".into()));
-            }
+            check_design_dims(file, dims, "Sobol")?;
             if *n < 2 || *n > sa::SOBOL_MAX_POINTS {
                 return Err(err(
                     "Sobol",

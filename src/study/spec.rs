@@ -389,6 +389,14 @@ impl Sweep {
     pub fn is_design(&self) -> bool {
         matches!(self, Sweep::Morris { .. } | Sweep::Sobol { .. })
     }
+
+    /// The dimensions of a Latin hypercube or a design (none for the others).
+    pub fn dims(&self) -> &[LhsDim] {
+        match self {
+            Sweep::LatinHypercube { dims, .. } | Sweep::Morris { dims, .. } | Sweep::Sobol { dims, .. } => dims,
+            _ => &[],
+        }
+    }
 }
 
 /// One dimension of a Latin hypercube.
