@@ -21,6 +21,22 @@ pub fn check(study: PathBuf) -> Result<u8> {
             cal.budget_runs,
             plan.file.study.duration_s
         );
+    } else if !plan.forms.is_empty() {
+        println!(
+            "{}: ok; {} variants × {} forms ({}) with their hands = {} runs",
+            study.display(),
+            checked.variants,
+            plan.forms.len(),
+            plan.forms
+                .iter()
+                .map(|f| format!("{}: {} hands", f.name, f.hands.len()))
+                .collect::<Vec<_>>()
+                .join(", "),
+            checked.runs,
+        );
+        for u in &plan.undefined {
+            println!("not defined: `{}` in form `{}`: {}", u.variant, u.form, u.reason);
+        }
     } else {
         println!(
             "{}: ok; {} variants × {} hands = {} runs",

@@ -113,11 +113,23 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
             "  {:>4}  {:<40} {:>11}  {:<40} tightening",
             "rank", "variant", "a_hv (m/s²)", "a_hv change vs reference"
         );
-        for row in o.top.iter().take(10) {
+        // the best ten of each form (of the study, when it lists no forms)
+        let mut shown: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+        for row in &o.top {
+            let n = shown.entry(row.form.as_str()).or_default();
+            *n += 1;
+            if *n > 10 {
+                continue;
+            }
+            let variant = if row.form.is_empty() {
+                row.variant.clone()
+            } else {
+                format!("{} [{}]", row.variant, row.form)
+            };
             println!(
                 "  {:>4}  {:<40} {:>11}  {:<40} {}",
                 row.rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
-                row.variant,
+                variant,
                 fmt::num(row.a_hv_mean, 3),
                 if row.variant == BASELINE {
                     "reference".to_string()

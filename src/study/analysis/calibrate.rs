@@ -594,6 +594,7 @@ pub fn search(
                     variant: v.name.clone(),
                     concept: v.concept.clone(),
                     hand: CALIBRATED_HAND.into(),
+                    form: String::new(),
                     swept: v.swept.clone(),
                     params: p,
                 };

@@ -156,6 +156,20 @@ impl Estimate {
         }
     }
 
+    /// The same estimate for `runs` of the counted runs (a study with
+    /// `forms` counts every variant in every form before it knows which are
+    /// not defined): time and steps in proportion, memory kept as the bound.
+    pub fn for_runs(&self, runs: u128) -> Self {
+        let f = runs as f64 / self.runs.max(1) as f64;
+        Self {
+            runs,
+            steps: (self.steps as f64 * f) as u128,
+            cpu_s: self.cpu_s * f,
+            wall_s: self.cpu_s * f / (self.threads.min(runs.max(1) as usize).max(1)) as f64,
+            ..*self
+        }
+    }
+
     /// The estimate in words.
     pub fn describe(&self) -> String {
         format!(

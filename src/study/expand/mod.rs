@@ -64,8 +64,31 @@ pub struct RunSpec {
     pub variant: String,
     pub concept: String,
     pub hand: String,
+    /// The model form of the run (empty when the study lists no forms).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub form: String,
     pub swept: Point,
     pub params: Params,
+}
+
+/// One model form of a study with `forms`, as expanded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormInfo {
+    pub name: String,
+    pub description: String,
+    /// The form's hand population, by name.
+    pub hands: Vec<String>,
+    /// The form's hand models (`None`: the preset's grip), parallel to `hands`.
+    pub hand_models: Vec<Option<HandModel>>,
+}
+
+/// A variant that is not defined in a form (its transforms do not apply
+/// there, e.g. the carrier isolator in the published form), and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Undefined {
+    pub variant: String,
+    pub form: String,
+    pub reason: String,
 }
 
 /// Everything a study will run.
@@ -85,6 +108,10 @@ pub struct Plan {
     pub design: Option<Design>,
     /// What the study may want to change, though it can run as it is.
     pub warnings: Vec<String>,
+    /// The model forms of a study with `forms` (empty otherwise).
+    pub forms: Vec<FormInfo>,
+    /// The variants not defined in a form, and why.
+    pub undefined: Vec<Undefined>,
 }
 
 /// A Morris or Sobol design: its sweep, the unit-cube rows in run order and
@@ -147,6 +174,27 @@ impl Plan {
             tightening_metric: self.tightening_metric,
             design: None,
             warnings: self.warnings.clone(),
+            forms: vec![],
+            undefined: vec![],
+        }
+    }
+
+    /// The part of a study with `forms` that runs in `form`: its hands, the
+    /// variants defined there and their runs (indices kept).
+    pub fn for_form(&self, form: &FormInfo) -> Plan {
+        let defined = |v: &str| !self.undefined.iter().any(|u| u.variant == v && u.form == form.name);
+        Plan {
+            file: self.file.clone(),
+            hands: form.hands.clone(),
+            variants: self.variants.iter().filter(|v| defined(&v.name)).cloned().collect(),
+            runs: self.runs.iter().filter(|r| r.form == form.name).cloned().collect(),
+            swept_paths: self.swept_paths.clone(),
+            estimate: self.estimate,
+            tightening_metric: self.tightening_metric,
+            design: None,
+            warnings: vec![],
+            forms: vec![],
+            undefined: vec![],
         }
     }
 }
@@ -301,21 +349,48 @@ pub fn check(file: StudyFile) -> Result<Checked, StudyError> {
 fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     let base = baseline_params(&file)?;
     check_run_length(&file)?;
-    let hands = resolve_hands(&file)?;
+    check_forms_use(&file)?;
+    let hands = resolve_hands(&file, &file.study.hands)?;
     let hand_names = hand_names(&file, &hands)?;
+    let forms = resolve_forms(&file, &base)?;
     let probes = variant_probes(&file, &base)?;
-    let cost = study_cost(&file, &base, &probes, hands.len())?;
+    let hands_total = if forms.is_empty() {
+        hands.len()
+    } else {
+        forms.iter().map(|(f, _)| f.hands.len()).sum()
+    };
+    let cost = study_cost(&file, &base, &probes, hands_total)?;
     let sample =
-        (!every && cost.planned_runs > CHECK_EVERY_RUN_LIMIT).then(|| points_per_sampled_sweep(&file, hands.len()));
+        (!every && cost.planned_runs > CHECK_EVERY_RUN_LIMIT).then(|| points_per_sampled_sweep(&file, hands_total));
     let expanded = expand_variants(&file, sample)?;
     check_variant_names_unique(&file, &expanded.variants)?;
     check_references(&file)?;
     let tightening_metric = resolve_tightening_metric(&file, &base)?;
-    let runs = run_matrix(&file, &base, &expanded, &hands, &hand_names)?;
+    let (runs, undefined) = if forms.is_empty() {
+        (run_matrix(&file, &base, &expanded, &hands, &hand_names, "")?, vec![])
+    } else {
+        forms_matrix(&file, &expanded, &forms)?
+    };
+    let hand_names = if forms.is_empty() {
+        hand_names
+    } else {
+        let mut all: Vec<String> = vec![];
+        for h in forms.iter().flat_map(|(f, _)| &f.hands) {
+            if !all.contains(h) {
+                all.push(h.clone());
+            }
+        }
+        all
+    };
     let swept_paths = swept_paths(&expanded.variants);
     let scope = match sample {
         Some(_) => Scope::Sampled { runs: runs.len() },
         None => Scope::Every,
+    };
+    // every run is known: the variants a form does not define cost nothing
+    let (estimate, planned_runs) = match scope {
+        Scope::Every if !forms.is_empty() => (cost.estimate.for_runs(runs.len() as u128), runs.len() as u128),
+        _ => (cost.estimate, cost.planned_runs),
     };
     Ok(Checked {
         plan: Plan {
@@ -324,13 +399,15 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
             variants: expanded.variants,
             runs,
             swept_paths,
-            estimate: cost.estimate,
+            estimate,
             tightening_metric,
             design: expanded.design,
             warnings: expanded.warnings,
+            forms: forms.into_iter().map(|(f, _)| f).collect(),
+            undefined,
         },
         variants: cost.variant_count,
-        runs: cost.planned_runs,
+        runs: planned_runs,
         scope,
     })
 }
@@ -689,22 +766,214 @@ fn run_matrix(
     expanded: &Expanded,
     hands: &[Option<HandModel>],
     hand_names: &[String],
+    form: &str,
 ) -> Result<Vec<RunSpec>, StudyError> {
     let mut runs = Vec::new();
     for (v, transforms) in expanded.variants.iter().zip(&expanded.transforms) {
-        for (hand, hand_name) in hands.iter().zip(hand_names) {
-            let params = resolve_run(file, base, v, transforms, hand.as_ref(), hand_name)?;
-            runs.push(RunSpec {
-                index: runs.len(),
+        runs.extend(variant_runs(file, base, v, transforms, hands, hand_names, form)?);
+    }
+    Ok(runs)
+}
+
+/// One variant's runs with every hand of a form (indices from 0).
+fn variant_runs(
+    file: &StudyFile,
+    base: &Params,
+    v: &VariantInfo,
+    transforms: &[Transform],
+    hands: &[Option<HandModel>],
+    hand_names: &[String],
+    form: &str,
+) -> Result<Vec<RunSpec>, StudyError> {
+    hands
+        .iter()
+        .zip(hand_names)
+        .enumerate()
+        .map(|(k, (hand, hand_name))| {
+            Ok(RunSpec {
+                index: k,
                 variant: v.name.clone(),
                 concept: v.concept.clone(),
                 hand: hand_name.clone(),
+                form: form.to_string(),
                 swept: v.swept.clone(),
-                params,
-            });
+                params: resolve_run(file, base, v, transforms, hand.as_ref(), hand_name)?,
+            })
+        })
+        .collect()
+}
+
+/// The run matrix of a study with `forms`: form × variant × the form's
+/// hands. A variant whose transforms do not apply in a form (or whose
+/// reference does not) is not defined there and is said so; one defined in
+/// no form, or a baseline a form cannot run, is an error.
+fn forms_matrix(
+    file: &StudyFile,
+    expanded: &Expanded,
+    forms: &[(FormInfo, Params)],
+) -> Result<(Vec<RunSpec>, Vec<Undefined>), StudyError> {
+    let mut runs: Vec<RunSpec> = Vec::new();
+    let mut undefined: Vec<Undefined> = Vec::new();
+    let mut first_error: Vec<Option<StudyError>> = (0..expanded.variants.len()).map(|_| None).collect();
+    for (form, base) in forms {
+        for (i, (v, transforms)) in expanded.variants.iter().zip(&expanded.transforms).enumerate() {
+            let reference_missing = v.name != BASELINE
+                && undefined
+                    .iter()
+                    .any(|u| u.form == form.name && u.variant == v.reference);
+            if reference_missing {
+                undefined.push(Undefined {
+                    variant: v.name.clone(),
+                    form: form.name.clone(),
+                    reason: format!("its reference `{}` is not defined in this form", v.reference),
+                });
+                continue;
+            }
+            // a transform the form cannot take is the form's, not the file's, problem
+            if let Some(reason) = form
+                .hand_models
+                .iter()
+                .find_map(|h| form_refuses(base, transforms, h.as_ref()))
+            {
+                if v.name == BASELINE {
+                    return Err(file.error_at(
+                        &form.name,
+                        0,
+                        format!("form `{}`: the baseline cannot run: {reason}", form.name),
+                    ));
+                }
+                first_error[i].get_or_insert_with(|| {
+                    file.error_at(
+                        &v.concept,
+                        0,
+                        format!(
+                            "variant `{}` is defined in no form; in `{}`: {reason}",
+                            v.name, form.name
+                        ),
+                    )
+                });
+                undefined.push(Undefined {
+                    variant: v.name.clone(),
+                    form: form.name.clone(),
+                    reason,
+                });
+                continue;
+            }
+            match variant_runs(file, base, v, transforms, &form.hand_models, &form.hands, &form.name) {
+                Ok(rs) => runs.extend(rs),
+                Err(e) if v.name == BASELINE => {
+                    return Err(file.error_at(
+                        &form.name,
+                        0,
+                        format!("form `{}`: the baseline cannot run: {e}", form.name),
+                    ))
+                }
+                Err(e) => {
+                    undefined.push(Undefined {
+                        variant: v.name.clone(),
+                        form: form.name.clone(),
+                        reason: e.to_string(),
+                    });
+                    first_error[i].get_or_insert(e);
+                }
+            }
         }
     }
-    Ok(runs)
+    for (v, e) in expanded.variants.iter().zip(first_error) {
+        if let (Some(e), false) = (e, runs.iter().any(|r| r.variant == v.name)) {
+            return Err(e);
+        }
+    }
+    for (k, r) in runs.iter_mut().enumerate() {
+        r.index = k;
+    }
+    Ok((runs, undefined))
+}
+
+/// Why a form's parameters do not take a variant's transforms with a hand
+/// (the model's own refusal), or `None` when they do.
+fn form_refuses(base: &Params, transforms: &[Transform], hand: Option<&HandModel>) -> Option<String> {
+    let mut p = base.clone();
+    if let Some(h) = hand {
+        h.apply(&mut p);
+    }
+    for t in transforms {
+        if let Err(e) = t.apply(&mut p) {
+            return Some(e.to_string());
+        }
+    }
+    crate::model::Model::new(&p).err().map(|e| e.to_string())
+}
+
+/// A study with `forms` gives every answer per form: the forms are a
+/// dimension of the run matrix, not variants, and a calibration or a
+/// sensitivity design runs in one form.
+fn check_forms_use(file: &StudyFile) -> Result<(), StudyError> {
+    let s = &file.study;
+    if s.forms.is_empty() {
+        return Ok(());
+    }
+    if s.calibration.is_some() {
+        return Err(file.error_at(
+            "forms",
+            0,
+            "a calibration fits the hands of one form: remove `forms` and give the form as baseline overrides \
+             (one calibration study per form)"
+                .into(),
+        ));
+    }
+    for v in &s.variants {
+        if v.sweep.as_ref().is_some_and(Sweep::is_design) {
+            return Err(file.error_at(
+                &v.name,
+                0,
+                format!(
+                    "variant `{}`: a sensitivity design runs in one form; remove `forms` or the design \
+                     (give the form as baseline overrides)",
+                    v.name
+                ),
+            ));
+        }
+        if v.transforms.iter().any(|t| matches!(t, Transform::Mechanism(_))) {
+            return Err(file.error_at(
+                &v.name,
+                0,
+                format!(
+                    "variant `{}` changes the mechanism form, but this study lists `forms`: the form is a dimension \
+                     of the run matrix, not a variant; move the change into a form's `overrides`",
+                    v.name
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Each form of the study: its hands and its base parameters (the
+/// baseline with the form's overrides).
+fn resolve_forms(file: &StudyFile, base: &Params) -> Result<Vec<(FormInfo, Params)>, StudyError> {
+    let mut out = vec![];
+    for f in &file.study.forms {
+        let mut p = base.clone();
+        for t in &f.overrides {
+            apply_located(file, t, &mut p)?;
+        }
+        let hand_models = match &f.hands {
+            Some(h) => resolve_hands(file, h)?,
+            None => resolve_hands(file, &file.study.hands)?,
+        };
+        let hands = hand_names(file, &hand_models)?;
+        out.push((
+            FormInfo {
+                name: f.name.clone(),
+                description: f.description.clone(),
+                hands,
+                hand_models,
+            },
+            p,
+        ));
+    }
+    Ok(out)
 }
 
 /// One run's parameters: the baseline, the hand, the variant's transforms;
@@ -774,9 +1043,9 @@ fn apply_located(file: &StudyFile, t: &Transform, p: &mut Params) -> Result<(), 
     })
 }
 
-fn resolve_hands(file: &StudyFile) -> Result<Vec<Option<HandModel>>, StudyError> {
+fn resolve_hands(file: &StudyFile, population: &[HandRef]) -> Result<Vec<Option<HandModel>>, StudyError> {
     let mut out = Vec::new();
-    for h in &file.study.hands {
+    for h in population {
         match h {
             HandRef::Preset(name) => out.push(Some(
                 presets::hand(name).map_err(|e| file.error_at(name, 0, e.to_string()))?,

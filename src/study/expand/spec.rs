@@ -69,6 +69,12 @@ pub struct Study {
     /// The mitigation concepts (names unique).
     #[serde(default, deserialize_with = "unique_variants")]
     pub variants: Vec<Variant>,
+    /// The model forms the answer is given in (names unique): every
+    /// variant runs in every form, with the form's own hands, and is
+    /// measured against its reference in the same form. A form is never a
+    /// ranked variant. Default: none (one form, the baseline's).
+    #[serde(default, deserialize_with = "unique_forms")]
+    pub forms: Vec<Form>,
     /// Measured per-axis Wh RMS to compare with (validation) or to calibrate against.
     #[serde(default)]
     pub measurements: Vec<Measurement>,
@@ -170,6 +176,55 @@ fn unique_variants<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Variant
         }
     }
     d.deserialize_seq(Unique)
+}
+
+/// A form of the model (e.g. of the striking mechanism) in which a study
+/// gives its answer, with the hand models calibrated for it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Form {
+    /// Unique, a plain name (letters, digits, `-`, `_`); checked when read.
+    #[serde(deserialize_with = "form_name")]
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Applied in order after the baseline's overrides, before the hand
+    /// model (e.g. `[Mechanism(FloatingAnvil)]`).
+    #[serde(default)]
+    pub overrides: Vec<Transform>,
+    /// The form's hand population (e.g. `[File("hands/floating-anvil.ron")]`,
+    /// the hands calibrated for it). Default: the study's `hands`.
+    #[serde(default)]
+    pub hands: Option<Vec<HandRef>>,
+}
+
+/// Longest form name, bytes.
+pub const MAX_FORM_NAME: usize = 40;
+
+fn form_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    let s = String::deserialize(d)?;
+    let plain = !s.is_empty()
+        && s.len() <= MAX_FORM_NAME
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if !plain {
+        return Err(serde::de::Error::custom(format!(
+            "form name {s:?}: give 1-{MAX_FORM_NAME} letters, digits, `-` or `_` (e.g. \"floating-anvil\")"
+        )));
+    }
+    Ok(s)
+}
+
+fn unique_forms<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Form>, D::Error> {
+    let forms = Vec::<Form>::deserialize(d)?;
+    for (i, f) in forms.iter().enumerate() {
+        if forms[..i].iter().any(|o| o.name == f.name) {
+            return Err(serde::de::Error::custom(format!(
+                "duplicate form name `{}`; form names must be unique",
+                f.name
+            )));
+        }
+    }
+    Ok(forms)
 }
 
 /// Longest analysis window, s: a run keeps its window's low-passed

@@ -18,6 +18,8 @@ pub mod runs {
     pub const VARIANT: &str = "variant";
     pub const CONCEPT: &str = "concept";
     pub const HAND: &str = "hand";
+    /// The model form (a study with `forms` only).
+    pub const FORM: &str = "form";
     pub const STATUS: &str = "status";
     pub const REASON: &str = "reason";
     /// Wh-weighted RMS per axis, m/s² (`wh_rms_x`, …).

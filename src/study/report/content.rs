@@ -68,6 +68,43 @@ pub fn document(
     })
 }
 
+/// The document of a study with `forms`: the answer in every admissible
+/// form and the forms' validation first, then each form's ranking and
+/// hardware (headings naming the form), the hammer per form, the figures
+/// and the runs.
+pub(crate) fn forms_document(
+    plan: &Plan,
+    results: &[RunResult],
+    parts: &[crate::study::report::forms::Part],
+    figures: &Figures,
+    out: &Path,
+) -> Result<Document, StudyError> {
+    use crate::study::report::forms;
+    let mut sections = vec![];
+    sections.extend(question_section(plan));
+    sections.push(baseline_section(plan));
+    sections.push(forms::answer_section(plan, parts));
+    sections.extend(forms::validation_section(plan, parts));
+    // a form with only its baseline has nothing to rank: the validation and hammer sections say what it does
+    for p in parts.iter().filter(|p| p.plan.variants.len() > 1) {
+        let mut own = ranking_sections(&p.plan, &p.ranking, &p.results)?;
+        own.push(hardware_section(&p.plan, &p.results));
+        for s in &mut own {
+            s.heading = format!("{} — form `{}`", s.heading, p.form.name);
+        }
+        sections.extend(own);
+    }
+    sections.push(forms::hammer_section(parts));
+    sections.push(figures_section(figures));
+    sections.push(failed_runs_section(results));
+    sections.push(per_run_section(results));
+    sections.push(rerun_section(plan, out));
+    Ok(Document {
+        title: plan.file.study.title.clone(),
+        sections,
+    })
+}
+
 /// The study's purpose as written (cut at 2 000 characters), if it has one.
 fn question_section(plan: &Plan) -> Option<Section> {
     let s = &plan.file.study;
@@ -110,16 +147,52 @@ fn baseline_section(plan: &Plan) -> Section {
             HandRef::PresetGrip => hands.plain(PRESET_GRIP),
         };
     }
-    base.push(hands.plain(format!(" ({} hand models)", plan.hands.len())));
-    base.push(Text::from(format!(
-        "{} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {} hands = {} runs",
-        s.duration_s,
-        s.window_s,
-        s.daily_hours,
-        plan.variants.len(),
-        plan.hands.len(),
-        plan.runs.len()
-    )));
+    if s.forms.iter().any(|f| f.hands.is_none()) || s.forms.is_empty() {
+        base.push(hands.plain(format!(" ({} hand models)", plan.hands.len())));
+    }
+    for f in &s.forms {
+        let mut t = Text::new().plain("form ").code(f.name.as_str());
+        if !f.description.is_empty() {
+            t = t.plain(format!(" ({})", f.description));
+        }
+        for o in &f.overrides {
+            t = t.plain(", ").then(describe_transform(o));
+        }
+        let hands = plan
+            .forms
+            .iter()
+            .find(|i| i.name == f.name)
+            .map_or(0, |i| i.hands.len());
+        t = match &f.hands {
+            Some(h) => t.plain(format!(", its own {hands} hands")).plain(match h.first() {
+                Some(HandRef::File(file)) => format!(" from {file}"),
+                _ => String::new(),
+            }),
+            None => t.plain(", the study's hands"),
+        };
+        base.push(t);
+    }
+    base.push(Text::from(if s.forms.is_empty() {
+        format!(
+            "{} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {} hands = {} runs",
+            s.duration_s,
+            s.window_s,
+            s.daily_hours,
+            plan.variants.len(),
+            plan.hands.len(),
+            plan.runs.len()
+        )
+    } else {
+        format!(
+            "{} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {} forms × their hands = {} runs",
+            s.duration_s,
+            s.window_s,
+            s.daily_hours,
+            plan.variants.len(),
+            plan.forms.len(),
+            plan.runs.len()
+        )
+    }));
     let mut b = Section::new("Baseline");
     b.push(Block::List(base));
     b
@@ -150,7 +223,7 @@ fn failed_runs_section(results: &[RunResult]) -> Section {
         let mut t = Table::new(&["variant", "hand", "reason"], &[Align::Left, Align::Left, Align::Left]);
         for r in failed {
             t.row(vec![
-                r.variant.clone(),
+                with_form(r),
                 r.hand.clone(),
                 r.reason().unwrap_or_default().to_string(),
             ]);
@@ -158,6 +231,15 @@ fn failed_runs_section(results: &[RunResult]) -> Section {
         fs.push(Block::Table(t));
     }
     fs
+}
+
+/// A run's variant, with its form in a study with `forms`.
+fn with_form(r: &RunResult) -> String {
+    if r.form.is_empty() {
+        r.variant.clone()
+    } else {
+        format!("{} [{}]", r.variant, r.form)
+    }
 }
 
 /// The first 400 runs' Wh RMS, a_hv and tightening quantities.
@@ -182,7 +264,7 @@ fn per_run_section(results: &[RunResult]) -> Section {
     for r in results.iter().take(400) {
         let m = r.metrics();
         t.row(vec![
-            r.variant.clone(),
+            with_form(r),
             r.hand.clone(),
             fmt::num(m.map(|m| m.wh_rms.x / G), 3),
             fmt::num(m.map(|m| m.wh_rms.y / G), 3),
@@ -350,6 +432,7 @@ fn sensitivity_section(plan: &Plan, a: &crate::study::analysis::sensitivity::Ana
 }
 
 /// The ranking's rows as the report reads them.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct RankRow {
     pub(crate) rank: Option<u32>,
     pub(crate) variant: String,

@@ -143,13 +143,27 @@ fn number(v: &Value) -> Option<f64> {
     }
 }
 
+/// A run's identity across reports: its variant, and its hand (with the
+/// model form, `hand [form]`, in a study with `forms`).
 type Key = (String, String);
+
+fn key_of(r: &Value) -> Key {
+    let s = |k: &str| r.get(k).and_then(Value::as_str).unwrap_or_default().to_string();
+    let (hand, form) = (s("hand"), s("form"));
+    (
+        s("variant"),
+        if form.is_empty() {
+            hand
+        } else {
+            format!("{hand} [{form}]")
+        },
+    )
+}
 
 fn runs_by_key(v: &Value, dir: &Path) -> Result<BTreeMap<Key, Value>, StudyError> {
     let mut out = BTreeMap::new();
     for r in v.get("runs").and_then(Value::as_array).into_iter().flatten() {
-        let s = |k: &str| r.get(k).and_then(Value::as_str).unwrap_or_default().to_string();
-        let key = (s("variant"), s("hand"));
+        let key = key_of(r);
         if out.insert(key.clone(), r.clone()).is_some() {
             return Err(StudyError::Merge(format!(
                 "{}: two runs are both variant `{}` with hand `{}`; the report cannot be compared run by run",
@@ -196,11 +210,7 @@ fn params_by_key(dir: &Path) -> Result<BTreeMap<Key, Value>, StudyError> {
     let m = read_json(dir, MANIFEST)?;
     let mut out = BTreeMap::new();
     for r in m.get("runs").and_then(Value::as_array).into_iter().flatten() {
-        let s = |k: &str| r.get(k).and_then(Value::as_str).unwrap_or_default().to_string();
-        out.insert(
-            (s("variant"), s("hand")),
-            r.get("params").cloned().unwrap_or(Value::Null),
-        );
+        out.insert(key_of(r), r.get("params").cloned().unwrap_or(Value::Null));
     }
     Ok(out)
 }

@@ -9,6 +9,7 @@ pub mod columns;
 pub mod content;
 pub mod diff;
 pub mod document;
+pub mod forms;
 pub mod names;
 pub mod output;
 pub mod plots;
@@ -44,6 +45,8 @@ pub struct TopRow {
     pub tightening_flag: bool,
     /// Which tightening criterion fired (empty when none).
     pub tightening_criterion: String,
+    /// The model form of the row (empty when the study lists no forms).
+    pub form: String,
 }
 
 /// Writes the report of `results` (all runs, or one shard's) into the
@@ -118,6 +121,7 @@ fn fill_report(
             calibration_report(plan, results, measured, cal, dir, out)?;
             Ok(vec![])
         }
+        Kind::Ranking if !plan.forms.is_empty() => forms_report(plan, results, measured, &runs, dir, out),
         Kind::Ranking => ranking_report(plan, results, measured, &runs, dir, out),
     }
 }
@@ -250,6 +254,71 @@ fn ranking_report(
     Ok(top)
 }
 
+/// The report of a study with `forms`: `ranking.csv` (every form's ranking,
+/// form first), `validation.csv` (V&V 20 per form) when measured, the
+/// figures (those of one form drawn as for a one-form study, then the
+/// forms side by side) and the document. Returns every form's ranking rows.
+fn forms_report(
+    plan: &Plan,
+    results: &[RunResult],
+    measured: &[Measured],
+    runs: &DataFrame,
+    dir: &Path,
+    out: &Path,
+) -> Result<Vec<TopRow>, StudyError> {
+    let parts = forms::parts(plan, results, measured, runs)?;
+    tables::write_csv(&mut forms::ranking_table(&parts)?, &dir.join(names::RANKING))?;
+    if let Some(mut v) = forms::validation_table(&parts)? {
+        tables::write_csv(&mut v, &dir.join(names::VALIDATION))?;
+    }
+    // the one-form figures for the first admissible form (or the first)
+    let shown = forms::admissible(&parts).first().copied().unwrap_or(&parts[0]);
+    let mut figures = draw_figures(&shown.plan, &shown.results, measured, &shown.ranking, dir)?;
+    for (_, caption) in &mut figures.items {
+        *caption = format!("Form `{}`: {caption}", shown.form.name);
+    }
+    let (labels, series) = forms::change_series(plan, &parts);
+    if !labels.is_empty() {
+        plots::form_changes(
+            &dir.join(names::FORMS_FIGURE),
+            "a_hv change by variant in each form",
+            &labels,
+            &series,
+        )?;
+        figures.items.push((
+            names::FORMS_FIGURE.into(),
+            "a_hv change of each variant against its reference in each form (mean over the form's hands), with its \
+             error bar where the study estimates one; a missing bar: not defined in that form"
+                .into(),
+        ));
+    }
+    let (labels, series) = forms::validation_series(&parts);
+    if !labels.is_empty() {
+        plots::validation_errors(
+            &dir.join(names::VALIDATION_FIGURE),
+            "Model − measured per operator and axis (E ± 2·u_val)",
+            &labels,
+            &series,
+        )?;
+        figures.items.push((
+            names::VALIDATION_FIGURE.into(),
+            "Comparison error E = model − measured of each form's baseline per operator and axis (g), whiskers \
+             E ± 2·u_val: a whisker that crosses zero is within the admissibility rule |E| ≤ 2·u_val"
+                .into(),
+        ));
+    }
+    let doc = content::forms_document(plan, results, &parts, &figures, out)?;
+    write_documents(&doc, dir)?;
+    let mut top = vec![];
+    for p in &parts {
+        top.extend(top_rows(&p.ranking)?.into_iter().map(|t| TopRow {
+            form: p.form.name.clone(),
+            ..t
+        }));
+    }
+    Ok(top)
+}
+
 /// The sensitivity figure: the rank index (μ* or ST) of every parameter for
 /// every output, first hand, with its interval.
 fn draw_sensitivity(
@@ -369,6 +438,7 @@ fn write_manifest(
                 index: r.index,
                 variant: r.variant.clone(),
                 hand: r.hand.clone(),
+                form: r.form.clone(),
                 hash: r.hash.clone(),
                 status: r.status_label().into(),
                 wall_s: r.wall_s,
@@ -395,6 +465,7 @@ fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
             reduction_pct: r.red,
             tightening_flag: r.flag,
             tightening_criterion: r.criterion,
+            form: String::new(),
         })
         .collect())
 }

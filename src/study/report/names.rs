@@ -42,8 +42,15 @@ pub const FILES: [&str; 12] = [
     MANIFEST,
 ];
 
+/// The figure of every variant's change in every form (a study with `forms`).
+pub const FORMS_FIGURE: &str = "forms";
+/// The figure of E ± 2·u_val per form, operator and axis.
+pub const VALIDATION_FIGURE: &str = "validation_errors";
+
 /// The stems of the figures; each is written as `<stem>.png` and `<stem>.svg`.
-pub const FIGURE_STEMS: [&str; 7] = [
+pub const FIGURE_STEMS: [&str; 9] = [
+    FORMS_FIGURE,
+    VALIDATION_FIGURE,
     "spectra_x",
     "spectra_y",
     "spectra_z",

@@ -222,6 +222,30 @@ pub fn changes(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<
     )
 }
 
+/// Grouped bars of the a_hv change (%) of each variant (group) in each
+/// form (bar), each with its error bar as a whisker.
+pub fn form_changes(stem: &Path, title: &str, variants: &[String], forms: &[IndexSeries]) -> Result<(), StudyError> {
+    grouped_bars(
+        stem,
+        title,
+        "a_hv change vs reference (%), below 0 = less vibration",
+        variants,
+        forms,
+    )
+}
+
+/// Grouped bars of the comparison error E (g) of each operator of each
+/// form (group), one bar per axis, whiskers E ± 2·u_val.
+pub fn validation_errors(stem: &Path, title: &str, labels: &[String], axes: &[IndexSeries]) -> Result<(), StudyError> {
+    grouped_bars(
+        stem,
+        title,
+        "E = model − measured (g), whiskers ± 2·u_val",
+        labels,
+        axes,
+    )
+}
+
 /// One output's bars: its name and, per parameter, the index with its interval.
 pub type IndexSeries = (String, Vec<(f64, Option<(f64, f64)>)>);
 

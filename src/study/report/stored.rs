@@ -22,6 +22,9 @@ pub struct ManifestRun {
     pub index: usize,
     pub variant: String,
     pub hand: String,
+    /// The model form (a study with `forms` only).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub form: String,
     pub hash: String,
     pub status: String,
     pub wall_s: f64,
@@ -335,7 +338,7 @@ fn check_runs(dir: &Path, manifest: &Manifest, results: &StoredResults) -> Resul
         ));
     }
     for (m, r) in manifest.runs.iter().zip(&results.runs) {
-        if (m.index, &m.variant, &m.hand, &m.hash) != (r.index, &r.variant, &r.hand, &r.hash) {
+        if (m.index, &m.variant, &m.hand, &m.form, &m.hash) != (r.index, &r.variant, &r.hand, &r.form, &r.hash) {
             return Err(damaged(
                 &manifest_path,
                 format!(

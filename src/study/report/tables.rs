@@ -20,7 +20,7 @@ fn f64_col(name: &str, v: Vec<Option<f64>>) -> Column {
 /// the mechanism and its travels, the swept parameter values and the run
 /// hash, in this column order.
 pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, StudyError> {
-    let mut cols = identity_columns(results);
+    let mut cols = identity_columns(results, !plan.forms.is_empty());
     cols.extend(metric_columns(results));
     cols.extend(error_columns(results));
     cols.extend(tightening_columns(results));
@@ -34,9 +34,10 @@ pub fn runs_frame(plan: &Plan, results: &[RunResult]) -> Result<DataFrame, Study
     Ok(DataFrame::new(results.len(), cols)?)
 }
 
-/// Which run: index, variant, concept, hand, status and failure reason.
-fn identity_columns(results: &[RunResult]) -> Vec<Column> {
-    vec![
+/// Which run: index, variant, concept, hand, the form (for a study with
+/// `forms`), status and failure reason.
+fn identity_columns(results: &[RunResult], with_form: bool) -> Vec<Column> {
+    let mut cols = vec![
         Column::new(
             R::RUN.into(),
             results.iter().map(|r| r.index as u32).collect::<Vec<_>>(),
@@ -53,6 +54,14 @@ fn identity_columns(results: &[RunResult]) -> Vec<Column> {
             R::HAND.into(),
             results.iter().map(|r| r.hand.clone()).collect::<Vec<_>>(),
         ),
+    ];
+    if with_form {
+        cols.push(Column::new(
+            R::FORM.into(),
+            results.iter().map(|r| r.form.clone()).collect::<Vec<_>>(),
+        ));
+    }
+    cols.extend([
         Column::new(
             R::STATUS.into(),
             results.iter().map(|r| r.status_label().to_string()).collect::<Vec<_>>(),
@@ -64,7 +73,8 @@ fn identity_columns(results: &[RunResult]) -> Vec<Column> {
                 .map(|r| r.reason().map(str::to_string))
                 .collect::<Vec<_>>(),
         ),
-    ]
+    ]);
+    cols
 }
 
 /// The vibration metrics: Wh-weighted RMS and a_hv (m/s² and g), unweighted
@@ -171,9 +181,9 @@ fn reference_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
         .iter()
         .map(|v| (v.name.as_str(), v.reference.as_str()))
         .collect();
-    let by_key: std::collections::HashMap<(&str, &str), &RunResult> = results
+    let by_key: std::collections::HashMap<(&str, &str, &str), &RunResult> = results
         .iter()
-        .map(|r| ((r.variant.as_str(), r.hand.as_str()), r))
+        .map(|r| ((r.variant.as_str(), r.hand.as_str(), r.form.as_str()), r))
         .collect();
     let metric = plan.tightening_metric;
     let refs: Vec<Option<String>> = results
@@ -185,7 +195,9 @@ fn reference_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
         .zip(&refs)
         .map(|(r, reference)| {
             let t = r.tightening()?;
-            let base = by_key.get(&(reference.as_deref()?, r.hand.as_str()))?.tightening()?;
+            let base = by_key
+                .get(&(reference.as_deref()?, r.hand.as_str(), r.form.as_str()))?
+                .tightening()?;
             metric.ratio(metric.value(&t), metric.value(&base))
         })
         .collect();
@@ -204,12 +216,14 @@ fn mechanism_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
             .map(|r| r.computed().and_then(|c| f(&c.summary)))
             .collect()
     };
+    let spec: std::collections::HashMap<usize, &crate::study::expand::RunSpec> =
+        plan.runs.iter().map(|s| (s.index, s)).collect();
     vec![
         Column::new(
             R::MECHANISM.into(),
             results
                 .iter()
-                .map(|r| plan.runs.get(r.index).map(|s| format!("{:?}", s.params.mechanism.form)))
+                .map(|r| spec.get(&r.index).map(|s| format!("{:?}", s.params.mechanism.form)))
                 .collect::<Vec<_>>(),
         ),
         f64_col(

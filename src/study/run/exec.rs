@@ -30,6 +30,7 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
         variant: spec.variant.clone(),
         concept: spec.concept.clone(),
         hand: spec.hand.clone(),
+        form: spec.form.clone(),
         swept: spec.swept.clone(),
         hash,
         outcome: match outcome {
@@ -122,6 +123,7 @@ fn run_one(
                 r.variant = spec.variant.clone();
                 r.concept = spec.concept.clone();
                 r.hand = spec.hand.clone();
+                r.form = spec.form.clone();
                 r.swept = spec.swept.clone();
                 r.cached = true;
                 return *r;

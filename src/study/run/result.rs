@@ -52,6 +52,8 @@ pub struct RunResult {
     pub variant: String,
     pub concept: String,
     pub hand: String,
+    /// The model form (empty when the study lists no forms).
+    pub form: String,
     pub swept: Point,
     /// Content hash of the resolved parameters, metric settings and model version.
     pub hash: String,
@@ -120,6 +122,8 @@ struct StoredRun {
     variant: String,
     concept: String,
     hand: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    form: String,
     swept: Point,
     hash: String,
     status: StoredStatus,
@@ -148,6 +152,7 @@ impl From<RunResult> for StoredRun {
             variant: r.variant,
             concept: r.concept,
             hand: r.hand,
+            form: r.form,
             swept: r.swept,
             hash: r.hash,
             status,
@@ -181,6 +186,7 @@ impl TryFrom<StoredRun> for RunResult {
             variant: s.variant,
             concept: s.concept,
             hand: s.hand,
+            form: s.form,
             swept: s.swept,
             hash: s.hash,
             outcome,

@@ -1,0 +1,779 @@
+//! The report of a study that lists `forms`: each form's ranking against its
+//! own reference (the form is never a ranked variant), the V&V 20
+//! comparison of every form's baseline with the measurements (ASME V&V 20:
+//! E = S − D, u_val = √(u_num² + u_input² + u_D²), admissible when
+//! |E| ≤ 2·u_val on every axis with hands inside the human range), the
+//! hammer of each form against the article, and the answer in every
+//! admissible form: a conclusion only where those forms agree in sign and
+//! their spread lies within the numerical error.
+
+use crate::metrics::{AXES, G};
+use crate::presets::HandBounds;
+use crate::study::analysis::calibrate::ERROR_ESTIMATE_COVERAGE;
+use crate::study::analysis::measure::Measured;
+use crate::study::expand::{FormInfo, Plan, BASELINE};
+use crate::study::format as fmt;
+use crate::study::report::columns::runs as R;
+use crate::study::report::content::{rank_rows, RankRow};
+use crate::study::report::document::{Align, Block, Section, Table, Text};
+use crate::study::report::tables;
+use crate::study::run::result::RunResult;
+use crate::study::StudyError;
+use crate::validation::{Comparison, COVERAGE};
+use polars::prelude::*;
+
+/// One form's part of the study.
+pub struct Part {
+    pub form: FormInfo,
+    /// The form's runs and the variants defined in it.
+    pub plan: Plan,
+    pub results: Vec<RunResult>,
+    /// The form's ranking (its own reference), without the form column.
+    pub ranking: DataFrame,
+    pub(crate) rows: Vec<RankRow>,
+    /// The comparison of the form's baseline with the measurements.
+    pub validation: Option<FormValidation>,
+}
+
+/// One measured operator against the form's baseline run of its hand.
+pub struct SampleComparison {
+    pub sample: String,
+    pub hand: String,
+    /// Per axis; `None` when the form has no successful baseline run of the hand.
+    pub axes: [Option<Comparison>; 3],
+}
+
+/// The V&V 20 comparison of a form's baseline with the measurements.
+pub struct FormValidation {
+    pub samples: Vec<SampleComparison>,
+    /// Hands whose parameters lie outside the human range, with the parameters.
+    pub outside: Vec<(String, Vec<&'static str>)>,
+    /// Hands with a parameter on a bound of the human range.
+    pub on_bound: Vec<String>,
+    /// Whether the runs carried an error estimate (u_num).
+    pub u_num_estimated: bool,
+}
+
+impl FormValidation {
+    /// |E| ≤ 2·u_val on every axis of every operator, hands inside the bounds.
+    pub fn admissible(&self) -> bool {
+        self.outside.is_empty()
+            && self
+                .samples
+                .iter()
+                .all(|s| s.axes.iter().all(|c| c.is_some_and(|c| c.within(COVERAGE))))
+    }
+
+    /// The largest |E| relative to the measured value, %.
+    pub fn worst_pct(&self) -> Option<f64> {
+        self.samples
+            .iter()
+            .flat_map(|s| s.axes.iter().flatten())
+            .map(|c| c.error_pct().abs())
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+    }
+}
+
+/// Splits the study into its forms: each form's runs, ranking and validation.
+pub fn parts(
+    plan: &Plan,
+    results: &[RunResult],
+    measured: &[Measured],
+    runs: &DataFrame,
+) -> Result<Vec<Part>, StudyError> {
+    let study = &plan.file.study;
+    plan.forms
+        .iter()
+        .map(|form| {
+            let sub = plan.for_form(form);
+            let results_f: Vec<RunResult> = results.iter().filter(|r| r.form == form.name).cloned().collect();
+            let runs_f = runs
+                .clone()
+                .lazy()
+                .filter(col(R::FORM).eq(lit(form.name.as_str())))
+                .collect()?
+                .drop(R::FORM)?;
+            let ranking = tables::ranking_frame(&sub, &runs_f, study.rank_by, study.tightening_tolerance_pct)?;
+            let rows = rank_rows(&ranking)?;
+            let validation = validate(&sub, &results_f, measured);
+            Ok(Part {
+                form: form.clone(),
+                plan: sub,
+                results: results_f,
+                ranking,
+                rows,
+                validation,
+            })
+        })
+        .collect()
+}
+
+/// The form's baseline runs against the measurements (`None` without any).
+fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option<FormValidation> {
+    let study = &plan.file.study;
+    if study.measurements.is_empty() {
+        return None;
+    }
+    let base = |hand: &str| {
+        results
+            .iter()
+            .find(|r| r.variant == BASELINE && r.hand == hand && r.is_ok())
+    };
+    let mut u_num_estimated = false;
+    let samples = study
+        .measurements
+        .iter()
+        .zip(measured)
+        .map(|(m, d)| {
+            let hand = m.hand.clone().unwrap_or_else(|| m.name.clone());
+            let run = base(&hand);
+            let axes = std::array::from_fn(|k| {
+                let c = run?.computed()?;
+                let s = c.metrics.wh_rms.to_array()[k] / G;
+                let u_num = c.errors.and_then(|e| e.wh_rms[k]).map(|e| {
+                    u_num_estimated = true;
+                    e.err_pct / 100.0 * s.abs() / ERROR_ESTIMATE_COVERAGE
+                });
+                Some(Comparison {
+                    simulated: s,
+                    measured: d.g[k],
+                    u_num: u_num.unwrap_or(0.0),
+                    u_input: 0.0,
+                    u_d: crate::validation::from_pct(d.g[k], study.measurement_uncertainty_pct),
+                })
+            });
+            SampleComparison {
+                sample: m.name.clone(),
+                hand,
+                axes,
+            }
+        })
+        .collect();
+    let bounds = HandBounds::default();
+    let mut outside = vec![];
+    let mut on_bound = vec![];
+    for hand in &plan.hands {
+        let Some(spec) = plan.runs.iter().find(|r| r.variant == BASELINE && &r.hand == hand) else {
+            continue;
+        };
+        let g = &spec.params.grip;
+        let point = [g.x_hz, g.y_hz, g.z_hz, g.damping_ratio];
+        let out = bounds.outside(point);
+        if !out.is_empty() {
+            outside.push((hand.clone(), out));
+        } else if !bounds.on_bound(point).is_empty() {
+            on_bound.push(hand.clone());
+        }
+    }
+    Some(FormValidation {
+        samples,
+        outside,
+        on_bound,
+        u_num_estimated,
+    })
+}
+
+/// The forms the answer counts in: those the measurements support, or every
+/// form when the study has no measurements to decide.
+pub fn admissible(parts: &[Part]) -> Vec<&Part> {
+    parts
+        .iter()
+        .filter(|p| p.validation.as_ref().is_none_or(FormValidation::admissible))
+        .collect()
+}
+
+/// `ranking.csv` of a study with forms: every form's ranking, form first.
+pub fn ranking_table(parts: &[Part]) -> Result<DataFrame, StudyError> {
+    let mut out: Option<DataFrame> = None;
+    for p in parts {
+        let h = p.ranking.height();
+        let mut cols = vec![Column::new(R::FORM.into(), vec![p.form.name.clone(); h])];
+        cols.extend(p.ranking.columns().iter().cloned());
+        let df = DataFrame::new(h, cols)?;
+        match &mut out {
+            None => out = Some(df),
+            Some(o) => {
+                o.vstack_mut(&df)?;
+            }
+        }
+    }
+    Ok(out.unwrap_or_default())
+}
+
+/// `validation.csv` of a study with forms: per form, operator and axis,
+/// E and its uncertainties (g), and the admissibility of the comparison.
+pub fn validation_table(parts: &[Part]) -> Result<Option<DataFrame>, StudyError> {
+    let mut c: [Vec<String>; 4] = Default::default();
+    let mut v: [Vec<Option<f64>>; 7] = Default::default();
+    let mut within: Vec<Option<bool>> = vec![];
+    for p in parts {
+        let Some(val) = &p.validation else { continue };
+        for s in &val.samples {
+            for (k, cmp) in s.axes.iter().enumerate() {
+                c[0].push(p.form.name.clone());
+                c[1].push(s.sample.clone());
+                c[2].push(s.hand.clone());
+                c[3].push(AXES[k].to_string());
+                let get = |f: &dyn Fn(&Comparison) -> f64| cmp.map(|c| f(&c));
+                for (col, f) in v.iter_mut().zip([
+                    &(|c: &Comparison| c.measured) as &dyn Fn(&Comparison) -> f64,
+                    &|c| c.simulated,
+                    &|c| c.error(),
+                    &|c| c.error_pct(),
+                    &|c| c.u_num,
+                    &|c| c.u_d,
+                    &|c| c.u_val(),
+                ]) {
+                    col.push(get(f));
+                }
+                within.push(cmp.map(|c| c.within(COVERAGE)));
+            }
+        }
+    }
+    if c[0].is_empty() {
+        return Ok(None);
+    }
+    let n = c[0].len();
+    let mut cols: Vec<Column> = ["form", "sample", "hand", "axis"]
+        .iter()
+        .zip(c)
+        .map(|(name, v)| Column::new((*name).into(), v))
+        .collect();
+    for (name, v) in [
+        "measured_g",
+        "model_g",
+        "error_g",
+        "error_pct",
+        "u_num_g",
+        "u_d_g",
+        "u_val_g",
+    ]
+    .iter()
+    .zip(v)
+    {
+        cols.push(Column::new((*name).into(), v));
+    }
+    cols.push(Column::new("within_2u_val".into(), within));
+    Ok(Some(DataFrame::new(n, cols)?))
+}
+
+/// The E ± 2·u_val of every form's operators, per axis, for the figure:
+/// (label, per axis (E, (E − 2u_val, E + 2u_val))).
+pub fn validation_series(parts: &[Part]) -> (Vec<String>, Vec<crate::study::report::plots::IndexSeries>) {
+    let mut labels = vec![];
+    let mut series: Vec<crate::study::report::plots::IndexSeries> =
+        AXES.iter().map(|a| (format!("{a} axis"), vec![])).collect();
+    for p in parts {
+        let Some(val) = &p.validation else { continue };
+        for s in &val.samples {
+            labels.push(format!("{} · {}", p.form.name, s.sample));
+            for (k, cmp) in s.axes.iter().enumerate() {
+                series[k].1.push(match cmp {
+                    Some(c) => (
+                        c.error(),
+                        Some((c.error() - COVERAGE * c.u_val(), c.error() + COVERAGE * c.u_val())),
+                    ),
+                    None => (f64::NAN, None),
+                });
+            }
+        }
+    }
+    (labels, series)
+}
+
+/// The a_hv change (%) of every concept variant in every form, with its
+/// error bar, for the figure: (variant labels, one series per form).
+pub fn change_series(plan: &Plan, parts: &[Part]) -> (Vec<String>, Vec<crate::study::report::plots::IndexSeries>) {
+    let variants: Vec<&str> = plan
+        .variants
+        .iter()
+        .filter(|v| v.name != BASELINE)
+        .map(|v| v.name.as_str())
+        .take(16)
+        .collect();
+    let series = parts
+        .iter()
+        .map(|p| {
+            let vals = variants
+                .iter()
+                .map(|v| {
+                    match p
+                        .rows
+                        .iter()
+                        .find(|r| r.variant == *v)
+                        .and_then(|r| r.red.map(|x| (x, r.red_err)))
+                    {
+                        Some((red, err)) => (-red, err.map(|e| (-red - e, -red + e))),
+                        None => (f64::NAN, None),
+                    }
+                })
+                .collect();
+            (p.form.name.clone(), vals)
+        })
+        .collect();
+    (variants.iter().map(|v| v.to_string()).collect(), series)
+}
+
+/// What the admissible forms say of one variant.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    /// No form is supported by the measurements.
+    NoForm,
+    /// Every admissible form agrees in sign and within the numerical error:
+    /// the a_hv change's range (%), low to high.
+    Agree { low: f64, high: f64 },
+    /// The forms disagree (or the variant is not defined in one, or a number
+    /// is missing): why, and the measurement that would settle it.
+    Depends { why: String, settle: String },
+}
+
+/// One variant's answer over the admissible forms.
+pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
+    if admissible.is_empty() {
+        return Verdict::NoForm;
+    }
+    let mut changes: Vec<(&str, f64, Option<f64>, [Option<f64>; 3])> = vec![];
+    let mut missing: Vec<String> = vec![];
+    for p in admissible {
+        let row = p.rows.iter().find(|r| r.variant == variant);
+        match row.and_then(|r| r.red.map(|red| (red, r.red_err, r.red_axes))) {
+            Some((red, err, axes)) => changes.push((&p.form.name, -red, err, axes.map(|a| a.map(|x| -x)))),
+            None => {
+                let why = if row.is_none() { "not defined" } else { "no result" };
+                missing.push(format!("{why} in {}", p.form.name));
+            }
+        }
+    }
+    let listed = changes
+        .iter()
+        .map(|(f, c, e, _)| match e {
+            Some(e) => format!("{} ± {:.1} in {f}", fmt::signed_pct(*c), e),
+            None => format!("{} in {f}", fmt::signed_pct(*c)),
+        })
+        .chain(missing.iter().cloned())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let settle = settling_measurement(&changes);
+    if !missing.is_empty() {
+        return Verdict::Depends {
+            why: format!("depends on the model form: {listed}"),
+            settle,
+        };
+    }
+    let low = changes.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
+    let high = changes.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max);
+    let same_sign = changes.iter().all(|c| c.1 < 0.0) || changes.iter().all(|c| c.1 > 0.0);
+    let errors: Option<Vec<f64>> = changes.iter().map(|c| c.2).collect();
+    let Some(errors) = errors else {
+        return Verdict::Depends {
+            why: format!(
+                "{listed}: without an error estimate (`error_estimate: true`) the spread cannot be compared with the numerical error"
+            ),
+            settle,
+        };
+    };
+    // the spread against the combined error bar of the two extreme forms
+    let (lo_i, hi_i) = (
+        changes.iter().position(|c| c.1 == low).unwrap_or(0),
+        changes.iter().position(|c| c.1 == high).unwrap_or(0),
+    );
+    let tolerance = errors[lo_i] + errors[hi_i];
+    if same_sign && high - low <= tolerance {
+        Verdict::Agree { low, high }
+    } else {
+        Verdict::Depends {
+            why: format!(
+                "depends on the model form: {listed} (spread {:.1} percentage points{})",
+                high - low,
+                if same_sign {
+                    format!(", beyond the numerical error of {tolerance:.1}")
+                } else {
+                    ", opposite signs".to_string()
+                }
+            ),
+            settle,
+        }
+    }
+}
+
+/// The measurement that tells the forms apart for a concept: the axis on
+/// which their predicted changes differ most, measured with the concept
+/// fitted.
+fn settling_measurement(changes: &[(&str, f64, Option<f64>, [Option<f64>; 3])]) -> String {
+    let spread = |k: usize| {
+        let v: Vec<f64> = changes.iter().filter_map(|c| c.3[k]).collect();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (v.len() >= 2).then_some(hi - lo)
+    };
+    let best = (0..3)
+        .filter_map(|k| spread(k).map(|s| (k, s)))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    match best {
+        Some((k, _)) => format!(
+            "the {}-axis Wh RMS at the handle with the concept fitted ({})",
+            AXES[k],
+            changes
+                .iter()
+                .filter_map(|c| c.3[k].map(|x| format!("{} predicts {}", c.0, fmt::signed_pct(x))))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        None => "the per-axis Wh RMS at the handle with the concept fitted, and the housing's mean axial force \
+                 (the published form's preload on the hand)"
+            .into(),
+    }
+}
+
+/// The study's answer in every admissible form: which forms count, and per
+/// variant the range of its a_hv change over them, or why there is none.
+pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
+    let admissible = admissible(parts);
+    let mut sec = Section::new("The answer in every admissible form");
+    let has_measurements = parts.iter().any(|p| p.validation.is_some());
+    let names = |ps: &[&Part]| {
+        ps.iter()
+            .map(|p| format!("`{}`", p.form.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let rejected: Vec<&Part> = parts
+        .iter()
+        .filter(|p| !admissible.iter().any(|a| a.form.name == p.form.name))
+        .collect();
+    sec.push(Block::Paragraph(Text::from(if has_measurements {
+        format!(
+            "Forms the measurements support (every operator within 2·u_val on every axis, hands inside the human range; \
+             section \"Which forms the measurements support\"): {}.{} Each concept is measured against its reference in the \
+             same form; a conclusion is stated only where all admissible forms agree in sign and their spread lies within \
+             the numerical error (the sum of the error bars of the two extreme forms).",
+            if admissible.is_empty() {
+                "none".to_string()
+            } else {
+                names(&admissible)
+            },
+            if rejected.is_empty() {
+                String::new()
+            } else {
+                format!(" Not supported, shown but not counted: {}.", names(&rejected))
+            }
+        )
+    } else {
+        "The study has no measurements, so it cannot tell the forms apart: every listed form counts. Each concept is \
+         measured against its reference in the same form; a conclusion is stated only where all forms agree in sign and \
+         their spread lies within the numerical error (the sum of the error bars of the two extreme forms)."
+            .to_string()
+    })));
+    let mut items = vec![];
+    let mut table = Table::new(
+        &std::iter::once("variant")
+            .chain(parts.iter().map(|p| p.form.name.as_str()))
+            .chain(["answer"])
+            .collect::<Vec<_>>(),
+        &Align::columns(&format!("l{}l", "r".repeat(parts.len()))),
+    );
+    for v in plan.variants.iter().filter(|v| v.name != BASELINE) {
+        let verdict = verdict(&v.name, &admissible);
+        let mut cells = vec![v.name.clone()];
+        for p in parts {
+            cells.push(match p.rows.iter().find(|r| r.variant == v.name) {
+                None => "not defined".into(),
+                Some(r) => match (r.red, r.red_err) {
+                    (Some(red), Some(e)) => format!("{} ± {e:.1}", fmt::signed_pct(-red)),
+                    (Some(red), None) => fmt::signed_pct(-red),
+                    _ => "–".into(),
+                },
+            });
+        }
+        let (short, long) = match &verdict {
+            Verdict::NoForm => (
+                "no conclusion: no admissible form".to_string(),
+                Text::new()
+                    .strong(v.name.as_str())
+                    .plain(": no conclusion, no form is supported by the measurements."),
+            ),
+            Verdict::Agree { low, high } => (
+                format!("{} … {}", fmt::signed_pct(*low), fmt::signed_pct(*high)),
+                Text::new().strong(v.name.as_str()).plain(format!(
+                    ": a_hv {} … {} in every admissible form ({}).",
+                    fmt::signed_pct(*low),
+                    fmt::signed_pct(*high),
+                    names(&admissible)
+                )),
+            ),
+            Verdict::Depends { why, settle } => (
+                "depends on the form".to_string(),
+                Text::new()
+                    .strong(v.name.as_str())
+                    .plain(format!(": {why}. The measurement that would settle it: {settle}.")),
+            ),
+        };
+        cells.push(short);
+        table.row(cells);
+        items.push(long);
+    }
+    if items.is_empty() {
+        items.push(Text::from("The study has no variants: only the forms' baselines."));
+    }
+    sec.push(Block::List(items));
+    sec.push(Block::Paragraph(Text::from(
+        "a_hv change of each variant against its reference per form (mean over that form's hands, ± its error bar in \
+         percentage points where the study estimates one):",
+    )));
+    sec.push(Block::Table(table));
+    let undefined: Vec<Text> = plan
+        .undefined
+        .iter()
+        .map(|u| {
+            Text::new()
+                .code(u.variant.as_str())
+                .plain(format!(" is not defined in `{}`: {}", u.form, u.reason))
+        })
+        .collect();
+    if !undefined.is_empty() {
+        sec.push(Block::Paragraph(Text::from(
+            "Variants whose hardware the form does not have:",
+        )));
+        sec.push(Block::List(undefined));
+    }
+    sec
+}
+
+/// The V&V 20 comparison of every form's baseline with the measurements,
+/// with the sentence saying which forms they support.
+pub fn validation_section(plan: &Plan, parts: &[Part]) -> Option<Section> {
+    if parts.iter().all(|p| p.validation.is_none()) {
+        return None;
+    }
+    let s = &plan.file.study;
+    let mut sec = Section::new("Which forms the measurements support");
+    sec.push(Block::Paragraph(Text::from(format!(
+        "Validation as ASME V&V 20 frames it, for each form's baseline with its own hands: E = model − measured, \
+         u_val = √(u_num² + u_input² + u_D²), admissible when |E| ≤ 2·u_val on every axis of every operator and the \
+         hands lie inside the human range (grip damping ratio, x, y and z frequencies of `HandBounds`). \
+         u_D = {} % of the measured value ({}). u_num: the run's discretization error estimate read as a 95 % bound \
+         (k = 2){}. u_input is not estimated here (counts as 0, which makes the test stricter): the calibration \
+         studies estimate it from the spread of the hands that fit as well.",
+        s.measurement_uncertainty_pct,
+        s.measurement_uncertainty_source,
+        if parts
+            .iter()
+            .any(|p| p.validation.as_ref().is_some_and(|v| v.u_num_estimated))
+        {
+            ""
+        } else {
+            "; the study has no error estimate, so u_num counts as 0"
+        }
+    ))));
+    let mut t = Table::new(
+        &[
+            "form",
+            "sample",
+            "hand",
+            "x: E ± u_val (g)",
+            "y: E ± u_val (g)",
+            "z: E ± u_val (g)",
+            "worst |E| (%)",
+            "admissible",
+        ],
+        &Align::columns("lllrrrrl"),
+    );
+    let mut sentences = vec![];
+    for p in parts {
+        let Some(val) = &p.validation else { continue };
+        for smp in &val.samples {
+            let mut cells = vec![p.form.name.clone(), smp.sample.clone(), smp.hand.clone()];
+            for c in &smp.axes {
+                cells.push(match c {
+                    Some(c) => format!("{:+.3} ± {:.3}", c.error(), c.u_val()),
+                    None => "no run".into(),
+                });
+            }
+            let worst = smp
+                .axes
+                .iter()
+                .flatten()
+                .map(|c| c.error_pct().abs())
+                .fold(0.0, f64::max);
+            cells.push(format!("{worst:.1}"));
+            cells.push(
+                if smp.axes.iter().all(|c| c.is_some_and(|c| c.within(COVERAGE))) {
+                    "yes"
+                } else {
+                    "no"
+                }
+                .into(),
+            );
+            t.row(cells);
+        }
+        let worst = fmt::num(val.worst_pct(), 1);
+        sentences.push(if val.admissible() {
+            format!(
+                "`{}`: supported (worst |E| {worst} %){}",
+                p.form.name,
+                if val.on_bound.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; but the hands of {} sit on a bound of the human range, so the form needs hands at its edge",
+                        val.on_bound.join(", ")
+                    )
+                }
+            )
+        } else if !val.outside.is_empty() {
+            format!(
+                "`{}`: not supported: its hands lie outside the human range ({})",
+                p.form.name,
+                val.outside
+                    .iter()
+                    .map(|(h, ps)| format!("{h}: {}", ps.join(", ")))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        } else {
+            format!("`{}`: not supported (worst |E| {worst} %, beyond 2·u_val)", p.form.name)
+        });
+    }
+    sec.push(Block::Table(t));
+    sec.push(Block::Paragraph(Text::from(format!("{}.", sentences.join("; ")))));
+    Some(sec)
+}
+
+/// The hammer of each form against the article: blow rate, lift, the floor
+/// force against the return spring's, energy per blow (baseline runs, mean
+/// over the hands).
+pub fn hammer_section(parts: &[Part]) -> Section {
+    let mut sec = Section::new("The hammer in each form");
+    sec.push(Block::Paragraph(Text::from(
+        "The baseline's hammer in each form, mean over its hands, against what the article shows: a blow rate of \
+         42 Hz in the test (32 Hz under load, §5), a hammer lift of just over 1 mm (Fig. 10) with an overshoot (Fig. 14), \
+         and floor forces much larger than the return spring's (Fig. 11). Peak floor force: the floor's stiffness \
+         (preload / floor penetration) times the largest penetration; peak spring force: preload + stiffness × largest lift. \
+         A blow rate locked to the speed control and a lift of several millimetres are the model's, not the article's: \
+         the model does not reproduce the hammer's travel, only the vibration it causes.",
+    )));
+    let mut t = Table::new(
+        &[
+            "form",
+            "blow rate (Hz)",
+            "largest lift (mm)",
+            "peak floor force (kN)",
+            "peak spring force (kN)",
+            "energy per blow (J)",
+        ],
+        &Align::columns("lrrrrr"),
+    );
+    for p in parts {
+        let runs: Vec<(&RunResult, &crate::study::expand::RunSpec)> = p
+            .results
+            .iter()
+            .filter(|r| r.variant == BASELINE && r.is_ok())
+            .filter_map(|r| p.plan.runs.iter().find(|s| s.index == r.index).map(|s| (r, s)))
+            .collect();
+        let mean = |f: &dyn Fn(&RunResult, &crate::params::Params) -> Option<f64>| {
+            let v: Vec<f64> = runs.iter().filter_map(|(r, s)| f(r, &s.params)).collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let summary = |r: &RunResult| r.computed().map(|c| c.summary.clone());
+        t.row(vec![
+            p.form.name.clone(),
+            fmt::num(mean(&|r, _| r.tightening().map(|t| t.blow_rate_hz)), 1),
+            fmt::num(mean(&|r, _| summary(r).map(|s| s.max_hammer_lift_m * 1e3)), 2),
+            fmt::num(
+                mean(&|r, q| {
+                    summary(r).map(|s| {
+                        q.hammer.spring_preload_n / q.hammer.floor_penetration_m * s.max_floor_penetration_m / 1e3
+                    })
+                }),
+                2,
+            ),
+            fmt::num(
+                mean(&|r, q| {
+                    summary(r).map(|s| {
+                        (q.hammer.spring_preload_n + q.hammer.spring_stiffness_n_per_m * s.max_hammer_lift_m) / 1e3
+                    })
+                }),
+                2,
+            ),
+            fmt::num(mean(&|r, _| r.tightening().and_then(|t| t.energy_per_blow_j)), 3),
+        ]);
+    }
+    sec.push(Block::Table(t));
+    sec
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn part(name: &str, rows: Vec<(&str, f64, Option<f64>)>) -> Part {
+        let file = crate::study::expand::parse_study(
+            std::path::Path::new("t.ron"),
+            "Study(title: \"t\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01)".into(),
+        )
+        .unwrap();
+        let plan = crate::study::expand::plan(file).unwrap();
+        Part {
+            form: FormInfo {
+                name: name.into(),
+                description: String::new(),
+                hands: vec![],
+                hand_models: vec![],
+            },
+            plan,
+            results: vec![],
+            ranking: DataFrame::default(),
+            rows: rows
+                .into_iter()
+                .map(|(v, change, err)| RankRow {
+                    variant: v.into(),
+                    red: Some(-change),
+                    red_err: err,
+                    red_axes: [Some(-change), Some(-change / 2.0), Some(-change * 2.0)],
+                    ..RankRow::default()
+                })
+                .collect(),
+            validation: None,
+        }
+    }
+
+    #[test]
+    fn a_conclusion_needs_every_form_to_agree_within_the_error() {
+        let a = part("a", vec![("cut", -50.0, Some(1.0)), ("iso", -10.0, Some(0.5))]);
+        let b = part("b", vec![("cut", -49.0, Some(0.5)), ("iso", 4.0, Some(0.5))]);
+        let both = [&a, &b];
+        assert_eq!(
+            verdict("cut", &both),
+            Verdict::Agree {
+                low: -50.0,
+                high: -49.0
+            }
+        );
+        // opposite signs
+        assert!(matches!(verdict("iso", &both), Verdict::Depends { .. }));
+        // same sign, spread beyond the combined error
+        let c = part("c", vec![("cut", -40.0, Some(0.5))]);
+        match verdict("cut", &[&a, &c]) {
+            Verdict::Depends { why, settle } => {
+                assert!(why.contains("spread 10.0") && why.contains("in c"), "{why}");
+                // z differs most (changes × 2)
+                assert!(settle.starts_with("the z-axis"), "{settle}");
+            }
+            v => panic!("{v:?}"),
+        }
+        // not defined in one form
+        assert!(matches!(verdict("iso", &[&a, &c]), Verdict::Depends { why, .. } if why.contains("not defined in c")));
+        // no error estimate: no conclusion
+        let d = part("d", vec![("cut", -50.0, None)]);
+        assert!(matches!(verdict("cut", &[&a, &d]), Verdict::Depends { .. }));
+        // one form: its own answer
+        assert_eq!(
+            verdict("cut", &[&a]),
+            Verdict::Agree {
+                low: -50.0,
+                high: -50.0
+            }
+        );
+        assert_eq!(verdict("cut", &[]), Verdict::NoForm);
+    }
+}
