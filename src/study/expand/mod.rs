@@ -1428,6 +1428,7 @@ pub fn latin_hypercube(dims: &[LhsDim], n: usize, seed: u64) -> Vec<Point> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::MechanismForm;
 
     fn parse(src: &str) -> Result<Plan, StudyError> {
         plan(parse_study(Path::new("t.ron"), src.to_string())?)
@@ -1587,5 +1588,89 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("hammer.mass_kg") && e.contains("-1"), "{e}");
+    }
+
+    const FORMS: &str = r#"forms: [
+        Form(name: "pub", overrides: [Mechanism(Published)]),
+        Form(name: "cons", overrides: [Mechanism(Consistent)], hands: Some([Preset("sample-3")])),
+        Form(name: "float", overrides: [Mechanism(FloatingAnvil)]),
+    ],"#;
+
+    #[test]
+    fn forms_multiply_the_run_matrix_with_their_own_hands() {
+        let p = parse(&format!(
+            r#"{BASE} {FORMS} variants: [
+                Variant(name: "cut", transforms: [RemoveAxialImpact]),
+                Variant(name: "iso", transforms: [AxialIsolator(hz: 30, zeta: 0.2)]),
+                Variant(name: "soft", transforms: [Scale(path: "grip.z_hz", factor: 0.5)]),
+            ])"#
+        ))
+        .unwrap();
+        assert_eq!(p.forms.len(), 3);
+        assert_eq!(p.forms[1].hands, ["sample-3"]);
+        let count = |form: &str| p.runs.iter().filter(|r| r.form == form).count();
+        // pub: baseline, cut, soft (iso needs the consistent carrier) × 2 hands
+        assert_eq!(count("pub"), 3 * 2);
+        // cons: all four × its one hand
+        assert_eq!(count("cons"), 4);
+        // float: baseline, soft (the ideal cut and the isolator are refused) × 2 hands
+        assert_eq!(count("float"), 2 * 2);
+        let undefined: Vec<(&str, &str)> = p
+            .undefined
+            .iter()
+            .map(|u| (u.variant.as_str(), u.form.as_str()))
+            .collect();
+        assert_eq!(undefined, [("iso", "pub"), ("cut", "float"), ("iso", "float")]);
+        // the form's overrides reach every run, after the baseline and before the hand
+        for r in &p.runs {
+            let want = match r.form.as_str() {
+                "pub" => MechanismForm::Published,
+                "cons" => MechanismForm::Consistent,
+                _ => MechanismForm::FloatingAnvil,
+            };
+            assert_eq!(r.params.mechanism.form, want, "{}", r.variant);
+        }
+        // indices are the run order
+        assert!(p.runs.iter().enumerate().all(|(k, r)| r.index == k));
+        // a form's part keeps its runs and the variants defined there
+        let part = p.for_form(&p.forms[2]);
+        assert_eq!(part.runs.len(), 4);
+        assert_eq!(
+            part.variants.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
+            ["baseline", "soft"]
+        );
+    }
+
+    #[test]
+    fn forms_refuse_what_would_make_the_form_a_variant() {
+        let err = |src: String| parse(&src).unwrap_err().to_string();
+        // a variant that changes the mechanism
+        let e = err(format!(
+            r#"{BASE} {FORMS} variants: [Variant(name: "m", transforms: [Mechanism(Consistent)])])"#
+        ));
+        assert!(
+            e.contains("variant `m` changes the mechanism form") && e.contains("overrides"),
+            "{e}"
+        );
+        // a variant no form can run
+        let e = err(format!(
+            r#"{BASE} forms: [Form(name: "a"), Form(name: "b")], variants: [Variant(name: "iso", transforms: [AxialIsolator(hz: 30, zeta: 0.2)])])"#
+        ));
+        assert!(e.contains("defined in no form") && e.contains("isolator_hz"), "{e}");
+        // duplicate and malformed names
+        let e = err(format!(r#"{BASE} forms: [Form(name: "a"), Form(name: "a")])"#));
+        assert!(e.contains("duplicate form name `a`"), "{e}");
+        let e = err(format!(r#"{BASE} forms: [Form(name: "a b")])"#));
+        assert!(e.contains("form name \"a b\""), "{e}");
+        // a calibration fits one form
+        let e = err(format!(
+            r#"{BASE} forms: [Form(name: "a")], measurements: [Measurement(name: "sample-1", x_g: Some(0.5), y_g: Some(0.4), z_g: Some(0.8))], calibration: Some(Calibration())"#
+        ) + ")");
+        assert!(e.contains("a calibration fits the hands of one form"), "{e}");
+        // a form whose overrides break the baseline is located at the form
+        let e = err(format!(
+            r#"{BASE} forms: [Form(name: "bad", overrides: [Set(path: "mitigation.isolator_hz", value: 30)])])"#
+        ));
+        assert!(e.contains("form `bad`: the baseline cannot run"), "{e}");
     }
 }

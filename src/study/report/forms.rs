@@ -353,7 +353,16 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
         .chain(missing.iter().cloned())
         .collect::<Vec<_>>()
         .join(", ");
-    let settle = settling_measurement(&changes);
+    let settle = if missing.is_empty() {
+        settling_measurement(&changes)
+    } else {
+        format!(
+            "none yet: the concept has no hardware in every supported form ({}); give it its hardware there, \
+             then {}",
+            missing.join(", "),
+            settling_measurement(&changes)
+        )
+    };
     if !missing.is_empty() {
         return Verdict::Depends {
             why: format!("depends on the model form: {listed}"),
@@ -521,15 +530,41 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
          percentage points where the study estimates one):",
     )));
     sec.push(Block::Table(table));
-    let undefined: Vec<Text> = plan
-        .undefined
-        .iter()
-        .map(|u| {
+    // one line per concept and form (a sweep's points share their reason but for the value)
+    let mut undefined: Vec<Text> = vec![];
+    let mut seen: Vec<(&str, &str)> = vec![];
+    for u in &plan.undefined {
+        let concept = plan
+            .variants
+            .iter()
+            .find(|v| v.name == u.variant)
+            .map_or(u.variant.as_str(), |v| v.concept.as_str());
+        if seen.contains(&(concept, u.form.as_str())) {
+            continue;
+        }
+        seen.push((concept, u.form.as_str()));
+        let points = plan
+            .undefined
+            .iter()
+            .filter(|o| {
+                o.form == u.form
+                    && plan
+                        .variants
+                        .iter()
+                        .any(|v| v.name == o.variant && v.concept == concept)
+            })
+            .count();
+        let what = if points > 1 {
+            format!(" ({points} points; the first:)")
+        } else {
+            String::new()
+        };
+        undefined.push(
             Text::new()
-                .code(u.variant.as_str())
-                .plain(format!(" is not defined in `{}`: {}", u.form, u.reason))
-        })
-        .collect();
+                .code(concept)
+                .plain(format!(" is not defined in `{}`{what}: {}", u.form, u.reason)),
+        );
+    }
     if !undefined.is_empty() {
         sec.push(Block::Paragraph(Text::from(
             "Variants whose hardware the form does not have:",

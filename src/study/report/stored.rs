@@ -417,7 +417,12 @@ fn check_file_content(path: &Path, name: &str, results: &StoredResults) -> Resul
     }
     if name == RANKING_CSV {
         let df = tables::read_csv(path).map_err(|e| table_damaged(path, e))?;
-        let variants: BTreeSet<&str> = results.runs.iter().map(|r| r.variant.as_str()).collect();
+        // one row per variant of each form (a study without forms has one, unnamed)
+        let variants: BTreeSet<(&str, &str)> = results
+            .runs
+            .iter()
+            .map(|r| (r.variant.as_str(), r.form.as_str()))
+            .collect();
         if df.height() != variants.len() {
             return Err(damaged(
                 path,

@@ -1,0 +1,110 @@
+//! A study with model forms end to end: the run matrix per form, each
+//! form's ranking against its own baseline, the V&V 20 comparison per form
+//! and the answer in every admissible form; deterministic over thread
+//! counts, and `diff` tells the forms' runs apart.
+
+mod common;
+
+use common::{mitigate, read};
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+fn run(out: &Path, threads: &str) {
+    mitigate()
+        .arg("run")
+        .arg(data("forms.ron"))
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--no-cache", "--threads", threads])
+        .assert()
+        .success();
+}
+
+fn csv(p: &Path) -> Vec<Vec<String>> {
+    read(p)
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+#[test]
+fn a_study_with_forms_answers_in_every_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    run(&a, "2");
+
+    // runs: pub 3 variants × 2 hands, float 2 (the ideal cut is not defined there) × 2 hands
+    let runs = csv(&a.join("runs.csv"));
+    let col = |name: &str| {
+        runs[0]
+            .iter()
+            .position(|c| c == name)
+            .unwrap_or_else(|| panic!("{name}"))
+    };
+    let (form, variant, reference) = (col("form"), col("variant"), col("reference"));
+    let count = |f: &str| runs[1..].iter().filter(|r| r[form] == f).count();
+    assert_eq!((count("pub"), count("float")), (6, 4));
+    assert!(!runs[1..].iter().any(|r| r[form] == "float" && r[variant] == "cut"));
+    assert!(runs[1..].iter().all(|r| r[reference] == "baseline"));
+
+    // ranking: form first, each form ranked on its own, its baseline its reference
+    let ranking = csv(&a.join("ranking.csv"));
+    assert_eq!(ranking[0][0], "form");
+    let rank = ranking[0].iter().position(|c| c == "rank").unwrap();
+    let rv = ranking[0].iter().position(|c| c == "variant").unwrap();
+    for f in ["pub", "float"] {
+        let rows: Vec<&Vec<String>> = ranking[1..].iter().filter(|r| r[0] == f).collect();
+        let mut ranks: Vec<u32> = rows.iter().map(|r| r[rank].parse().unwrap()).collect();
+        ranks.sort();
+        assert_eq!(ranks, (1..=rows.len() as u32).collect::<Vec<_>>(), "{f}");
+        assert_eq!(rows.iter().filter(|r| r[rv] == "baseline").count(), 1, "{f}");
+    }
+
+    // validation: forms × operators × axes, with E and u_val
+    let v = csv(&a.join("validation.csv"));
+    assert_eq!(v.len() - 1, 2 * 2 * 3);
+    let (e, u, w) = (
+        v[0].iter().position(|c| c == "error_g").unwrap(),
+        v[0].iter().position(|c| c == "u_val_g").unwrap(),
+        v[0].iter().position(|c| c == "within_2u_val").unwrap(),
+    );
+    for r in &v[1..] {
+        let (e, u): (f64, f64) = (r[e].parse().unwrap(), r[u].parse().unwrap());
+        assert!(u > 0.0);
+        assert_eq!(r[w] == "true", e.abs() <= 2.0 * u, "{r:?}");
+    }
+
+    let md = read(&a.join("report.md"));
+    for s in [
+        "## The answer in every admissible form",
+        "## Which forms the measurements support",
+        "## Ranking — form `pub`",
+        "## Ranking — form `float`",
+        "## The hammer in each form",
+        "`cut` is not defined in `float`",
+    ] {
+        assert!(md.contains(s), "{s} missing from the report");
+    }
+    assert!(a.join("forms.png").is_file() && a.join("validation_errors.svg").is_file());
+
+    // the same numbers on one thread, and diff sees no change
+    run(&b, "1");
+    assert_eq!(read(&a.join("results.json")), read(&b.join("results.json")));
+    assert_eq!(read(&a.join("ranking.csv")), read(&b.join("ranking.csv")));
+    let d = mitigate().arg("diff").arg(&b).arg(&a).assert().code(0);
+    let _ = d;
+}
+
+#[test]
+fn check_lists_the_forms_and_what_they_do_not_define() {
+    let a = mitigate().arg("check").arg(data("forms.ron")).assert().success();
+    let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    assert!(
+        out.contains("3 variants × 2 forms (pub: 2 hands, float: 2 hands) with their hands = 10 runs"),
+        "{out}"
+    );
+    assert!(out.contains("not defined: `cut` in form `float`"), "{out}");
+}
