@@ -327,12 +327,16 @@ pub enum Verdict {
     Depends { why: String, settle: String },
 }
 
+/// A variant's change in one form: the form, the a_hv change (%), its error
+/// bar (percentage points) and the per-axis changes (%).
+type FormChange<'a> = (&'a str, f64, Option<f64>, [Option<f64>; 3]);
+
 /// One variant's answer over the admissible forms.
 pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
     if admissible.is_empty() {
         return Verdict::NoForm;
     }
-    let mut changes: Vec<(&str, f64, Option<f64>, [Option<f64>; 3])> = vec![];
+    let mut changes: Vec<FormChange> = vec![];
     let mut missing: Vec<String> = vec![];
     for p in admissible {
         let row = p.rows.iter().find(|r| r.variant == variant);
@@ -408,7 +412,7 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
 /// The measurement that tells the forms apart for a concept: the axis on
 /// which their predicted changes differ most, measured with the concept
 /// fitted.
-fn settling_measurement(changes: &[(&str, f64, Option<f64>, [Option<f64>; 3])]) -> String {
+fn settling_measurement(changes: &[FormChange]) -> String {
     let spread = |k: usize| {
         let v: Vec<f64> = changes.iter().filter_map(|c| c.3[k]).collect();
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -709,7 +713,7 @@ pub fn hammer_section(parts: &[Part]) -> Section {
             let v: Vec<f64> = runs.iter().filter_map(|(r, s)| f(r, &s.params)).collect();
             (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
         };
-        let summary = |r: &RunResult| r.computed().map(|c| c.summary.clone());
+        let summary = |r: &RunResult| r.computed().map(|c| c.summary);
         t.row(vec![
             p.form.name.clone(),
             fmt::num(mean(&|r, _| r.tightening().map(|t| t.blow_rate_hz)), 1),
