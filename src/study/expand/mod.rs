@@ -772,6 +772,9 @@ fn run_matrix(
     for (v, transforms) in expanded.variants.iter().zip(&expanded.transforms) {
         runs.extend(variant_runs(file, base, v, transforms, hands, hand_names, form)?);
     }
+    for (k, r) in runs.iter_mut().enumerate() {
+        r.index = k;
+    }
     Ok(runs)
 }
 
@@ -1448,6 +1451,10 @@ mod tests {
         .unwrap();
         assert_eq!(p.variants.len(), 1 + 1 + 2 + 9);
         assert_eq!(p.runs.len(), p.variants.len() * 2);
+        assert!(
+            p.runs.iter().enumerate().all(|(k, r)| r.index == k),
+            "indices are the run order"
+        );
         assert_eq!(p.variants[2].name, "iso[isolator_hz=20]");
         assert_eq!(p.runs[2].params.mitigation.axial_transmission, 0.0);
         assert_eq!(p.runs[4].params.mitigation.isolator_hz, 20.0);

@@ -687,10 +687,10 @@ pub fn hammer_section(parts: &[Part]) -> Section {
         "The baseline's hammer in each form, mean over its hands, against what the article shows: a blow rate of \
          42 Hz in the test (32 Hz under load, §5), a hammer lift of just over 1 mm (Fig. 10) with an overshoot (Fig. 14), \
          and floor forces much larger than the return spring's (Fig. 11). Peak floor force: the floor's stiffness \
-         (preload / floor penetration) times the largest penetration; peak spring force: preload + stiffness × largest lift. \
-         A blow rate locked to the speed control and a lift of several millimetres are the model's, not the article's: \
-         the model does not reproduce the hammer's travel, only the vibration it causes.",
+         (preload / floor penetration) times the largest penetration; peak spring force: preload + stiffness × largest lift.",
     )));
+    let mut against = vec![];
+    let mut far = false;
     let mut t = Table::new(
         &[
             "form",
@@ -714,32 +714,56 @@ pub fn hammer_section(parts: &[Part]) -> Section {
             (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
         };
         let summary = |r: &RunResult| r.computed().map(|c| c.summary);
+        let rate = mean(&|r, _| r.tightening().map(|t| t.blow_rate_hz));
+        let lift = mean(&|r, _| summary(r).map(|s| s.max_hammer_lift_m * 1e3));
+        let floor = mean(&|r, q| {
+            summary(r)
+                .map(|s| q.hammer.spring_preload_n / q.hammer.floor_penetration_m * s.max_floor_penetration_m / 1e3)
+        });
+        let spring = mean(&|r, q| {
+            summary(r)
+                .map(|s| (q.hammer.spring_preload_n + q.hammer.spring_stiffness_n_per_m * s.max_hammer_lift_m) / 1e3)
+        });
         t.row(vec![
             p.form.name.clone(),
-            fmt::num(mean(&|r, _| r.tightening().map(|t| t.blow_rate_hz)), 1),
-            fmt::num(mean(&|r, _| summary(r).map(|s| s.max_hammer_lift_m * 1e3)), 2),
-            fmt::num(
-                mean(&|r, q| {
-                    summary(r).map(|s| {
-                        q.hammer.spring_preload_n / q.hammer.floor_penetration_m * s.max_floor_penetration_m / 1e3
-                    })
-                }),
-                2,
-            ),
-            fmt::num(
-                mean(&|r, q| {
-                    summary(r).map(|s| {
-                        (q.hammer.spring_preload_n + q.hammer.spring_stiffness_n_per_m * s.max_hammer_lift_m) / 1e3
-                    })
-                }),
-                2,
-            ),
+            fmt::num(rate, 1),
+            fmt::num(lift, 2),
+            fmt::num(floor, 2),
+            fmt::num(spring, 2),
             fmt::num(mean(&|r, _| r.tightening().and_then(|t| t.energy_per_blow_j)), 3),
         ]);
+        if let (Some(rate), Some(lift), Some(floor), Some(spring)) = (rate, lift, floor, spring) {
+            far |= lift > 2.0 * ARTICLE_LIFT_MM;
+            against.push(format!(
+                "`{}`: blow rate {} against the article's {ARTICLE_BLOW_RATE_HZ} Hz, lift {:.1}× its ≈ {ARTICLE_LIFT_MM} mm, \
+                 floor force {:.1}× the spring's",
+                p.form.name,
+                fmt::signed_pct(100.0 * (rate / ARTICLE_BLOW_RATE_HZ - 1.0)),
+                lift / ARTICLE_LIFT_MM,
+                floor / spring
+            ));
+        }
     }
     sec.push(Block::Table(t));
+    if !against.is_empty() {
+        sec.push(Block::Paragraph(Text::from(format!(
+            "{}.{}",
+            against.join("; "),
+            if far {
+                " A lift more than twice the article's means the model's hammer travels further than the tool's: \
+                 the vibration it matches is not evidence that it reproduces the hammer's motion."
+            } else {
+                ""
+            }
+        ))));
+    }
     sec
 }
+
+/// The blow rate of the article's test (§5, anvil held, 13 500 RPM), Hz.
+pub const ARTICLE_BLOW_RATE_HZ: f64 = 42.0;
+/// The hammer lift of the article's Fig. 10 ("just over 1 mm"), mm.
+pub const ARTICLE_LIFT_MM: f64 = 1.0;
 
 #[cfg(test)]
 mod tests {
