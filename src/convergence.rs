@@ -26,6 +26,9 @@ pub enum Method {
     Richardson,
     /// The formal order with F_s = 3 (two levels, or the observed order not sane).
     FormalOrder,
+    /// Propagated from the errors of the quantities it is made of (a_hv
+    /// from its axes), where that is larger than its own estimate.
+    Propagated,
 }
 
 /// The estimated error of one value.
@@ -67,9 +70,63 @@ pub fn estimate(values: &[f64]) -> Option<Estimate> {
     })
 }
 
+/// The error of a_hv = √(x² + y² + z²) at least as large as its axes'
+/// errors imply: to first order, with the axis errors of one sign,
+/// δa/a = Σ (v_k/a)²·(δv_k/v_k), the axes weighted by their share of a².
+/// a_hv's own estimate can be far smaller (its three values may happen to
+/// lie close together while an axis moves); the larger of the two is kept,
+/// marked [`Method::Propagated`] when it is the axes'. Without every axis's
+/// estimate, a_hv's own.
+pub fn a_hv_bound(axes: [f64; 3], errs: [Option<Estimate>; 3], own: Option<Estimate>) -> Option<Estimate> {
+    let errs: Option<Vec<f64>> = errs.iter().map(|e| e.map(|e| e.err_pct)).collect();
+    let (Some(errs), Some(own)) = (errs, own) else {
+        return own;
+    };
+    let sq: f64 = axes.iter().map(|v| v * v).sum();
+    if !(sq > 0.0) {
+        return Some(own);
+    }
+    let propagated: f64 = axes.iter().zip(&errs).map(|(v, e)| v * v / sq * e).sum();
+    Some(if propagated > own.err_pct {
+        Estimate {
+            err_pct: propagated,
+            observed_order: own.observed_order,
+            method: Method::Propagated,
+        }
+    } else {
+        own
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_hv_is_never_more_certain_than_its_axes() {
+        let e = |pct: f64| {
+            Some(Estimate {
+                err_pct: pct,
+                observed_order: Some(1.0),
+                method: Method::Richardson,
+            })
+        };
+        // the case: x ±7.75 %, a_hv's own ±0.17 %
+        let (x, y, z) = (5.9, 4.0, 6.0);
+        let b = a_hv_bound([x, y, z], [e(7.75), e(1.0), e(1.0)], e(0.17)).unwrap();
+        let want = (x * x * 7.75 + y * y + z * z) / (x * x + y * y + z * z);
+        assert_eq!(b.method, Method::Propagated);
+        assert!((b.err_pct - want).abs() < 1e-12, "{b:?}");
+        // perturb x by its error alone: a_hv moves by no more than the bound
+        let a = (x * x + y * y + z * z).sqrt();
+        let moved = ((x * 1.0775f64).powi(2) + y * y + z * z).sqrt();
+        assert!(100.0 * (moved / a - 1.0) <= b.err_pct);
+        // a larger own estimate stays
+        assert_eq!(a_hv_bound([x, y, z], [e(1.0), e(1.0), e(1.0)], e(5.0)), e(5.0));
+        // an axis without estimate: a_hv's own
+        assert_eq!(a_hv_bound([x, y, z], [None, e(1.0), e(1.0)], e(0.17)), e(0.17));
+        assert_eq!(a_hv_bound([x, y, z], [e(1.0), e(1.0), e(1.0)], None), None);
+    }
 
     #[test]
     fn first_order_data_gives_the_exact_error() {

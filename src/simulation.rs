@@ -173,10 +173,11 @@ pub fn error_bars(
         series.push(values(&run(&p, cfg, daily_hours)?.metrics));
     }
     let of = |k: usize| estimate(&series.iter().map(|v| v[k]).collect::<Vec<_>>());
+    let wh_rms = [of(0), of(1), of(2)];
     Ok(ErrorBars {
         levels: series.len() as u8,
-        wh_rms: [of(0), of(1), of(2)],
-        a_hv: of(3),
+        wh_rms,
+        a_hv: crate::convergence::a_hv_bound(base.wh_rms.to_array(), wh_rms, of(3)),
     })
 }
 

@@ -333,6 +333,7 @@ fn print_errors(e: &mitigate::simulation::ErrorBars) {
                 mitigate::convergence::Method::Richardson =>
                     format!(" (order {:.2})", x.observed_order.unwrap_or(f64::NAN)),
                 mitigate::convergence::Method::FormalOrder => " (formal order, Fs 3)".to_string(),
+                mitigate::convergence::Method::Propagated => " (propagated from the axes)".to_string(),
             }
         ),
         None => format!("{name} –"),

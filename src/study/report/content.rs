@@ -869,6 +869,7 @@ fn error_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sectio
         .flat_map(|b| b.wh_rms.iter().chain([&b.a_hv]).flatten().copied())
         .collect();
     let richardson = estimates.iter().filter(|e| e.method == Method::Richardson).count();
+    let propagated = estimates.iter().filter(|e| e.method == Method::Propagated).count();
     let worst = |k: usize| {
         bars.iter()
             .filter_map(|b| if k < 3 { b.wh_rms[k] } else { b.a_hv })
@@ -877,13 +878,20 @@ fn error_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sectio
     };
     sec.push(Block::Paragraph(Text::from(format!(
         "Each run was rerun at dt/2{} (error_levels = {}). Of the {} estimated values (Wh RMS x, y, z and a_hv per run), {richardson} use Richardson \
-         extrapolation with the observed order (safety factor {FS_OBSERVED}), the other {} the formal order 1 with safety factor {FS_FORMAL} \
-         (two levels, or an observed order outside 0.5-3: non-monotone, as event timing makes it), as Roache's grid convergence index does. \
+         extrapolation with the observed order (safety factor {FS_OBSERVED}), {} the formal order 1 with safety factor {FS_FORMAL} \
+         (two levels, or an observed order outside 0.5-3: non-monotone, as event timing makes it), as Roache's grid convergence index does{}. \
          Largest estimated error over the runs: x {} %, y {} %, z {} %, a_hv {} % (per run in `runs.csv`, `*_err_pct`; error bars of the reductions in `ranking.csv`).",
         if s.error_levels == 3 { " and dt/4" } else { "" },
         s.error_levels,
         estimates.len(),
-        estimates.len() - richardson,
+        estimates.len() - richardson - propagated,
+        if propagated > 0 {
+            format!(
+                "; {propagated} a_hv errors are the ones its axes imply (δa/a = Σ (v_k/a)²·δv_k/v_k), larger than a_hv's own estimate"
+            )
+        } else {
+            String::new()
+        },
         fmt::num(worst(0), 2),
         fmt::num(worst(1), 2),
         fmt::num(worst(2), 2),

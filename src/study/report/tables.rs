@@ -252,13 +252,15 @@ fn swept_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
 }
 
 /// How a run's errors were estimated: `richardson` (observed order, F_s
-/// 1.25, for every metric), `formal` (formal order, F_s 3) or `mixed`.
+/// 1.25, for every metric), `formal` (formal order, F_s 3), `propagated`
+/// (a_hv from its axes) or `mixed`.
 fn err_method(e: &crate::simulation::ErrorBars) -> String {
     use crate::convergence::Method;
     let methods: Vec<Method> = e.wh_rms.iter().chain([&e.a_hv]).flatten().map(|x| x.method).collect();
     let label = |m: Method| match m {
         Method::Richardson => "richardson",
         Method::FormalOrder => "formal",
+        Method::Propagated => "propagated",
     };
     match methods.first() {
         Some(m) if methods.iter().all(|x| x == m) => format!("{}-{}", label(*m), e.levels),
