@@ -353,6 +353,7 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     let hands = resolve_hands(&file, &file.study.hands)?;
     let hand_names = hand_names(&file, &hands)?;
     let forms = resolve_forms(&file, &base)?;
+    check_measured_hands(&file, &forms)?;
     let probes = variant_probes(&file, &base)?;
     let hands_total = if forms.is_empty() {
         hands.len()
@@ -832,12 +833,9 @@ fn forms_matrix(
                 });
                 continue;
             }
-            // a transform the form cannot take is the form's, not the file's, problem
-            if let Some(reason) = form
-                .hand_models
-                .iter()
-                .find_map(|h| form_refuses(base, transforms, h.as_ref()))
-            {
+            // refused by the form's model itself (no hand needed to see it); a refusal
+            // that only some hand causes is the study's error, located by `variant_runs`
+            if let Some(reason) = form_refuses(base, transforms, None) {
                 if v.name == BASELINE {
                     return Err(file.error_at(
                         &form.name,
@@ -871,14 +869,8 @@ fn forms_matrix(
                         format!("form `{}`: the baseline cannot run: {e}", form.name),
                     ))
                 }
-                Err(e) => {
-                    undefined.push(Undefined {
-                        variant: v.name.clone(),
-                        form: form.name.clone(),
-                        reason: e.to_string(),
-                    });
-                    first_error[i].get_or_insert(e);
-                }
+                // the form takes the variant, one of its hands does not: the study's error
+                Err(e) => return Err(e),
             }
         }
     }
@@ -893,8 +885,8 @@ fn forms_matrix(
     Ok((runs, undefined))
 }
 
-/// Why a form's parameters do not take a variant's transforms with a hand
-/// (the model's own refusal), or `None` when they do.
+/// Why a form's parameters do not take a variant's transforms (with `hand`,
+/// or with the preset's grip) — the model's own refusal —, or `None`.
 fn form_refuses(base: &Params, transforms: &[Transform], hand: Option<&HandModel>) -> Option<String> {
     let mut p = base.clone();
     if let Some(h) = hand {
@@ -906,6 +898,33 @@ fn form_refuses(base: &Params, transforms: &[Transform], hand: Option<&HandModel
         }
     }
     crate::model::Model::new(&p).err().map(|e| e.to_string())
+}
+
+/// Every measured operator's hand runs in at least one form.
+fn check_measured_hands(file: &StudyFile, forms: &[(FormInfo, Params)]) -> Result<(), StudyError> {
+    if forms.is_empty() {
+        return Ok(());
+    }
+    for m in &file.study.measurements {
+        let hand = m.hand.as_deref().unwrap_or(&m.name);
+        if !forms.iter().any(|(f, _)| f.hands.iter().any(|h| h == hand)) {
+            return Err(file.error_at(
+                hand,
+                0,
+                format!(
+                    "measurement `{}` is of hand `{hand}`, which no form runs ({}); name one of the forms' hands \
+                     (`hand: Some(\"…\")`) or add the hand to a form",
+                    m.name,
+                    forms
+                        .iter()
+                        .map(|(f, _)| format!("{}: {}", f.name, f.hands.join(", ")))
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A study with `forms` gives every answer per form: the forms are a
@@ -1650,7 +1669,12 @@ mod tests {
 
     #[test]
     fn forms_refuse_what_would_make_the_form_a_variant() {
-        let err = |src: String| parse(&src).unwrap_err().to_string();
+        let err = |src: String| {
+            parse(&src)
+                .err()
+                .unwrap_or_else(|| panic!("accepted: {src}"))
+                .to_string()
+        };
         // a variant that changes the mechanism
         let e = err(format!(
             r#"{BASE} {FORMS} variants: [Variant(name: "m", transforms: [Mechanism(Consistent)])])"#
@@ -1679,5 +1703,19 @@ mod tests {
             r#"{BASE} forms: [Form(name: "bad", overrides: [Set(path: "mitigation.isolator_hz", value: 30)])])"#
         ));
         assert!(e.contains("form `bad`: the baseline cannot run"), "{e}");
+        // a form named like the baseline
+        let e = err(format!(r#"{BASE} forms: [Form(name: "baseline")])"#));
+        assert!(e.contains("form name `baseline`"), "{e}");
+        // a measured operator whose hand no form runs
+        let e = err(format!(
+            r#"{BASE} forms: [Form(name: "a")], measurements: [Measurement(name: "op", hand: Some("sample-4"), x_g: Some(0.5), y_g: Some(0.4), z_g: Some(0.8))])"#
+        ));
+        assert!(e.contains("hand `sample-4`, which no form runs"), "{e}");
+        // a refusal one hand causes is the study's error, not a form without the hardware
+        let e = err(format!(
+            r#"{BASE} forms: [Form(name: "a"), Form(name: "b", hands: Some([Custom(HandModel(name: "stiff", x_hz: 10, y_hz: 30, z_hz: 200))]))],
+               variants: [Variant(name: "stiff-grip", transforms: [Scale(path: "grip.z_hz", factor: 250)])])"#
+        ));
+        assert!(e.contains("stiff-grip") && e.contains("integration.dt_s"), "{e}");
     }
 }

@@ -211,6 +211,11 @@ fn form_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::Error>
             "form name {s:?}: give 1-{MAX_FORM_NAME} letters, digits, `-` or `_` (e.g. \"floating-anvil\")"
         )));
     }
+    if s == BASELINE {
+        return Err(serde::de::Error::custom(
+            "the form name `baseline` would read as the baseline variant; name the form after its model (e.g. \"published\")",
+        ));
+    }
     Ok(s)
 }
 

@@ -147,8 +147,16 @@ fn baseline_section(plan: &Plan) -> Section {
             HandRef::PresetGrip => hands.plain(PRESET_GRIP),
         };
     }
-    if s.forms.iter().any(|f| f.hands.is_none()) || s.forms.is_empty() {
-        base.push(hands.plain(format!(" ({} hand models)", plan.hands.len())));
+    // with forms, the study's population is that of the forms without hands of their own
+    let own = s
+        .forms
+        .iter()
+        .find(|f| f.hands.is_none())
+        .and_then(|f| plan.forms.iter().find(|i| i.name == f.name));
+    match own {
+        Some(f) => base.push(hands.plain(format!(" ({} hand models)", f.hands.len()))),
+        None if s.forms.is_empty() => base.push(hands.plain(format!(" ({} hand models)", plan.hands.len()))),
+        None => {}
     }
     for f in &s.forms {
         let mut t = Text::new().plain("form ").code(f.name.as_str());
@@ -164,10 +172,20 @@ fn baseline_section(plan: &Plan) -> Section {
             .find(|i| i.name == f.name)
             .map_or(0, |i| i.hands.len());
         t = match &f.hands {
-            Some(h) => t.plain(format!(", its own {hands} hands")).plain(match h.first() {
-                Some(HandRef::File(file)) => format!(" from {file}"),
-                _ => String::new(),
-            }),
+            Some(h) => {
+                let files: Vec<&str> = h
+                    .iter()
+                    .filter_map(|r| match r {
+                        HandRef::File(f) => Some(f.as_str()),
+                        _ => None,
+                    })
+                    .collect();
+                t.plain(format!(", its own {hands} hands")).plain(if files.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (from {})", files.join(", "))
+                })
+            }
             None => t.plain(", the study's hands"),
         };
         base.push(t);

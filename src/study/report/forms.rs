@@ -52,12 +52,15 @@ pub struct FormValidation {
     pub on_bound: Vec<String>,
     /// Whether the runs carried an error estimate (u_num).
     pub u_num_estimated: bool,
+    /// Measured operators whose hand has no successful baseline run in the form.
+    pub missing: Vec<String>,
 }
 
 impl FormValidation {
     /// |E| ≤ 2·u_val on every axis of every operator, hands inside the bounds.
     pub fn admissible(&self) -> bool {
         self.outside.is_empty()
+            && self.missing.is_empty()
             && self
                 .samples
                 .iter()
@@ -120,7 +123,7 @@ fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option
             .find(|r| r.variant == BASELINE && r.hand == hand && r.is_ok())
     };
     let mut u_num_estimated = false;
-    let samples = study
+    let samples: Vec<SampleComparison> = study
         .measurements
         .iter()
         .zip(measured)
@@ -149,6 +152,11 @@ fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option
             }
         })
         .collect();
+    let missing = samples
+        .iter()
+        .filter(|s: &&SampleComparison| s.axes.iter().any(Option::is_none))
+        .map(|s| format!("{} (hand `{}`)", s.sample, s.hand))
+        .collect();
     let bounds = HandBounds::default();
     let mut outside = vec![];
     let mut on_bound = vec![];
@@ -170,6 +178,7 @@ fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option
         outside,
         on_bound,
         u_num_estimated,
+        missing,
     })
 }
 
@@ -361,7 +370,7 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
         settling_measurement(&changes)
     } else {
         format!(
-            "none yet: the concept has no hardware in every supported form ({}); give it its hardware there, \
+            "none yet: the concept lacks a result in some supported form ({}); give it its hardware there, \
              then {}",
             missing.join(", "),
             settling_measurement(&changes)
@@ -380,11 +389,27 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
     let Some(errors) = errors else {
         return Verdict::Depends {
             why: format!(
-                "{listed}: without an error estimate (`error_estimate: true`) the spread cannot be compared with the numerical error"
+                "{listed}: without an error estimate (`error_estimate: true`) the change cannot be told from the numerical error"
             ),
             settle,
         };
     };
+    // the change must stand out of its own error bar in every form, or its sign is not known
+    let unresolved: Vec<&str> = changes
+        .iter()
+        .zip(&errors)
+        .filter(|(c, e)| c.1.abs() <= **e)
+        .map(|(c, _)| c.0)
+        .collect();
+    if !unresolved.is_empty() {
+        return Verdict::Depends {
+            why: format!(
+                "{listed}: within its numerical error in {}, so not even its sign is resolved",
+                unresolved.join(", ")
+            ),
+            settle: format!("a finer step first (`scheme: Converged`), then {settle}"),
+        };
+    }
     // the spread against the combined error bar of the two extreme forms
     let (lo_i, hi_i) = (
         changes.iter().position(|c| c.1 == low).unwrap_or(0),
@@ -528,12 +553,15 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
     if items.is_empty() {
         items.push(Text::from("The study has no variants: only the forms' baselines."));
     }
+    let any = !table.rows.is_empty();
     sec.push(Block::List(items));
-    sec.push(Block::Paragraph(Text::from(
-        "a_hv change of each variant against its reference per form (mean over that form's hands, ± its error bar in \
-         percentage points where the study estimates one):",
-    )));
-    sec.push(Block::Table(table));
+    if any {
+        sec.push(Block::Paragraph(Text::from(
+            "a_hv change of each variant against its reference per form (mean over that form's hands, ± its error bar in \
+             percentage points where the study estimates one):",
+        )));
+        sec.push(Block::Table(table));
+    }
     // one line per concept and form (a sweep's points share their reason but for the value)
     let mut undefined: Vec<Text> = vec![];
     let mut seen: Vec<(&str, &str)> = vec![];
@@ -613,7 +641,7 @@ pub fn validation_section(plan: &Plan, parts: &[Part]) -> Option<Section> {
             "y: E ± u_val (g)",
             "z: E ± u_val (g)",
             "worst |E| (%)",
-            "admissible",
+            "within 2·u_val",
         ],
         &Align::columns("lllrrrrl"),
     );
@@ -658,6 +686,12 @@ pub fn validation_section(plan: &Plan, parts: &[Part]) -> Option<Section> {
                         val.on_bound.join(", ")
                     )
                 }
+            )
+        } else if !val.missing.is_empty() {
+            format!(
+                "`{}`: not decided: no baseline run of {} in this form",
+                p.form.name,
+                val.missing.join(", ")
             )
         } else if !val.outside.is_empty() {
             format!(
@@ -838,5 +872,12 @@ mod tests {
             }
         );
         assert_eq!(verdict("cut", &[]), Verdict::NoForm);
+        // a change inside its own error bar has no sign, even where the forms agree
+        let e = part("e", vec![("cut", -1.0, Some(5.0))]);
+        let f = part("f", vec![("cut", -2.0, Some(5.0))]);
+        match verdict("cut", &[&e, &f]) {
+            Verdict::Depends { why, .. } => assert!(why.contains("within its numerical error in e, f"), "{why}"),
+            v => panic!("{v:?}"),
+        }
     }
 }

@@ -272,7 +272,15 @@ fn forms_report(
         tables::write_csv(&mut v, &dir.join(names::VALIDATION))?;
     }
     // the one-form figures for the first admissible form (or the first)
-    let shown = forms::admissible(&parts).first().copied().unwrap_or(&parts[0]);
+    let admissible = forms::admissible(&parts);
+    let ranks = |p: &&forms::Part| p.plan.variants.len() > 1;
+    let shown = admissible
+        .iter()
+        .copied()
+        .find(ranks)
+        .or_else(|| parts.iter().find(ranks))
+        .or(admissible.first().copied())
+        .unwrap_or(&parts[0]);
     let mut figures = draw_figures(&shown.plan, &shown.results, measured, &shown.ranking, dir)?;
     for (_, caption) in &mut figures.items {
         *caption = format!("Form `{}`: {caption}", shown.form.name);
@@ -287,8 +295,8 @@ fn forms_report(
         )?;
         figures.items.push((
             names::FORMS_FIGURE.into(),
-            "a_hv change of each variant against its reference in each form (mean over the form's hands), with its \
-             error bar where the study estimates one; a missing bar: not defined in that form"
+            "a_hv change of each variant (the first 16) against its reference in each form (mean over the form's hands), \
+             with its error bar where the study estimates one; a missing bar: not defined in that form"
                 .into(),
         ));
     }
