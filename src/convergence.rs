@@ -83,7 +83,7 @@ pub fn a_hv_bound(axes: [f64; 3], errs: [Option<Estimate>; 3], own: Option<Estim
         return own;
     };
     let sq: f64 = axes.iter().map(|v| v * v).sum();
-    if !(sq > 0.0) {
+    if sq.is_nan() || sq <= 0.0 {
         return Some(own);
     }
     let propagated: f64 = axes.iter().zip(&errs).map(|(v, e)| v * v / sq * e).sum();
