@@ -10,14 +10,40 @@ use crate::model::{simulate, Model, Observer, SimSummary, StepRecord};
 use crate::params::Params;
 use serde::{Deserialize, Serialize};
 
-/// Feeds the sensor accelerations of each step to a [`MetricsStream`].
+/// Feeds the sensor accelerations of each step to a [`MetricsStream`], and
+/// marks each blow's start — the first hammer/anvil contact with the hammer
+/// seated (lift below [`BLOW_ONSET_LIFT_M`]) after it had lifted clear; the
+/// later contacts of the same blow, at millimetres of lift, and a contact's
+/// chatter do not start one — so that the window's statistical error is
+/// taken over whole blows.
 pub struct MetricsObserver {
     pub stream: MetricsStream,
+    /// The hammer has lifted clear since the last blow started.
+    pub armed: bool,
+}
+
+/// Largest hammer lift at which a contact starts a blow, m: the first
+/// contact of every blow of the test condition starts with the hammer
+/// seated (lift ≈ 0); its second contact comes at 0.8-2.4 mm of lift.
+pub const BLOW_ONSET_LIFT_M: f64 = 0.5e-3;
+
+impl MetricsObserver {
+    pub fn new(stream: MetricsStream) -> Self {
+        Self { stream, armed: true }
+    }
 }
 
 impl Observer for MetricsObserver {
     #[inline(always)]
     fn observe(&mut self, i: u64, rec: &StepRecord) {
+        let touching = rec.f_impact[0] != 0.0 || rec.f_impact[1] != 0.0;
+        if rec.y_ham > BLOW_ONSET_LIFT_M {
+            // lifted clear: the next seated contact starts a blow
+            self.armed = true;
+        } else if touching && self.armed {
+            self.stream.mark_cycle();
+            self.armed = false;
+        }
         self.stream.push(i, rec.accel);
     }
 }
@@ -103,7 +129,7 @@ pub fn run_with<O: Observer>(
             fix: e.to_string(),
         })
     })?;
-    let mut obs = (MetricsObserver { stream }, extra);
+    let mut obs = (MetricsObserver::new(stream), extra);
     let summary = simulate(&model, &mut obs)?;
     let (metrics, spectra) = obs.0.stream.finish(daily_hours).map_err(|e| {
         SimError::Params(crate::error::ParamError::Invalid {

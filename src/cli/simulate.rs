@@ -281,6 +281,12 @@ fn print_summary(
             .unwrap_or_default()
     );
     print_metrics(&outcome.metrics);
+    if let (Some(w), Some(a)) = (outcome.metrics.wh_rms_stat_pct, outcome.metrics.a_hv_stat_pct) {
+        println!(
+            "  statistical error of the window (one standard error, batch means): x ±{:.2} %, y ±{:.2} %, z ±{:.2} %, a_hv ±{a:.2} %",
+            w.x, w.y, w.z
+        );
+    }
     println!("  scheme {:?}, dt = {:e} s", p.integration.scheme, p.integration.dt_s);
     if let Some(e) = errors {
         print_errors(e);

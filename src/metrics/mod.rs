@@ -13,6 +13,7 @@
 //! Units: m/s² inside; g = 9.81 m/s² only in the `*_g` fields.
 
 pub mod bands;
+pub mod batch;
 pub mod filters;
 pub mod spectrum;
 
@@ -258,6 +259,14 @@ pub struct Metrics {
     /// reaches), unweighted and Wh-weighted RMS per axis.
     #[serde(default)]
     pub bands: Vec<Band>,
+    /// Statistical (sampling) error of the Wh RMS per axis over this window,
+    /// % of the value, one standard error ([`batch`]: batch means with
+    /// blocking); `None` for a window of fewer than 8 blocks of 1/16 s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wh_rms_stat_pct: Option<Xyz>,
+    /// The same for a_hv (from the blocks of x² + y² + z²), %.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_hv_stat_pct: Option<f64>,
 }
 
 /// Peak frequencies per axis.
@@ -307,6 +316,16 @@ pub struct MetricsStream {
     wh_sumsq: [f64; 3],
     lp_sumsq: [f64; 3],
     proc_n: u64,
+    /// Processing samples per statistics block, the running block sums of
+    /// the squared Wh signal, and the block means (capacity fixed at `new`).
+    stat_len: u64,
+    stat_fill: u64,
+    stat_acc: [f64; 3],
+    stat_blocks: [Vec<f64>; 3],
+    /// Whether the record marks its cycles ([`MetricsStream::mark_cycle`]),
+    /// and whether a mark waits for the block to close.
+    cycles_marked: bool,
+    cycle_pending: bool,
 }
 
 impl MetricsStream {
@@ -349,6 +368,8 @@ impl MetricsStream {
         let spec_decim = ((proc_fs / (8.0 * cfg.lowpass_hz)).floor() as usize).max(1);
         let proc_per_input = proc_fs / fs;
         let cap = (window_len as f64 * proc_per_input / spec_decim as f64).ceil() as usize + 8;
+        let stat_len = ((batch::BASE_BLOCK_S * proc_fs).round() as u64).max(1);
+        let stat_cap = (window_len as f64 * proc_per_input / stat_len as f64).ceil() as usize + 2;
         Ok(Self {
             fs,
             proc_fs,
@@ -380,8 +401,26 @@ impl MetricsStream {
             wh_sumsq: [0.0; 3],
             lp_sumsq: [0.0; 3],
             proc_n: 0,
+            stat_len,
+            stat_fill: 0,
+            stat_acc: [0.0; 3],
+            stat_blocks: std::array::from_fn(|_| Vec::with_capacity(stat_cap)),
+            cycles_marked: false,
+            cycle_pending: false,
             cfg,
         })
+    }
+
+    /// Marks the start of a cycle of the record (a blow): the statistics
+    /// blocks then close on cycle starts only, so that each holds whole
+    /// blows (a block of a fixed length holds 2 or 3 blows in turn, and that
+    /// alternation is not sampling error). A record that never marks is cut
+    /// into blocks of fixed length.
+    #[inline(always)]
+    pub fn mark_cycle(&mut self) {
+        self.cycles_marked = true;
+        // only a block that holds its length closes, at the first cycle start after
+        self.cycle_pending = self.stat_fill >= self.stat_len;
     }
 
     /// Rate at which the weighting runs, Hz.
@@ -435,6 +474,7 @@ impl MetricsStream {
             let w = w4[c];
             if in_window {
                 self.wh_sumsq[c] += w * w;
+                self.stat_acc[c] += w * w;
                 self.lp_sumsq[c] += lp[c] * lp[c];
                 self.raw_sumsq[c] += y[c] * y[c];
                 self.raw_peak[c] = self.raw_peak[c].max(y[c].abs());
@@ -442,6 +482,22 @@ impl MetricsStream {
         }
         if in_window {
             self.proc_n += 1;
+            self.stat_fill += 1;
+            // a block closes once it holds its length: at once for a plain
+            // record, at the next cycle mark for one that marks its cycles
+            let full = self.stat_fill >= self.stat_len;
+            if full && (!self.cycles_marked || self.cycle_pending) {
+                let n = self.stat_fill as f64;
+                for c in 0..3 {
+                    // within the capacity reserved for the window: no allocation
+                    if self.stat_blocks[c].len() < self.stat_blocks[c].capacity() {
+                        self.stat_blocks[c].push(self.stat_acc[c] / n);
+                    }
+                    self.stat_acc[c] = 0.0;
+                }
+                self.stat_fill = 0;
+                self.cycle_pending = false;
+            }
             if self.spec_phase == 0 {
                 for (c, v) in lp.iter().enumerate() {
                     self.spec[c].push(*v);
@@ -452,6 +508,20 @@ impl MetricsStream {
                 self.spec_phase = 0;
             }
         }
+    }
+
+    /// The window's statistical errors of the Wh RMS per axis and of a_hv, %
+    /// (one standard error), from the block means of the squared signal.
+    fn statistical_errors(&self) -> (Option<Xyz>, Option<f64>) {
+        let pct = |blocks: &[f64]| {
+            let ms = blocks.iter().sum::<f64>() / blocks.len().max(1) as f64;
+            batch::standard_error(blocks).and_then(|se| batch::rms_error_pct(se, ms))
+        };
+        let axes: Option<Vec<f64>> = self.stat_blocks.iter().map(|b| pct(b)).collect();
+        let total: Vec<f64> = (0..self.stat_blocks[0].len())
+            .map(|i| self.stat_blocks.iter().map(|b| b[i]).sum())
+            .collect();
+        (axes.map(|a| Xyz::from_array([a[0], a[1], a[2]])), pct(&total))
     }
 
     /// Closes the record: RMS values, a_hv, exposure for `daily_hours`,
@@ -478,6 +548,7 @@ impl MetricsStream {
         }
         let wh_rms = rms(self.wh_sumsq, self.proc_n);
         let a_hv = vibration_total_value(wh_rms);
+        let (wh_rms_stat_pct, a_hv_stat_pct) = self.statistical_errors();
         let spec_fs = self.proc_fs / self.spec_decim as f64;
         let cfg = &self.cfg;
         // the whole spectral channel for the bands, then kept up to spectrum_max_hz
@@ -521,6 +592,8 @@ impl MetricsStream {
                 window_s: self.window_len as f64 / self.fs,
                 lowpass_hz: self.cfg.lowpass_hz,
                 bands,
+                wh_rms_stat_pct,
+                a_hv_stat_pct,
             },
             Spectra { x: sx, y: sy, z: sz },
         ))

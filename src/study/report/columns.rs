@@ -30,6 +30,15 @@ pub mod runs {
     pub const WH_RMS_ERR_PCT: [&str; 3] = ["wh_rms_x_err_pct", "wh_rms_y_err_pct", "wh_rms_z_err_pct"];
     pub const A_HV_ERR_PCT: &str = "a_hv_err_pct";
     pub const ERR_METHOD: &str = "err_method";
+    /// Statistical error of the window per axis and of a_hv, % of the value,
+    /// one standard error (batch means over blocks of whole blows; empty for
+    /// a window of fewer than 8 blocks of 1/16 s).
+    pub const WH_RMS_STAT_PCT: [&str; 3] = ["wh_rms_x_stat_pct", "wh_rms_y_stat_pct", "wh_rms_z_stat_pct"];
+    pub const A_HV_STAT_PCT: &str = "a_hv_stat_pct";
+    /// The uncertainty the error bars and the ties use, %: √(err² + (2·stat)²),
+    /// both read at about 95 %; empty without `error_estimate`.
+    pub const WH_RMS_UNC_PCT: [&str; 3] = ["wh_rms_x_unc_pct", "wh_rms_y_unc_pct", "wh_rms_z_unc_pct"];
+    pub const A_HV_UNC_PCT: &str = "a_hv_unc_pct";
     pub const A8: &str = "a8";
     pub const POINTS: &str = "points";
     pub const BLOW_RATE_HZ: &str = "blow_rate_hz";
@@ -52,12 +61,12 @@ pub mod runs {
     pub const REFERENCE: &str = "reference";
     pub const TIGHTENING_RATIO: &str = "tightening_ratio";
 
-    /// The error column of a metric column (`a_hv`, `wh_rms_x`, …).
-    pub fn err_column(metric: &str) -> Option<&'static str> {
+    /// The uncertainty column of a metric column (`a_hv`, `wh_rms_x`, …).
+    pub fn unc_column(metric: &str) -> Option<&'static str> {
         if metric == A_HV {
-            return Some(A_HV_ERR_PCT);
+            return Some(A_HV_UNC_PCT);
         }
-        WH_RMS.iter().position(|c| *c == metric).map(|k| WH_RMS_ERR_PCT[k])
+        WH_RMS.iter().position(|c| *c == metric).map(|k| WH_RMS_UNC_PCT[k])
     }
 
     /// The column of a tightening metric.
@@ -198,7 +207,7 @@ pub mod ranking {
         doc(
             A_HV_REDUCTION_ERR_PCT,
             "%",
-            "error bar of the a_hv reduction (percentage points): (a/a_ref)·(err_a + err_ref), mean over hands; empty without error_estimate",
+            "error bar of the a_hv reduction (percentage points): (a/a_ref)·(unc_a + unc_ref) with unc = √(err² + (2·stat)²) (discretization and the window's statistics), mean over hands; empty without error_estimate",
         ),
         doc(REDUCTION_ERR_PCT[0], "%", "error bar of the x reduction, percentage points"),
         doc(REDUCTION_ERR_PCT[1], "%", "error bar of the y reduction, percentage points"),
@@ -206,7 +215,7 @@ pub mod ranking {
         doc(
             RANK_METRIC_ERR_PCT,
             "%",
-            "estimated discretization error of the rank metric, % of it, mean over hands",
+            "uncertainty of the rank metric (discretization and twice the window's statistical error, in quadrature), % of it, mean over hands",
         ),
         doc(
             PARETO,

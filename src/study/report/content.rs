@@ -915,6 +915,15 @@ fn error_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sectio
         fmt::num(worst(2), 2),
         fmt::num(worst(3), 2),
     ))));
+    let stat: Vec<f64> = results.iter().filter_map(|r| r.metrics()?.a_hv_stat_pct).collect();
+    if let Some(worst) = stat.iter().copied().reduce(f64::max) {
+        sec.push(Block::Paragraph(Text::from(format!(
+            "A window of finite length has a statistical error of its own (the blows vary from cycle to cycle): \
+             one standard error of the mean square by batch means over blocks of whole blows (merged pairwise \
+             until the estimate levels off), at most {worst:.2} % of a_hv here (per run and axis `*_stat_pct`). \
+             The error bars and ties combine it with the discretization error as √(err² + (2·stat)²) (`*_unc_pct`)."
+        ))));
+    }
     let ties: Vec<String> = rows
         .iter()
         .filter_map(|r| r.within_error_of.as_ref().map(|o| format!("`{}` and `{o}`", r.variant)))

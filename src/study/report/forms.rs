@@ -133,9 +133,12 @@ fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option
             let axes = std::array::from_fn(|k| {
                 let c = run?.computed()?;
                 let s = c.metrics.wh_rms.to_array()[k] / G;
+                // discretization (its ≈ 95 % estimate halved) and the window's statistics (one standard error)
+                let stat = c.metrics.wh_rms_stat_pct.map_or(0.0, |p| p.to_array()[k]) / 100.0 * s.abs();
                 let u_num = c.errors.and_then(|e| e.wh_rms[k]).map(|e| {
                     u_num_estimated = true;
-                    e.err_pct / 100.0 * s.abs() / ERROR_ESTIMATE_COVERAGE
+                    let disc = e.err_pct / 100.0 * s.abs() / ERROR_ESTIMATE_COVERAGE;
+                    (disc * disc + stat * stat).sqrt()
                 });
                 Some(Comparison {
                     simulated: s,
@@ -619,7 +622,7 @@ pub fn validation_section(plan: &Plan, parts: &[Part]) -> Option<Section> {
          u_val = √(u_num² + u_input² + u_D²), admissible when |E| ≤ 2·u_val on every axis of every operator and the \
          hands lie inside the human range (grip damping ratio, x, y and z frequencies of `HandBounds`). \
          u_D = {} % of the measured value ({}). u_num: the run's discretization error estimate read as a 95 % bound \
-         (k = 2){}. u_input is not estimated here (counts as 0, which makes the test stricter): the calibration \
+         (k = 2), with the window's statistical error (one standard error, batch means over whole blows) in quadrature{}. u_input is not estimated here (counts as 0, which makes the test stricter): the calibration \
          studies estimate it from the spread of the hands that fit as well.",
         s.measurement_uncertainty_pct,
         s.measurement_uncertainty_source,

@@ -130,6 +130,35 @@ fn error_columns(results: &[RunResult]) -> Vec<Column> {
         cols.push(f64_col(R::WH_RMS_ERR_PCT[k], err(&|e| e.wh_rms[k].map(|x| x.err_pct))));
     }
     cols.push(f64_col(R::A_HV_ERR_PCT, err(&|e| e.a_hv.map(|x| x.err_pct))));
+    let stat = |k: usize| -> Vec<Option<f64>> {
+        results
+            .iter()
+            .map(|r| {
+                let m = r.metrics()?;
+                if k < 3 {
+                    m.wh_rms_stat_pct.map(|s| s.to_array()[k])
+                } else {
+                    m.a_hv_stat_pct
+                }
+            })
+            .collect()
+    };
+    for k in 0..3 {
+        cols.push(f64_col(R::WH_RMS_STAT_PCT[k], stat(k)));
+    }
+    cols.push(f64_col(R::A_HV_STAT_PCT, stat(3)));
+    // discretization (≈ 95 %) and two standard errors of the window, in quadrature
+    let unc = |k: usize| -> Vec<Option<f64>> {
+        let e = err(&|e| if k < 3 { e.wh_rms[k] } else { e.a_hv }.map(|x| x.err_pct));
+        e.into_iter()
+            .zip(stat(k))
+            .map(|(e, s)| e.map(|e| (e * e + (2.0 * s.unwrap_or(0.0)).powi(2)).sqrt()))
+            .collect()
+    };
+    for k in 0..3 {
+        cols.push(f64_col(R::WH_RMS_UNC_PCT[k], unc(k)));
+    }
+    cols.push(f64_col(R::A_HV_UNC_PCT, unc(3)));
     cols.push(Column::new(
         R::ERR_METHOD.into(),
         results
@@ -345,10 +374,10 @@ fn against_reference(runs: &DataFrame) -> LazyFrame {
         col(R::WH_RMS[1]).alias("base_y"),
         col(R::WH_RMS[2]).alias("base_z"),
         col(R::BLOW_RATE_HZ).alias("base_blow"),
-        col(R::A_HV_ERR_PCT).alias("base_a_hv_err"),
-        col(R::WH_RMS_ERR_PCT[0]).alias("base_x_err"),
-        col(R::WH_RMS_ERR_PCT[1]).alias("base_y_err"),
-        col(R::WH_RMS_ERR_PCT[2]).alias("base_z_err"),
+        col(R::A_HV_UNC_PCT).alias("base_a_hv_err"),
+        col(R::WH_RMS_UNC_PCT[0]).alias("base_x_err"),
+        col(R::WH_RMS_UNC_PCT[1]).alias("base_y_err"),
+        col(R::WH_RMS_UNC_PCT[2]).alias("base_z_err"),
     ]);
     // the reduction's error bar in percentage points: (a/b)·(err_a + err_b)
     let red_err = |v: &str, b: &str, ve: &str, be: &str| col(v) / col(b) * (col(ve) + col(be));
@@ -365,10 +394,10 @@ fn against_reference(runs: &DataFrame) -> LazyFrame {
         reduction(R::WH_RMS[1], "base_y").alias("red_y"),
         reduction(R::WH_RMS[2], "base_z").alias("red_z"),
         (col(R::BLOW_RATE_HZ) / col("base_blow")).alias("blow_ratio"),
-        red_err(R::A_HV, "base_a_hv", R::A_HV_ERR_PCT, "base_a_hv_err").alias("red_err"),
-        red_err(R::WH_RMS[0], "base_x", R::WH_RMS_ERR_PCT[0], "base_x_err").alias("red_x_err"),
-        red_err(R::WH_RMS[1], "base_y", R::WH_RMS_ERR_PCT[1], "base_y_err").alias("red_y_err"),
-        red_err(R::WH_RMS[2], "base_z", R::WH_RMS_ERR_PCT[2], "base_z_err").alias("red_z_err"),
+        red_err(R::A_HV, "base_a_hv", R::A_HV_UNC_PCT, "base_a_hv_err").alias("red_err"),
+        red_err(R::WH_RMS[0], "base_x", R::WH_RMS_UNC_PCT[0], "base_x_err").alias("red_x_err"),
+        red_err(R::WH_RMS[1], "base_y", R::WH_RMS_UNC_PCT[1], "base_y_err").alias("red_y_err"),
+        red_err(R::WH_RMS[2], "base_z", R::WH_RMS_UNC_PCT[2], "base_z_err").alias("red_z_err"),
     ])
 }
 
@@ -407,7 +436,7 @@ fn per_variant_means(joined: LazyFrame, metric: &str) -> LazyFrame {
         col("red_x_err").mean().alias(K::REDUCTION_ERR_PCT[0]),
         col("red_y_err").mean().alias(K::REDUCTION_ERR_PCT[1]),
         col("red_z_err").mean().alias(K::REDUCTION_ERR_PCT[2]),
-        col(R::err_column(metric).unwrap_or(R::A_HV_ERR_PCT))
+        col(R::unc_column(metric).unwrap_or(R::A_HV_UNC_PCT))
             .mean()
             .alias(K::RANK_METRIC_ERR_PCT),
     ])
