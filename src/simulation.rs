@@ -159,14 +159,37 @@ pub fn run_with<O: Observer>(
     })
 }
 
-/// Estimated discretization errors of a run's Wh RMS per axis and a_hv
-/// (see [`crate::convergence`]).
+/// Estimated discretization errors of a run's Wh RMS per axis and a_hv,
+/// and of what it delivers to the bolt (see [`crate::convergence`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ErrorBars {
     /// Step levels used: 2 (dt, dt/2) or 3 (dt, dt/2, dt/4).
     pub levels: u8,
     pub wh_rms: [Option<Estimate>; 3],
     pub a_hv: Option<Estimate>,
+    /// Mean energy per blow (the published step reads it about 6 % low).
+    #[serde(default)]
+    pub energy_per_blow: Option<Estimate>,
+    /// Mean peak torque per blow.
+    #[serde(default)]
+    pub peak_torque: Option<Estimate>,
+    /// Mean angular impulse per blow.
+    #[serde(default)]
+    pub impulse_per_blow: Option<Estimate>,
+    /// Time to the joint's target torque.
+    #[serde(default)]
+    pub time_to_target: Option<Estimate>,
+}
+
+impl ErrorBars {
+    /// The estimate of a tightening metric's value.
+    pub fn of_tightening(&self, m: TighteningMetric) -> Option<Estimate> {
+        match m {
+            TighteningMetric::EnergyPerBlow => self.energy_per_blow,
+            TighteningMetric::PeakTorque => self.peak_torque,
+            TighteningMetric::TimeToTarget => self.time_to_target,
+        }
+    }
 }
 
 /// Runs `params` at its step and at `levels − 1` halvings of it: the run at
@@ -178,7 +201,7 @@ pub fn run_estimated(
     levels: u8,
 ) -> Result<(Outcome, ErrorBars), SimError> {
     let base = run(params, cfg, daily_hours)?;
-    let bars = error_bars(params, cfg, daily_hours, levels, &base.metrics)?;
+    let bars = error_bars(params, cfg, daily_hours, levels, &base)?;
     Ok((base, bars))
 }
 
@@ -189,21 +212,39 @@ pub fn error_bars(
     cfg: &MetricsConfig,
     daily_hours: f64,
     levels: u8,
-    base: &Metrics,
+    base: &Outcome,
 ) -> Result<ErrorBars, SimError> {
-    let values = |m: &Metrics| [m.wh_rms.x, m.wh_rms.y, m.wh_rms.z, m.a_hv];
-    let mut series: Vec<[f64; 4]> = vec![values(base)];
+    // a per-blow value the run lacks (no blow, target not reached) is NaN, which `estimate` refuses
+    let values = |o: &Outcome| {
+        let (m, t) = (&o.metrics, &o.summary.tightening);
+        let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        [
+            m.wh_rms.x,
+            m.wh_rms.y,
+            m.wh_rms.z,
+            m.a_hv,
+            v(t.energy_per_blow_j),
+            v(t.peak_torque_nm),
+            v(t.impulse_per_blow_nms),
+            v(t.time_to_target_s),
+        ]
+    };
+    let mut series: Vec<[f64; 8]> = vec![values(base)];
     let mut p = params.clone();
     for _ in 1..levels.clamp(2, 3) {
         p.integration.dt_s /= 2.0;
-        series.push(values(&run(&p, cfg, daily_hours)?.metrics));
+        series.push(values(&run(&p, cfg, daily_hours)?));
     }
     let of = |k: usize| estimate(&series.iter().map(|v| v[k]).collect::<Vec<_>>());
     let wh_rms = [of(0), of(1), of(2)];
     Ok(ErrorBars {
         levels: series.len() as u8,
         wh_rms,
-        a_hv: crate::convergence::a_hv_bound(base.wh_rms.to_array(), wh_rms, of(3)),
+        a_hv: crate::convergence::a_hv_bound(base.metrics.wh_rms.to_array(), wh_rms, of(3)),
+        energy_per_blow: of(4),
+        peak_torque: of(5),
+        impulse_per_blow: of(6),
+        time_to_target: of(7),
     })
 }
 

@@ -50,6 +50,29 @@ fn a_study_with_forms_answers_in_every_form() {
     assert!(!runs[1..].iter().any(|r| r[form] == "float" && r[variant] == "cut"));
     assert!(runs[1..].iter().all(|r| r[reference] == "baseline"));
 
+    // each run's tightening ratio carries the error of its energy per blow and its reference's
+    let (hand, ratio, ratio_err, e_err) = (
+        col("hand"),
+        col("tightening_ratio"),
+        col("tightening_ratio_err"),
+        col("energy_per_blow_err_pct"),
+    );
+    let num = |r: &Vec<String>, k: usize| -> f64 { r[k].parse().unwrap_or_else(|_| panic!("{k}: {r:?}")) };
+    for r in &runs[1..] {
+        let base = runs[1..]
+            .iter()
+            .find(|b| b[variant] == "baseline" && b[hand] == r[hand] && b[form] == r[form])
+            .unwrap();
+        let want = num(r, ratio) * (num(r, e_err) + num(base, e_err)) / 100.0;
+        assert!((num(r, ratio_err) - want).abs() <= 1e-9 * want.max(1.0), "{r:?}");
+        // the window's statistical error is there, and the uncertainty holds both
+        let (stat, unc, err) = (col("a_hv_stat_pct"), col("a_hv_unc_pct"), col("a_hv_err_pct"));
+        if !r[stat].is_empty() {
+            let want = (num(r, err).powi(2) + (2.0 * num(r, stat)).powi(2)).sqrt();
+            assert!((num(r, unc) - want).abs() < 1e-9 * want.max(1.0));
+        }
+    }
+
     // ranking: form first, each form ranked on its own, its baseline its reference
     let ranking = csv(&a.join("ranking.csv"));
     assert_eq!(ranking[0][0], "form");

@@ -177,7 +177,7 @@ pub fn simulate(a: SimulateArgs) -> Result<u8> {
             &cfg,
             a.metrics.daily_hours,
             a.error_levels,
-            &outcome.metrics,
+            &outcome,
         )?)
     } else {
         None
@@ -352,4 +352,18 @@ fn print_errors(e: &mitigate::simulation::ErrorBars) {
         one("z", e.wh_rms[2]),
         one("a_hv", e.a_hv)
     );
+    let per_blow = [
+        ("energy per blow", e.energy_per_blow),
+        ("peak torque", e.peak_torque),
+        ("impulse per blow", e.impulse_per_blow),
+        ("time to target", e.time_to_target),
+    ];
+    let given: Vec<String> = per_blow
+        .iter()
+        .filter(|(_, x)| x.is_some())
+        .map(|(n, x)| one(n, *x))
+        .collect();
+    if !given.is_empty() {
+        println!("  discretization error of the tightening: {}", given.join(", "));
+    }
 }

@@ -39,6 +39,15 @@ pub mod runs {
     /// both read at about 95 %; empty without `error_estimate`.
     pub const WH_RMS_UNC_PCT: [&str; 3] = ["wh_rms_x_unc_pct", "wh_rms_y_unc_pct", "wh_rms_z_unc_pct"];
     pub const A_HV_UNC_PCT: &str = "a_hv_unc_pct";
+    /// Estimated discretization error of the per-blow quantities and the
+    /// time to target, % of the value (empty without `error_estimate`).
+    pub const ENERGY_PER_BLOW_ERR_PCT: &str = "energy_per_blow_err_pct";
+    pub const PEAK_TORQUE_ERR_PCT: &str = "peak_torque_err_pct";
+    pub const IMPULSE_PER_BLOW_ERR_PCT: &str = "impulse_per_blow_err_pct";
+    pub const TIME_TO_TARGET_ERR_PCT: &str = "time_to_target_err_pct";
+    /// The tightening ratio's error bar with the same hand (its metric's
+    /// error and the reference's, summed), -; empty without `error_estimate`.
+    pub const TIGHTENING_RATIO_ERR: &str = "tightening_ratio_err";
     pub const A8: &str = "a8";
     pub const POINTS: &str = "points";
     pub const BLOW_RATE_HZ: &str = "blow_rate_hz";

@@ -159,6 +159,22 @@ fn error_columns(results: &[RunResult]) -> Vec<Column> {
         cols.push(f64_col(R::WH_RMS_UNC_PCT[k], unc(k)));
     }
     cols.push(f64_col(R::A_HV_UNC_PCT, unc(3)));
+    cols.push(f64_col(
+        R::ENERGY_PER_BLOW_ERR_PCT,
+        err(&|e| e.energy_per_blow.map(|x| x.err_pct)),
+    ));
+    cols.push(f64_col(
+        R::PEAK_TORQUE_ERR_PCT,
+        err(&|e| e.peak_torque.map(|x| x.err_pct)),
+    ));
+    cols.push(f64_col(
+        R::IMPULSE_PER_BLOW_ERR_PCT,
+        err(&|e| e.impulse_per_blow.map(|x| x.err_pct)),
+    ));
+    cols.push(f64_col(
+        R::TIME_TO_TARGET_ERR_PCT,
+        err(&|e| e.time_to_target.map(|x| x.err_pct)),
+    ));
     cols.push(Column::new(
         R::ERR_METHOD.into(),
         results
@@ -219,20 +235,35 @@ fn reference_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
         .iter()
         .map(|r| reference.get(r.variant.as_str()).map(|s| s.to_string()))
         .collect();
+    let reference_of = |r: &RunResult, reference: &Option<String>| -> Option<&RunResult> {
+        by_key
+            .get(&(reference.as_deref()?, r.hand.as_str(), r.form.as_str()))
+            .copied()
+    };
     let ratios: Vec<Option<f64>> = results
         .iter()
         .zip(&refs)
         .map(|(r, reference)| {
             let t = r.tightening()?;
-            let base = by_key
-                .get(&(reference.as_deref()?, r.hand.as_str(), r.form.as_str()))?
-                .tightening()?;
+            let base = reference_of(r, reference)?.tightening()?;
             metric.ratio(metric.value(&t), metric.value(&base))
+        })
+        .collect();
+    // the ratio's error bar: its metric's relative error and the reference's, summed
+    let metric_err =
+        |r: &RunResult| -> Option<f64> { r.computed()?.errors?.of_tightening(metric).map(|e| e.err_pct / 100.0) };
+    let ratio_errs: Vec<Option<f64>> = results
+        .iter()
+        .zip(&refs)
+        .zip(&ratios)
+        .map(|((r, reference), ratio)| {
+            Some(ratio.as_ref()? * (metric_err(r)? + metric_err(reference_of(r, reference)?)?))
         })
         .collect();
     vec![
         Column::new(R::REFERENCE.into(), refs),
         f64_col(R::TIGHTENING_RATIO, ratios),
+        f64_col(R::TIGHTENING_RATIO_ERR, ratio_errs),
     ]
 }
 
@@ -430,6 +461,9 @@ fn per_variant_means(joined: LazyFrame, metric: &str) -> LazyFrame {
         col(R::TIME_TO_TARGET_S).mean().alias(K::TIME_TO_TARGET_S_MEAN),
         col(R::TIGHTENING_RATIO).mean().alias(K::TIGHTENING_RATIO),
         col(R::TIGHTENING_RATIO).min().alias(K::TIGHTENING_RATIO_MIN),
+        (col(R::TIGHTENING_RATIO) + col(R::TIGHTENING_RATIO_ERR).fill_null(lit(0.0)))
+            .min()
+            .alias("tightening_ratio_hi_min"),
         col("blow_ratio").mean().alias(K::BLOW_RATE_RATIO),
         col("blow_ratio").min().alias("blow_ratio_min"),
         col("red_err").mean().alias(K::A_HV_REDUCTION_ERR_PCT),
@@ -458,7 +492,8 @@ fn tightening_check(plan: &Plan, tolerance_pct: f64) -> [Expr; 4] {
     let limit = 1.0 - tolerance_pct / 100.0;
     // the blow rate guards the per-blow metrics; a time to target already includes it
     let blow_guard = plan.tightening_metric != TighteningMetric::TimeToTarget;
-    let metric_low = col(K::TIGHTENING_RATIO_MIN).lt(lit(limit)).fill_null(lit(false));
+    // a ratio within its error bar of the limit is not a loss: the worst hand's ratio plus its error
+    let metric_low = col("tightening_ratio_hi_min").lt(lit(limit)).fill_null(lit(false));
     let blow_low = col("blow_ratio_min")
         .lt(lit(limit))
         .fill_null(lit(false))
