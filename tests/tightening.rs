@@ -193,3 +193,51 @@ fn the_old_proxy_is_the_mean_reaction_torque() {
         assert!((v - r).abs() <= 5e-3 * r, "{what}: {v} vs {r}");
     }
 }
+
+/// What a blow is: the contacts of each strike event counted from the
+/// trajectory alone (a contact starts where a tooth's force turns positive
+/// inside an event that began in the window) give the summary's contacts per
+/// blow; the held anvil has more than one contact per blow (the rebound is
+/// driven back onto the anvil), and never fewer than one.
+#[test]
+fn contacts_per_blow_match_the_trajectory() {
+    let p = setup("fixed-anvil", 0.3, 0.25);
+    let mut t = Trajectory { recs: vec![] };
+    let s = simulate(&Model::new(&p).unwrap(), &mut t).unwrap();
+    let start = (p.steps() - p.window_steps()) as usize;
+    let (mut blows, mut contacts) = (0u64, 0u64);
+    for k in 0..2 {
+        let mut i = 1;
+        while i < t.recs.len() {
+            let r = &t.recs;
+            if r[i].impact_event[k] && !r[i - 1].impact_event[k] {
+                // the event's contacts; a blow counts when its first contact lies in the window
+                let mut j = i;
+                let mut first: Option<usize> = None;
+                let mut n = 0;
+                while j < r.len() && r[j].impact_event[k] {
+                    if r[j].f_impact[k] > 0.0 && (j == i || r[j - 1].f_impact[k] <= 0.0) {
+                        first.get_or_insert(j);
+                        n += 1;
+                    }
+                    j += 1;
+                }
+                if first.is_some_and(|f| f >= start) {
+                    blows += 1;
+                    contacts += n;
+                }
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+    }
+    assert_eq!(blows, s.blows_in_window);
+    let c = s.tightening.contacts_per_blow.unwrap();
+    assert!(
+        (c - contacts as f64 / blows as f64).abs() < 1e-12,
+        "{c} vs {contacts}/{blows}"
+    );
+    assert!(c > 1.5, "the held anvil's blows have a second contact: {c}");
+    assert!(s.tightening.later_contact_energy_j.unwrap() > 0.0);
+}

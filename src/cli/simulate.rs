@@ -317,6 +317,9 @@ fn print_blows(s: &SimSummary) {
             "  per blow: energy {e:.3} J (min {e0:.3}), peak torque {p:.1} N m (min {p0:.1}), impulse {i:.4} N m s (min {i0:.4})"
         );
     }
+    if let (Some(c), Some(later)) = (t.contacts_per_blow, t.later_contact_energy_j) {
+        println!("  contacts per blow {c:.2}; energy at the later contacts {later:.3} J per blow");
+    }
     if let Some(tq) = t.joint_torque_nm {
         println!(
             "  joint: {tq:.1} N m at the end; target {}",

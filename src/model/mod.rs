@@ -1092,6 +1092,15 @@ pub struct Tightening {
     pub impulse_per_blow_nms: Option<f64>,
     #[serde(default)]
     pub impulse_per_blow_min_nms: Option<f64>,
+    /// What a blow is: a strike event (the teeth engaged, until the hammer
+    /// lifts clear) with all its contacts. Mean number of separate
+    /// hammer/anvil contacts per blow in the window (1: one clean strike).
+    #[serde(default)]
+    pub contacts_per_blow: Option<f64>,
+    /// Mean kinetic energy of the hammer relative to the anvil at the onset
+    /// of a blow's later contacts (after the first), per blow, J.
+    #[serde(default)]
+    pub later_contact_energy_j: Option<f64>,
     /// Joint load: the torque it holds at the end of the run, N m.
     #[serde(default)]
     pub joint_torque_nm: Option<f64>,
@@ -1113,6 +1122,13 @@ struct BlowTally {
     n: u64,
     sum: [f64; 3],
     min: [f64; 3],
+    /// Whether tooth k touched at the previous step of its open blow.
+    touching: [bool; 2],
+    contacts_in_blow: [u64; 2],
+    /// Separate contacts of the blows closed so far, and the energy at the
+    /// onsets of their later contacts.
+    contacts: u64,
+    later_energy: f64,
 }
 
 impl BlowTally {
@@ -1126,11 +1142,42 @@ impl BlowTally {
             n: 0,
             sum: [0.0; 3],
             min: [f64::INFINITY; 3],
+            touching: [false; 2],
+            contacts_in_blow: [0; 2],
+            contacts: 0,
+            later_energy: 0.0,
+        }
+    }
+
+    /// Counts a contact of the open blow at tooth `k` when it starts
+    /// (`touch`: the tooth carries force at this step; `w_rel`: the hammer's
+    /// speed relative to the anvil, rad/s).
+    fn contact(&mut self, k: usize, touch: bool, w_rel: f64, j_ham: f64) {
+        if touch && !self.touching[k] {
+            self.contacts += 1;
+            // the blow's first contact was counted at its onset
+            if self.contacts_in_blow[k] > 0 {
+                self.later_energy += 0.5 * j_ham * w_rel * w_rel;
+            }
+            self.contacts_in_blow[k] += 1;
+        }
+        self.touching[k] = touch;
+    }
+
+    /// Mean contacts per blow and energy of the later contacts per blow.
+    fn contacts_summary(&self) -> (Option<f64>, Option<f64>) {
+        if self.n == 0 {
+            (None, None)
+        } else {
+            let n = self.n as f64;
+            (Some(self.contacts as f64 / n), Some(self.later_energy / n))
         }
     }
 
     /// Ends the blow in progress at tooth `k`, if any.
     fn close(&mut self, k: usize, r_ham: f64, dt: f64) {
+        self.touching[k] = false;
+        self.contacts_in_blow[k] = 0;
         if std::mem::take(&mut self.open[k]) {
             let vals = [self.onset_energy[k], r_ham * self.peak[k], r_ham * self.impulse[k] * dt];
             self.n += 1;
@@ -1221,6 +1268,7 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
             if tally.open[k] {
                 tally.peak[k] = tally.peak[k].max(rec.f_impact[k]);
                 tally.impulse[k] += rec.f_impact[k];
+                tally.contact(k, rec.f_impact[k] > 0.0, rec.w_ham - rec.w_anv, model.j_ham);
             }
         }
         if let Some(j) = joint {
@@ -1258,6 +1306,7 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
     let n_win = (model.steps - model.window_start) as f64;
     let t_win = n_win * model.dt;
     let ((e, e_min), (pk, pk_min), (imp, imp_min)) = (tally.mean_min(0), tally.mean_min(1), tally.mean_min(2));
+    let (contacts_per_blow, later_contact_energy_j) = tally.contacts_summary();
     Ok(SimSummary {
         steps: model.steps,
         blows_in_window: blows,
@@ -1270,6 +1319,8 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
             peak_torque_min_nm: pk_min,
             impulse_per_blow_nms: imp,
             impulse_per_blow_min_nms: imp_min,
+            contacts_per_blow,
+            later_contact_energy_j,
             joint_torque_nm: joint.map(|j| j.torque(s.joint_angle)),
             blows_to_target: to_target.map(|t| t.0),
             time_to_target_s: to_target.map(|t| t.1),

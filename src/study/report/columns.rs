@@ -61,6 +61,10 @@ pub mod runs {
     pub const PEAK_TORQUE_MIN_NM: &str = "peak_torque_min_nm";
     pub const IMPULSE_PER_BLOW_NMS: &str = "impulse_per_blow_nms";
     pub const IMPULSE_PER_BLOW_MIN_NMS: &str = "impulse_per_blow_min_nms";
+    /// What a blow is: separate hammer/anvil contacts per blow (mean) and the
+    /// energy at the onsets of the later contacts, J per blow.
+    pub const CONTACTS_PER_BLOW: &str = "contacts_per_blow";
+    pub const LATER_CONTACT_ENERGY_J: &str = "later_contact_energy_j";
     /// Joint load: torque at the end (N m), blows and time to target (s); empty without joint or target.
     pub const JOINT_TORQUE_NM: &str = "joint_torque_nm";
     pub const BLOWS_TO_TARGET: &str = "blows_to_target";

@@ -736,8 +736,10 @@ pub fn hammer_section(parts: &[Part]) -> Section {
             "peak floor force (kN)",
             "peak spring force (kN)",
             "energy per blow (J)",
+            "contacts per blow",
+            "later contacts' energy (J per blow)",
         ],
-        &Align::columns("lrrrrr"),
+        &Align::columns("lrrrrrrr"),
     );
     for p in parts {
         let runs: Vec<(&RunResult, &crate::study::expand::RunSpec)> = p
@@ -768,6 +770,8 @@ pub fn hammer_section(parts: &[Part]) -> Section {
             fmt::num(floor, 2),
             fmt::num(spring, 2),
             fmt::num(mean(&|r, _| r.tightening().and_then(|t| t.energy_per_blow_j)), 3),
+            fmt::num(mean(&|r, _| r.tightening().and_then(|t| t.contacts_per_blow)), 2),
+            fmt::num(mean(&|r, _| r.tightening().and_then(|t| t.later_contact_energy_j)), 3),
         ]);
         if let (Some(rate), Some(lift), Some(floor), Some(spring)) = (rate, lift, floor, spring) {
             far |= lift > 2.0 * ARTICLE_LIFT_MM;

@@ -193,6 +193,8 @@ fn tightening_columns(results: &[RunResult]) -> Vec<Column> {
         results.iter().map(|r| r.tightening().and_then(|t| f(&t))).collect()
     };
     cols.push(f64_col(R::BLOW_RATE_HZ, tight(&|t| Some(t.blow_rate_hz))));
+    cols.push(f64_col(R::CONTACTS_PER_BLOW, tight(&|t| t.contacts_per_blow)));
+    cols.push(f64_col(R::LATER_CONTACT_ENERGY_J, tight(&|t| t.later_contact_energy_j)));
     cols.push(f64_col(
         R::MEAN_REACTION_TORQUE_NM,
         tight(&|t| Some(t.mean_reaction_torque_nm)),
