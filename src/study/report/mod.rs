@@ -14,6 +14,7 @@ pub mod names;
 pub mod output;
 pub mod plots;
 pub mod render;
+pub mod rows;
 pub mod stored;
 pub mod tables;
 
