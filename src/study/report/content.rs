@@ -48,8 +48,6 @@ pub fn document(
     out: &Path,
 ) -> Result<Document, StudyError> {
     let mut sections = vec![];
-    sections.extend(question_section(plan));
-    sections.push(baseline_section(plan));
     if let Some(ranking) = ranking {
         sections.extend(ranking_sections(plan, ranking, results)?);
     }
@@ -57,14 +55,24 @@ pub fn document(
     sections.extend(sensitivity.map(|a| sensitivity_section(plan, a)));
     sections.extend(validation);
     sections.extend(calibration);
+    Ok(framed(plan, results, sections, figures, out))
+}
+
+/// A document of `body`: the question and the baseline before it, the
+/// figures, failed runs, per-run results and how to rerun after it.
+fn framed(plan: &Plan, results: &[RunResult], body: Vec<Section>, figures: &Figures, out: &Path) -> Document {
+    let mut sections = vec![];
+    sections.extend(question_section(plan));
+    sections.push(baseline_section(plan));
+    sections.extend(body);
     sections.push(figures_section(figures));
     sections.push(failed_runs_section(results));
     sections.push(per_run_section(results));
     sections.push(rerun_section(plan, out));
-    Ok(Document {
+    Document {
         title: plan.file.study.title.clone(),
         sections,
-    })
+    }
 }
 
 /// The document of a study with `forms`: the answer in every admissible
@@ -79,10 +87,7 @@ pub(crate) fn forms_document(
     out: &Path,
 ) -> Result<Document, StudyError> {
     use crate::study::report::forms;
-    let mut sections = vec![];
-    sections.extend(question_section(plan));
-    sections.push(baseline_section(plan));
-    sections.push(forms::answer_section(plan, parts));
+    let mut sections = vec![forms::answer_section(plan, parts)];
     sections.extend(forms::validation_section(plan, parts));
     // a form with only its baseline has nothing to rank: the validation and hammer sections say what it does
     for p in parts.iter().filter(|p| p.plan.variants.len() > 1) {
@@ -94,14 +99,7 @@ pub(crate) fn forms_document(
         sections.extend(own);
     }
     sections.push(forms::hammer_section(parts));
-    sections.push(figures_section(figures));
-    sections.push(failed_runs_section(results));
-    sections.push(per_run_section(results));
-    sections.push(rerun_section(plan, out));
-    Ok(Document {
-        title: plan.file.study.title.clone(),
-        sections,
-    })
+    Ok(framed(plan, results, sections, figures, out))
 }
 
 /// The study's purpose as written (cut at 2 000 characters), if it has one.
