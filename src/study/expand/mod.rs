@@ -981,6 +981,16 @@ fn resolve_forms(file: &StudyFile, base: &Params) -> Result<Vec<(FormInfo, Param
             apply_located(file, t, &mut p)?;
         }
         let hand_models = match &f.hands {
+            Some(h) if h.is_empty() => {
+                return Err(file.error_at(
+                    &f.name,
+                    0,
+                    format!(
+                        "form `{}` has an empty hand population; list its hands or leave `hands` out for the study's",
+                        f.name
+                    ),
+                ))
+            }
             Some(h) => resolve_hands(file, h)?,
             None => resolve_hands(file, &file.study.hands)?,
         };
@@ -1703,6 +1713,9 @@ mod tests {
             r#"{BASE} forms: [Form(name: "bad", overrides: [Set(path: "mitigation.isolator_hz", value: 30)])])"#
         ));
         assert!(e.contains("form `bad`: the baseline cannot run"), "{e}");
+        // a form without hands
+        let e = err(format!(r#"{BASE} forms: [Form(name: "empty", hands: Some([]))])"#));
+        assert!(e.contains("form `empty` has an empty hand population"), "{e}");
         // a form named like the baseline
         let e = err(format!(r#"{BASE} forms: [Form(name: "baseline")])"#));
         assert!(e.contains("form name `baseline`"), "{e}");
