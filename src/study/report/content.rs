@@ -187,27 +187,19 @@ fn baseline_section(plan: &Plan) -> Section {
         };
         base.push(t);
     }
-    base.push(Text::from(if s.forms.is_empty() {
-        format!(
-            "{} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {} hands = {} runs",
-            s.duration_s,
-            s.window_s,
-            s.daily_hours,
-            plan.variants.len(),
-            plan.hands.len(),
-            plan.runs.len()
-        )
+    let matrix = if s.forms.is_empty() {
+        format!("{} hands", plan.hands.len())
     } else {
-        format!(
-            "{} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {} forms × their hands = {} runs",
-            s.duration_s,
-            s.window_s,
-            s.daily_hours,
-            plan.variants.len(),
-            plan.forms.len(),
-            plan.runs.len()
-        )
-    }));
+        format!("{} forms × their hands", plan.forms.len())
+    };
+    base.push(Text::from(format!(
+        "{} s simulated per run, metrics over the last {} s, daily exposure {} h; {} variants × {matrix} = {} runs",
+        s.duration_s,
+        s.window_s,
+        s.daily_hours,
+        plan.variants.len(),
+        plan.runs.len()
+    )));
     let mut b = Section::new("Baseline");
     b.push(Block::List(base));
     b
