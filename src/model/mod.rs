@@ -47,18 +47,8 @@ pub struct Model {
     lg_v: f64,
     ls_h: f64,
     ls_v: f64,
-    k_long: f64,
-    b_long: f64,
-    k_tran: f64,
-    b_tran: f64,
-    k_vert: f64,
-    b_vert: f64,
-    kttau_xyz: f64,
-    bttau_xyz: f64,
-    kttau_grip: f64,
-    bttau_grip: f64,
-    k_tip: f64,
-    b_tip: f64,
+    /// The grip and tip restraints' spring and damper rates.
+    restraint: RestraintRates,
     k_ham: f64,
     b_ham: f64,
     kp_ham: f64,
@@ -251,6 +241,7 @@ impl<O: Observer + ?Sized> Observer for &mut O {
 
 /// The grip and tip restraints' spring and damper rates, as the script
 /// derives them from their natural frequencies and damping ratios.
+#[derive(Debug, Clone, Copy)]
 struct RestraintRates {
     k_long: f64,
     b_long: f64,
@@ -419,18 +410,7 @@ impl Model {
             lg_v: p.grip.vertical_m,
             ls_h: p.sensor.horizontal_m,
             ls_v: p.sensor.vertical_m,
-            k_long: r.k_long,
-            b_long: r.b_long,
-            k_tran: r.k_tran,
-            b_tran: r.b_tran,
-            k_vert: r.k_vert,
-            b_vert: r.b_vert,
-            kttau_xyz: r.kttau_xyz,
-            bttau_xyz: r.bttau_xyz,
-            kttau_grip: r.kttau_grip,
-            bttau_grip: r.bttau_grip,
-            k_tip: r.k_tip,
-            b_tip: r.b_tip,
+            restraint: r,
             k_ham: h.k_ham,
             b_ham: h.b_ham,
             kp_ham: h.kp_ham,
@@ -684,9 +664,9 @@ impl Model {
     #[inline(always)]
     fn hand_forces(&self, q: &[f64; 3], dq: &[f64; 3]) -> [f64; 3] {
         [
-            self.k_tran * q[0] + self.b_tran * dq[0],
-            self.k_vert * q[1] + self.b_vert * dq[1],
-            self.k_long * q[2] + self.b_long * dq[2],
+            self.restraint.k_tran * q[0] + self.restraint.b_tran * dq[0],
+            self.restraint.k_vert * q[1] + self.restraint.b_vert * dq[1],
+            self.restraint.k_long * q[2] + self.restraint.b_long * dq[2],
         ]
     }
 
@@ -706,14 +686,14 @@ impl Model {
     fn restraints(&self, s: &State, v: &Velocities) -> Restraints {
         let dq_tip = self.tip_velocity(v);
         Restraints {
-            tau_grip: self.kttau_grip * s.q_roll_grip + self.bttau_grip * v.w_cg,
-            tau_long: self.kttau_xyz * s.qtau_grip[2] + self.bttau_xyz * v.w_cg,
-            tau_tran: self.kttau_xyz * s.qtau_grip[0] + self.bttau_xyz * v.w_y,
-            tau_vert: self.kttau_xyz * s.qtau_grip[1] + self.bttau_xyz * v.w_vert,
+            tau_grip: self.restraint.kttau_grip * s.q_roll_grip + self.restraint.bttau_grip * v.w_cg,
+            tau_long: self.restraint.kttau_xyz * s.qtau_grip[2] + self.restraint.bttau_xyz * v.w_cg,
+            tau_tran: self.restraint.kttau_xyz * s.qtau_grip[0] + self.restraint.bttau_xyz * v.w_y,
+            tau_vert: self.restraint.kttau_xyz * s.qtau_grip[1] + self.restraint.bttau_xyz * v.w_vert,
             f_tip: [
-                self.k_tip * s.q_tip[0] + self.b_tip * dq_tip[0],
-                self.k_tip * s.q_tip[1] + self.b_tip * dq_tip[1],
-                self.k_tip * s.q_tip[2] + self.b_tip * dq_tip[2],
+                self.restraint.k_tip * s.q_tip[0] + self.restraint.b_tip * dq_tip[0],
+                self.restraint.k_tip * s.q_tip[1] + self.restraint.b_tip * dq_tip[1],
+                self.restraint.k_tip * s.q_tip[2] + self.restraint.b_tip * dq_tip[2],
             ],
             dq_tip,
         }
