@@ -126,39 +126,42 @@ fn error_columns(results: &[RunResult]) -> Vec<Column> {
             .map(|r| r.computed().and_then(|c| c.errors.as_ref()).and_then(f))
             .collect()
     };
-    for k in 0..3 {
-        cols.push(f64_col(R::WH_RMS_ERR_PCT[k], err(&|e| e.wh_rms[k].map(|x| x.err_pct))));
+    // per metric (Wh RMS x, y, z, then a_hv): the discretization error and
+    // the window's statistical error, each computed once
+    let errs: Vec<Vec<Option<f64>>> = (0..4)
+        .map(|k| err(&|e| if k < 3 { e.wh_rms[k] } else { e.a_hv }.map(|x| x.err_pct)))
+        .collect();
+    let stats: Vec<Vec<Option<f64>>> = (0..4)
+        .map(|k| {
+            results
+                .iter()
+                .map(|r| {
+                    let m = r.metrics()?;
+                    if k < 3 {
+                        m.wh_rms_stat_pct.map(|s| s.to_array()[k])
+                    } else {
+                        m.a_hv_stat_pct
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let name = |axes: [&'static str; 3], a_hv: &'static str, k: usize| if k < 3 { axes[k] } else { a_hv };
+    for (k, e) in errs.iter().enumerate() {
+        cols.push(f64_col(name(R::WH_RMS_ERR_PCT, R::A_HV_ERR_PCT, k), e.clone()));
     }
-    cols.push(f64_col(R::A_HV_ERR_PCT, err(&|e| e.a_hv.map(|x| x.err_pct))));
-    let stat = |k: usize| -> Vec<Option<f64>> {
-        results
-            .iter()
-            .map(|r| {
-                let m = r.metrics()?;
-                if k < 3 {
-                    m.wh_rms_stat_pct.map(|s| s.to_array()[k])
-                } else {
-                    m.a_hv_stat_pct
-                }
-            })
-            .collect()
-    };
-    for k in 0..3 {
-        cols.push(f64_col(R::WH_RMS_STAT_PCT[k], stat(k)));
+    for (k, st) in stats.iter().enumerate() {
+        cols.push(f64_col(name(R::WH_RMS_STAT_PCT, R::A_HV_STAT_PCT, k), st.clone()));
     }
-    cols.push(f64_col(R::A_HV_STAT_PCT, stat(3)));
     // discretization (≈ 95 %) and two standard errors of the window, in quadrature
-    let unc = |k: usize| -> Vec<Option<f64>> {
-        let e = err(&|e| if k < 3 { e.wh_rms[k] } else { e.a_hv }.map(|x| x.err_pct));
-        e.into_iter()
-            .zip(stat(k))
+    for (k, (e, st)) in errs.iter().zip(&stats).enumerate() {
+        let unc = e
+            .iter()
+            .zip(st)
             .map(|(e, s)| e.map(|e| (e * e + (2.0 * s.unwrap_or(0.0)).powi(2)).sqrt()))
-            .collect()
-    };
-    for k in 0..3 {
-        cols.push(f64_col(R::WH_RMS_UNC_PCT[k], unc(k)));
+            .collect();
+        cols.push(f64_col(name(R::WH_RMS_UNC_PCT, R::A_HV_UNC_PCT, k), unc));
     }
-    cols.push(f64_col(R::A_HV_UNC_PCT, unc(3)));
     cols.push(f64_col(
         R::ENERGY_PER_BLOW_ERR_PCT,
         err(&|e| e.energy_per_blow.map(|x| x.err_pct)),
