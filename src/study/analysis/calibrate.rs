@@ -269,6 +269,15 @@ pub struct Calibrated {
 /// taken as an expanded uncertainty at about 95 %, so u_num = estimate / 2.
 pub const ERROR_ESTIMATE_COVERAGE: f64 = 2.0;
 
+/// The discretization part of u_num of the Wh RMS `value` of axis `k` (in
+/// `value`'s unit): the run's error estimate read as an expanded (≈ 95 %)
+/// uncertainty; `None` without an estimate.
+pub fn discretization_uncertainty(errors: Option<crate::simulation::ErrorBars>, k: usize, value: f64) -> Option<f64> {
+    errors
+        .and_then(|b| b.wh_rms[k])
+        .map(|e| e.err_pct / 100.0 * value.abs() / ERROR_ESTIMATE_COVERAGE)
+}
+
 impl Calibrated {
     /// The V&V 20 comparison of axis `k` with the measurement's standard
     /// uncertainty `u_d_pct` (% of the measured value); an uncertainty not
@@ -374,10 +383,7 @@ pub fn best_points(
             .find(|r| r.index == run)
             .and_then(|r| r.computed())
             .and_then(|c| c.errors);
-        std::array::from_fn(|k| {
-            bars.and_then(|b| b.wh_rms[k])
-                .map(|e| e.err_pct / 100.0 * model[k].abs() / ERROR_ESTIMATE_COVERAGE)
-        })
+        std::array::from_fn(|k| discretization_uncertainty(bars, k, model[k]))
     };
     measured
         .iter()

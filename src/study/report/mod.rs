@@ -272,7 +272,8 @@ fn forms_report(
     if let Some(mut v) = forms::validation_table(&parts)? {
         tables::write_csv(&mut v, &dir.join(names::VALIDATION))?;
     }
-    // the one-form figures for the first admissible form (or the first)
+    // the one-form figures for the first admissible form that ranks a variant (else any that
+    // ranks one, else the first admissible, else the first)
     let admissible = forms::admissible(&parts);
     let ranks = |p: &&forms::Part| p.plan.variants.len() > 1;
     let shown = admissible
