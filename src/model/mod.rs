@@ -1336,3 +1336,129 @@ fn check_finite(s: &State, t_s: f64) -> Result<(), SimError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    //! The contact law of both schemes on a toy with an exact solution: a
+    //! mass on a soft spring (40 Hz) that swings just far enough to touch a
+    //! stiff spring-damper stop (1 200 Hz, ζ 0.03, the published impact's
+    //! rate and ratio) at 1 mm — a grazing contact of about 100 µs, the
+    //! kind whose occurrence and strength a step can flip.
+    use super::contact;
+    use std::f64::consts::PI;
+
+    const M: f64 = 1.0;
+    const GAP: f64 = 1.0e-3;
+    const W0: f64 = 2.0 * PI * 40.0;
+    const W1: f64 = 2.0 * PI * 1200.0;
+    const ZETA: f64 = 0.03;
+
+    fn k0() -> f64 {
+        M * W0 * W0
+    }
+    fn k1() -> f64 {
+        M * W1 * W1
+    }
+    fn b1() -> f64 {
+        2.0 * ZETA * (k1() * M).sqrt()
+    }
+
+    /// The contact of a free swing of amplitude `amp` from x = 0 (v = amp·ω₀):
+    /// its start time, duration and impulse ∫(k₁q + b₁q̇)dt, from the exact
+    /// piecewise-linear solution. In contact u = x − x_e (x_e = k₁g/K,
+    /// K = k₀ + k₁) is a damped oscillation that starts at u₀ = g − x_e with
+    /// the touching speed and ends when it is back at u₀; there
+    /// ∫u dt = −m·(v_out − v_in)/K, so the impulse is k₁·(∫u dt − u₀·τ).
+    fn exact(amp: f64) -> (f64, f64, f64) {
+        let t_in = (GAP / amp).asin() / W0;
+        let v_in = W0 * (amp * amp - GAP * GAP).sqrt();
+        let big_k = k0() + k1();
+        let u0 = GAP - k1() * GAP / big_k;
+        let wn = (big_k / M).sqrt();
+        let zc = b1() / (2.0 * (big_k * M).sqrt());
+        let (wd, s) = (wn * (1.0 - zc * zc).sqrt(), zc * wn);
+        let c = (v_in + s * u0) / wd;
+        let u = |t: f64| (-s * t).exp() * (u0 * (wd * t).cos() + c * (wd * t).sin());
+        let du = |t: f64| {
+            (-s * t).exp()
+                * (-s * (u0 * (wd * t).cos() + c * (wd * t).sin()) + wd * (c * (wd * t).cos() - u0 * (wd * t).sin()))
+        };
+        let h = 1e-3 / wd;
+        let mut t = h;
+        while u(t) > u0 {
+            t += h;
+        }
+        let (mut lo, mut hi) = (t - h, t);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if u(mid) > u0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let tau = 0.5 * (lo + hi);
+        let impulse = k1() * (-M * (du(tau) - v_in) / big_k - u0 * tau);
+        (t_in, tau, impulse)
+    }
+
+    /// The stop's impulse on the mass, integrated from `t0` for `span`
+    /// seconds of the exact free swing: the converged scheme's step
+    /// (`LOCATE`: semi-implicit, the contact located in the step, the
+    /// velocity started half a step back as leapfrog needs) or the
+    /// published one (explicit, switched at step boundaries).
+    fn impulse<const LOCATE: bool>(amp: f64, t0: f64, span: f64, dt: f64) -> f64 {
+        let (k0, k1, b1) = (k0(), k1(), b1());
+        let mut x = amp * (W0 * t0).sin();
+        let mut v = amp * W0 * (W0 * t0).cos();
+        if LOCATE {
+            v += k0 * x / M * dt / 2.0;
+        }
+        let mut j = 0.0;
+        for _ in 0..(span / dt).round() as u64 {
+            let f = contact::<LOCATE>(x - GAP, v, dt, |q| k1 * q + b1 * v);
+            j += f * dt;
+            let a = (-k0 * x - f) / M;
+            if LOCATE {
+                v += a * dt;
+                x += v * dt;
+            } else {
+                x += v * dt;
+                v += a * dt;
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn a_located_grazing_contact_agrees_with_fine_explicit_euler_and_the_exact_impulse() {
+        let amp = GAP * (1.0 + 1e-4);
+        let (t_in, tau, exact) = exact(amp);
+        assert!((100e-6..110e-6).contains(&tau), "contact lasts {tau} s");
+        let (t0, span) = (t_in - 200e-6, tau + 400e-6);
+        let err = |j: f64| j / exact - 1.0;
+        let located = err(impulse::<true>(amp, t0, span, 1e-6));
+        let located_fine = err(impulse::<true>(amp, t0, span, 0.25e-6));
+        let explicit_fine = err(impulse::<false>(amp, t0, span, 1e-9));
+        // measured: +0.74 %, +0.18 %, +0.011 %
+        assert!(located.abs() < 0.02, "located at 1 µs: {located}");
+        assert!(explicit_fine.abs() < 1e-3, "explicit at 1 ns: {explicit_fine}");
+        assert!((located - explicit_fine).abs() < 0.02, "{located} vs {explicit_fine}");
+        // first order: a quarter of the step, about a quarter of the error
+        let ratio = located_fine / located;
+        assert!((0.15..0.4).contains(&ratio), "error ratio at dt/4: {ratio}");
+    }
+
+    #[test]
+    fn a_near_miss_stays_a_miss_in_the_located_scheme_and_in_fine_explicit_euler() {
+        // 0.01 % short of the stop: no contact. The published step gains
+        // energy every step ((1 + ω₀²dt²)^½ per step, 0.08 % a period at
+        // 1 µs) and touches after one swing; the located scheme and explicit
+        // Euler at 1 ns do not.
+        let amp = GAP * (1.0 - 1e-4);
+        let period = 1.0 / 40.0;
+        assert_eq!(impulse::<true>(amp, 0.0, 1.5 * period, 1e-6), 0.0);
+        assert_eq!(impulse::<false>(amp, 0.0, 0.4 * period, 1e-9), 0.0);
+        assert!(impulse::<false>(amp, 0.0, 1.5 * period, 1e-6) > 0.0);
+    }
+}

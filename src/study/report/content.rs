@@ -767,13 +767,15 @@ fn error_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sectio
     };
     let story = match s.scheme {
         IntegrationScheme::PublishedEuler => format!(
-            "The runs use {scheme} at dt = {dt:e} s, which is not converged on every axis: on the held anvil it reads the x axis \
-             several per cent low (by a different amount for each hand) and y and z within about 1.5 %, and event timing adds a jitter of 1-2 %. \
+            "The runs use {scheme} at dt = {dt:e} s, which is not converged on every axis: on the held anvil its x axis lies up to 6 % \
+             from the converged value (low or high, by a different amount for each hand) and y and z within about 1.5 %; it reaches \
+             the converged scheme's value only at steps 16-64 times finer. \
              For converged numbers set `scheme: Converged` (its Wh RMS changes by less than 0.5 % when the step is halved), \
              and `error_estimate: true` for an error bar on each number."
         ),
         IntegrationScheme::Converged => format!(
-            "The runs use {scheme} at dt = {dt:e} s, whose Wh RMS changes by less than 0.5 % when the step is halved; \
+            "The runs use {scheme} at dt = {dt:e} s, whose Wh RMS changes by less than 0.5 % when the step is halved \
+             (what still changes is mostly the window's statistics: the blows are chaotic, so each step gives another sample of them); \
              `error_estimate: true` gives each number its error bar."
         ),
     };

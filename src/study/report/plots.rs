@@ -601,3 +601,101 @@ pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), Stud
     };
     both_sized(stem, (SIZE.0, 900), &|r| d.go(r), &|r| d.go(r))
 }
+
+/// One line of a quantity against the time step: its legend label and
+/// (dt in s, value) points.
+pub struct StepSeries {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A quantity against the time step on a log₂ step axis, one line with
+/// markers per series, and a shaded horizontal band `(low, high, label)`
+/// (for example the converged value ± twice the window's statistical error).
+pub fn step_convergence(
+    stem: &Path,
+    title: &str,
+    y_desc: &str,
+    series: &[StepSeries],
+    band: Option<(f64, f64, String)>,
+) -> Result<(), StudyError> {
+    let log_dt = |dt: f64| (dt / 1e-6).log2();
+    let pts: Vec<Vec<(f64, f64)>> = series
+        .iter()
+        .map(|s| s.points.iter().map(|&(dt, v)| (log_dt(dt), v)).collect())
+        .collect();
+    let all = pts.iter().flatten();
+    let (x_lo, x_hi) = all.clone().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p.0), hi.max(p.0))
+    });
+    let (mut y_lo, mut y_hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p.1), hi.max(p.1))
+    });
+    if let Some((lo, hi, _)) = &band {
+        (y_lo, y_hi) = (y_lo.min(*lo), y_hi.max(*hi));
+    }
+    if !(x_lo.is_finite() && y_lo.is_finite()) {
+        return Err(plot_err(stem, "no points to draw"));
+    }
+    let pad = 0.15 * (y_hi - y_lo).max(1e-9 * y_hi.abs().max(1.0));
+    struct Draw<'a> {
+        title: &'a str,
+        y_desc: &'a str,
+        labels: Vec<&'a str>,
+        pts: Vec<Vec<(f64, f64)>>,
+        band: &'a Option<(f64, f64, String)>,
+        x: (f64, f64),
+        y: (f64, f64),
+    }
+    impl Draw<'_> {
+        fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            let mut chart = xy_chart(
+                root,
+                self.title,
+                self.x.0..self.x.1,
+                self.y.0..self.y.1,
+                "log₂(dt / 1 µs): 0 = the published 1 µs, −5 = 0.03 µs",
+                self.y_desc,
+            )?;
+            if let Some((lo, hi, label)) = self.band {
+                let grey = RGBColor(120, 120, 120);
+                chart
+                    .draw_series([Rectangle::new(
+                        [(self.x.0, *lo), (self.x.1, *hi)],
+                        grey.mix(0.2).filled(),
+                    )])
+                    .map_err(|e| e.to_string())?
+                    .label(label.clone())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], grey.mix(0.3).filled()));
+            }
+            for (i, (label, pts)) in self.labels.iter().zip(&self.pts).enumerate() {
+                let color = PALETTE[(i + 1) % PALETTE.len()];
+                chart
+                    .draw_series(segments(pts, color.stroke_width(2)))
+                    .map_err(|e| e.to_string())?
+                    .label(label.to_string())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                    .map_err(|e| e.to_string())?;
+            }
+            draw_legend(&mut chart)
+        }
+    }
+    let d = Draw {
+        title,
+        y_desc,
+        labels: series.iter().map(|s| s.label.as_str()).collect(),
+        pts: pts
+            .into_iter()
+            .map(|mut p| {
+                p.sort_by(|a, b| a.0.total_cmp(&b.0));
+                p
+            })
+            .collect(),
+        band: &band,
+        x: (x_lo - 0.5, x_hi + 0.5),
+        y: (y_lo - pad, y_hi + pad),
+    };
+    both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
+}
