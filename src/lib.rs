@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod convergence;
+pub mod declaration;
 pub mod error;
 pub mod metrics;
 pub mod model;

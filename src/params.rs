@@ -350,6 +350,16 @@ pub struct Joint {
     /// Target torque, N m; `None` = no joint. Default None (presets
     /// `hard-joint`, `soft-joint`: 50 N m, see [`crate::presets`]).
     pub target_torque_nm: Option<f64>,
+    /// Behind the socket a friction brake instead of a bolt: the loading
+    /// device of the vibration type test (ISO 28927-2, its Annex C as
+    /// amended in 2017: a socket pressed against a brake block, the output
+    /// turning slowly). The brake's side of the socket (`inertia_kgm2`)
+    /// slips against a constant friction torque of this many N m and sticks
+    /// while the socket's torque stays below it; it turns forward only, as
+    /// the joint does. `None` = no brake. Default None (preset `brake`).
+    /// Not with `target_torque_nm`.
+    #[serde(default)]
+    pub brake_torque_nm: Option<f64>,
     /// Snug torque as a share of the target: the joint's torque when the run
     /// starts (the joint has been run down to snug), -. Default 0.1.
     pub snug_share: f64,
@@ -381,6 +391,7 @@ impl Default for Joint {
     fn default() -> Self {
         Self {
             target_torque_nm: None,
+            brake_torque_nm: None,
             snug_share: 0.1,
             rate_deg: 27.0,
             socket_stiffness_nm_per_rad: 5000.0,
@@ -668,6 +679,7 @@ const POSITIVE: &[&str] = &[
     "mitigation.handle_z_hz",
     "control.torque_limit_nm",
     "joint.target_torque_nm",
+    "joint.brake_torque_nm",
     "joint.rate_deg",
     "joint.socket_stiffness_nm_per_rad",
     "joint.inertia_kgm2",
@@ -794,6 +806,7 @@ impl Params {
             || m.absorber_inertia_kgm2 > 0.0
             || m.handle_mass_kg > 0.0
             || self.joint.target_torque_nm.is_some()
+            || self.joint.brake_torque_nm.is_some()
     }
 
     /// Reduced inertia of the anvil and the joint's side of the socket, kg m².
@@ -940,6 +953,14 @@ impl Params {
 
     /// A joint's snug torque below its target, a strike window below 90°.
     fn check_joint_and_strike(&self) -> Result<(), ParamError> {
+        if let (Some(_), Some(b)) = (self.joint.target_torque_nm, self.joint.brake_torque_nm) {
+            return Err(ParamError::Invalid {
+                field: "joint.brake_torque_nm".into(),
+                value: b,
+                fix: "the socket drives a bolt (joint.target_torque_nm) or the type test's brake, not both: unset one"
+                    .into(),
+            });
+        }
         if self.joint.target_torque_nm.is_some() && self.joint.snug_share >= 1.0 {
             return Err(ParamError::Invalid {
                 field: "joint.snug_share".into(),
@@ -1022,7 +1043,7 @@ impl Params {
             let reduced = a.mass_kg * self.hammer.mass_kg / (a.mass_kg + self.hammer.mass_kg);
             cands.push(((k_floor / reduced).sqrt(), "hammer floor on the floating anvil"));
         }
-        if self.joint.target_torque_nm.is_some() {
+        if self.joint.target_torque_nm.is_some() || self.joint.brake_torque_nm.is_some() {
             let w = (self.joint.socket_stiffness_nm_per_rad / self.socket_reduced_inertia_kgm2()).sqrt();
             cands.push((w, "socket between anvil and joint"));
         }
@@ -1062,7 +1083,12 @@ fn not_numeric(path: &str) -> ParamError {
 }
 
 /// Numeric parameters that may be unset (`None`).
-const OPTIONAL: &[&str] = &["grip.torsional_hz", "control.torque_limit_nm", "joint.target_torque_nm"];
+const OPTIONAL: &[&str] = &[
+    "grip.torsional_hz",
+    "control.torque_limit_nm",
+    "joint.target_torque_nm",
+    "joint.brake_torque_nm",
+];
 
 fn unknown_path(path: &str) -> ParamError {
     let paths = Params::paths();

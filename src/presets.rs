@@ -81,6 +81,23 @@ fn joint(rate_deg: f64) -> Params {
     p
 }
 
+/// Friction torque of the `brake` preset, N m: the output of the test
+/// condition's tool then turns at about 4 min⁻¹ (measured with
+/// `mitigate simulate --preset brake`), below the 10 min⁻¹ that ISO 28927-2
+/// allows an impact wrench's output on its brake.
+pub const BRAKE_TORQUE_NM: f64 = 50.0;
+
+/// The vibration type test's loading device (ISO 28927-2): the test
+/// condition of §5 with the anvil's socket (J = 30.5e-6 kg m²) on a friction
+/// brake of [`BRAKE_TORQUE_NM`] instead of a held anvil.
+fn brake() -> Params {
+    let mut p = fixed_anvil();
+    p.anvil.inertia_kgm2 = SOCKETED_ANVIL_INERTIA;
+    p.anvil.load_time_constant_s = 1.0;
+    p.joint.brake_torque_nm = Some(BRAKE_TORQUE_NM);
+    p
+}
+
 fn hard_joint() -> Params {
     joint(HARD_JOINT_DEG)
 }
@@ -110,6 +127,11 @@ pub const PRESETS: &[Preset] = &[
         name: "free-spin",
         description: "no load: as appendix, J_anv = 10.5e-6 kg m², τ_load = 5 ms; no work under the socket, no feed force",
         build: free_spin,
+    },
+    Preset {
+        name: "brake",
+        description: "vibration type test (ISO 28927-2): as fixed-anvil, the anvil with a socket (J = 30.5e-6 kg m²) on a friction brake that slips above 50 N m, so the output turns at about 4 min⁻¹ (the standard allows at most 10)",
+        build: brake,
     },
     Preset {
         name: "hard-joint",

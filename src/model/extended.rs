@@ -183,6 +183,31 @@ pub(super) struct JointLoad {
 }
 
 impl JointLoad {
+    /// The bolt of `joint.target_torque_nm` (snug torque rising with the
+    /// joint's stiffness to the target) or the brake of
+    /// `joint.brake_torque_nm` (a constant friction torque and no target),
+    /// behind the socket; `None` without either.
+    fn of(p: &Params) -> Option<Self> {
+        let j = &p.joint;
+        let (snug, k, target) = match (j.target_torque_nm, j.brake_torque_nm) {
+            (Some(target), _) => (j.snug_share * target, j.stiffness_nm_per_rad().unwrap_or(0.0), target),
+            (None, Some(brake)) => (brake, 0.0, f64::INFINITY),
+            (None, None) => return None,
+        };
+        let k_s = j.socket_stiffness_nm_per_rad;
+        let j_red = p.socket_reduced_inertia_kgm2();
+        Some(JointLoad {
+            socket: SpringDamper {
+                k: k_s,
+                b: 2.0 * j.socket_damping_ratio * (k_s * j_red).sqrt(),
+            },
+            inv_j: 1.0 / j.inertia_kgm2,
+            snug,
+            k,
+            target,
+        })
+    }
+
     /// The torque the joint holds at `angle` past snug, N m.
     #[inline(always)]
     pub(super) fn torque(&self, angle: f64) -> f64 {
@@ -284,21 +309,7 @@ impl Extended {
             handle: inertias.handle_mass.map(|mh| {
                 [mi.handle_x_hz, mi.handle_y_hz, mi.handle_z_hz].map(|hz| SpringDamper::tuned(mh, hz, mi.handle_zeta))
             }),
-            joint: p.joint.target_torque_nm.map(|target| {
-                let j = &p.joint;
-                let k_s = j.socket_stiffness_nm_per_rad;
-                let j_red = p.socket_reduced_inertia_kgm2();
-                JointLoad {
-                    socket: SpringDamper {
-                        k: k_s,
-                        b: 2.0 * j.socket_damping_ratio * (k_s * j_red).sqrt(),
-                    },
-                    inv_j: 1.0 / j.inertia_kgm2,
-                    snug: j.snug_share * target,
-                    k: j.stiffness_nm_per_rad().unwrap_or(0.0),
-                    target,
-                }
-            }),
+            joint: JointLoad::of(p),
             anvil: floating.then(|| AnvilAxial::new(p)),
             absorber: (mi.absorber_inertia_kgm2 > 0.0).then(|| {
                 let j = mi.absorber_inertia_kgm2;

@@ -1089,6 +1089,10 @@ pub struct Tightening {
     pub blows_to_target: Option<u64>,
     #[serde(default)]
     pub time_to_target_s: Option<f64>,
+    /// Joint or brake load: the mean speed of the socket's output side over
+    /// the window, min⁻¹ (the type test's brake asks for at most 10).
+    #[serde(default)]
+    pub output_rpm: Option<f64>,
 }
 
 /// Book-keeping of the blows of a run (per tooth: the blow in progress).
@@ -1221,7 +1225,11 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
     let floating = model.has_floating_anvil();
     let mut axial_sums = [0.0f64; 3];
     let mut anvil_range = [f64::INFINITY, f64::NEG_INFINITY];
+    let mut output_angle_0 = 0.0;
     for i in 0..model.steps {
+        if i == model.window_start {
+            output_angle_0 = s.joint_angle;
+        }
         let rec = step(&mut s);
         obs.observe(i, &rec);
         let in_window = i >= model.window_start;
@@ -1304,6 +1312,7 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
             joint_torque_nm: joint.map(|j| j.torque(s.joint_angle)),
             blows_to_target: to_target.map(|t| t.0),
             time_to_target_s: to_target.map(|t| t.1),
+            output_rpm: joint.map(|_| (s.joint_angle - output_angle_0) / t_win * 60.0 / (2.0 * PI)),
         },
         max_floor_penetration_m: max_floor,
         max_impact_penetration_m: max_impact,

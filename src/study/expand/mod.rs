@@ -5,6 +5,7 @@
 
 pub mod budget;
 pub mod spec;
+pub mod trials;
 
 use crate::params::{ParamPath, Params};
 use crate::presets::{self, HandModel};
@@ -80,6 +81,8 @@ pub struct FormInfo {
     pub hands: Vec<String>,
     /// The form's hand models (`None`: the preset's grip), parallel to `hands`.
     pub hand_models: Vec<Option<HandModel>>,
+    /// A type test's run of each of `hands` (empty without `type_test`).
+    pub trials: Vec<trials::Trial>,
 }
 
 /// A variant that is not defined in a form (its transforms do not apply
@@ -112,6 +115,8 @@ pub struct Plan {
     pub forms: Vec<FormInfo>,
     /// The variants not defined in a form, and why.
     pub undefined: Vec<Undefined>,
+    /// A type test's runs, every form's (empty without `type_test`).
+    pub trials: Vec<trials::Trial>,
 }
 
 /// A Morris or Sobol design: its sweep, the unit-cube rows in run order and
@@ -176,6 +181,7 @@ impl Plan {
             warnings: self.warnings.clone(),
             forms: vec![],
             undefined: vec![],
+            trials: vec![],
         }
     }
 
@@ -195,6 +201,7 @@ impl Plan {
             warnings: vec![],
             forms: vec![],
             undefined: vec![],
+            trials: form.trials.clone(),
         }
     }
 }
@@ -350,8 +357,10 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     let base = baseline_params(&file)?;
     check_run_length(&file)?;
     check_forms_use(&file)?;
+    check_type_test(&file)?;
     let hands = resolve_hands(&file, &file.study.hands)?;
     let hand_names = hand_names(&file, &hands)?;
+    let (hands, hand_names, trials) = type_test_population(&file, hands, hand_names, "the study's")?;
     let forms = resolve_forms(&file, &base)?;
     check_measured_hands(&file, &forms)?;
     let probes = variant_probes(&file, &base)?;
@@ -368,7 +377,10 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     check_references(&file)?;
     let tightening_metric = resolve_tightening_metric(&file, &base)?;
     let (runs, undefined) = if forms.is_empty() {
-        (run_matrix(&file, &base, &expanded, &hands, &hand_names, "")?, vec![])
+        (
+            run_matrix(&file, &base, &expanded, &hands, &hand_names, &trials)?,
+            vec![],
+        )
     } else {
         forms_matrix(&file, &expanded, &forms)?
     };
@@ -404,6 +416,17 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
             tightening_metric,
             design: expanded.design,
             warnings: expanded.warnings,
+            trials: if forms.is_empty() {
+                trials
+            } else {
+                let mut all: Vec<trials::Trial> = vec![];
+                for t in forms.iter().flat_map(|(f, _)| &f.trials) {
+                    if !all.iter().any(|a| a.name == t.name) {
+                        all.push(t.clone());
+                    }
+                }
+                all
+            },
             forms: forms.into_iter().map(|(f, _)| f).collect(),
             undefined,
         },
@@ -767,16 +790,30 @@ fn run_matrix(
     expanded: &Expanded,
     hands: &[Option<HandModel>],
     hand_names: &[String],
-    form: &str,
+    trials: &[trials::Trial],
 ) -> Result<Vec<RunSpec>, StudyError> {
     let mut runs = Vec::new();
+    let population = Population {
+        models: hands,
+        names: hand_names,
+        trials,
+    };
     for (v, transforms) in expanded.variants.iter().zip(&expanded.transforms) {
-        runs.extend(variant_runs(file, base, v, transforms, hands, hand_names, form)?);
+        runs.extend(variant_runs(file, base, v, transforms, &population, "")?);
     }
     for (k, r) in runs.iter_mut().enumerate() {
         r.index = k;
     }
     Ok(runs)
+}
+
+/// A hand population of the run matrix: the hand models (`None`: the
+/// preset's grip), their names and, for a type test, each one's run.
+struct Population<'a> {
+    models: &'a [Option<HandModel>],
+    names: &'a [String],
+    /// Parallel to `models`, or empty.
+    trials: &'a [trials::Trial],
 }
 
 /// One variant's runs with every hand of a form (indices from 0).
@@ -785,15 +822,19 @@ fn variant_runs(
     base: &Params,
     v: &VariantInfo,
     transforms: &[Transform],
-    hands: &[Option<HandModel>],
-    hand_names: &[String],
+    population: &Population,
     form: &str,
 ) -> Result<Vec<RunSpec>, StudyError> {
-    hands
+    population
+        .models
         .iter()
-        .zip(hand_names)
+        .zip(population.names)
         .enumerate()
         .map(|(k, (hand, hand_name))| {
+            let mut params = resolve_run(file, base, v, transforms, hand.as_ref(), hand_name)?;
+            if let Some(t) = population.trials.get(k) {
+                t.apply(&mut params);
+            }
             Ok(RunSpec {
                 index: k,
                 variant: v.name.clone(),
@@ -801,10 +842,106 @@ fn variant_runs(
                 hand: hand_name.clone(),
                 form: form.to_string(),
                 swept: v.swept.clone(),
-                params: resolve_run(file, base, v, transforms, hand.as_ref(), hand_name)?,
+                params,
             })
         })
         .collect()
+}
+
+/// The study's refusals and ranges of `type_test`, before anything runs.
+fn check_type_test(file: &StudyFile) -> Result<(), StudyError> {
+    let s = &file.study;
+    let Some(tt) = &s.type_test else {
+        return Ok(());
+    };
+    if let Some((field, value, fix)) = tt.check() {
+        return Err(file.error_at(field, 0, format!("type_test.{field} = {value}: {fix}")));
+    }
+    if s.calibration.is_some() {
+        return Err(file.error_at(
+            "type_test",
+            0,
+            "a type test declares what a tool emits with given hands; a calibration fits the hands: run them as two studies"
+                .into(),
+        ));
+    }
+    if let Some(v) = s
+        .variants
+        .iter()
+        .find(|v| v.sweep.as_ref().is_some_and(Sweep::is_design))
+    {
+        return Err(file.error_at(
+            &v.name,
+            0,
+            format!(
+                "variant `{}`: a sensitivity design and a type test do not go together; remove one",
+                v.name
+            ),
+        ));
+    }
+    if !s.measurements.is_empty() {
+        return Err(file.error_at(
+            "measurements",
+            0,
+            "with `type_test`, measured operators are declared, not compared run by run: move them into              `type_test.measured`"
+                .into(),
+        ));
+    }
+    if let Some(m) = tt
+        .measured
+        .iter()
+        .find(|m| m.x_g.is_none() || m.y_g.is_none() || m.z_g.is_none())
+    {
+        return Err(file.error_at(
+            &m.name,
+            0,
+            format!(
+                "type_test.measured `{}`: a declaration needs a_hv, so give x_g, y_g and z_g",
+                m.name
+            ),
+        ));
+    }
+    if tt.measured.len() == 1 {
+        return Err(file.error_at(
+            "measured",
+            0,
+            "type_test.measured holds one operator: K needs at least two; add the others or leave it out".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// With a type test, the population becomes its first `operators` hands,
+/// each `runs` times (the trials); without, it stays as it is. `whose`
+/// names the population in the error of one too small.
+#[allow(clippy::type_complexity)]
+fn type_test_population(
+    file: &StudyFile,
+    models: Vec<Option<HandModel>>,
+    names: Vec<String>,
+    whose: &str,
+) -> Result<(Vec<Option<HandModel>>, Vec<String>, Vec<trials::Trial>), StudyError> {
+    let Some(tt) = &file.study.type_test else {
+        return Ok((models, names, vec![]));
+    };
+    if models.len() < tt.operators {
+        return Err(file.error_at(
+            "operators",
+            0,
+            format!(
+                "type_test.operators = {}, but {whose} hand population holds {} hands: lower `operators` or add hands",
+                tt.operators,
+                models.len()
+            ),
+        ));
+    }
+    let trials = trials::trials(tt, &names[..tt.operators]);
+    let models = trials
+        .iter()
+        .map(|t| models[names.iter().position(|n| *n == t.operator).unwrap_or(0)].clone())
+        .collect();
+    let names = trials.iter().map(|t| t.name.clone()).collect();
+    Ok((models, names, trials))
 }
 
 /// The run matrix of a study with `forms`: form × variant × the form's
@@ -860,7 +997,12 @@ fn forms_matrix(
                 });
                 continue;
             }
-            match variant_runs(file, base, v, transforms, &form.hand_models, &form.hands, &form.name) {
+            let population = Population {
+                models: &form.hand_models,
+                names: &form.hands,
+                trials: &form.trials,
+            };
+            match variant_runs(file, base, v, transforms, &population, &form.name) {
                 Ok(rs) => runs.extend(rs),
                 Err(e) if v.name == BASELINE => {
                     return Err(file.error_at(
@@ -995,12 +1137,15 @@ fn resolve_forms(file: &StudyFile, base: &Params) -> Result<Vec<(FormInfo, Param
             None => resolve_hands(file, &file.study.hands)?,
         };
         let hands = hand_names(file, &hand_models)?;
+        let (hand_models, hands, trials) =
+            type_test_population(file, hand_models, hands, &format!("form `{}`'s", f.name))?;
         out.push((
             FormInfo {
                 name: f.name.clone(),
                 description: f.description.clone(),
                 hands,
                 hand_models,
+                trials,
             },
             p,
         ));

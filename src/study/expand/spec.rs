@@ -81,6 +81,12 @@ pub struct Study {
     /// Calibration of hand models against `measurements`, instead of a comparison.
     #[serde(default)]
     pub calibration: Option<Calibration>,
+    /// A virtual vibration type test (ISO 28927-2): every variant runs with
+    /// `operators` operators of the hand population, `runs` runs each, and
+    /// is declared as a_hd ± K (`declaration.csv`, the report's
+    /// "Declaration"). Default: none.
+    #[serde(default)]
+    pub type_test: Option<TypeTest>,
     /// Run even beyond the confirmation limits (more than 20 000 runs or an
     /// estimated hour of wall time), as `mitigate run --yes` does. Default false.
     #[serde(default)]
@@ -844,6 +850,152 @@ pub struct Measurement {
     /// relative to the study file; its metrics and spectra are used.
     #[serde(default)]
     pub record: Option<String>,
+}
+
+/// A virtual vibration type test after ISO 28927-2: the run matrix becomes
+/// variant × operator × run. The operators are the first `operators` hands
+/// of the population (of each form's, with forms). Between the runs of one
+/// operator the test varies what varies between real runs, each drawn
+/// uniformly within ± its range from a seeded generator (the same draws
+/// for every variant and form, so that their comparison is paired): the
+/// hammer's start angle, the motor speed (the battery's charge), the feed
+/// force and the operator's grip (the same person does not hold the tool
+/// quite the same way twice). The sample is the study's `window_s`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TypeTest {
+    /// Operators, ≥ 2; the standard asks for 3. Default 3.
+    #[serde(default = "default_operators")]
+    pub operators: usize,
+    /// Runs per operator, ≥ 2; the standard asks for 5. Default 5.
+    #[serde(default = "default_type_runs")]
+    pub runs: usize,
+    /// Seed of the run-to-run draws. Default 1.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Start angle of the hammer against the anvil: ± this many degrees
+    /// about the configuration's. Default 90 (a real run starts anywhere).
+    #[serde(default = "default_start_angle")]
+    pub start_angle_deg: f64,
+    /// Motor speed: ± this share of the configuration's, %. Default 5 (a
+    /// battery's voltage between full and its working end).
+    #[serde(default = "default_speed_pct")]
+    pub motor_speed_pct: f64,
+    /// Feed force: ± this share, %. Default 20 (an operator's push varies
+    /// that much from run to run; it acts with a floating anvil only).
+    #[serde(default = "default_feed_pct")]
+    pub feed_force_pct: f64,
+    /// The operator's grip frequencies x, y, z (one factor for all three):
+    /// ± this share, %. Default 5.
+    #[serde(default = "default_grip_pct")]
+    pub grip_pct: f64,
+    /// Largest coefficient of variation of a valid run series, -. Default 0.15.
+    #[serde(default = "default_cv_max")]
+    pub cv_max: f64,
+    /// Largest standard deviation of a valid run series whose CV is larger, m/s². Default 0.3.
+    #[serde(default = "default_sd_max")]
+    pub sd_max_ms2: f64,
+    /// K = coverage·σ_R (EN 12096), -. Default 1.65.
+    #[serde(default = "default_coverage")]
+    pub coverage: f64,
+    /// Floor of σ_R as a share of a_hd, -. Default 0 (none).
+    #[serde(default)]
+    pub cv_r_min: f64,
+    /// The declaration a concept must reach: a_hd at most this, m/s². Default none.
+    #[serde(default)]
+    pub declare_at_most_ms2: Option<f64>,
+    /// Measured operators to declare from the same way (per-axis Wh RMS in
+    /// g, one value per operator, as Table 2), shown beside the virtual
+    /// declaration of the baseline. Default none.
+    #[serde(default)]
+    pub measured: Vec<Measurement>,
+}
+
+fn default_operators() -> usize {
+    3
+}
+fn default_type_runs() -> usize {
+    5
+}
+fn default_seed() -> u64 {
+    1
+}
+fn default_start_angle() -> f64 {
+    90.0
+}
+fn default_speed_pct() -> f64 {
+    5.0
+}
+fn default_feed_pct() -> f64 {
+    20.0
+}
+fn default_grip_pct() -> f64 {
+    5.0
+}
+fn default_cv_max() -> f64 {
+    0.15
+}
+fn default_sd_max() -> f64 {
+    0.3
+}
+fn default_coverage() -> f64 {
+    1.65
+}
+
+impl TypeTest {
+    /// The field that is out of range, its value and the fix, if any.
+    pub fn check(&self) -> Option<(&'static str, f64, String)> {
+        let counts = [("operators", self.operators), ("runs", self.runs)];
+        for (field, n) in counts {
+            if n < 2 {
+                return Some((
+                    field,
+                    n as f64,
+                    "give at least 2 (the standard asks for 3 operators, 5 runs each)".into(),
+                ));
+            }
+        }
+        let pct = [
+            ("motor_speed_pct", self.motor_speed_pct),
+            ("feed_force_pct", self.feed_force_pct),
+            ("grip_pct", self.grip_pct),
+        ];
+        for (field, v) in pct {
+            if !(v.is_finite() && (0.0..100.0).contains(&v)) {
+                return Some((field, v, "give a range from 0 up to (not including) 100 %".into()));
+            }
+        }
+        let positive = [
+            ("start_angle_deg", self.start_angle_deg, 0.0, 360.0),
+            ("cv_max", self.cv_max, 0.0, 10.0),
+            ("sd_max_ms2", self.sd_max_ms2, 0.0, 1e6),
+            ("coverage", self.coverage, 0.0, 10.0),
+            ("cv_r_min", self.cv_r_min, 0.0, 10.0),
+        ];
+        for (field, v, lo, hi) in positive {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Some((field, v, format!("give a value from {lo} to {hi}")));
+            }
+        }
+        if let Some(t) = self.declare_at_most_ms2.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Some((
+                "declare_at_most_ms2",
+                t,
+                "give a positive target in m/s², or leave it out".into(),
+            ));
+        }
+        None
+    }
+
+    /// The declaration's rules.
+    pub fn rule(&self) -> crate::declaration::Rule {
+        crate::declaration::Rule {
+            cv_max: self.cv_max,
+            sd_max_ms2: self.sd_max_ms2,
+            coverage: self.coverage,
+            cv_r_min: self.cv_r_min,
+        }
+    }
 }
 
 /// Calibration settings.

@@ -822,6 +822,7 @@ mod tests {
                 description: String::new(),
                 hands: vec![],
                 hand_models: vec![],
+                trials: vec![],
             },
             plan,
             results: vec![],

@@ -7,6 +7,7 @@
 
 pub mod columns;
 pub mod content;
+pub mod declaration;
 pub mod diff;
 pub mod document;
 pub mod forms;
@@ -23,7 +24,7 @@ use crate::study::analysis::measure::{self, Measured};
 use crate::study::expand::{Plan, BASELINE};
 use crate::study::report::columns::ranking as K;
 use crate::study::report::content::{document, rank_rows, Figures};
-use crate::study::report::document::Document;
+use crate::study::report::document::{Document, Section};
 use crate::study::report::output::{Staging, Target};
 use crate::study::report::plots::Series;
 use crate::study::report::render::{Html, Markdown, Renderer};
@@ -241,7 +242,8 @@ fn ranking_report(
         .as_ref()
         .map(crate::study::analysis::calibrate::validation_section)
         .transpose()?;
-    let doc = document(
+    let declared = declaration_part(plan, results, dir)?;
+    let mut doc = document(
         plan,
         results,
         Some(&ranking),
@@ -251,8 +253,27 @@ fn ranking_report(
         &figures,
         out,
     )?;
+    insert_declaration(&mut doc, declared);
     write_documents(&doc, dir)?;
     Ok(top)
+}
+
+/// `declaration.csv` of a study with a type test, and its section.
+fn declaration_part(plan: &Plan, results: &[RunResult], dir: &Path) -> Result<Option<Section>, StudyError> {
+    if plan.file.study.type_test.is_none() {
+        return Ok(None);
+    }
+    let rows = declaration::rows(plan, results);
+    tables::write_csv(&mut declaration::frame(plan, &rows)?, &dir.join(names::DECLARATION))?;
+    Ok(declaration::section(plan, &rows, declaration::measured(plan).as_ref()))
+}
+
+/// The declaration goes after the question and the baseline.
+fn insert_declaration(doc: &mut Document, section: Option<Section>) {
+    if let Some(s) = section {
+        let at = doc.sections.len().min(2);
+        doc.sections.insert(at, s);
+    }
 }
 
 /// The report of a study with `forms`: `ranking.csv` (every form's ranking,
@@ -317,7 +338,9 @@ fn forms_report(
                 .into(),
         ));
     }
-    let doc = content::forms_document(plan, results, &parts, &figures, out)?;
+    let declared = declaration_part(plan, results, dir)?;
+    let mut doc = content::forms_document(plan, results, &parts, &figures, out)?;
+    insert_declaration(&mut doc, declared);
     write_documents(&doc, dir)?;
     let mut top = vec![];
     for p in &parts {

@@ -15,6 +15,8 @@ pub const RANKING: &str = "ranking.csv";
 pub const VALIDATION: &str = "validation.csv";
 /// The calibration table (calibration studies).
 pub const CALIBRATION: &str = "calibration.csv";
+/// The declared emission a_hd ± K (studies with a type test).
+pub const DECLARATION: &str = "declaration.csv";
 /// Sensitivity indices and the design's samples (sensitivity studies).
 pub const SENSITIVITY: &str = "sensitivity.csv";
 pub const SAMPLES: &str = "samples.csv";
@@ -27,7 +29,7 @@ pub const MANIFEST: &str = "manifest.json";
 pub const CALIBRATED_HANDS: &str = "calibrated-hands.ron";
 
 /// The fixed data and document files of a report.
-pub const FILES: [&str; 12] = [
+pub const FILES: [&str; 13] = [
     RESULTS,
     SPECTRA,
     RUNS_CSV,
@@ -35,6 +37,7 @@ pub const FILES: [&str; 12] = [
     RANKING,
     VALIDATION,
     CALIBRATION,
+    DECLARATION,
     SENSITIVITY,
     SAMPLES,
     REPORT_MD,
