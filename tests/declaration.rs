@@ -141,7 +141,10 @@ fn a_type_test_declares_each_variant_from_its_runs() {
     // Table 2's first three operators by hand: a_hv = √(x² + y² + z²) = 1.17085, 0.96468,
     // 1.00309 g → mean 1.04621 g = 10.263 m/s² (g = 9.81); s_R = 0.10964 g = 1.0756 m/s²,
     // K = 1.65·s_R = 1.775 m/s²
-    assert!(report.contains("declare a_hd = 10.26 ± 1.77 m/s² (s_R = 1.08 m/s²)"), "{report}");
+    assert!(
+        report.contains("declare a_hd = 10.26 ± 1.77 m/s² (s_R = 1.08 m/s²)"),
+        "{report}"
+    );
     assert!(report.contains("ISO 28927-2") && report.contains("ISO 28927-13"));
 }
 
