@@ -278,6 +278,16 @@ pub fn discretization_uncertainty(errors: Option<crate::simulation::ErrorBars>, 
         .map(|e| e.err_pct / 100.0 * value.abs() / ERROR_ESTIMATE_COVERAGE)
 }
 
+/// u_num of axis `k` of a finished run whose value there is `value` (g or
+/// m/s², as `value`): its discretization error (the ≈ 95 % estimate halved)
+/// and the window's statistical error (one standard error) in quadrature;
+/// `None` when the run has no discretization estimate. The one rule for
+/// every V&V 20 comparison of the tool.
+pub fn numerical_uncertainty(c: &crate::study::run::result::Computed, k: usize, value: f64) -> Option<f64> {
+    let stat = c.metrics.wh_rms_stat_pct.map_or(0.0, |p| p.to_array()[k]) / 100.0 * value.abs();
+    discretization_uncertainty(c.errors, k, value).map(|disc| (disc * disc + stat * stat).sqrt())
+}
+
 impl Calibrated {
     /// The V&V 20 comparison of axis `k` with the measurement's standard
     /// uncertainty `u_d_pct` (% of the measured value); an uncertainty not
@@ -378,12 +388,8 @@ pub fn best_points(
 ) -> Vec<Option<Calibrated>> {
     let evals = evaluated_points(runs, results);
     let u_num = |run: usize, model: [f64; 3]| -> [Option<f64>; 3] {
-        let bars = results
-            .iter()
-            .find(|r| r.index == run)
-            .and_then(|r| r.computed())
-            .and_then(|c| c.errors);
-        std::array::from_fn(|k| discretization_uncertainty(bars, k, model[k]))
+        let computed = results.iter().find(|r| r.index == run).and_then(|r| r.computed());
+        std::array::from_fn(|k| computed.and_then(|c| numerical_uncertainty(c, k, model[k])))
     };
     measured
         .iter()
@@ -789,7 +795,8 @@ fn vv20_blocks(plan: &Plan, best: &[Calibrated]) -> Vec<Block> {
         s.measurement_uncertainty_source
     );
     notes.push_str(if num {
-        "u_num: the best run's discretization error estimate read as a 95 % bound (k = 2). "
+        "u_num: the best run's discretization error estimate read as a 95 % bound (k = 2), with the window's \
+         statistical error (one standard error) in quadrature. "
     } else {
         "u_num: not estimated (set `error_estimate: true` to include it; it counts as 0 here). "
     });

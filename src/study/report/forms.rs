@@ -9,7 +9,7 @@
 
 use crate::metrics::{AXES, G};
 use crate::presets::HandBounds;
-use crate::study::analysis::calibrate::discretization_uncertainty;
+use crate::study::analysis::calibrate::numerical_uncertainty;
 use crate::study::analysis::measure::Measured;
 use crate::study::expand::{FormInfo, Plan, BASELINE};
 use crate::study::format as fmt;
@@ -133,12 +133,8 @@ fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option
             let axes = std::array::from_fn(|k| {
                 let c = run?.computed()?;
                 let s = c.metrics.wh_rms.to_array()[k] / G;
-                // discretization (its ≈ 95 % estimate halved) and the window's statistics (one standard error)
-                let stat = c.metrics.wh_rms_stat_pct.map_or(0.0, |p| p.to_array()[k]) / 100.0 * s.abs();
-                let u_num = discretization_uncertainty(c.errors, k, s).map(|disc| {
-                    u_num_estimated = true;
-                    (disc * disc + stat * stat).sqrt()
-                });
+                let u_num = numerical_uncertainty(c, k, s);
+                u_num_estimated |= u_num.is_some();
                 Some(Comparison {
                     simulated: s,
                     measured: d.g[k],
