@@ -625,6 +625,7 @@ fn add_tie_columns(ranked: &mut DataFrame, metric: &str) -> Result<(), StudyErro
 /// `amplitude` in m/s²).
 pub fn spectra_frame(results: &[RunResult]) -> Result<DataFrame, StudyError> {
     let (mut run, mut variant, mut hand, mut axis) = (vec![], vec![], vec![], vec![]);
+    let mut form = vec![];
     let (mut df, mut bin, mut freq, mut amp) = (vec![], vec![], vec![], vec![]);
     for r in results {
         let Some(sp) = r.spectra() else { continue };
@@ -634,6 +635,7 @@ pub fn spectra_frame(results: &[RunResult]) -> Result<DataFrame, StudyError> {
                 run.push(r.index as u32);
                 variant.push(r.variant.clone());
                 hand.push(r.hand.clone());
+                form.push(r.form.clone());
                 axis.push(a.to_string());
                 df.push(s.df);
                 bin.push(b as u32);
@@ -649,6 +651,7 @@ pub fn spectra_frame(results: &[RunResult]) -> Result<DataFrame, StudyError> {
             Column::new("run".into(), run),
             Column::new("variant".into(), variant),
             Column::new("hand".into(), hand),
+            Column::new("form".into(), form),
             Column::new("axis".into(), axis),
             Column::new("df_hz".into(), df),
             Column::new("bin".into(), bin),
