@@ -19,7 +19,7 @@
 //! dt per hand (`limit-x-sample-N.png/.svg`) to DIR (default
 //! `target/convergence`), prints the table, and exits non-zero when the
 //! published Euler's three finest steps do not lie within the converged
-//! scheme's mean ± 2.5 statistical errors (about 10 minutes on 2 cores).
+//! scheme's mean ± 2.5 statistical errors (about 4 minutes on 2 cores).
 
 use mitigate::metrics::MetricsConfig;
 use mitigate::params::{IntegrationScheme, Params};
@@ -172,12 +172,13 @@ fn limit(dir: PathBuf) {
             let (m, sd) = mean_sd(&x);
             println!("  {scheme:?} at {at}: x {m:.4} ± {sd:.4} (sd of {})", x.len());
         }
-        // the converged scheme's limit: the mean over every step and nudge;
+        // the converged scheme's limit: the mean over its steps and nudges;
         // its band: ± LIMIT_SIGMAS window statistical errors (the estimate
         // of the 1 µs run)
+        // (its steps up to the published one: the coarser ones are no part of the limit)
         let conv: Vec<&Point> = points
             .iter()
-            .filter(|p| p.hand == hand && p.scheme == Converged)
+            .filter(|p| p.hand == hand && p.scheme == Converged && p.dt_s <= 1e-6)
             .collect();
         let (m, sd) = mean_sd(&conv.iter().map(|p| p.wh[0]).collect::<Vec<_>>());
         let stat = conv.iter().find(|p| p.dt_s == 1e-6 && p.nudge == 0.0).unwrap().stat_pct[0] / 100.0 * m;

@@ -123,7 +123,13 @@ fn a_type_test_declares_each_variant_from_its_runs() {
         assert!((k - 1.65 * sd(&means)).abs() < 1e-9 * a_hd.max(1.0), "{d:?}");
         let eav: f64 = d["eav_hours"].parse().unwrap();
         assert!((eav - 8.0 * (2.5 / a_hd).powi(2)).abs() < 1e-9);
-        assert_eq!(d["meets_target"], if a_hd <= 12.0 { "true" } else { "false" });
+        // a test that fails the validity rule is not judged against the target
+        let expected = match (d["valid"].as_str(), a_hd <= 12.0) {
+            ("false", _) => "",
+            (_, true) => "true",
+            _ => "false",
+        };
+        assert_eq!(d["meets_target"], expected, "{d:?}");
     }
     let handle = decl
         .iter()
@@ -134,6 +140,8 @@ fn a_type_test_declares_each_variant_from_its_runs() {
         .find(|d| d["form"] == "published" && d["variant"] == "baseline")
         .unwrap();
     let change: f64 = handle["change_ms2"].parse().unwrap();
+    let judged = handle["valid"] != "false" && base["valid"] != "false";
+    assert_eq!(handle["change_beyond_k"].is_empty(), !judged, "{handle:?}");
     let (a, a0): (f64, f64) = (handle["a_hd_ms2"].parse().unwrap(), base["a_hd_ms2"].parse().unwrap());
     assert!((change - (a - a0)).abs() < 1e-9);
     let report = read(&out.join("report.md"));
@@ -166,6 +174,11 @@ fn bad_type_tests_are_refused_before_anything_runs() {
             "type_test: Some(TypeTest(operators: 2, measured: [Measurement(name: \"a\", x_g: Some(0.5))])))",
             "give x_g, y_g and z_g",
         ),
+        ("type_test: Some(TypeTest(coverage: 0)))", "type_test.coverage = 0"),
+        (
+            "type_test: Some(TypeTest(operators: 2, measured: [Measurement(name: \"a\", x_g: Some(0.5), y_g: Some(0.5), z_g: Some(0.5)), Measurement(name: \"a\", x_g: Some(0.6), y_g: Some(0.5), z_g: Some(0.5))])))",
+            "names `a` twice",
+        ),
     ] {
         let p = study(dir.path(), "bad.ron", &format!("{head}{body}"));
         let out = dir.path().join("out");
@@ -180,5 +193,37 @@ fn bad_type_tests_are_refused_before_anything_runs() {
         let e = stderr_of(&a);
         assert!(e.contains(needle), "{body}: {e}");
         assert!(!out.exists(), "{body}: a report was written");
+    }
+}
+
+#[test]
+fn an_operator_draws_the_same_runs_in_every_form_whatever_its_place() {
+    // the study's own population is smaller than the test, but every form brings its hands
+    let dir = tempfile::tempdir().unwrap();
+    let p = study(
+        dir.path(),
+        "perm.ron",
+        "Study(title: \"t\", baseline: Baseline(preset: \"brake\"), duration_s: 0.03, window_s: 0.02, hands: [Preset(\"sample-1\")],\n\
+         type_test: Some(TypeTest(operators: 2, runs: 2)),\n\
+         forms: [Form(name: \"a\", description: \"\", overrides: [Mechanism(Published)], hands: Some([Preset(\"sample-1\"), Preset(\"sample-2\")])),\n\
+                 Form(name: \"b\", description: \"\", overrides: [Mechanism(Published)], hands: Some([Preset(\"sample-2\"), Preset(\"sample-1\")]))])",
+    );
+    let out = dir.path().join("r");
+    mitigate()
+        .arg("run")
+        .arg(&p)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--no-cache"])
+        .assert()
+        .success();
+    let runs = csv(&out.join("runs.csv"));
+    assert_eq!(runs.len(), 8);
+    for r in runs.iter().filter(|r| r["form"] == "a") {
+        let twin = runs
+            .iter()
+            .find(|o| o["form"] == "b" && o["hand"] == r["hand"])
+            .unwrap();
+        assert_eq!(r["a_hv"], twin["a_hv"], "{}", r["hand"]);
     }
 }

@@ -234,3 +234,27 @@ fn check_estimates_each_run_by_its_form_and_scheme() {
     ));
     assert_ne!(published, extended, "the extended equations cost more");
 }
+
+/// The estimate counts a variant's own step: one that halves dt costs twice the steps.
+#[test]
+fn the_estimate_counts_a_variant_that_changes_the_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let steps = |variants: &str| -> f64 {
+        let p = common::study(dir.path(), "s.ron", &format!("{}variants: [{variants}])", common::HEAD));
+        let a = common::mitigate().arg("check").arg(&p).assert().success();
+        let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+        let at = out.find(" Euler steps").unwrap();
+        let start = out[..at].rfind(' ').unwrap() + 1;
+        out[start..at].parse().unwrap()
+    };
+    let same = steps("Variant(name: \"a\", description: \"\", transforms: [Set(path: \"grip.z_hz\", value: 80)])");
+    let finer =
+        steps("Variant(name: \"a\", description: \"\", transforms: [Set(path: \"integration.dt_s\", value: 5e-7)])");
+    let swept = steps(
+        "Variant(name: \"a\", description: \"\", transforms: [], sweep: Some(Values(path: \"integration.dt_s\", values: [1e-6, 2.5e-7])))",
+    );
+    // baseline + variant at 1 µs; at 0.5 µs the variant's run has twice the steps
+    assert!((finer / same - 1.5).abs() < 0.01, "{same} {finer}");
+    // a swept step is counted at its finest: 1 + 2·4 over 3 runs against 2 over 2
+    assert!(swept / same > 2.5, "{same} {swept}");
+}

@@ -360,7 +360,12 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     check_type_test(&file)?;
     let hands = resolve_hands(&file, &file.study.hands)?;
     let hand_names = hand_names(&file, &hands)?;
-    let (hands, hand_names, trials) = type_test_population(&file, hands, hand_names, "the study's")?;
+    // with forms, each form's population becomes its type test's
+    let (hands, hand_names, trials) = if file.study.forms.is_empty() {
+        type_test_population(&file, hands, hand_names, "the study's")?
+    } else {
+        (hands, hand_names, vec![])
+    };
     let forms = resolve_forms(&file, &base)?;
     check_measured_hands(&file, &forms)?;
     let probes = variant_probes(&file, &base)?;
@@ -539,23 +544,39 @@ fn study_cost(file: &StudyFile, base: &Params, probes: &[Params], hands: usize) 
         Some(c) => (s.measurements.len() as u128).saturating_mul(c.budget_runs as u128),
         None => planned_runs,
     };
-    // the mean cost of a step over the runs, each variant by its own form and scheme
-    let ns_per_step = match &s.calibration {
-        Some(_) => budget::ns_per_step(base),
+    // the mean steps of a run and the mean cost of a step over the runs, each
+    // variant by its own form, scheme and step (a sweep of the step or the
+    // run length by its finest step and its longest run)
+    let (steps_per_run, ns_per_step) = match &s.calibration {
+        Some(_) => (base.steps() as f64, budget::ns_per_step(base)),
         None => {
-            let weighted = std::iter::once((1.0, budget::ns_per_step(base))).chain(
+            let steps_of = |v: &Variant, p: &Params| {
+                let mut p = p.clone();
+                for (path, lo, hi) in v.sweep.as_ref().map(swept_ranges).unwrap_or_default() {
+                    match path.as_str() {
+                        "integration.dt_s" if lo > 0.0 => p.integration.dt_s = lo,
+                        "integration.duration_s" => p.integration.duration_s = hi,
+                        _ => {}
+                    }
+                }
+                p.steps() as f64
+            };
+            let weighted = std::iter::once((1.0, base.steps() as f64, budget::ns_per_step(base))).chain(
                 counts
                     .iter()
                     .zip(probes)
-                    .map(|(n, p)| (*n as f64, budget::ns_per_step(p))),
+                    .zip(&s.variants)
+                    .map(|((n, p), v)| (*n as f64, steps_of(v, p), budget::ns_per_step(p))),
             );
-            let (w, c) = weighted.fold((0.0, 0.0), |(w, c), (n, ns)| (w + n, c + n * ns));
-            c / w
+            let (w, st, c) = weighted.fold((0.0, 0.0, 0.0), |(w, st, c), (n, steps, ns)| {
+                (w + n, st + n * steps, c + n * steps * ns)
+            });
+            (st / w, c / st)
         }
     };
     let estimate = Estimate::of(Shape {
         runs,
-        steps_per_run: base.steps() as f64 * budget::error_estimate_factor(s.error_estimate, s.error_levels),
+        steps_per_run: steps_per_run * budget::error_estimate_factor(s.error_estimate, s.error_levels),
         ns_per_step,
         window_s: s.window_s,
         spectrum_max_hz: s.metrics.spectrum_max_hz.max(s.metrics.peak_max_hz),
@@ -831,10 +852,15 @@ fn variant_runs(
         .zip(population.names)
         .enumerate()
         .map(|(k, (hand, hand_name))| {
-            let mut params = resolve_run(file, base, v, transforms, hand.as_ref(), hand_name)?;
-            if let Some(t) = population.trials.get(k) {
-                t.apply(&mut params);
-            }
+            let params = resolve_run(
+                file,
+                base,
+                v,
+                transforms,
+                hand.as_ref(),
+                population.trials.get(k),
+                hand_name,
+            )?;
             Ok(RunSpec {
                 index: k,
                 variant: v.name.clone(),
@@ -898,6 +924,22 @@ fn check_type_test(file: &StudyFile) -> Result<(), StudyError> {
             format!(
                 "type_test.measured `{}`: a declaration needs a_hv, so give x_g, y_g and z_g",
                 m.name
+            ),
+        ));
+    }
+    if let Some((i, m)) = tt
+        .measured
+        .iter()
+        .enumerate()
+        .find(|(i, m)| tt.measured[..*i].iter().any(|o| o.name == m.name))
+    {
+        return Err(file.error_at(
+            &m.name,
+            0,
+            format!(
+                "type_test.measured names `{}` twice (entry {}); give each operator once",
+                m.name,
+                i + 1
             ),
         ));
     }
@@ -1153,15 +1195,17 @@ fn resolve_forms(file: &StudyFile, base: &Params) -> Result<Vec<(FormInfo, Param
     Ok(out)
 }
 
-/// One run's parameters: the baseline, the hand, the variant's transforms;
-/// validated as the model will take them, the error located at the field it
-/// names when the file sets it, else at the variant.
+/// One run's parameters: the baseline, the hand, the variant's transforms
+/// and a type test's draw of the run; validated as the model will take
+/// them, the error located at the field it names when the file sets it,
+/// else at the variant.
 fn resolve_run(
     file: &StudyFile,
     base: &Params,
     v: &VariantInfo,
     transforms: &[Transform],
     hand: Option<&HandModel>,
+    trial: Option<&trials::Trial>,
     hand_name: &str,
 ) -> Result<Params, StudyError> {
     let mut p = base.clone();
@@ -1171,6 +1215,9 @@ fn resolve_run(
     for t in transforms {
         t.apply(&mut p)
             .map_err(|e| file.error_at(&v.concept, 0, e.to_string()))?;
+    }
+    if let Some(t) = trial {
+        t.apply(&mut p);
     }
     crate::model::Model::new(&p).map(|_| ()).map_err(|e| {
         let field = match &e {

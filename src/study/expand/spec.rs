@@ -967,14 +967,17 @@ impl TypeTest {
         }
         let positive = [
             ("start_angle_deg", self.start_angle_deg, 0.0, 360.0),
-            ("cv_max", self.cv_max, 0.0, 10.0),
             ("sd_max_ms2", self.sd_max_ms2, 0.0, 1e6),
-            ("coverage", self.coverage, 0.0, 10.0),
             ("cv_r_min", self.cv_r_min, 0.0, 10.0),
         ];
         for (field, v, lo, hi) in positive {
             if !(v.is_finite() && v >= lo && v <= hi) {
                 return Some((field, v, format!("give a value from {lo} to {hi}")));
+            }
+        }
+        for (field, v) in [("cv_max", self.cv_max), ("coverage", self.coverage)] {
+            if !(v.is_finite() && v > 0.0 && v <= 10.0) {
+                return Some((field, v, "give a value above 0 and at most 10".into()));
             }
         }
         if let Some(t) = self.declare_at_most_ms2.filter(|t| !(t.is_finite() && *t > 0.0)) {

@@ -1,8 +1,9 @@
 //! The runs of a virtual type test (`type_test`): each operator's runs
 //! become hands of the run matrix ("sample-1 run 2"), each with its own
 //! draw of what varies from run to run (see [`TypeTest`]). The draws depend
-//! on the seed, the operator's place and the run's number only, so that
-//! every variant and form sees the same ones.
+//! on the seed, the operator's name and the run's number only, so that
+//! every variant and form sees the same ones (whatever order a form lists
+//! its hands in).
 
 use super::spec::TypeTest;
 use crate::params::Params;
@@ -43,12 +44,11 @@ impl Trial {
 /// hands), operator by operator.
 pub fn trials(tt: &TypeTest, operators: &[String]) -> Vec<Trial> {
     let mut out = vec![];
-    for (i, op) in operators.iter().enumerate() {
+    for op in operators {
+        let name = crate::study::digest::sha256_hex(op.as_bytes());
+        let name = u64::from_str_radix(&name[..16], 16).unwrap_or(0);
         for run in 1..=tt.runs {
-            let seed = tt
-                .seed
-                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-                .wrapping_add(((i as u64) << 32) | run as u64);
+            let seed = tt.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ name ^ ((run as u64) << 48);
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let mut u = || rng.random_range(-1.0..=1.0);
             out.push(Trial {
@@ -86,6 +86,9 @@ mod tests {
             assert!((d.grip_factor - 1.0).abs() <= 0.05);
         }
         assert_eq!(t, trials(&tt(), &ops));
+        // an operator's draws do not depend on its place in the population
+        let swapped = trials(&tt(), &["b".to_string(), "a".to_string()]);
+        assert_eq!(swapped[3], t[0]);
         // runs differ from each other, and another seed draws others
         assert!(t[0].speed_factor != t[1].speed_factor);
         let other = trials(&TypeTest { seed: 2, ..tt() }, &ops);

@@ -468,9 +468,14 @@ fn headline_section(plan: &Plan, rows: &[RankRow]) -> Section {
         };
         let spread = match (r.red_min, r.red_max) {
             (Some(lo), Some(hi)) if n_hands > 1 => format!(
-                ", {} … {} over the {n_hands} operators",
+                ", {} … {} over the {n_hands} {}",
                 fmt::signed_pct(-hi),
-                fmt::signed_pct(-lo)
+                fmt::signed_pct(-lo),
+                if plan.trials.is_empty() {
+                    "operators"
+                } else {
+                    "runs of the type test"
+                }
             ),
             _ => String::new(),
         };
@@ -769,7 +774,7 @@ fn error_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sectio
         IntegrationScheme::PublishedEuler => format!(
             "The runs use {scheme} at dt = {dt:e} s, which is not converged on every axis: on the held anvil its x axis lies up to 6 % \
              from the converged value (low or high, by a different amount for each hand) and y and z within about 1.5 %; it reaches \
-             the converged scheme's value only at steps 16-64 times finer. \
+             the converged scheme's value only at steps about 64 times finer. \
              For converged numbers set `scheme: Converged` (its Wh RMS changes by less than 0.5 % when the step is halved), \
              and `error_estimate: true` for an error bar on each number."
         ),

@@ -52,10 +52,11 @@ impl Row {
             .map(|d| (trigger_hours(d.a_hd_ms2, EAV_MS2), trigger_hours(d.a_hd_ms2, ELV_MS2)))
     }
 
-    /// Whether a_hd meets the study's target, if it has one.
+    /// Whether a_hd meets the study's target, if it has one (not judged for
+    /// a test that fails the validity rule: it may not be declared).
     pub fn meets(&self, tt: &TypeTest) -> Option<bool> {
         tt.declare_at_most_ms2
-            .zip(self.declaration.as_ref())
+            .zip(self.declaration.as_ref().filter(|d| d.valid() != Some(false)))
             .map(|(t, d)| d.a_hd_ms2 <= t)
     }
 }
@@ -121,7 +122,9 @@ pub fn rows(plan: &Plan, results: &[RunResult]) -> Vec<Row> {
             let change = d.a_hd_ms2 - rd.a_hd_ms2;
             out[i].change_ms2 = Some(change);
             out[i].change_pct = Some(100.0 * change / rd.a_hd_ms2);
-            out[i].beyond_k = Some(change.abs() > d.k_ms2.max(rd.k_ms2));
+            // a test that fails the validity rule is not declared, so neither is its change
+            let valid = d.valid() != Some(false) && rd.valid() != Some(false);
+            out[i].beyond_k = valid.then(|| change.abs() > d.k_ms2.max(rd.k_ms2));
         }
     }
     out
@@ -225,16 +228,16 @@ fn sentence(tt: &TypeTest, r: &Row, form_label: &str) -> String {
             tt.sd_max_ms2
         ));
     }
-    if let (Some(c), Some(p), Some(beyond)) = (r.change_ms2, r.change_pct, r.beyond_k) {
+    if let (Some(c), Some(p)) = (r.change_ms2, r.change_pct) {
         s.push_str(&format!(
             "; {} m/s² ({}) against `{}`, {}",
             fmt::num(Some(c), 2),
             fmt::change_of_reduction(Some(-p)),
             r.reference,
-            if beyond {
-                "more than K: it changes what the maker may declare"
-            } else {
-                "within K: it does not change what the maker may declare"
+            match r.beyond_k {
+                Some(true) => "more than K: it changes what the maker may declare",
+                Some(false) => "within K: it does not change what the maker may declare",
+                None => "not judged against K (a test behind it fails the validity rule)",
             }
         ));
     }
@@ -244,6 +247,9 @@ fn sentence(tt: &TypeTest, r: &Row, form_label: &str) -> String {
             fmt::num(Some(eav), 2),
             fmt::num(Some(elv), 1)
         ));
+    }
+    if tt.declare_at_most_ms2.is_some() && d.valid() == Some(false) {
+        s.push_str("; the target is not judged for a test that fails the validity rule");
     }
     if let Some(ok) = r.meets(tt) {
         s.push_str(&format!(
@@ -385,8 +391,10 @@ pub fn section(plan: &Plan, rows: &[Row], measured: Option<&Declaration>) -> Opt
             decl_text(m),
             fmt::num(Some(m.s_r_ms2), 2),
             if base.is_empty() { "–".into() } else { base.join("; ") },
-            if plan.file.study.baseline.preset == HELD_ANVIL_PRESET {
-                "Both on the article's test condition (the anvil held): the difference is the model's."
+            if plan.file.study.baseline.preset == HELD_ANVIL_PRESET && plan.file.study.baseline.overrides.is_empty() {
+                "Both on the article's test condition (the anvil held). Where a form's hands were calibrated to these \
+                 measurements, the agreement shows how well the calibration and the run-to-run draws reproduce the \
+                 operators and their spread, not an independent test of the model."
             } else {
                 "The measurements were taken on the article's test condition (the anvil held), this test runs on \
                  another load: the difference holds the load's effect too (`studies/declaration-held-anvil.ron` runs \

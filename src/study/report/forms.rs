@@ -495,7 +495,8 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
             }
         )
     } else {
-        "The study has no measurements, so it cannot tell the forms apart: every listed form counts. Each concept is \
+        "The study has no measurements to validate the forms with (a type test's measured operators are declared, \
+         not compared run by run), so it cannot tell the forms apart: every listed form counts. Each concept is \
          measured against its reference in the same form; a conclusion is stated only where all forms agree in sign and \
          their spread lies within the numerical error (the sum of the error bars of the two extreme forms)."
             .to_string()

@@ -268,10 +268,14 @@ fn declaration_part(plan: &Plan, results: &[RunResult], dir: &Path) -> Result<Op
     Ok(declaration::section(plan, &rows, declaration::measured(plan).as_ref()))
 }
 
-/// The declaration goes after the question and the baseline.
+/// The declaration goes right after the baseline (first when there is none).
 fn insert_declaration(doc: &mut Document, section: Option<Section>) {
     if let Some(s) = section {
-        let at = doc.sections.len().min(2);
+        let at = doc
+            .sections
+            .iter()
+            .position(|s| s.heading == "Baseline")
+            .map_or(0, |i| i + 1);
         doc.sections.insert(at, s);
     }
 }
