@@ -164,6 +164,7 @@ fn bad_type_tests_are_refused_before_anything_runs() {
         ("type_test: Some(TypeTest(operators: 1)))", "type_test.operators = 1"),
         ("type_test: Some(TypeTest(operators: 3)))", "holds 2 hands"),
         ("type_test: Some(TypeTest(runs: 1)))", "type_test.runs = 1"),
+        ("type_test: Some(TypeTest(runs: 1000000)))", "give 2 to 100"),
         ("type_test: Some(TypeTest(motor_speed_pct: 120)))", "type_test.motor_speed_pct = 120"),
         ("type_test: Some(TypeTest(declare_at_most_ms2: Some(-1))))", "declare_at_most_ms2"),
         (

@@ -1403,13 +1403,17 @@ fn swept_ranges(sw: &Sweep) -> Vec<(ParamPath, f64, f64)> {
         Sweep::LatinHypercube { dims, .. } | Sweep::Morris { dims, .. } | Sweep::Sobol { dims, .. } => {
             dims.iter().map(|d| (d.path.clone(), d.low, d.high)).collect()
         }
-        _ => axis_values(sw)
-            .map(|(path, values)| {
-                let low = values.iter().copied().fold(f64::INFINITY, f64::min);
-                let high = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                vec![(path.clone(), low, high)]
-            })
-            .unwrap_or_default(),
+        // the end points are exact (`value_at`): no axis needs expanding, however long
+        Sweep::Linear { path, from, to, steps } | Sweep::Log { path, from, to, steps } => match steps {
+            0 => vec![],
+            1 => vec![(path.clone(), *from, *from)],
+            _ => vec![(path.clone(), from.min(*to), from.max(*to))],
+        },
+        Sweep::Values { path, values } => {
+            let low = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let high = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            vec![(path.clone(), low, high)]
+        }
     }
 }
 

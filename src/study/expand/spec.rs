@@ -864,10 +864,10 @@ pub struct Measurement {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TypeTest {
-    /// Operators, ≥ 2; the standard asks for 3. Default 3.
+    /// Operators, 2 to 100; the standard asks for 3. Default 3.
     #[serde(default = "default_operators")]
     pub operators: usize,
-    /// Runs per operator, ≥ 2; the standard asks for 5. Default 5.
+    /// Runs per operator, 2 to 100; the standard asks for 5. Default 5.
     #[serde(default = "default_type_runs")]
     pub runs: usize,
     /// Seed of the run-to-run draws. Default 1.
@@ -911,6 +911,10 @@ pub struct TypeTest {
     pub measured: Vec<Measurement>,
 }
 
+/// Most operators, and most runs per operator, a type test may have (a
+/// real one has 3 and 5; the bound keeps the run list a size a check can hold).
+pub const MAX_TYPE_TEST_COUNT: usize = 100;
+
 fn default_operators() -> usize {
     3
 }
@@ -947,11 +951,11 @@ impl TypeTest {
     pub fn check(&self) -> Option<(&'static str, f64, String)> {
         let counts = [("operators", self.operators), ("runs", self.runs)];
         for (field, n) in counts {
-            if n < 2 {
+            if !(2..=MAX_TYPE_TEST_COUNT).contains(&n) {
                 return Some((
                     field,
                     n as f64,
-                    "give at least 2 (the standard asks for 3 operators, 5 runs each)".into(),
+                    format!("give 2 to {MAX_TYPE_TEST_COUNT} (the standard asks for 3 operators, 5 runs each)"),
                 ));
             }
         }
