@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{mitigate, read, stderr_of, study};
+use common::{read, run_fresh, stderr_of, study};
 use mitigate::metrics::MetricsConfig;
 use mitigate::params::{IntegrationScheme, Params};
 use mitigate::presets::{hand, preset};
@@ -88,14 +88,7 @@ fn sd(v: &[f64]) -> f64 {
 fn a_type_test_declares_each_variant_from_its_runs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
-    mitigate()
-        .arg("run")
-        .arg(data("type-test.ron"))
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
-        .success();
+    run_fresh(data("type-test.ron"), &out).success();
     let runs = csv(&out.join("runs.csv"));
     // 2 forms × 2 variants × 2 operators × 3 runs
     assert_eq!(runs.len(), 24);
@@ -183,14 +176,7 @@ fn bad_type_tests_are_refused_before_anything_runs() {
     ] {
         let p = study(dir.path(), "bad.ron", &format!("{head}{body}"));
         let out = dir.path().join("out");
-        let a = mitigate()
-            .arg("run")
-            .arg(&p)
-            .arg("--out")
-            .arg(&out)
-            .args(["--quiet", "--no-cache"])
-            .assert()
-            .code(2);
+        let a = run_fresh(&p, &out).code(2);
         let e = stderr_of(&a);
         assert!(e.contains(needle), "{body}: {e}");
         assert!(!out.exists(), "{body}: a report was written");
@@ -210,14 +196,7 @@ fn an_operator_draws_the_same_runs_in_every_form_whatever_its_place() {
                  Form(name: \"b\", description: \"\", overrides: [Mechanism(Published)], hands: Some([Preset(\"sample-2\"), Preset(\"sample-1\")]))])",
     );
     let out = dir.path().join("r");
-    mitigate()
-        .arg("run")
-        .arg(&p)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-cache"])
-        .assert()
-        .success();
+    run_fresh(&p, &out).success();
     let runs = csv(&out.join("runs.csv"));
     assert_eq!(runs.len(), 8);
     for r in runs.iter().filter(|r| r["form"] == "a") {
