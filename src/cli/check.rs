@@ -22,6 +22,10 @@ pub fn check(study: PathBuf) -> Result<u8> {
             plan.file.study.duration_s
         );
     } else if !plan.forms.is_empty() {
+        let population = |hands: usize| match &plan.file.study.type_test {
+            Some(tt) => format!("{} operators × {} runs", tt.operators, tt.runs),
+            None => format!("{hands} hands"),
+        };
         println!(
             "{}: ok; {} variants × {} forms ({}) with their hands = {} runs",
             study.display(),
@@ -29,7 +33,7 @@ pub fn check(study: PathBuf) -> Result<u8> {
             plan.forms.len(),
             plan.forms
                 .iter()
-                .map(|f| format!("{}: {} hands", f.name, f.hands.len()))
+                .map(|f| format!("{}: {}", f.name, population(f.hands.len())))
                 .collect::<Vec<_>>()
                 .join(", "),
             checked.runs,
@@ -38,11 +42,14 @@ pub fn check(study: PathBuf) -> Result<u8> {
             println!("not defined: `{}` in form `{}`: {}", u.variant, u.form, u.reason);
         }
     } else {
+        let population = match &plan.file.study.type_test {
+            Some(tt) => format!("{} operators × {} runs of the type test", tt.operators, tt.runs),
+            None => format!("{} hands", plan.hands.len()),
+        };
         println!(
-            "{}: ok; {} variants × {} hands = {} runs",
+            "{}: ok; {} variants × {population} = {} runs",
             study.display(),
             checked.variants,
-            plan.hands.len(),
             checked.runs,
         );
     }
