@@ -258,3 +258,25 @@ fn the_estimate_counts_a_variant_that_changes_the_step() {
     // a swept step is counted at its finest: 1 + 2·4 over 3 runs against 2 over 2
     assert!(swept / same > 2.5, "{same} {swept}");
 }
+
+/// A form that refines the step costs its own steps in the estimate.
+#[test]
+fn the_estimate_counts_a_form_that_changes_the_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let steps = |dt: &str| -> f64 {
+        let body = format!(
+            "Study(title: \"t\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01, \
+             hands: [Preset(\"sample-1\")], forms: [Form(name: \"a\", description: \"\", overrides: [Mechanism(Published)]), \
+             Form(name: \"b\", description: \"\", overrides: [Mechanism(Published), Set(path: \"integration.dt_s\", value: {dt})])])"
+        );
+        let p = common::study(dir.path(), "f.ron", &body);
+        let a = common::mitigate().arg("check").arg(&p).assert().success();
+        let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+        let at = out.find(" Euler steps").unwrap();
+        let start = out[..at].rfind(' ').unwrap() + 1;
+        out[start..at].parse().unwrap()
+    };
+    // one run a form: 2·20 001 steps at 1 µs; form b at 0.1 µs has ten times its steps
+    let (same, finer) = (steps("1e-6"), steps("1e-7"));
+    assert!((finer / same - 5.5).abs() < 0.05, "{same} {finer}");
+}

@@ -374,7 +374,23 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     } else {
         forms.iter().map(|(f, _)| f.hands.len()).sum()
     };
-    let cost = study_cost(&file, &base, &probes, hands_total)?;
+    let costed: Vec<Costed> = if forms.is_empty() {
+        vec![Costed {
+            base: &base,
+            probes,
+            hands: hands.len(),
+        }]
+    } else {
+        forms
+            .iter()
+            .map(|(f, p)| Costed {
+                base: p,
+                probes: form_probes(&file, p),
+                hands: f.hands.len(),
+            })
+            .collect()
+    };
+    let cost = study_cost(&file, &costed, hands_total)?;
     let sample =
         (!every && cost.planned_runs > CHECK_EVERY_RUN_LIMIT).then(|| points_per_sampled_sweep(&file, hands_total));
     let expanded = expand_variants(&file, sample)?;
@@ -520,6 +536,25 @@ fn variant_probes(file: &StudyFile, base: &Params) -> Result<Vec<Params>, StudyE
     Ok(probes)
 }
 
+/// Each variant's transforms applied to a form's parameters, for its cost
+/// (a variant the form does not take costs as the form's baseline: it does
+/// not run there, which its runs' count does not know yet).
+fn form_probes(file: &StudyFile, base: &Params) -> Vec<Params> {
+    file.study
+        .variants
+        .iter()
+        .map(|v| {
+            let mut probe = base.clone();
+            for t in &v.transforms {
+                if t.apply(&mut probe).is_err() {
+                    return base.clone();
+                }
+            }
+            probe
+        })
+        .collect()
+}
+
 /// What a study costs, counted from its file before anything is expanded.
 struct Cost {
     /// Variants with the baseline (each sweep point counts).
@@ -531,7 +566,16 @@ struct Cost {
 
 /// The study's size and cost estimate, refused when it does not fit in the
 /// machine's memory.
-fn study_cost(file: &StudyFile, base: &Params, probes: &[Params], hands: usize) -> Result<Cost, StudyError> {
+/// One population the study runs on for its cost: the base parameters (the
+/// baseline's, or a form's), each variant's probe there and its hands.
+struct Costed<'a> {
+    base: &'a Params,
+    probes: Vec<Params>,
+    hands: usize,
+}
+
+fn study_cost(file: &StudyFile, costed: &[Costed], hands: usize) -> Result<Cost, StudyError> {
+    let base = costed[0].base;
     let s = &file.study;
     let counts: Vec<u128> = s
         .variants
@@ -545,8 +589,8 @@ fn study_cost(file: &StudyFile, base: &Params, probes: &[Params], hands: usize) 
         None => planned_runs,
     };
     // the mean steps of a run and the mean cost of a step over the runs, each
-    // variant by its own form, scheme and step (a sweep of the step or the
-    // run length by its finest step and its longest run)
+    // variant in each form by its own mechanism, scheme and step (a sweep of
+    // the step or the run length by its finest step and its longest run)
     let (steps_per_run, ns_per_step) = match &s.calibration {
         Some(_) => (base.steps() as f64, budget::ns_per_step(base)),
         None => {
@@ -561,13 +605,17 @@ fn study_cost(file: &StudyFile, base: &Params, probes: &[Params], hands: usize) 
                 }
                 p.steps() as f64
             };
-            let weighted = std::iter::once((1.0, base.steps() as f64, budget::ns_per_step(base))).chain(
-                counts
-                    .iter()
-                    .zip(probes)
-                    .zip(&s.variants)
-                    .map(|((n, p), v)| (*n as f64, steps_of(v, p), budget::ns_per_step(p))),
-            );
+            // every population (the study's, or each form's) by its hands
+            let weighted = costed.iter().flat_map(|c| {
+                let h = c.hands as f64;
+                std::iter::once((h, c.base.steps() as f64, budget::ns_per_step(c.base))).chain(
+                    counts
+                        .iter()
+                        .zip(&c.probes)
+                        .zip(&s.variants)
+                        .map(move |((n, p), v)| (*n as f64 * h, steps_of(v, p), budget::ns_per_step(p))),
+                )
+            });
             let (w, st, c) = weighted.fold((0.0, 0.0, 0.0), |(w, st, c), (n, steps, ns)| {
                 (w + n, st + n * steps, c + n * steps * ns)
             });

@@ -150,9 +150,14 @@ fn baseline_section(plan: &Plan) -> Section {
         .iter()
         .find(|f| f.hands.is_none())
         .and_then(|f| plan.forms.iter().find(|i| i.name == f.name));
+    // a type test's population: its operators, each run `runs` times
+    let population = |n: usize| match &s.type_test {
+        Some(tt) => format!("{} operators × {} runs of the type test", tt.operators, tt.runs),
+        None => format!("{n} hand models"),
+    };
     match own {
-        Some(f) => base.push(hands.plain(format!(" ({} hand models)", f.hands.len()))),
-        None if s.forms.is_empty() => base.push(hands.plain(format!(" ({} hand models)", plan.hands.len()))),
+        Some(f) => base.push(hands.plain(format!(" ({})", population(f.hands.len())))),
+        None if s.forms.is_empty() => base.push(hands.plain(format!(" ({})", population(plan.hands.len())))),
         None => {}
     }
     for f in &s.forms {
@@ -177,7 +182,14 @@ fn baseline_section(plan: &Plan) -> Section {
                         _ => None,
                     })
                     .collect();
-                t.plain(format!(", its own {hands} hands")).plain(if files.is_empty() {
+                let own = match &s.type_test {
+                    Some(tt) => format!(
+                        ", its own hands ({} operators × {} runs of the type test)",
+                        tt.operators, tt.runs
+                    ),
+                    None => format!(", its own {hands} hands"),
+                };
+                t.plain(own).plain(if files.is_empty() {
                     String::new()
                 } else {
                     format!(" (from {})", files.join(", "))
@@ -188,7 +200,7 @@ fn baseline_section(plan: &Plan) -> Section {
         base.push(t);
     }
     let matrix = if s.forms.is_empty() {
-        format!("{} hands", plan.hands.len())
+        population(plan.hands.len()).replace(" hand models", " hands")
     } else {
         format!("{} forms × their hands", plan.forms.len())
     };

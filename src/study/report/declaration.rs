@@ -219,7 +219,12 @@ fn sentence(tt: &TypeTest, r: &Row, form_label: &str) -> String {
             format!("`{}`{form_label}: not declared (too few operators ran).", r.variant)
         };
     };
-    let mut s = format!("`{}`{form_label} declares a_hd = {}", r.variant, decl_text(d));
+    let verb = if d.valid() == Some(false) {
+        "would declare"
+    } else {
+        "declares"
+    };
+    let mut s = format!("`{}`{form_label} {verb} a_hd = {}", r.variant, decl_text(d));
     if d.valid() == Some(false) {
         s.push_str(&format!(
             " — but the run series of {} fails the validity rule (CV > {} and s > {} m/s²): a laboratory would check and repeat the test before declaring it",
@@ -231,7 +236,7 @@ fn sentence(tt: &TypeTest, r: &Row, form_label: &str) -> String {
     if let (Some(c), Some(p)) = (r.change_ms2, r.change_pct) {
         s.push_str(&format!(
             "; {} m/s² ({}) against `{}`, {}",
-            fmt::num(Some(c), 2),
+            fmt::num(Some(c), 2).replace('-', "−"),
             fmt::change_of_reduction(Some(-p)),
             r.reference,
             match r.beyond_k {
@@ -242,10 +247,17 @@ fn sentence(tt: &TypeTest, r: &Row, form_label: &str) -> String {
         ));
     }
     if let Some((eav, elv)) = r.trigger_hours() {
+        let hours = |h: f64, digits: usize| {
+            if h > 24.0 {
+                "more than 24 h (never in a day)".to_string()
+            } else {
+                format!("{} h", fmt::num(Some(h), digits))
+            }
+        };
         s.push_str(&format!(
-            "; the action value is reached after {} h a day, the limit value after {} h",
-            fmt::num(Some(eav), 2),
-            fmt::num(Some(elv), 1)
+            "; the action value is reached after {} a day, the limit value after {}",
+            hours(eav, 2),
+            hours(elv, 1)
         ));
     }
     if tt.declare_at_most_ms2.is_some() && d.valid() == Some(false) {
