@@ -88,7 +88,13 @@ fn sd(v: &[f64]) -> f64 {
 fn a_type_test_declares_each_variant_from_its_runs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
-    run_fresh(data("type-test.ron"), &out).success();
+    let a = run_fresh(data("type-test.ron"), &out).success();
+    // sample-3 is in the population, but the test has two operators
+    assert!(
+        stderr_of(&a).contains("runs the first 2 hands of each population"),
+        "{}",
+        stderr_of(&a)
+    );
     let runs = csv(&out.join("runs.csv"));
     // 2 forms × 2 variants × 2 operators × 3 runs
     assert_eq!(runs.len(), 24);

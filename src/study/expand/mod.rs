@@ -426,6 +426,11 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
         Scope::Every if !forms.is_empty() => (cost.estimate.for_runs(runs.len() as u128), runs.len() as u128),
         _ => (cost.estimate, cost.planned_runs),
     };
+    let warnings = expanded
+        .warnings
+        .into_iter()
+        .chain(type_test_warning(&file, &forms))
+        .collect();
     Ok(Checked {
         plan: Plan {
             file,
@@ -436,7 +441,7 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
             estimate,
             tightening_metric,
             design: expanded.design,
-            warnings: expanded.warnings,
+            warnings,
             trials: if forms.is_empty() {
                 trials
             } else {
@@ -957,7 +962,7 @@ fn check_type_test(file: &StudyFile) -> Result<(), StudyError> {
         return Err(file.error_at(
             "measurements",
             0,
-            "with `type_test`, measured operators are declared, not compared run by run: move them into              `type_test.measured`"
+            "with `type_test`, measured operators are declared, not compared run by run: move them into `type_test.measured`"
                 .into(),
         ));
     }
@@ -999,6 +1004,35 @@ fn check_type_test(file: &StudyFile) -> Result<(), StudyError> {
         ));
     }
     Ok(())
+}
+
+/// A type test that leaves hands of a population out says which it runs.
+fn type_test_warning(file: &StudyFile, forms: &[(FormInfo, Params)]) -> Option<String> {
+    // (the forms' populations are read again from the file: `forms` holds them as trials)
+    let tt = file.study.type_test.as_ref()?;
+    let size = |refs: &[HandRef]| resolve_hands(file, refs).map_or(0, |h| h.len());
+    let study = size(&file.study.hands);
+    let sizes: Vec<(String, usize)> = if forms.is_empty() {
+        vec![("the study's".into(), study)]
+    } else {
+        file.study
+            .forms
+            .iter()
+            .map(|f| (format!("form `{}`'s", f.name), f.hands.as_deref().map_or(study, size)))
+            .collect()
+    };
+    let left: Vec<String> = sizes
+        .into_iter()
+        .filter(|(_, n)| *n > tt.operators)
+        .map(|(who, n)| format!("{who} {n}"))
+        .collect();
+    (!left.is_empty()).then(|| {
+        format!(
+            "type_test: the test runs the first {} hands of each population and leaves the others out (populations: {}); raise `operators` to run more",
+            tt.operators,
+            left.join(", ")
+        )
+    })
 }
 
 /// With a type test, the population becomes its first `operators` hands,
