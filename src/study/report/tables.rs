@@ -11,6 +11,9 @@ use crate::study::run::result::{RunResult, STATUS_OK};
 use crate::study::StudyError;
 use polars::prelude::*;
 
+/// One per-blow quantity's error estimate of a run's error bars.
+type PerBlowError = fn(&crate::simulation::ErrorBars) -> Option<crate::convergence::Estimate>;
+
 fn f64_col(name: &str, v: Vec<Option<f64>>) -> Column {
     Column::new(name.into(), v)
 }
@@ -162,22 +165,15 @@ fn error_columns(results: &[RunResult]) -> Vec<Column> {
             .collect();
         cols.push(f64_col(name(R::WH_RMS_UNC_PCT, R::A_HV_UNC_PCT, k), unc));
     }
-    cols.push(f64_col(
-        R::ENERGY_PER_BLOW_ERR_PCT,
-        err(&|e| e.energy_per_blow.map(|x| x.err_pct)),
-    ));
-    cols.push(f64_col(
-        R::PEAK_TORQUE_ERR_PCT,
-        err(&|e| e.peak_torque.map(|x| x.err_pct)),
-    ));
-    cols.push(f64_col(
-        R::IMPULSE_PER_BLOW_ERR_PCT,
-        err(&|e| e.impulse_per_blow.map(|x| x.err_pct)),
-    ));
-    cols.push(f64_col(
-        R::TIME_TO_TARGET_ERR_PCT,
-        err(&|e| e.time_to_target.map(|x| x.err_pct)),
-    ));
+    let per_blow: [(&str, PerBlowError); 4] = [
+        (R::ENERGY_PER_BLOW_ERR_PCT, |e| e.energy_per_blow),
+        (R::PEAK_TORQUE_ERR_PCT, |e| e.peak_torque),
+        (R::IMPULSE_PER_BLOW_ERR_PCT, |e| e.impulse_per_blow),
+        (R::TIME_TO_TARGET_ERR_PCT, |e| e.time_to_target),
+    ];
+    for (column, of) in per_blow {
+        cols.push(f64_col(column, err(&|e| of(e).map(|x| x.err_pct))));
+    }
     cols.push(Column::new(
         R::ERR_METHOD.into(),
         results
