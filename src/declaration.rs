@@ -143,12 +143,6 @@ pub fn declare(series: &[(String, Vec<f64>)], rule: &Rule) -> Option<Declaration
     })
 }
 
-/// Daily exposure time, h, at which a vibration total value `a_ms2` reaches
-/// the daily exposure A(8) = `limit_ms2` (A(8) = a·√(T/8 h)).
-pub fn trigger_hours(a_ms2: f64, limit_ms2: f64) -> f64 {
-    8.0 * (limit_ms2 / a_ms2).powi(2)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -227,12 +221,5 @@ mod tests {
             &Rule::default()
         )
         .is_none());
-    }
-
-    #[test]
-    fn trigger_times_follow_a8() {
-        // a_hv 5 m/s²: A(8) = 2.5 after 2 h, 5 after 8 h
-        close(trigger_hours(5.0, 2.5), 2.0, 1e-12);
-        close(trigger_hours(5.0, 5.0), 8.0, 1e-12);
     }
 }

@@ -23,7 +23,7 @@ pub fn check(study: PathBuf) -> Result<u8> {
         );
     } else if !plan.forms.is_empty() {
         let population = |hands: usize| match &plan.file.study.type_test {
-            Some(tt) => format!("{} operators × {} runs", tt.operators, tt.runs),
+            Some(tt) => tt.population(),
             None => format!("{hands} hands"),
         };
         println!(
@@ -43,7 +43,7 @@ pub fn check(study: PathBuf) -> Result<u8> {
         }
     } else {
         let population = match &plan.file.study.type_test {
-            Some(tt) => format!("{} operators × {} runs of the type test", tt.operators, tt.runs),
+            Some(tt) => format!("{} of the type test", tt.population()),
             None => format!("{} hands", plan.hands.len()),
         };
         println!(

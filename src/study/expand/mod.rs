@@ -361,12 +361,15 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     let hands = resolve_hands(&file, &file.study.hands)?;
     let hand_names = hand_names(&file, &hands)?;
     // with forms, each form's population becomes its type test's
+    let mut left_out = vec![];
     let (hands, hand_names, trials) = if file.study.forms.is_empty() {
-        type_test_population(&file, hands, hand_names, "the study's")?
+        let t = type_test_population(&file, hands, hand_names, "the study's")?;
+        left_out.extend(t.left_out);
+        (t.models, t.names, t.trials)
     } else {
         (hands, hand_names, vec![])
     };
-    let forms = resolve_forms(&file, &base)?;
+    let forms = resolve_forms(&file, &base, &mut left_out)?;
     check_measured_hands(&file, &forms)?;
     let probes = variant_probes(&file, &base)?;
     let hands_total = if forms.is_empty() {
@@ -429,7 +432,7 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     let warnings = expanded
         .warnings
         .into_iter()
-        .chain(type_test_warning(&file, &forms))
+        .chain(type_test_warning(&file, &left_out))
         .collect();
     Ok(Checked {
         plan: Plan {
@@ -1006,47 +1009,44 @@ fn check_type_test(file: &StudyFile) -> Result<(), StudyError> {
     Ok(())
 }
 
-/// A type test that leaves hands of a population out says which it runs.
-fn type_test_warning(file: &StudyFile, forms: &[(FormInfo, Params)]) -> Option<String> {
-    // (the forms' populations are read again from the file: `forms` holds them as trials)
+/// A type test that leaves hands of populations out (`left_out`: each
+/// such population and its size) says which it runs.
+fn type_test_warning(file: &StudyFile, left_out: &[String]) -> Option<String> {
     let tt = file.study.type_test.as_ref()?;
-    let size = |refs: &[HandRef]| resolve_hands(file, refs).map_or(0, |h| h.len());
-    let study = size(&file.study.hands);
-    let sizes: Vec<(String, usize)> = if forms.is_empty() {
-        vec![("the study's".into(), study)]
-    } else {
-        file.study
-            .forms
-            .iter()
-            .map(|f| (format!("form `{}`'s", f.name), f.hands.as_deref().map_or(study, size)))
-            .collect()
-    };
-    let left: Vec<String> = sizes
-        .into_iter()
-        .filter(|(_, n)| *n > tt.operators)
-        .map(|(who, n)| format!("{who} {n}"))
-        .collect();
-    (!left.is_empty()).then(|| {
+    (!left_out.is_empty()).then(|| {
         format!(
             "type_test: the test runs the first {} hands of each population and leaves the others out (populations: {}); raise `operators` to run more",
             tt.operators,
-            left.join(", ")
+            left_out.join(", ")
         )
     })
+}
+
+/// A hand population as a type test runs it.
+struct TestPopulation {
+    models: Vec<Option<HandModel>>,
+    names: Vec<String>,
+    trials: Vec<trials::Trial>,
+    /// The population and its size, when the test leaves hands of it out.
+    left_out: Option<String>,
 }
 
 /// With a type test, the population becomes its first `operators` hands,
 /// each `runs` times (the trials); without, it stays as it is. `whose`
 /// names the population in the error of one too small.
-#[allow(clippy::type_complexity)]
 fn type_test_population(
     file: &StudyFile,
     models: Vec<Option<HandModel>>,
     names: Vec<String>,
     whose: &str,
-) -> Result<(Vec<Option<HandModel>>, Vec<String>, Vec<trials::Trial>), StudyError> {
+) -> Result<TestPopulation, StudyError> {
     let Some(tt) = &file.study.type_test else {
-        return Ok((models, names, vec![]));
+        return Ok(TestPopulation {
+            models,
+            names,
+            trials: vec![],
+            left_out: None,
+        });
     };
     if models.len() < tt.operators {
         return Err(file.error_at(
@@ -1060,12 +1060,16 @@ fn type_test_population(
         ));
     }
     let trials = trials::trials(tt, &names[..tt.operators]);
-    let models = trials
-        .iter()
-        .map(|t| models[names.iter().position(|n| *n == t.operator).unwrap_or(0)].clone())
-        .collect();
-    let names = trials.iter().map(|t| t.name.clone()).collect();
-    Ok((models, names, trials))
+    let left_out = (models.len() > tt.operators).then(|| format!("{whose} {}", models.len()));
+    Ok(TestPopulation {
+        models: trials
+            .iter()
+            .map(|t| models[names.iter().position(|n| *n == t.operator).unwrap_or(0)].clone())
+            .collect(),
+        names: trials.iter().map(|t| t.name.clone()).collect(),
+        trials,
+        left_out,
+    })
 }
 
 /// The run matrix of a study with `forms`: form × variant × the form's
@@ -1238,8 +1242,13 @@ fn check_forms_use(file: &StudyFile) -> Result<(), StudyError> {
 }
 
 /// Each form of the study: its hands and its base parameters (the
-/// baseline with the form's overrides).
-fn resolve_forms(file: &StudyFile, base: &Params) -> Result<Vec<(FormInfo, Params)>, StudyError> {
+/// baseline with the form's overrides); the populations a type test leaves
+/// hands of out are added to `left_out`.
+fn resolve_forms(
+    file: &StudyFile,
+    base: &Params,
+    left_out: &mut Vec<String>,
+) -> Result<Vec<(FormInfo, Params)>, StudyError> {
     let mut out = vec![];
     for f in &file.study.forms {
         let mut p = base.clone();
@@ -1261,15 +1270,15 @@ fn resolve_forms(file: &StudyFile, base: &Params) -> Result<Vec<(FormInfo, Param
             None => resolve_hands(file, &file.study.hands)?,
         };
         let hands = hand_names(file, &hand_models)?;
-        let (hand_models, hands, trials) =
-            type_test_population(file, hand_models, hands, &format!("form `{}`'s", f.name))?;
+        let t = type_test_population(file, hand_models, hands, &format!("form `{}`'s", f.name))?;
+        left_out.extend(t.left_out);
         out.push((
             FormInfo {
                 name: f.name.clone(),
                 description: f.description.clone(),
-                hands,
-                hand_models,
-                trials,
+                hands: t.names,
+                hand_models: t.models,
+                trials: t.trials,
             },
             p,
         ));

@@ -994,6 +994,11 @@ impl TypeTest {
         None
     }
 
+    /// How a population reads as the test runs it: "3 operators × 5 runs".
+    pub fn population(&self) -> String {
+        format!("{} operators × {} runs", self.operators, self.runs)
+    }
+
     /// The declaration's rules.
     pub fn rule(&self) -> crate::declaration::Rule {
         crate::declaration::Rule {

@@ -152,7 +152,7 @@ fn baseline_section(plan: &Plan) -> Section {
         .and_then(|f| plan.forms.iter().find(|i| i.name == f.name));
     // a type test's population: its operators, each run `runs` times
     let population = |n: usize| match &s.type_test {
-        Some(tt) => format!("{} operators × {} runs of the type test", tt.operators, tt.runs),
+        Some(tt) => format!("{} of the type test", tt.population()),
         None => format!("{n} hand models"),
     };
     match own {
@@ -183,10 +183,7 @@ fn baseline_section(plan: &Plan) -> Section {
                     })
                     .collect();
                 let own = match &s.type_test {
-                    Some(tt) => format!(
-                        ", its own hands ({} operators × {} runs of the type test)",
-                        tt.operators, tt.runs
-                    ),
+                    Some(tt) => format!(", its own hands ({} of the type test)", tt.population()),
                     None => format!(", its own {hands} hands"),
                 };
                 t.plain(own).plain(if files.is_empty() {

@@ -5,8 +5,8 @@
 //! the target, and the declaration the measured operators imply. Decides
 //! the content; `declaration.csv` and the report's "Declaration" render it.
 
-use crate::declaration::{declare, trigger_hours, Declaration};
-use crate::metrics::G;
+use crate::declaration::{declare, Declaration};
+use crate::metrics::{exposure, vibration_total_value, Xyz, G};
 use crate::study::expand::spec::TypeTest;
 use crate::study::expand::{Plan, BASELINE};
 use crate::study::format as fmt;
@@ -15,9 +15,6 @@ use crate::study::run::result::RunResult;
 use crate::study::StudyError;
 use polars::prelude::*;
 
-/// The EU daily exposure action and limit values, A(8), m/s² (Directive 2002/44/EC).
-pub const EAV_MS2: f64 = 2.5;
-pub const ELV_MS2: f64 = 5.0;
 /// Most the type test's brake lets the output turn, min⁻¹ (ISO 28927-2, as
 /// third-party summaries of it give it).
 pub const BRAKE_MAX_RPM: f64 = 10.0;
@@ -47,9 +44,10 @@ pub struct Row {
 impl Row {
     /// Hours a day to the action and the limit value at a_hd.
     pub fn trigger_hours(&self) -> Option<(f64, f64)> {
-        self.declaration
-            .as_ref()
-            .map(|d| (trigger_hours(d.a_hd_ms2, EAV_MS2), trigger_hours(d.a_hd_ms2, ELV_MS2)))
+        self.declaration.as_ref().map(|d| {
+            let e = exposure(d.a_hd_ms2, 1.0);
+            (e.time_to_eav_h, e.time_to_elv_h)
+        })
     }
 
     /// Whether a_hd meets the study's target, if it has one (not judged for
@@ -139,7 +137,7 @@ pub fn measured(plan: &Plan) -> Option<Declaration> {
         .iter()
         .filter_map(|m| {
             let (x, y, z) = (m.x_g?, m.y_g?, m.z_g?);
-            Some((m.name.clone(), vec![G * (x * x + y * y + z * z).sqrt()]))
+            Some((m.name.clone(), vec![G * vibration_total_value(Xyz { x, y, z })]))
         })
         .collect();
     declare(&series, &tt.rule())
