@@ -213,7 +213,7 @@ pub struct Impact {
 
 /// The hammer/anvil contact law. All three share the stiffness
 /// J_ham·ω²/r² of `impact.frequency_hz`; they differ in the damping part.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 pub enum ContactLaw {
     /// As published: F = k·δ + b·δ̇ while δ > 0, b = 2·ζ·ω·J_ham/r². The
     /// damping part can pull (F < 0 while the teeth separate) and the force

@@ -59,16 +59,16 @@
 //! equations are the published ones (tested against [`Model::step`]).
 
 use super::inertia::{Inertias, CARRIER, HAM, HANDLE, MOT, N, PITCH, ROLL, X, Y, YAW, Z};
-use super::{contact, sign, Model, State, StepRecord};
+use super::{contact, sign, Mask, Model, Real, State, StepRecord};
 use crate::error::ParamError;
 use crate::params::{ContactLaw, MechanismForm, Params};
 use std::f64::consts::PI;
 
 /// A linear spring-damper, N/m and N s/m (or N m/rad and N m s/rad).
 #[derive(Debug, Clone, Copy)]
-pub(super) struct SpringDamper {
-    k: f64,
-    b: f64,
+pub(super) struct SpringDamper<T: Real = f64> {
+    k: T,
+    b: T,
 }
 
 impl SpringDamper {
@@ -80,50 +80,52 @@ impl SpringDamper {
             b: 2.0 * zeta * w * mass,
         }
     }
+}
 
+impl<T: Real> SpringDamper<T> {
     #[inline(always)]
-    fn force(&self, q: f64, dq: f64) -> f64 {
+    fn force(&self, q: T, dq: T) -> T {
         self.k * q + self.b * dq
     }
 }
 
 /// Coefficients of the extended equations.
 #[derive(Debug, Clone)]
-pub(super) struct Extended {
-    consistent: bool,
-    law: ContactLaw,
+pub(super) struct Extended<T: Real = f64> {
+    pub(super) consistent: bool,
+    pub(super) law: ContactLaw,
     /// (3/2)·(1 − e) of the Hunt–Crossley law.
-    hc_factor: f64,
+    hc_factor: T,
     /// Inverse of the mass matrix with the roll-acceleration feedback folded in.
-    m_eff_inv: [[f64; N]; N],
+    m_eff_inv: [[T; N]; N],
     /// Inverse of the mass matrix (when the torque limit is reached).
-    m_inv: [[f64; N]; N],
+    m_inv: [[T; N]; N],
     /// The mass matrix's row of the housing's z (total axial momentum).
-    z_row: [f64; N],
-    pub(super) carrier: Option<SpringDamper>,
-    pub(super) handle: Option<[SpringDamper; 3]>,
-    absorber: Option<(SpringDamper, f64)>,
-    pub(super) joint: Option<JointLoad>,
-    pub(super) anvil: Option<AnvilAxial>,
+    z_row: [T; N],
+    pub(super) carrier: Option<SpringDamper<T>>,
+    pub(super) handle: Option<[SpringDamper<T>; 3]>,
+    pub(super) absorber: Option<(SpringDamper<T>, T)>,
+    pub(super) joint: Option<JointLoad<T>>,
+    pub(super) anvil: Option<AnvilAxial<T>>,
 }
 
 /// The floating anvil's axial body and its contacts (see the module doc).
 #[derive(Debug, Clone, Copy)]
-pub(super) struct AnvilAxial {
-    mass: f64,
-    inv_mass: f64,
+pub(super) struct AnvilAxial<T: Real = f64> {
+    mass: T,
+    inv_mass: T,
     /// Axial play between the front and the rear thrust face, m.
-    play: f64,
+    play: T,
     /// Each thrust face's spring-damper (compressive only).
-    face: SpringDamper,
+    face: SpringDamper<T>,
     /// The work's contact through the socket; `None` = no work.
-    work: Option<SpringDamper>,
+    pub(super) work: Option<SpringDamper<T>>,
     /// The operator's feed force, N.
-    feed: f64,
+    feed: T,
     /// Position relative to the housing at rest, m (front face at no force = 0).
-    pub(super) z_rest: f64,
+    pub(super) z_rest: T,
     /// Work contact compression at rest (the feed on it), m.
-    pub(super) work_q_rest: f64,
+    pub(super) work_q_rest: T,
 }
 
 impl AnvilAxial {
@@ -156,16 +158,18 @@ impl AnvilAxial {
             work_q_rest: work.map_or(0.0, |w| feed / w.k),
         }
     }
+}
 
+impl<T: Real> AnvilAxial<T> {
     /// The compressive-only forces of the front face, the rear face and the
     /// work, N, for the anvil's rate relative to the housing `rate`.
     #[inline(always)]
-    fn forces<const LOCATE: bool>(&self, s: &State, rate: f64, dt: f64) -> [f64; 3] {
-        let closed = |sd: SpringDamper, dq: f64| move |q: f64| sd.force(q, dq).max(0.0);
-        let front = contact::<LOCATE>(-s.anvil_z, -rate, dt, closed(self.face, -rate));
-        let rear = contact::<LOCATE>(s.anvil_z - self.play, rate, dt, closed(self.face, rate));
-        let work = self.work.map_or(0.0, |w| {
-            contact::<LOCATE>(s.work_q, -s.anvil_v, dt, closed(w, -s.anvil_v))
+    fn forces<const LOCATE: bool>(&self, s: &State<T>, rate: T, dt: f64) -> [T; 3] {
+        let closed = |sd: SpringDamper<T>, dq: T| move |q: T| sd.force(q, dq).max(T::zero());
+        let front = contact::<T, LOCATE>(-s.anvil_z, -rate, dt, closed(self.face, -rate));
+        let rear = contact::<T, LOCATE>(s.anvil_z - self.play, rate, dt, closed(self.face, rate));
+        let work = self.work.map_or(T::zero(), |w| {
+            contact::<T, LOCATE>(s.work_q, -s.anvil_v, dt, closed(w, -s.anvil_v))
         });
         [front, rear, work]
     }
@@ -173,13 +177,13 @@ impl AnvilAxial {
 
 /// The bolted joint of [`crate::params::Joint`] behind the socket.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct JointLoad {
-    socket: SpringDamper,
-    inv_j: f64,
+pub(super) struct JointLoad<T: Real = f64> {
+    socket: SpringDamper<T>,
+    inv_j: T,
     /// Snug torque, N m, and stiffness, N m/rad.
-    snug: f64,
-    k: f64,
-    pub(super) target: f64,
+    snug: T,
+    k: T,
+    pub(super) target: T,
 }
 
 impl JointLoad {
@@ -207,10 +211,12 @@ impl JointLoad {
             target,
         })
     }
+}
 
+impl<T: Real> JointLoad<T> {
     /// The torque the joint holds at `angle` past snug, N m.
     #[inline(always)]
-    pub(super) fn torque(&self, angle: f64) -> f64 {
+    pub(super) fn torque(&self, angle: T) -> T {
         self.snug + self.k * angle
     }
 }
@@ -226,12 +232,12 @@ fn to_rows(m: &super::inertia::MassMatrix) -> [[f64; N]; N] {
 }
 
 #[inline(always)]
-fn solve(inv: &[[f64; N]; N], q: &[f64; N]) -> [f64; N] {
-    let mut a = [0.0; N];
+fn solve<T: Real>(inv: &[[T; N]; N], q: &[T; N]) -> [T; N] {
+    let mut a = [T::zero(); N];
     for (ai, row) in a.iter_mut().zip(inv) {
-        let mut sum = 0.0;
+        let mut sum = T::zero();
         for (m, qj) in row.iter().zip(q) {
-            sum += m * qj;
+            sum += *m * *qj;
         }
         *ai = sum;
     }
@@ -319,12 +325,12 @@ impl Extended {
     }
 }
 
-impl Model {
+impl<T: Real> Model<T> {
     /// The generalised velocities of the extended model.
     #[inline(always)]
-    fn generalised_velocities(&self, s: &State) -> [f64; N] {
+    fn generalised_velocities(&self, s: &State<T>) -> [T; N] {
         let v = self.velocities(s);
-        let mut u = [0.0; N];
+        let mut u = [T::zero(); N];
         u[MOT] = v.w_mot;
         u[HAM] = v.w_ham;
         u[CARRIER] = s.v_carrier;
@@ -343,13 +349,14 @@ impl Model {
     /// Total axial momentum of the tool (housing, carrier, hammer), kg m/s:
     /// the z row of the mass matrix times the velocities (the published
     /// form: the housing's momentum state).
-    pub fn axial_momentum(&self, s: &State) -> f64 {
+    pub fn axial_momentum(&self, s: &State<T>) -> T {
         match &self.ext {
             None => s.p_z,
             Some(x) => {
                 let u = self.generalised_velocities(s);
-                let housing: f64 = x.z_row.iter().zip(&u).map(|(m, v)| m * v).sum();
-                housing + x.anvil.map_or(0.0, |a| a.mass * s.anvil_v)
+                // (the sum std gives f64 iterators: from −0)
+                let housing = x.z_row.iter().zip(&u).fold(T::splat(-0.0), |acc, (m, v)| acc + *m * *v);
+                housing + x.anvil.map_or(T::zero(), |a| a.mass * s.anvil_v)
             }
         }
     }
@@ -362,8 +369,9 @@ impl Model {
     /// would pass through memory or recompute; it reads top to bottom as the
     /// published loop body does.
     #[inline(always)]
-    pub(super) fn step_extended<const SEMI: bool>(&self, x: &Extended, s: &mut State) -> StepRecord {
+    pub(super) fn step_extended<const SEMI: bool>(&self, x: &Extended<T>, s: &mut State<T>) -> StepRecord<T> {
         let dt = self.dt;
+        let zero = T::zero();
         let v = self.velocities(s);
         let p_axial = self.axial_momentum(s);
 
@@ -372,7 +380,7 @@ impl Model {
         // rate over the anvil
         let dq_ham = self.spring_rate(&v, x.consistent);
         let (anvil_rate, lift, lift_rate) = match x.anvil {
-            None => (0.0, s.y_ham, dq_ham),
+            None => (zero, s.y_ham, dq_ham),
             Some(a) => {
                 let rate = s.anvil_v - (v.v_cg + self.l_cg * v.w_y);
                 (rate, s.y_ham - (s.anvil_z - a.z_rest), dq_ham - rate)
@@ -387,7 +395,7 @@ impl Model {
 
         // the hand holds the housing's grip point, or the handle on its mount
         let grip = self.grip_point_velocity(&v);
-        let hand = |dq: &[f64; 3]| {
+        let hand = |dq: &[T; 3]| {
             let mut f = self.hand_forces(&s.q_grip, dq);
             if let Some(a) = x.anvil {
                 f[2] += a.feed;
@@ -397,7 +405,7 @@ impl Model {
         let (f_body, dq_hand, f_hand, dq_mount) = match &x.handle {
             None => {
                 let f = hand(&grip);
-                (f, grip, f, [0.0; 3])
+                (f, grip, f, [zero; 3])
             }
             Some(mount) => {
                 let f_hand = hand(&s.handle_v);
@@ -411,7 +419,7 @@ impl Model {
         let [f_tran_t, f_vert_t, mut f_long_t] = r.f_tip;
         // the work's contact replaces the tip's axial restraint
         if x.anvil.is_some_and(|a| a.work.is_some()) {
-            f_long_t = 0.0;
+            f_long_t = zero;
         }
 
         // hammer spring between hammer and carrier, floor (the article's law)
@@ -426,22 +434,22 @@ impl Model {
         let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham, dq_floor);
         let f_spring = f_ham_spring - fp_ham_spring;
         let f_lift = f_spring + f_fric;
-        let f_mount = x.carrier.map_or(0.0, |c| c.force(s.q_iso, s.v_carrier));
-        let tau_absorber = x.absorber.map_or(0.0, |(a, inv_j)| {
+        let f_mount = x.carrier.map_or(zero, |c| c.force(s.q_iso, s.v_carrier));
+        let tau_absorber = x.absorber.map_or(zero, |(a, inv_j)| {
             a.force(s.absorber_twist, v.w_cg - s.absorber_h * inv_j)
         });
         // the published form pushes the housing with the spring + floor force
         let f_pub = if x.consistent {
-            0.0
+            zero
         } else {
             self.axial_transmission * f_lift
         };
 
         // generalised forces without the roll-acceleration feedback
-        let mut q = [0.0; N];
+        let mut q = [zero; N];
         q[MOT] = tau_ff - tau_fric - self.g_p_m_theta * f_lift;
         q[HAM] = self.m_theta * f_lift - self.r_ham * f_p_sum;
-        q[CARRIER] = -f_mount - if x.carrier.is_some() { f_fric } else { 0.0 };
+        q[CARRIER] = -f_mount - if x.carrier.is_some() { f_fric } else { zero };
         q[X] = fp_hor - fb_x - f_tran_t;
         q[Y] = -fp_ver - fb_y - f_vert_t;
         q[Z] = f_pub - fb_z - f_long_t;
@@ -464,7 +472,7 @@ impl Model {
         // axis (its force at the grip, and the moment with which the wrist
         // keeps the tool in line with the bolt)
         let (f_anvil, f_work) = match x.anvil {
-            None => (0.0, 0.0),
+            None => (zero, zero),
             Some(anv) => {
                 let [front, rear, work] = anv.forces::<SEMI>(s, anvil_rate, dt);
                 let f_pair = fp_ham_spring - f_fric;
@@ -476,15 +484,23 @@ impl Model {
         };
         let mut a = solve(&x.m_eff_inv, &q);
         let mut tau_mot = tau_ff + self.kp_dwcg * a[ROLL];
-        if tau_mot.abs() > self.torque_limit {
-            tau_mot = tau_mot.clamp(-self.torque_limit, self.torque_limit);
-            let extra = tau_mot - tau_ff;
-            q[MOT] += extra;
-            q[ROLL] -= extra;
-            a = solve(&x.m_inv, &q);
+        let limited = tau_mot.abs().gt(self.torque_limit);
+        if limited.any() {
+            // the torque limit reached: the clamped torque, the feedback out of the matrix
+            let clamped = tau_mot.clamp(-self.torque_limit, self.torque_limit);
+            let extra = clamped - tau_ff;
+            let mut q_lim = q;
+            q_lim[MOT] += extra;
+            q_lim[ROLL] -= extra;
+            let a_lim = solve(&x.m_inv, &q_lim);
+            tau_mot = T::select(limited, clamped, tau_mot);
+            for k in 0..N {
+                q[k] = T::select(limited, q_lim[k], q[k]);
+                a[k] = T::select(limited, a_lim[k], a[k]);
+            }
         }
         // the socket drives the joint; the joint's reaction goes to the workpiece
-        let (tau_socket, w_joint) = x.joint.map_or((0.0, 0.0), |j| {
+        let (tau_socket, w_joint) = x.joint.map_or((zero, zero), |j| {
             let w_j = s.joint_h * j.inv_j;
             (j.socket.force(s.socket_twist, v.w_anv - w_j), w_j)
         });
@@ -528,13 +544,13 @@ impl Model {
             tau_mot,
             w_ham: v.w_ham,
             w_anv: v.w_anv,
-            joint_torque: x.joint.map_or(0.0, |j| j.torque(s.joint_angle)),
+            joint_torque: x.joint.map_or(zero, |j| j.torque(s.joint_angle)),
         };
 
         // the displacement rates at the step's start (explicit, as published)
         let car_rate0 = s.v_carrier;
         let anvil_v0 = s.anvil_v;
-        let abs_rate0 = x.absorber.map_or(0.0, |(_, inv_j)| v.w_cg - s.absorber_h * inv_j);
+        let abs_rate0 = x.absorber.map_or(zero, |(_, inv_j)| v.w_cg - s.absorber_h * inv_j);
         // Euler update of the momentum-like states (J·ω, m·v)
         s.h_mot += self.j_mot * a[MOT] * dt;
         s.h_ham += self.j_ham * a[HAM] * dt;
@@ -559,7 +575,7 @@ impl Model {
         if let Some(j) = x.joint {
             // the joint turns only forward: friction holds it when the socket
             // torque falls below what the joint resists with
-            s.joint_h = (s.joint_h + (tau_socket - j.torque(s.joint_angle)) * dt).max(0.0);
+            s.joint_h = (s.joint_h + (tau_socket - j.torque(s.joint_angle)) * dt).max(zero);
         }
         if x.absorber.is_some() {
             s.absorber_h += tau_absorber * dt;
@@ -571,14 +587,14 @@ impl Model {
             // the hand follows the handle when there is one
             let grip = r1.grip;
             let mount = match x.handle {
-                None => [0.0; 3],
+                None => [zero; 3],
                 Some(_) => {
                     r1.grip = s.handle_v;
                     [0, 1, 2].map(|k| grip[k] - s.handle_v[k])
                 }
             };
-            let abs1 = x.absorber.map_or(0.0, |(_, inv_j)| v1.w_cg - s.absorber_h * inv_j);
-            let w_j1 = x.joint.map_or(0.0, |j| s.joint_h * j.inv_j);
+            let abs1 = x.absorber.map_or(zero, |(_, inv_j)| v1.w_cg - s.absorber_h * inv_j);
+            let w_j1 = x.joint.map_or(zero, |j| s.joint_h * j.inv_j);
             let anvil1 = [s.anvil_v - (v1.v_cg + self.l_cg * v1.w_y), s.anvil_v];
             (v1, r1, mount, s.v_carrier, abs1, w_j1, anvil1)
         } else {
@@ -615,5 +631,88 @@ impl Model {
         }
         s.i += 1;
         rec
+    }
+}
+
+/// What of the extended equations changes their control flow: runs that
+/// share it can step in lanes (see [`super::batch`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ExtendedStructure {
+    consistent: bool,
+    law: ContactLaw,
+    /// Carrier isolator, isolated handle, roll absorber, joint, floating anvil, work contact.
+    elements: [bool; 6],
+}
+
+impl Extended {
+    pub(super) fn structure(&self) -> ExtendedStructure {
+        ExtendedStructure {
+            consistent: self.consistent,
+            law: self.law,
+            elements: [
+                self.carrier.is_some(),
+                self.handle.is_some(),
+                self.absorber.is_some(),
+                self.joint.is_some(),
+                self.anvil.is_some(),
+                self.anvil.is_some_and(|a| a.work.is_some()),
+            ],
+        }
+    }
+}
+
+impl<T: Real> Extended<T> {
+    /// The lanes' coefficients, lane `l` from `parts[l]` (all of one structure).
+    pub(super) fn gather(parts: &[&Extended]) -> Self {
+        let g = |f: &dyn Fn(&Extended) -> f64| T::from_fn(|l| f(parts[l]));
+        let sd = |f: &dyn Fn(&Extended) -> SpringDamper| SpringDamper {
+            k: T::from_fn(|l| f(parts[l]).k),
+            b: T::from_fn(|l| f(parts[l]).b),
+        };
+        let x = parts[0];
+        let matrix = |f: &dyn Fn(&Extended) -> &[[f64; N]; N]| {
+            std::array::from_fn(|i| std::array::from_fn(|j| T::from_fn(|l| f(parts[l])[i][j])))
+        };
+        Extended {
+            consistent: x.consistent,
+            law: x.law,
+            hc_factor: g(&|e| e.hc_factor),
+            m_eff_inv: matrix(&|e| &e.m_eff_inv),
+            m_inv: matrix(&|e| &e.m_inv),
+            z_row: std::array::from_fn(|j| g(&|e| e.z_row[j])),
+            carrier: x.carrier.map(|_| sd(&|e| e.carrier.expect("one structure"))),
+            handle: x
+                .handle
+                .map(|_| std::array::from_fn(|k| sd(&|e| e.handle.expect("one structure")[k]))),
+            absorber: x.absorber.map(|_| {
+                (
+                    sd(&|e| e.absorber.expect("one structure").0),
+                    g(&|e| e.absorber.expect("one structure").1),
+                )
+            }),
+            joint: x.joint.map(|_| {
+                let j = |e: &Extended| e.joint.expect("one structure");
+                JointLoad {
+                    socket: sd(&|e| j(e).socket),
+                    inv_j: g(&|e| j(e).inv_j),
+                    snug: g(&|e| j(e).snug),
+                    k: g(&|e| j(e).k),
+                    target: g(&|e| j(e).target),
+                }
+            }),
+            anvil: x.anvil.map(|a0| {
+                let a = |e: &Extended| e.anvil.expect("one structure");
+                AnvilAxial {
+                    mass: g(&|e| a(e).mass),
+                    inv_mass: g(&|e| a(e).inv_mass),
+                    play: g(&|e| a(e).play),
+                    face: sd(&|e| a(e).face),
+                    work: a0.work.map(|_| sd(&|e| a(e).work.expect("one structure"))),
+                    feed: g(&|e| a(e).feed),
+                    z_rest: g(&|e| a(e).z_rest),
+                    work_q_rest: g(&|e| a(e).work_q_rest),
+                }
+            }),
+        }
     }
 }

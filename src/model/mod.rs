@@ -15,203 +15,241 @@ use crate::params::{ContactLaw, IntegrationScheme, Params};
 use nalgebra::Matrix2;
 use std::f64::consts::PI;
 
+pub mod batch;
 mod extended;
 pub mod inertia;
+pub mod lanes;
+
+pub use batch::{lane_width, simulate_batch, Structure};
+pub use extended::ExtendedStructure;
+pub use lanes::{LaneMask, Lanes, Mask, Real};
 
 /// Coefficients of one configuration, derived from [`Params`] exactly the way
 /// the published script derives them.
 #[derive(Debug, Clone)]
-pub struct Model {
+pub struct Model<T: Real = f64> {
     pub dt: f64,
     pub steps: u64,
     pub window_start: u64,
-    m_cg: f64,
-    inv_m_cg: f64,
-    j_roll: f64,
-    inv_j_roll: f64,
-    j_pitch: f64,
-    inv_j_pitch: f64,
-    j_yaw: f64,
-    inv_j_yaw: f64,
-    inv_j_mot: f64,
-    inv_j_ham: f64,
-    inv_j_anv: f64,
-    g_p: f64,
-    g_p_m_theta: f64,
-    m_theta: f64,
-    r_ham: f64,
-    y_ham_max: f64,
-    l_cg: f64,
-    lag_h: f64,
-    lg_h: f64,
-    lg_v: f64,
-    ls_h: f64,
-    ls_v: f64,
+    m_cg: T,
+    inv_m_cg: T,
+    j_roll: T,
+    inv_j_roll: T,
+    j_pitch: T,
+    inv_j_pitch: T,
+    j_yaw: T,
+    inv_j_yaw: T,
+    inv_j_mot: T,
+    inv_j_ham: T,
+    inv_j_anv: T,
+    g_p: T,
+    g_p_m_theta: T,
+    m_theta: T,
+    r_ham: T,
+    y_ham_max: T,
+    l_cg: T,
+    lag_h: T,
+    lg_h: T,
+    lg_v: T,
+    ls_h: T,
+    ls_v: T,
     /// The grip and tip restraints' spring and damper rates.
-    restraint: RestraintRates,
-    k_ham: f64,
-    b_ham: f64,
-    kp_ham: f64,
-    bp_ham: f64,
-    kp_hi: f64,
-    bp_hi: f64,
-    bttau_load: f64,
-    bttau_fric: f64,
-    mu: f64,
-    w_mot_0: f64,
-    kp_wshaft: f64,
-    kp_wcg: f64,
-    kp_dwcg: f64,
-    torque_limit: f64,
+    restraint: RestraintRates<T>,
+    k_ham: T,
+    b_ham: T,
+    kp_ham: T,
+    bp_ham: T,
+    kp_hi: T,
+    bp_hi: T,
+    bttau_load: T,
+    bttau_fric: T,
+    mu: T,
+    w_mot_0: T,
+    kp_wshaft: T,
+    kp_wcg: T,
+    kp_dwcg: T,
+    torque_limit: T,
     motor_control: bool,
-    engage_rad: f64,
-    inv: [[f64; 2]; 2],
-    axial_transmission: f64,
+    engage_rad: T,
+    inv: [[T; 2]; 2],
+    axial_transmission: T,
     /// The converged scheme (semi-implicit Euler, contacts located in the step).
     converged: bool,
     /// The extended equations (consistent mechanism, carrier isolator, roll
     /// absorber, isolated handle, contact laws); `None` = the published loop.
-    ext: Option<Box<extended::Extended>>,
-    m_ham: f64,
-    q_ham_0: f64,
-    qp_ham_0: f64,
-    j_mot: f64,
-    j_ham: f64,
-    phi_ham_0: f64,
-    phi_anv_0: f64,
+    ext: Option<Box<extended::Extended<T>>>,
+    m_ham: T,
+    q_ham_0: T,
+    qp_ham_0: T,
+    j_mot: T,
+    j_ham: T,
+    phi_ham_0: T,
+    phi_anv_0: T,
 }
 
 /// The states of Figure 8 (and the code's book-keeping for the strike logic).
 #[derive(Debug, Clone, PartialEq)]
-pub struct State {
+pub struct State<T: Real = f64> {
     /// Transverse (x) momentum of the CG, kg m/s [`pcg_y`].
-    pub p_x: f64,
+    pub p_x: T,
     /// Vertical (y) momentum of the CG, kg m/s [`pcg_v`].
-    pub p_y: f64,
+    pub p_y: T,
     /// Longitudinal (z) momentum of the CG, kg m/s [`pm_cg`].
-    pub p_z: f64,
+    pub p_z: T,
     /// Roll angular momentum (about z), N m s [`pJ_cg`].
-    pub h_roll: f64,
+    pub h_roll: T,
     /// Pitch angular momentum (about x), N m s [`pJ_y`].
-    pub h_pitch: f64,
+    pub h_pitch: T,
     /// Yaw angular momentum (about y), N m s [`pJ_z`].
-    pub h_yaw: f64,
+    pub h_yaw: T,
     /// Motor angular momentum, N m s [`pJ_mot`].
-    pub h_mot: f64,
+    pub h_mot: T,
     /// Hammer angular momentum, N m s [`pJ_ham`].
-    pub h_ham: f64,
+    pub h_ham: T,
     /// Anvil angular momentum, N m s [`pJ_anv`].
-    pub h_anv: f64,
+    pub h_anv: T,
     /// Hammer return spring compression, m [`q_ham`].
-    pub q_ham: f64,
+    pub q_ham: T,
     /// Floor spring compression, m [`qp_ham`].
-    pub q_floor: f64,
+    pub q_floor: T,
     /// Hammer lift, m [`y_ham`].
-    pub y_ham: f64,
+    pub y_ham: T,
     /// Impact spring compressions at the two anvil teeth, m [`q_p1`, `q_p2`].
-    pub q_impact: [f64; 2],
+    pub q_impact: [T; 2],
     /// Hammer angle, rad [`phi_ham`].
-    pub phi_ham: f64,
+    pub phi_ham: T,
     /// Anvil angle, rad [`phi_anv`].
-    pub phi_anv: f64,
+    pub phi_anv: T,
     /// Extra roll restraint twist at the grip, rad [`qtau_grip`].
-    pub q_roll_grip: f64,
+    pub q_roll_grip: T,
     /// Grip restraint displacements x, y, z, m [`q_tran`, `q_vert`, `q_long`].
-    pub q_grip: [f64; 3],
+    pub q_grip: [T; 3],
     /// Grip torsional restraint twists about x, y, z, rad [`qtau_tran`, `qtau_vert`, `qtau_long`].
-    pub qtau_grip: [f64; 3],
+    pub qtau_grip: [T; 3],
     /// Tip restraint displacements x, y, z, m [`q_tran_T`, `q_vert_T`, `q_long_T`].
-    pub q_tip: [f64; 3],
+    pub q_tip: [T; 3],
     /// Carrier isolator deflection (carrier relative to the housing), m (0 without isolator).
-    pub q_iso: f64,
+    pub q_iso: T,
     /// Carrier velocity relative to the housing, m/s (0 without isolator).
-    pub v_carrier: f64,
+    pub v_carrier: T,
     /// Isolated handle: mount deflections x, y, z (grip point of the housing minus handle), m.
-    pub handle_q: [f64; 3],
+    pub handle_q: [T; 3],
     /// Isolated handle: absolute velocities x, y, z (y in the code's sign of `pcg_v`), m/s.
-    pub handle_v: [f64; 3],
+    pub handle_v: [T; 3],
     /// Roll absorber: twist of the housing relative to the absorber inertia, rad.
-    pub absorber_twist: f64,
+    pub absorber_twist: T,
     /// Roll absorber angular momentum, N m s.
-    pub absorber_h: f64,
+    pub absorber_h: T,
     /// Joint: angle turned past snug, rad (0 without a joint).
-    pub joint_angle: f64,
+    pub joint_angle: T,
     /// Joint: angular momentum of the joint's side of the socket, N m s (never negative: the joint only turns forward).
-    pub joint_h: f64,
+    pub joint_h: T,
     /// Socket twist, anvil minus joint side, rad.
-    pub socket_twist: f64,
+    pub socket_twist: T,
     /// Floating anvil: axial position relative to the housing, m, 0 with its
     /// flange on the front thrust face at no force, `anvil.axial_play_m` on the
     /// rear face (0 in the other forms).
-    pub anvil_z: f64,
+    pub anvil_z: T,
     /// Floating anvil: absolute axial velocity (the code's sign of z), m/s.
-    pub anvil_v: f64,
+    pub anvil_v: T,
     /// Floating anvil: compression of the work contact under the socket, m.
-    pub work_q: f64,
+    pub work_q: T,
     /// Approach speed at first touch of the two teeth, m/s (Hunt–Crossley law).
-    pub onset_speed: [f64; 2],
+    pub onset_speed: [T; 2],
     /// Revolution counters of the code [`n_ham`, `n_anv`, `n_anv2`].
-    pub n_rev: [f64; 3],
+    pub n_rev: [T; 3],
     /// Strike events in progress at the two teeth [`imp_event1`, `imp_event2`].
-    pub impact_event: [bool; 2],
+    pub impact_event: [T::Mask; 2],
     /// Step index (0 for the code's `i = 1`).
     pub i: u64,
 }
 
 /// What the published loop computes at one step, before the Euler update.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StepRecord {
+pub struct StepRecord<T: Real = f64> {
     /// Time of the step, s.
     pub t: f64,
     /// Sensor accelerations x, y, z, m/s² [`accel_tran`, `accel_vert`, `accel_long`].
-    pub accel: [f64; 3],
+    pub accel: [T; 3],
     /// Hammer lift, m.
-    pub y_ham: f64,
+    pub y_ham: T,
     /// Impact forces at the two teeth, N [`F_p1`, `F_p2`].
-    pub f_impact: [f64; 2],
+    pub f_impact: [T; 2],
     /// Hammer and anvil angles, rad.
-    pub phi_ham: f64,
-    pub phi_anv: f64,
+    pub phi_ham: T,
+    pub phi_anv: T,
     /// Floor spring force, N [`Fp_ham_spring`].
-    pub f_floor: f64,
+    pub f_floor: T,
     /// Hammer return spring force, N [`F_ham_spring`].
-    pub f_spring: f64,
+    pub f_spring: T,
     /// Motor speed, rad/s [`w_mot`].
-    pub w_mot: f64,
+    pub w_mot: T,
     /// Strike events in progress.
-    pub impact_event: [bool; 2],
+    pub impact_event: [T::Mask; 2],
     /// Net axial force of the striking mechanism on the housing, N: the
     /// spring + floor force in the published form; minus the rate of change
     /// of the mechanism's relative axial momentum in the consistent form
     /// (the mount force with a carrier isolator).
-    pub f_mech_axial: f64,
+    pub f_mech_axial: T,
     /// External axial force on the tool, N, along +z: hand and tip restraints
     /// on the housing, and (floating anvil) the work on the anvil; the sum of
     /// `f_hand_axial`, `f_tip_axial` and `f_work_axial`.
-    pub f_ext_axial: f64,
+    pub f_ext_axial: T,
     /// Axial force of the hand on the tool along +z, N (its restraint and,
     /// floating anvil, the feed force: about −feed at rest).
-    pub f_hand_axial: f64,
+    pub f_hand_axial: T,
     /// Axial force of the tip restraint on the housing along +z, N (0 where
     /// the work contact replaces it).
-    pub f_tip_axial: f64,
+    pub f_tip_axial: T,
     /// Axial force of the work on the anvil along +z, N (floating anvil; 0 otherwise).
-    pub f_work_axial: f64,
+    pub f_work_axial: T,
     /// Total axial momentum of the tool at the step's start, kg m/s
     /// ([`Model::axial_momentum`]): its change over the step is
     /// `dt·f_ext_axial`.
-    pub p_axial: f64,
+    pub p_axial: T,
     /// Floating anvil: axial position and velocity relative to the housing,
     /// m and m/s (see [`State::anvil_z`]; 0 in the other forms).
-    pub anvil_z: f64,
-    pub anvil_vz: f64,
+    pub anvil_z: T,
+    pub anvil_vz: T,
     /// Motor torque, N m [`tau_mot`].
-    pub tau_mot: f64,
+    pub tau_mot: T,
     /// Hammer and anvil angular velocities, rad/s [`w_ham`, `w_anv`].
-    pub w_ham: f64,
-    pub w_anv: f64,
+    pub w_ham: T,
+    pub w_anv: T,
     /// Torque the joint holds (snug + stiffness × angle turned), N m; 0 without a joint.
-    pub joint_torque: f64,
+    pub joint_torque: T,
+}
+
+impl<T: Real> StepRecord<T> {
+    /// Lane `l`'s record.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> StepRecord {
+        let two = |v: [T; 2]| [v[0].lane(l), v[1].lane(l)];
+        StepRecord {
+            t: self.t,
+            accel: [self.accel[0].lane(l), self.accel[1].lane(l), self.accel[2].lane(l)],
+            y_ham: self.y_ham.lane(l),
+            f_impact: two(self.f_impact),
+            phi_ham: self.phi_ham.lane(l),
+            phi_anv: self.phi_anv.lane(l),
+            f_floor: self.f_floor.lane(l),
+            f_spring: self.f_spring.lane(l),
+            w_mot: self.w_mot.lane(l),
+            impact_event: [self.impact_event[0].lane(l), self.impact_event[1].lane(l)],
+            f_mech_axial: self.f_mech_axial.lane(l),
+            f_ext_axial: self.f_ext_axial.lane(l),
+            f_hand_axial: self.f_hand_axial.lane(l),
+            f_tip_axial: self.f_tip_axial.lane(l),
+            f_work_axial: self.f_work_axial.lane(l),
+            p_axial: self.p_axial.lane(l),
+            anvil_z: self.anvil_z.lane(l),
+            anvil_vz: self.anvil_vz.lane(l),
+            tau_mot: self.tau_mot.lane(l),
+            w_ham: self.w_ham.lane(l),
+            w_anv: self.w_anv.lane(l),
+            joint_torque: self.joint_torque.lane(l),
+        }
+    }
 }
 
 /// Receives every step of a simulation.
@@ -242,19 +280,19 @@ impl<O: Observer + ?Sized> Observer for &mut O {
 /// The grip and tip restraints' spring and damper rates, as the script
 /// derives them from their natural frequencies and damping ratios.
 #[derive(Debug, Clone, Copy)]
-struct RestraintRates {
-    k_long: f64,
-    b_long: f64,
-    k_tran: f64,
-    b_tran: f64,
-    k_vert: f64,
-    b_vert: f64,
-    kttau_xyz: f64,
-    bttau_xyz: f64,
-    kttau_grip: f64,
-    bttau_grip: f64,
-    k_tip: f64,
-    b_tip: f64,
+struct RestraintRates<T: Real = f64> {
+    k_long: T,
+    b_long: T,
+    k_tran: T,
+    b_tran: T,
+    k_vert: T,
+    b_vert: T,
+    kttau_xyz: T,
+    bttau_xyz: T,
+    kttau_grip: T,
+    bttau_grip: T,
+    k_tip: T,
+    b_tip: T,
 }
 
 impl RestraintRates {
@@ -445,6 +483,43 @@ impl Model {
         Ok(model)
     }
 
+    /// Hammer-to-anvil angular impulse arm, m [`r_ham`].
+    pub fn hammer_radius(&self) -> f64 {
+        self.r_ham
+    }
+
+    /// Total tool mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.m_cg
+    }
+
+    /// Roll, pitch and yaw inertias, kg m².
+    pub fn body_inertias(&self) -> [f64; 3] {
+        [self.j_roll, self.j_pitch, self.j_yaw]
+    }
+
+    /// Advances `s` by one step: the published loop body, or the extended
+    /// equations when the configuration has elements beyond the article.
+    #[inline(always)]
+    pub fn advance(&self, s: &mut State) -> StepRecord {
+        match (&self.ext, self.converged) {
+            (None, false) => self.step(s),
+            (None, true) => self.step_with::<true>(s),
+            (Some(x), false) => self.step_extended::<false>(x, s),
+            (Some(x), true) => self.step_extended::<true>(x, s),
+        }
+    }
+
+    /// One pass of the published loop body: computes the step's outputs from
+    /// `s` (resetting the impact springs as the code does) and advances `s`
+    /// by one explicit Euler step.
+    #[inline(always)]
+    pub fn step(&self, s: &mut State) -> StepRecord {
+        self.step_with::<false>(s)
+    }
+}
+
+impl<T: Real> Model<T> {
     /// Whether the configuration has a carrier isolator.
     pub fn has_isolator(&self) -> bool {
         self.ext.as_ref().is_some_and(|x| x.carrier.is_some())
@@ -467,64 +542,51 @@ impl Model {
     }
 
     /// The code's initial conditions.
-    pub fn initial_state(&self) -> State {
+    pub fn initial_state(&self) -> State<T> {
+        let z = T::zero();
+        let anvil = self.ext.as_ref().and_then(|x| x.anvil);
         State {
-            p_x: 0.0,
-            p_y: 0.0,
-            p_z: 0.0,
-            h_roll: 0.0,
-            h_pitch: 0.0,
-            h_yaw: 0.0,
+            p_x: z,
+            p_y: z,
+            p_z: z,
+            h_roll: z,
+            h_pitch: z,
+            h_yaw: z,
             h_mot: self.j_mot * self.w_mot_0,
             h_ham: self.j_ham * self.g_p * self.w_mot_0,
-            h_anv: 0.0,
+            h_anv: z,
             q_ham: self.q_ham_0,
             q_floor: self.qp_ham_0,
-            y_ham: 0.0,
-            q_impact: [0.0; 2],
+            y_ham: z,
+            q_impact: [z; 2],
             phi_ham: self.phi_ham_0,
             phi_anv: self.phi_anv_0,
-            q_roll_grip: 0.0,
-            q_grip: [0.0; 3],
-            qtau_grip: [0.0; 3],
-            q_tip: [0.0; 3],
-            q_iso: 0.0,
-            v_carrier: 0.0,
-            handle_q: [0.0; 3],
-            handle_v: [0.0; 3],
-            absorber_twist: 0.0,
-            absorber_h: 0.0,
-            joint_angle: 0.0,
-            joint_h: 0.0,
-            socket_twist: 0.0,
-            anvil_z: self.ext.as_ref().and_then(|x| x.anvil).map_or(0.0, |a| a.z_rest),
-            anvil_v: 0.0,
-            work_q: self.ext.as_ref().and_then(|x| x.anvil).map_or(0.0, |a| a.work_q_rest),
-            onset_speed: [0.0; 2],
-            n_rev: [1.0; 3],
-            impact_event: [false; 2],
+            q_roll_grip: z,
+            q_grip: [z; 3],
+            qtau_grip: [z; 3],
+            q_tip: [z; 3],
+            q_iso: z,
+            v_carrier: z,
+            handle_q: [z; 3],
+            handle_v: [z; 3],
+            absorber_twist: z,
+            absorber_h: z,
+            joint_angle: z,
+            joint_h: z,
+            socket_twist: z,
+            anvil_z: anvil.map_or(z, |a| a.z_rest),
+            anvil_v: z,
+            work_q: anvil.map_or(z, |a| a.work_q_rest),
+            onset_speed: [z; 2],
+            n_rev: [T::splat(1.0); 3],
+            impact_event: [T::Mask::splat(false); 2],
             i: 0,
         }
     }
 
-    /// Hammer-to-anvil angular impulse arm, m [`r_ham`].
-    pub fn hammer_radius(&self) -> f64 {
-        self.r_ham
-    }
-
-    /// Total tool mass, kg.
-    pub fn total_mass(&self) -> f64 {
-        self.m_cg
-    }
-
-    /// Roll, pitch and yaw inertias, kg m².
-    pub fn body_inertias(&self) -> [f64; 3] {
-        [self.j_roll, self.j_pitch, self.j_yaw]
-    }
-
     /// The state's velocities, as the published code derives them.
     #[inline(always)]
-    fn velocities(&self, s: &State) -> Velocities {
+    fn velocities(&self, s: &State<T>) -> Velocities<T> {
         Velocities {
             v_cg: s.p_z * self.inv_m_cg,
             w_cg: s.h_roll * self.inv_j_roll,
@@ -546,112 +608,120 @@ impl Model {
     #[inline(always)]
     fn strike<const LOCATE: bool>(
         &self,
-        s: &mut State,
-        v: &Velocities,
+        s: &mut State<T>,
+        v: &Velocities<T>,
         law: ContactLaw,
-        hc_factor: f64,
-        lift: f64,
-        lift_rate: f64,
-    ) -> ([f64; 2], [f64; 2]) {
+        hc_factor: T,
+        lift: T,
+        lift_rate: T,
+    ) -> ([T; 2], [T; 2]) {
+        let zero = T::zero();
+        let one = T::splat(1.0);
         let [n_ham, n_anv, n_anv2] = s.n_rev;
         let phiham_2pi = s.phi_ham - (n_ham - 1.0) * 2.0 * PI;
         let phianv_2pi = s.phi_anv - (n_anv - 1.0) * 2.0 * PI;
         let phi_anv2 = s.phi_anv + PI;
         let phianv2_2pi = phi_anv2 - (n_anv2 - 1.0) * 2.0 * PI;
-        if s.phi_ham >= n_ham * 2.0 * PI {
-            s.n_rev[0] += 1.0;
-        }
-        if s.phi_anv >= n_anv * 2.0 * PI {
-            s.n_rev[1] += 1.0;
-        }
-        if phi_anv2 >= n_anv2 * 2.0 * PI {
-            s.n_rev[2] += 1.0;
+        // the code's revolution counters
+        for (k, (phi, n)) in [(s.phi_ham, n_ham), (s.phi_anv, n_anv), (phi_anv2, n_anv2)]
+            .into_iter()
+            .enumerate()
+        {
+            s.n_rev[k] = T::select(phi.ge(n * 2.0 * PI), s.n_rev[k] + 1.0, s.n_rev[k]);
         }
         let phi_rel = [phiham_2pi - phianv_2pi, phiham_2pi - phianv2_2pi];
 
-        let below_anvil = lift / self.y_ham_max <= 1.0;
+        let below_anvil = (lift / self.y_ham_max).le(one);
         let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
-        let mut f_p = [0.0f64; 2];
-        let mut dq_p = [0.0f64; 2];
+        let mut f_p = [zero; 2];
+        let mut dq_p = [zero; 2];
         for k in 0..2 {
             let was = s.impact_event[k];
             if s.i > 0 {
                 // starts within the engage angle, continues while engaged,
                 // both only while the hammer is not above the anvil height
-                s.impact_event[k] = below_anvil && (phi_rel[k].abs() <= self.engage_rad || s.impact_event[k]);
+                s.impact_event[k] = below_anvil & (phi_rel[k].abs().le(self.engage_rad) | s.impact_event[k]);
             }
-            if s.impact_event[k] {
-                dq_p[k] = dq_contact;
-                if law == ContactLaw::HuntCrossley && !was {
-                    s.onset_speed[k] = dq_contact.max(HC_MIN_ONSET_SPEED);
+            let event = s.impact_event[k];
+            if !event.any() {
+                s.q_impact[k] = zero;
+                continue;
+            }
+            let onset = event & !was;
+            dq_p[k] = T::select(event, dq_contact, zero);
+            if law == ContactLaw::HuntCrossley {
+                s.onset_speed[k] = T::select(onset, dq_contact.max(T::splat(HC_MIN_ONSET_SPEED)), s.onset_speed[k]);
+            }
+            // where the hammer's lift goes in this step (LOCATE only)
+            let dy = if LOCATE { lift_rate * self.dt } else { zero };
+            if LOCATE && onset.any() {
+                // the event began inside the last step, when the hammer
+                // crossed the window's edge or dropped below the anvil's
+                // height, whichever came later: the spring has been
+                // compressing since then
+                let dphi = ((v.w_ham - v.w_anv) * self.dt).abs();
+                let by_angle = T::select(dphi.gt(zero), (self.engage_rad - phi_rel[k].abs()) / dphi, one);
+                let by_drop = T::select(dy.lt(zero), (self.y_ham_max - lift) / -dy, one);
+                let start = dq_contact * by_angle.min(by_drop).clamp(zero, one) * self.dt;
+                s.q_impact[k] = T::select(onset, start, s.q_impact[k]);
+            }
+            let force = |q: T| match law {
+                ContactLaw::Published => self.kp_hi * q + self.bp_hi * dq_contact,
+                ContactLaw::ClampedLinear => (self.kp_hi * q + self.bp_hi * dq_contact).max(zero),
+                ContactLaw::HuntCrossley => {
+                    (self.kp_hi * q * (one + hc_factor * dq_contact / s.onset_speed[k])).max(zero)
                 }
-                // where the hammer's lift goes in this step (LOCATE only)
-                let dy = if LOCATE { lift_rate * self.dt } else { 0.0 };
-                if LOCATE && !was {
-                    // the event began inside the last step, when the hammer
-                    // crossed the window's edge or dropped below the anvil's
-                    // height, whichever came later: the spring has been
-                    // compressing since then
-                    let dphi = ((v.w_ham - v.w_anv) * self.dt).abs();
-                    let by_angle = if dphi > 0.0 {
-                        (self.engage_rad - phi_rel[k].abs()) / dphi
-                    } else {
-                        1.0
-                    };
-                    let by_drop = if dy < 0.0 { (self.y_ham_max - lift) / -dy } else { 1.0 };
-                    s.q_impact[k] = dq_contact * by_angle.min(by_drop).clamp(0.0, 1.0) * self.dt;
-                }
-                let force = |q: f64| match law {
-                    ContactLaw::Published => self.kp_hi * q + self.bp_hi * dq_contact,
-                    ContactLaw::ClampedLinear => (self.kp_hi * q + self.bp_hi * dq_contact).max(0.0),
-                    ContactLaw::HuntCrossley => {
-                        (self.kp_hi * q * (1.0 + hc_factor * dq_contact / s.onset_speed[k])).max(0.0)
-                    }
-                };
-                let q = s.q_impact[k];
-                if q > 0.0 {
-                    let q_end = q + dq_contact * self.dt;
-                    // the teeth part inside the step (zero compression, or
-                    // the hammer lifting over the anvil): the force acts for
-                    // the share of the step the contact lasts, at its mean
-                    // compression there
-                    let to_zero = if q_end < 0.0 { q / (q - q_end) } else { 1.0 };
-                    let to_lift = if lift + dy > self.y_ham_max {
-                        ((self.y_ham_max - lift) / dy).max(0.0)
-                    } else {
-                        1.0
-                    };
+            };
+            let q = s.q_impact[k];
+            let touching = event & q.gt(zero);
+            if touching.any() {
+                let q_end = q + dq_contact * self.dt;
+                // the teeth part inside the step (zero compression, or
+                // the hammer lifting over the anvil): the force acts for
+                // the share of the step the contact lasts, at its mean
+                // compression there
+                let f = if LOCATE {
+                    let to_zero = T::select(q_end.lt(zero), q / (q - q_end), one);
+                    let to_lift = T::select(
+                        (lift + dy).gt(self.y_ham_max),
+                        ((self.y_ham_max - lift) / dy).max(zero),
+                        one,
+                    );
                     let share = to_zero.min(to_lift);
-                    f_p[k] = if LOCATE && share < 1.0 {
-                        share * force(q + 0.5 * share * (q_end - q))
-                    } else {
-                        force(q)
-                    };
-                }
-            } else {
-                s.q_impact[k] = 0.0;
+                    let partial = share * force(q + share * 0.5 * (q_end - q));
+                    T::select(share.lt(one), partial, force(q))
+                } else {
+                    force(q)
+                };
+                f_p[k] = T::select(touching, f, zero);
             }
+            s.q_impact[k] = T::select(event, s.q_impact[k], zero);
         }
         (f_p, dq_p)
     }
 
     /// Horizontal and vertical components of the tooth forces on the housing.
     #[inline(always)]
-    fn tooth_components(s: &State, f_p: [f64; 2]) -> (f64, f64) {
+    fn tooth_components(s: &State<T>, f_p: [T; 2]) -> (T, T) {
         // cos(φ+π) = -cos φ, sin(φ+π) = -sin φ: two transcendental calls, not
         // four (differs from the code's cos(phi_anv2) by rounding only)
-        if f_p[0] + f_p[1] != 0.0 || f_p[0] != 0.0 {
-            let (sin_a, cos_a) = s.phi_anv.sin_cos();
-            (f_p[0] * cos_a - f_p[1] * cos_a, f_p[0] * sin_a - f_p[1] * sin_a)
+        let zero = T::zero();
+        let loaded = (f_p[0] + f_p[1]).ne(zero) | f_p[0].ne(zero);
+        if loaded.any() {
+            let (sin_a, cos_a) = s.phi_anv.sin_cos_where(loaded);
+            (
+                T::select(loaded, f_p[0] * cos_a - f_p[1] * cos_a, zero),
+                T::select(loaded, f_p[0] * sin_a - f_p[1] * sin_a, zero),
+            )
         } else {
-            (0.0, 0.0)
+            (zero, zero)
         }
     }
 
     /// Velocity of the grip point on the housing, x / y / z (the code's
     /// `dq_tran`, `dq_vert`, `dq_long`).
     #[inline(always)]
-    fn grip_point_velocity(&self, v: &Velocities) -> [f64; 3] {
+    fn grip_point_velocity(&self, v: &Velocities<T>) -> [T; 3] {
         [
             -self.lg_v * v.w_cg - self.lg_h * v.w_vert + v.vtran_cg,
             self.lg_h * v.w_y + v.vvert_cg,
@@ -662,7 +732,7 @@ impl Model {
     /// The hand's translational restraint forces x / y / z for deflections
     /// `q` and deflection rates `dq`.
     #[inline(always)]
-    fn hand_forces(&self, q: &[f64; 3], dq: &[f64; 3]) -> [f64; 3] {
+    fn hand_forces(&self, q: &[T; 3], dq: &[T; 3]) -> [T; 3] {
         [
             self.restraint.k_tran * q[0] + self.restraint.b_tran * dq[0],
             self.restraint.k_vert * q[1] + self.restraint.b_vert * dq[1],
@@ -672,7 +742,7 @@ impl Model {
 
     /// Velocity of the tip point x / y / z (the code's `dq_tran_T`, …).
     #[inline(always)]
-    fn tip_velocity(&self, v: &Velocities) -> [f64; 3] {
+    fn tip_velocity(&self, v: &Velocities<T>) -> [T; 3] {
         [
             v.vtran_cg + self.lag_h * v.w_vert - self.l_cg * v.w_cg,
             v.vvert_cg - self.lag_h * v.w_y,
@@ -683,7 +753,7 @@ impl Model {
     /// Torsional restraints at the grip (about z, x, y) and the tip's
     /// translational restraint with its deflection rates.
     #[inline(always)]
-    fn restraints(&self, s: &State, v: &Velocities) -> Restraints {
+    fn restraints(&self, s: &State<T>, v: &Velocities<T>) -> Restraints<T> {
         let dq_tip = self.tip_velocity(v);
         Restraints {
             tau_grip: self.restraint.kttau_grip * s.q_roll_grip + self.restraint.bttau_grip * v.w_cg,
@@ -703,17 +773,17 @@ impl Model {
     /// rate `dq_ham` and the floor's `dq_floor` (−dq_ham on a floor in the
     /// carrier, plus the anvil's rate on a floating anvil).
     #[inline(always)]
-    fn hammer_springs<const LOCATE: bool>(&self, s: &State, dq_ham: f64, dq_floor: f64) -> (f64, f64) {
+    fn hammer_springs<const LOCATE: bool>(&self, s: &State<T>, dq_ham: T, dq_floor: T) -> (T, T) {
         let f_ham_spring = self.k_ham * s.q_ham + self.b_ham * dq_ham;
-        let floor = |q: f64| self.kp_ham * q + self.bp_ham * dq_floor;
-        (f_ham_spring, contact::<LOCATE>(s.q_floor, dq_floor, self.dt, floor))
+        let floor = |q: T| self.kp_ham * q + self.bp_ham * dq_floor;
+        (f_ham_spring, contact::<T, LOCATE>(s.q_floor, dq_floor, self.dt, floor))
     }
 
     /// The return spring's compression rate (the hammer's lift rate): the
     /// cam's lift rate relative to the carrier in the consistent form, minus
     /// the housing's axial velocity as published [`dq_ham`].
     #[inline(always)]
-    fn spring_rate(&self, v: &Velocities, consistent: bool) -> f64 {
+    fn spring_rate(&self, v: &Velocities<T>, consistent: bool) -> T {
         let cam = self.m_theta * (self.g_p * v.w_mot - v.w_ham + v.w_cg);
         if consistent {
             cam
@@ -725,11 +795,11 @@ impl Model {
     /// The displacement rates of the published states for velocities `v`
     /// (the strike events as they stand in `s`; the spring's rate of the form).
     #[inline(always)]
-    fn displacement_rates(&self, s: &State, v: &Velocities, consistent: bool) -> Rates {
+    fn displacement_rates(&self, s: &State<T>, v: &Velocities<T>, consistent: bool) -> Rates<T> {
         let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
         Rates {
             dq_ham: self.spring_rate(v, consistent),
-            dq_p: s.impact_event.map(|e| if e { dq_contact } else { 0.0 }),
+            dq_p: s.impact_event.map(|e| T::select(e, dq_contact, T::zero())),
             grip: self.grip_point_velocity(v),
             tip: self.tip_velocity(v),
         }
@@ -740,43 +810,24 @@ impl Model {
     /// the housing's roll torque without the motor's reaction; the
     /// acceleration term sees J_cg + Kp_dwcg and the torque limit applies last.
     #[inline(always)]
-    fn feedback_torque(&self, tau_ff: f64, roll_free: f64) -> f64 {
+    fn feedback_torque(&self, tau_ff: T, roll_free: T) -> T {
         let alpha = (roll_free - tau_ff) / (self.j_roll + self.kp_dwcg);
         (tau_ff + self.kp_dwcg * alpha).clamp(-self.torque_limit, self.torque_limit)
-    }
-
-    /// Advances `s` by one step: the published loop body, or the extended
-    /// equations when the configuration has elements beyond the article.
-    #[inline(always)]
-    pub fn advance(&self, s: &mut State) -> StepRecord {
-        match (&self.ext, self.converged) {
-            (None, false) => self.step(s),
-            (None, true) => self.step_with::<true>(s),
-            (Some(x), false) => self.step_extended::<false>(x, s),
-            (Some(x), true) => self.step_extended::<true>(x, s),
-        }
-    }
-
-    /// One pass of the published loop body: computes the step's outputs from
-    /// `s` (resetting the impact springs as the code does) and advances `s`
-    /// by one explicit Euler step.
-    #[inline(always)]
-    pub fn step(&self, s: &mut State) -> StepRecord {
-        self.step_with::<false>(s)
     }
 
     /// One step of the published equations: explicit Euler (`SEMI = false`,
     /// the published loop) or the converged scheme (`SEMI = true`:
     /// semi-implicit Euler with the contacts located inside the step).
     #[inline(always)]
-    fn step_with<const SEMI: bool>(&self, s: &mut State) -> StepRecord {
+    fn step_with<const SEMI: bool>(&self, s: &mut State<T>) -> StepRecord<T> {
         let dt = self.dt;
+        let zero = T::zero();
         let v = self.velocities(s);
         let w_cg = v.w_cg;
         let (w_mot, w_ham, w_anv) = (v.w_mot, v.w_ham, v.w_anv);
 
         let lift = s.y_ham;
-        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, ContactLaw::Published, 0.0, lift, self.spring_rate(&v, false));
+        let (f_p, dq_p) = self.strike::<SEMI>(s, &v, ContactLaw::Published, zero, lift, self.spring_rate(&v, false));
         let f_p_sum = f_p[0] + f_p[1];
         let (fp_hor, fp_ver) = Self::tooth_components(s, f_p);
 
@@ -795,15 +846,12 @@ impl Model {
         let f_fric = self.mu * f_p_sum * sign(dq_ham);
         let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham, -dq_ham);
         let f_axial = f_ham_spring - fp_ham_spring + f_fric;
-        let f_axial_housing = if self.axial_transmission != 1.0 {
-            self.axial_transmission * f_axial
-        } else {
-            f_axial
-        };
+        // (× 1 changes no bit: the published transmission)
+        let f_axial_housing = self.axial_transmission * f_axial;
 
         // rigid body; the motor's reaction torque closes the roll equation
         let dpm_cg = f_axial_housing - f_long - f_long_t;
-        let roll = |tau_mot: f64| {
+        let roll = |tau_mot: T| {
             -self.m_theta * (f_ham_spring - fp_ham_spring)
                 - self.l_cg * fp_hor
                 - tau_mot
@@ -813,7 +861,7 @@ impl Model {
                 + self.l_cg * f_tran_t
         };
         let tau_mot = if self.motor_control {
-            self.feedback_torque(self.kp_wshaft * er_wmot + self.kp_wcg * w_cg, roll(0.0))
+            self.feedback_torque(self.kp_wshaft * er_wmot + self.kp_wcg * w_cg, roll(zero))
         } else {
             self.kp_wshaft * er_wmot
         };
@@ -855,14 +903,14 @@ impl Model {
             f_ext_axial: -f_long - f_long_t,
             f_hand_axial: -f_long,
             f_tip_axial: -f_long_t,
-            f_work_axial: 0.0,
+            f_work_axial: zero,
             p_axial: s.p_z,
-            anvil_z: 0.0,
-            anvil_vz: 0.0,
+            anvil_z: zero,
+            anvil_vz: zero,
             tau_mot,
             w_ham,
             w_anv,
-            joint_torque: 0.0,
+            joint_torque: zero,
         };
 
         // Euler update of the momenta (every right-hand side is computed
@@ -899,7 +947,7 @@ impl Model {
 
     /// The displacement part of an Euler step.
     #[inline(always)]
-    fn move_displacements(&self, s: &mut State, v: &Velocities, r: &Rates) {
+    fn move_displacements(&self, s: &mut State<T>, v: &Velocities<T>, r: &Rates<T>) {
         let dt = self.dt;
         s.phi_ham += v.w_ham * dt;
         s.phi_anv += v.w_anv * dt;
@@ -930,70 +978,73 @@ const HC_MIN_ONSET_SPEED: f64 = 1.0e-3;
 /// inside the step: the force acts for the share of the step the contact is
 /// closed, at its mean compression there.
 #[inline(always)]
-fn contact<const LOCATE: bool>(q0: f64, dq: f64, dt: f64, law: impl Fn(f64) -> f64) -> f64 {
+fn contact<T: Real, const LOCATE: bool>(q0: T, dq: T, dt: f64, law: impl Fn(T) -> T) -> T {
+    let zero = T::zero();
     if LOCATE {
         let q1 = q0 + dq * dt;
-        match (q0 > 0.0, q1 > 0.0) {
-            (true, true) => law(q0),
-            (false, false) => 0.0,
-            (true, false) => q0 / (q0 - q1) * law(0.5 * q0),
-            (false, true) => q1 / (q1 - q0) * law(0.5 * q1),
+        let (closed0, closed1) = (q0.gt(zero), q1.gt(zero));
+        let touching = closed0 | closed1;
+        if !touching.any() {
+            return zero;
         }
-    } else if q0 <= 0.0 {
-        0.0
+        // closing or opening inside the step: the share of it the contact
+        // is closed, at its mean compression there
+        let (edge, other) = (T::select(closed0, q0, q1), T::select(closed0, q1, q0));
+        let part = edge / (edge - other) * law(edge * 0.5);
+        T::select(closed0 & closed1, law(q0), T::select(touching, part, zero))
     } else {
-        law(q0)
+        let open = q0.le(zero);
+        if open.any() {
+            T::select(open, zero, law(q0))
+        } else {
+            law(q0)
+        }
     }
 }
 
 /// The state's velocities (names of the code).
 #[derive(Debug, Clone, Copy)]
-struct Velocities {
-    v_cg: f64,
-    w_cg: f64,
-    w_y: f64,
-    vtran_cg: f64,
-    vvert_cg: f64,
-    w_vert: f64,
-    w_mot: f64,
-    w_ham: f64,
-    w_anv: f64,
+struct Velocities<T: Real> {
+    v_cg: T,
+    w_cg: T,
+    w_y: T,
+    vtran_cg: T,
+    vvert_cg: T,
+    w_vert: T,
+    w_mot: T,
+    w_ham: T,
+    w_anv: T,
 }
 
 /// Rates of the published displacement states.
 #[derive(Debug, Clone, Copy)]
-struct Rates {
+struct Rates<T: Real> {
     /// Hammer spring compression rate (the lift rate), m/s.
-    dq_ham: f64,
+    dq_ham: T,
     /// Impact spring compression rates, m/s.
-    dq_p: [f64; 2],
+    dq_p: [T; 2],
     /// Grip and tip point velocities x / y / z, m/s.
-    grip: [f64; 3],
-    tip: [f64; 3],
+    grip: [T; 3],
+    tip: [T; 3],
 }
 
 /// Restraint torques at the grip and forces at the tip.
 #[derive(Debug, Clone, Copy)]
-struct Restraints {
-    tau_grip: f64,
-    tau_long: f64,
-    tau_tran: f64,
-    tau_vert: f64,
+struct Restraints<T: Real> {
+    tau_grip: T,
+    tau_long: T,
+    tau_tran: T,
+    tau_vert: T,
     /// Tip forces and deflection rates x / y / z.
-    f_tip: [f64; 3],
-    dq_tip: [f64; 3],
+    f_tip: [T; 3],
+    dq_tip: [T; 3],
 }
 
 /// MATLAB's `sign`: -1, 0 or 1.
 #[inline(always)]
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+fn sign<T: Real>(x: T) -> T {
+    let zero = T::zero();
+    T::select(x.gt(zero), T::splat(1.0), T::select(x.lt(zero), T::splat(-1.0), zero))
 }
 
 /// What a simulation returns besides what its observer recorded.
@@ -1190,65 +1241,81 @@ const DIVERGENCE_LIMIT: f64 = 1.0e6;
 /// Runs one configuration from the code's initial state to the end, streaming
 /// every step to `obs`.
 pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, SimError> {
+    let [out] = simulate_lanes(model, std::slice::from_mut(obs));
+    out
+}
+
+/// Runs `model`'s lanes (one run per lane, see [`batch`]) from the code's
+/// initial state to the end, streaming each step of lane `l` to `obs[l]`
+/// (lanes past `obs.len()` are padding: computed, never observed). A lane
+/// that diverges is reported at the check that finds it, exactly as its
+/// scalar run, and masked out from then on.
+#[inline(always)]
+pub(crate) fn simulate_lanes<T: Real, O: Observer, const L: usize>(
+    model: &Model<T>,
+    obs: &mut [O],
+) -> [Result<SimSummary, SimError>; L] {
     // one monomorphised loop per form, so the published loop has no branch
     match (&model.ext, model.converged) {
-        (None, false) => simulate_with(model, obs, |s: &mut State| model.step(s)),
-        (None, true) => simulate_with(model, obs, |s: &mut State| model.step_with::<true>(s)),
-        (Some(x), false) => simulate_with(model, obs, |s: &mut State| model.step_extended::<false>(x, s)),
-        (Some(x), true) => simulate_with(model, obs, |s: &mut State| model.step_extended::<true>(x, s)),
+        (None, false) => simulate_with(model, obs, |s: &mut State<T>| model.step_with::<false>(s)),
+        (None, true) => simulate_with(model, obs, |s: &mut State<T>| model.step_with::<true>(s)),
+        (Some(x), false) => simulate_with(model, obs, |s: &mut State<T>| model.step_extended::<false>(x, s)),
+        (Some(x), true) => simulate_with(model, obs, |s: &mut State<T>| model.step_extended::<true>(x, s)),
     }
 }
 
-#[inline(never)]
-fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
-    model: &Model,
-    obs: &mut O,
-    step: F,
-) -> Result<SimSummary, SimError> {
-    let mut s = model.initial_state();
-    let mut blows = 0u64;
-    let mut all_blows = 0u64;
-    let mut counted = [false; 2];
-    let mut was_event = [false; 2];
-    let mut tally = BlowTally::new();
-    let joint = model.ext.as_ref().and_then(|x| x.joint);
-    let mut to_target: Option<(u64, f64)> = None;
-    let mut impulse = 0.0;
-    let mut speed_sum = 0.0;
-    let mut max_floor = 0.0f64;
-    let mut max_impact = 0.0f64;
-    let mut max_lift = 0.0f64;
-    let mut mech_force = 0.0;
-    let mut iso_travel = 0.0f64;
-    let mut handle_travel = 0.0f64;
-    let extended = model.is_extended();
-    let floating = model.has_floating_anvil();
-    let mut axial_sums = [0.0f64; 3];
-    let mut anvil_range = [f64::INFINITY, f64::NEG_INFINITY];
-    let mut output_angle_0 = 0.0;
-    for i in 0..model.steps {
-        if i == model.window_start {
-            output_angle_0 = s.joint_angle;
+/// One lane's strike counting and per-blow book-keeping.
+struct LaneTally {
+    blows: u64,
+    all_blows: u64,
+    counted: [bool; 2],
+    was_event: [bool; 2],
+    tally: BlowTally,
+    to_target: Option<(u64, f64)>,
+    /// The lane diverged (its error); nothing more is recorded for it.
+    failed: Option<SimError>,
+}
+
+impl LaneTally {
+    fn new() -> Self {
+        Self {
+            blows: 0,
+            all_blows: 0,
+            counted: [false; 2],
+            was_event: [false; 2],
+            tally: BlowTally::new(),
+            to_target: None,
+            failed: None,
         }
-        let rec = step(&mut s);
-        obs.observe(i, &rec);
-        let in_window = i >= model.window_start;
+    }
+
+    /// Counts the strikes and blows of one step (`in_window`: the step lies
+    /// in the metrics window; `j_ham`, `r_ham`: the lane's hammer).
+    #[inline(always)]
+    fn record(&mut self, rec: &StepRecord, in_window: bool, j_ham: f64, r_ham: f64, dt: f64) {
         for k in 0..2 {
-            if rec.impact_event[k] && !was_event[k] {
+            let event = rec.impact_event[k];
+            // outside strike events (and after the step that ended one, which
+            // closed its blow) a step changes nothing here
+            if !event && !self.was_event[k] {
+                continue;
+            }
+            let tally = &mut self.tally;
+            if event && !self.was_event[k] {
                 tally.onset_w_rel[k] = rec.w_ham - rec.w_anv;
             }
-            was_event[k] = rec.impact_event[k];
-            if !rec.impact_event[k] {
-                counted[k] = false;
-                tally.close(k, model.r_ham, model.dt);
-            } else if rec.f_impact[k] > 0.0 && !counted[k] {
-                counted[k] = true;
-                all_blows += 1;
+            self.was_event[k] = event;
+            if !event {
+                self.counted[k] = false;
+                tally.close(k, r_ham, dt);
+            } else if rec.f_impact[k] > 0.0 && !self.counted[k] {
+                self.counted[k] = true;
+                self.all_blows += 1;
                 if in_window {
-                    blows += 1;
+                    self.blows += 1;
                     let w = tally.onset_w_rel[k];
                     tally.open[k] = true;
-                    tally.onset_energy[k] = 0.5 * model.j_ham * w * w;
+                    tally.onset_energy[k] = 0.5 * j_ham * w * w;
                     tally.peak[k] = 0.0;
                     tally.impulse[k] = 0.0;
                 }
@@ -1256,51 +1323,147 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
             if tally.open[k] {
                 tally.peak[k] = tally.peak[k].max(rec.f_impact[k]);
                 tally.impulse[k] += rec.f_impact[k];
-                tally.contact(k, rec.f_impact[k] > 0.0, rec.w_ham - rec.w_anv, model.j_ham);
+                tally.contact(k, rec.f_impact[k] > 0.0, rec.w_ham - rec.w_anv, j_ham);
             }
         }
-        if let Some(j) = joint {
-            if to_target.is_none() && rec.joint_torque >= j.target {
-                to_target = Some((all_blows, rec.t));
+    }
+}
+
+/// Sums and extremes over the steps, one lane each.
+struct LaneSums<T: Real> {
+    impulse: T,
+    speed: T,
+    max_floor: T,
+    max_impact: T,
+    max_lift: T,
+    mech_force: T,
+    iso_travel: T,
+    handle_travel: T,
+    axial: [T; 3],
+    anvil_range: [T; 2],
+    output_angle_0: T,
+}
+
+#[inline(always)]
+fn simulate_with<T: Real, O: Observer, F: Fn(&mut State<T>) -> StepRecord<T>, const L: usize>(
+    model: &Model<T>,
+    obs: &mut [O],
+    step: F,
+) -> [Result<SimSummary, SimError>; L] {
+    let n = obs.len();
+    assert!(n <= T::LANES && L == T::LANES, "{n} observers for {} lanes", T::LANES);
+    let mut s = model.initial_state();
+    let mut lanes: [LaneTally; L] = std::array::from_fn(|_| LaneTally::new());
+    let joint = model.ext.as_ref().and_then(|x| x.joint);
+    let z = T::zero();
+    let mut sums = LaneSums {
+        impulse: z,
+        speed: z,
+        max_floor: z,
+        max_impact: z,
+        max_lift: z,
+        mech_force: z,
+        iso_travel: z,
+        handle_travel: z,
+        axial: [z; 3],
+        anvil_range: [T::splat(f64::INFINITY), T::splat(f64::NEG_INFINITY)],
+        output_angle_0: z,
+    };
+    let extended = model.is_extended();
+    let floating = model.has_floating_anvil();
+    let mut alive = n;
+    for i in 0..model.steps {
+        if i == model.window_start {
+            sums.output_angle_0 = s.joint_angle;
+        }
+        let rec = step(&mut s);
+        let in_window = i >= model.window_start;
+        for (l, (o, lane)) in obs.iter_mut().zip(lanes.iter_mut()).enumerate() {
+            if lane.failed.is_some() {
+                continue;
+            }
+            let r = rec.lane(l);
+            o.observe(i, &r);
+            lane.record(&r, in_window, model.j_ham.lane(l), model.r_ham.lane(l), model.dt);
+            if let Some(j) = joint {
+                if lane.to_target.is_none() && r.joint_torque >= j.target.lane(l) {
+                    lane.to_target = Some((lane.all_blows, r.t));
+                }
             }
         }
-        max_lift = max_lift.max(rec.y_ham);
-        max_floor = max_floor.max(s.q_floor);
-        max_impact = max_impact.max(s.q_impact[0].max(s.q_impact[1]));
+        sums.max_lift = sums.max_lift.max(rec.y_ham);
+        sums.max_floor = sums.max_floor.max(s.q_floor);
+        sums.max_impact = sums.max_impact.max(s.q_impact[0].max(s.q_impact[1]));
         if in_window {
-            impulse += rec.f_impact[0] + rec.f_impact[1];
-            speed_sum += rec.w_mot;
-            mech_force += rec.f_mech_axial;
+            sums.impulse += rec.f_impact[0] + rec.f_impact[1];
+            sums.speed += rec.w_mot;
+            sums.mech_force += rec.f_mech_axial;
         }
         if floating && in_window {
-            axial_sums[0] += rec.f_work_axial;
-            axial_sums[1] += rec.f_hand_axial;
-            axial_sums[2] += rec.f_tip_axial;
-            anvil_range = [anvil_range[0].min(rec.anvil_z), anvil_range[1].max(rec.anvil_z)];
+            sums.axial[0] += rec.f_work_axial;
+            sums.axial[1] += rec.f_hand_axial;
+            sums.axial[2] += rec.f_tip_axial;
+            sums.anvil_range = [
+                sums.anvil_range[0].min(rec.anvil_z),
+                sums.anvil_range[1].max(rec.anvil_z),
+            ];
         }
         if extended {
-            iso_travel = iso_travel.max(s.q_iso.abs());
+            sums.iso_travel = sums.iso_travel.max(s.q_iso.abs());
             let [a, b, c] = s.handle_q;
-            handle_travel = handle_travel.max((a * a + b * b + c * c).sqrt());
+            sums.handle_travel = sums.handle_travel.max((a * a + b * b + c * c).sqrt());
         }
-        if i % DIVERGENCE_CHECK_EVERY == 0 {
-            check_finite(&s, rec.t)?;
+        if i % DIVERGENCE_CHECK_EVERY == 0 && check_lanes(&s, rec.t, &mut lanes[..n], &mut alive) {
+            break;
         }
     }
-    check_finite(&s, model.steps as f64 * model.dt)?;
-    for k in 0..2 {
-        tally.close(k, model.r_ham, model.dt);
+    check_lanes(&s, model.steps as f64 * model.dt, &mut lanes[..n], &mut alive);
+    let mut lane = 0;
+    lanes.map(|t| {
+        let l = lane;
+        lane += 1;
+        match t.failed {
+            Some(e) => Err(e),
+            None => Ok(summary(model, l, t, &sums, &s)),
+        }
+    })
+}
+
+/// Checks every live lane for divergence, marks the lanes that diverged;
+/// true when none is left.
+#[inline(always)]
+fn check_lanes<T: Real>(s: &State<T>, t_s: f64, lanes: &mut [LaneTally], alive: &mut usize) -> bool {
+    let ok = [s.p_z, s.h_roll, s.h_mot, s.h_ham, s.y_ham, s.p_x, s.p_y]
+        .into_iter()
+        .fold(T::Mask::splat(true), |m, v| m & v.within(DIVERGENCE_LIMIT));
+    if (!ok).any() {
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if lane.failed.is_none() && !ok.lane(l) {
+                lane.failed = check_finite(s, l, t_s).err();
+                *alive -= 1;
+            }
+        }
     }
+    *alive == 0
+}
+
+/// Lane `l`'s summary at the end of its run.
+fn summary<T: Real>(model: &Model<T>, l: usize, t: LaneTally, sums: &LaneSums<T>, s: &State<T>) -> SimSummary {
+    let tally = t.tally_closed(model.r_ham.lane(l), model.dt);
+    let joint = model.ext.as_ref().and_then(|x| x.joint);
+    let joint_angle = s.joint_angle.lane(l);
     let n_win = (model.steps - model.window_start) as f64;
     let t_win = n_win * model.dt;
     let ((e, e_min), (pk, pk_min), (imp, imp_min)) = (tally.mean_min(0), tally.mean_min(1), tally.mean_min(2));
     let (contacts_per_blow, later_contact_energy_j) = tally.contacts_summary();
-    Ok(SimSummary {
+    let floating = model.has_floating_anvil();
+    let r_ham = model.r_ham.lane(l);
+    SimSummary {
         steps: model.steps,
-        blows_in_window: blows,
+        blows_in_window: t.blows,
         tightening: Tightening {
-            blow_rate_hz: blows as f64 / t_win,
-            mean_reaction_torque_nm: model.r_ham * impulse * model.dt / t_win,
+            blow_rate_hz: t.blows as f64 / t_win,
+            mean_reaction_torque_nm: r_ham * sums.impulse.lane(l) * model.dt / t_win,
             energy_per_blow_j: e,
             energy_per_blow_min_j: e_min,
             peak_torque_nm: pk,
@@ -1309,27 +1472,40 @@ fn simulate_with<O: Observer, F: Fn(&mut State) -> StepRecord>(
             impulse_per_blow_min_nms: imp_min,
             contacts_per_blow,
             later_contact_energy_j,
-            joint_torque_nm: joint.map(|j| j.torque(s.joint_angle)),
-            blows_to_target: to_target.map(|t| t.0),
-            time_to_target_s: to_target.map(|t| t.1),
-            output_rpm: joint.map(|_| (s.joint_angle - output_angle_0) / t_win * 60.0 / (2.0 * PI)),
+            joint_torque_nm: joint.map(|j| j.torque(s.joint_angle).lane(l)),
+            blows_to_target: t.to_target.map(|t| t.0),
+            time_to_target_s: t.to_target.map(|t| t.1),
+            output_rpm: joint.map(|_| (joint_angle - sums.output_angle_0.lane(l)) / t_win * 60.0 / (2.0 * PI)),
         },
-        max_floor_penetration_m: max_floor,
-        max_impact_penetration_m: max_impact,
-        max_hammer_lift_m: max_lift,
-        mean_motor_rpm: speed_sum / n_win * 60.0 / (2.0 * PI),
-        housing_axial_force_mean_n: mech_force / n_win,
-        isolator_travel_mm: model.has_isolator().then_some(iso_travel * 1e3),
-        handle_travel_mm: model.has_handle().then_some(handle_travel * 1e3),
-        work_axial_force_mean_n: floating.then(|| axial_sums[0] / n_win),
-        hand_axial_force_mean_n: floating.then(|| axial_sums[1] / n_win),
-        tip_axial_force_mean_n: floating.then(|| axial_sums[2] / n_win),
-        anvil_travel_mm: floating.then(|| anvil_range.map(|z| z * 1e3)),
-    })
+        max_floor_penetration_m: sums.max_floor.lane(l),
+        max_impact_penetration_m: sums.max_impact.lane(l),
+        max_hammer_lift_m: sums.max_lift.lane(l),
+        mean_motor_rpm: sums.speed.lane(l) / n_win * 60.0 / (2.0 * PI),
+        housing_axial_force_mean_n: sums.mech_force.lane(l) / n_win,
+        isolator_travel_mm: model.has_isolator().then_some(sums.iso_travel.lane(l) * 1e3),
+        handle_travel_mm: model.has_handle().then_some(sums.handle_travel.lane(l) * 1e3),
+        work_axial_force_mean_n: floating.then(|| sums.axial[0].lane(l) / n_win),
+        hand_axial_force_mean_n: floating.then(|| sums.axial[1].lane(l) / n_win),
+        tip_axial_force_mean_n: floating.then(|| sums.axial[2].lane(l) / n_win),
+        anvil_travel_mm: floating.then(|| sums.anvil_range.map(|z| z.lane(l) * 1e3)),
+    }
 }
 
-fn check_finite(s: &State, t_s: f64) -> Result<(), SimError> {
-    let checks: [(&'static str, f64); 7] = [
+impl LaneTally {
+    /// The tally with the blows still open at the end closed.
+    fn tally_closed(&self, r_ham: f64, dt: f64) -> BlowTally {
+        let mut tally = self.tally.clone();
+        for k in 0..2 {
+            tally.close(k, r_ham, dt);
+        }
+        tally
+    }
+}
+
+/// Lane `l`'s divergence check: the first of its momenta (and the hammer's
+/// lift) that is not finite or beyond [`DIVERGENCE_LIMIT`].
+fn check_finite<T: Real>(s: &State<T>, l: usize, t_s: f64) -> Result<(), SimError> {
+    let checks: [(&'static str, T); 7] = [
         ("longitudinal momentum", s.p_z),
         ("roll momentum", s.h_roll),
         ("motor momentum", s.h_mot),
@@ -1339,6 +1515,7 @@ fn check_finite(s: &State, t_s: f64) -> Result<(), SimError> {
         ("vertical momentum", s.p_y),
     ];
     for (what, value) in checks {
+        let value = value.lane(l);
         if !value.is_finite() || value.abs() > DIVERGENCE_LIMIT {
             return Err(SimError::Diverged { t_s, what, value });
         }
@@ -1425,7 +1602,7 @@ mod tests {
         }
         let mut j = 0.0;
         for _ in 0..(span / dt).round() as u64 {
-            let f = contact::<LOCATE>(x - GAP, v, dt, |q| k1 * q + b1 * v);
+            let f = contact::<f64, LOCATE>(x - GAP, v, dt, |q| k1 * q + b1 * v);
             j += f * dt;
             let a = (-k0 * x - f) / M;
             if LOCATE {
