@@ -6,7 +6,7 @@ use crate::convergence::{estimate, Estimate};
 use crate::error::SimError;
 use crate::metrics::{Metrics, MetricsConfig, MetricsStream, Spectra};
 pub use crate::model::Tightening;
-use crate::model::{simulate, Model, Observer, SimSummary, StepRecord};
+use crate::model::{simulate, simulate_batch, Model, Observer, Real, SimSummary, StepRecord, Structure};
 use crate::params::Params;
 use serde::{Deserialize, Serialize};
 
@@ -33,18 +33,36 @@ impl MetricsObserver {
     }
 }
 
-impl Observer for MetricsObserver {
+impl MetricsObserver {
+    /// One step: the sensor accelerations, the impact forces and the hammer's lift.
     #[inline(always)]
-    fn observe(&mut self, i: u64, rec: &StepRecord) {
-        let touching = rec.f_impact[0] != 0.0 || rec.f_impact[1] != 0.0;
-        if rec.y_ham > BLOW_ONSET_LIFT_M {
+    fn step(&mut self, i: u64, accel: [f64; 3], f_impact: [f64; 2], y_ham: f64) {
+        let touching = f_impact[0] != 0.0 || f_impact[1] != 0.0;
+        if y_ham > BLOW_ONSET_LIFT_M {
             // lifted clear: the next seated contact starts a blow
             self.armed = true;
         } else if touching && self.armed {
             self.stream.mark_cycle();
             self.armed = false;
         }
-        self.stream.push(i, rec.accel);
+        self.stream.push(i, accel);
+    }
+}
+
+impl Observer for MetricsObserver {
+    #[inline(always)]
+    fn observe(&mut self, i: u64, rec: &StepRecord) {
+        self.step(i, rec.accel, rec.f_impact, rec.y_ham);
+    }
+
+    #[inline(always)]
+    fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
+        self.step(
+            i,
+            rec.accel.map(|a| a.lane(l)),
+            rec.f_impact.map(|f| f.lane(l)),
+            rec.y_ham.lane(l),
+        );
     }
 }
 
@@ -121,23 +139,29 @@ pub fn run_with<O: Observer>(
     extra: &mut O,
 ) -> Result<Outcome, SimError> {
     let model = Model::new(params)?;
-    let fs = 1.0 / model.dt;
-    let stream = MetricsStream::new(fs, model.steps, model.steps - model.window_start, cfg.clone()).map_err(|e| {
-        SimError::Params(crate::error::ParamError::Invalid {
-            field: "integration.window_s".into(),
-            value: params.integration.window_s,
-            fix: e.to_string(),
-        })
-    })?;
-    let mut obs = (MetricsObserver::new(stream), extra);
+    let mut obs = (MetricsObserver::new(stream_for(params, &model, cfg)?), extra);
     let summary = simulate(&model, &mut obs)?;
-    let (metrics, spectra) = obs.0.stream.finish(daily_hours).map_err(|e| {
-        SimError::Params(crate::error::ParamError::Invalid {
-            field: "integration.window_s".into(),
-            value: params.integration.window_s,
-            fix: e.to_string(),
-        })
-    })?;
+    finish(params, summary, obs.0, daily_hours)
+}
+
+/// The metrics stream of a run of `model`.
+fn stream_for(params: &Params, model: &Model, cfg: &MetricsConfig) -> Result<MetricsStream, SimError> {
+    let fs = 1.0 / model.dt;
+    MetricsStream::new(fs, model.steps, model.steps - model.window_start, cfg.clone())
+        .map_err(|e| window_error(params, e))
+}
+
+fn window_error(params: &Params, e: impl std::fmt::Display) -> SimError {
+    SimError::Params(crate::error::ParamError::Invalid {
+        field: "integration.window_s".into(),
+        value: params.integration.window_s,
+        fix: e.to_string(),
+    })
+}
+
+/// A finished run's outcome from its summary and metrics stream.
+fn finish(params: &Params, summary: SimSummary, obs: MetricsObserver, daily_hours: f64) -> Result<Outcome, SimError> {
+    let (metrics, spectra) = obs.stream.finish(daily_hours).map_err(|e| window_error(params, e))?;
     for v in metrics
         .wh_rms
         .to_array()
@@ -157,6 +181,88 @@ pub fn run_with<O: Observer>(
         metrics,
         spectra,
     })
+}
+
+/// Runs every `params` with metrics, those that share a [`Structure`] in
+/// SIMD lanes of `width` ([`crate::model::batch`]); the outcomes in the
+/// order of `params`, each equal to [`run`]'s.
+pub fn run_batch(
+    params: &[&Params],
+    cfg: &MetricsConfig,
+    daily_hours: f64,
+    width: usize,
+) -> Vec<Result<Outcome, SimError>> {
+    let mut out: Vec<Option<Result<Outcome, SimError>>> = params.iter().map(|_| None).collect();
+    // the runs that can start, by structure in the order they come
+    let mut groups: Vec<(Structure, Vec<(usize, Model, MetricsObserver)>)> = Vec::new();
+    for (k, p) in params.iter().enumerate() {
+        let ready = Model::new(p).map_err(SimError::from).and_then(|m| {
+            let stream = stream_for(p, &m, cfg)?;
+            Ok((m, MetricsObserver::new(stream)))
+        });
+        match ready {
+            Err(e) => out[k] = Some(Err(e)),
+            Ok((m, o)) => {
+                let s = m.structure();
+                match groups.iter_mut().find(|g| g.0 == s) {
+                    Some(g) => g.1.push((k, m, o)),
+                    None => groups.push((s, vec![(k, m, o)])),
+                }
+            }
+        }
+    }
+    for (_, runs) in groups {
+        let (ks, (models, mut obs)): (Vec<usize>, (Vec<Model>, Vec<MetricsObserver>)) =
+            runs.into_iter().map(|(k, m, o)| (k, (m, o))).unzip();
+        let refs: Vec<&Model> = models.iter().collect();
+        let summaries = simulate_batch(&refs, &mut obs, width);
+        for ((k, summary), o) in ks.into_iter().zip(summaries).zip(obs) {
+            out[k] = Some(summary.and_then(|s| finish(params[k], s, o, daily_hours)));
+        }
+    }
+    out.into_iter().map(|o| o.expect("every run computed")).collect()
+}
+
+/// [`run_batch`] with each run's error bars from `levels` step levels
+/// ([`run_estimated`]) when given.
+pub fn run_batch_estimated(
+    params: &[&Params],
+    cfg: &MetricsConfig,
+    daily_hours: f64,
+    levels: Option<u8>,
+    width: usize,
+) -> Vec<Result<(Outcome, Option<ErrorBars>), SimError>> {
+    let base = run_batch(params, cfg, daily_hours, width);
+    let Some(levels) = levels else {
+        return base.into_iter().map(|r| r.map(|o| (o, None))).collect();
+    };
+    let mut series: Vec<Result<Vec<[f64; 8]>, SimError>> = base
+        .iter()
+        .map(|r| r.as_ref().map(|o| vec![bar_values(o)]).map_err(Clone::clone))
+        .collect();
+    let mut halved: Vec<Params> = params.iter().map(|p| (*p).clone()).collect();
+    for _ in 1..levels.clamp(2, 3) {
+        for p in &mut halved {
+            p.integration.dt_s /= 2.0;
+        }
+        // only the runs still standing are run again
+        let live: Vec<usize> = (0..params.len()).filter(|k| series[*k].is_ok()).collect();
+        let refs: Vec<&Params> = live.iter().map(|k| &halved[*k]).collect();
+        for (k, r) in live.into_iter().zip(run_batch(&refs, cfg, daily_hours, width)) {
+            match r {
+                Ok(o) => series[k].as_mut().expect("live").push(bar_values(&o)),
+                Err(e) => series[k] = Err(e),
+            }
+        }
+    }
+    base.into_iter()
+        .zip(series)
+        .map(|(b, s)| {
+            let (b, s) = (b?, s?);
+            let bars = bars_of(&s, &b);
+            Ok((b, Some(bars)))
+        })
+        .collect()
 }
 
 /// Estimated discretization errors of a run's Wh RMS per axis and a_hv,
@@ -214,30 +320,38 @@ pub fn error_bars(
     levels: u8,
     base: &Outcome,
 ) -> Result<ErrorBars, SimError> {
-    // a per-blow value the run lacks (no blow, target not reached) is NaN, which `estimate` refuses
-    let values = |o: &Outcome| {
-        let (m, t) = (&o.metrics, &o.summary.tightening);
-        let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
-        [
-            m.wh_rms.x,
-            m.wh_rms.y,
-            m.wh_rms.z,
-            m.a_hv,
-            v(t.energy_per_blow_j),
-            v(t.peak_torque_nm),
-            v(t.impulse_per_blow_nms),
-            v(t.time_to_target_s),
-        ]
-    };
-    let mut series: Vec<[f64; 8]> = vec![values(base)];
+    let mut series: Vec<[f64; 8]> = vec![bar_values(base)];
     let mut p = params.clone();
     for _ in 1..levels.clamp(2, 3) {
         p.integration.dt_s /= 2.0;
-        series.push(values(&run(&p, cfg, daily_hours)?));
+        series.push(bar_values(&run(&p, cfg, daily_hours)?));
     }
+    Ok(bars_of(&series, base))
+}
+
+/// The values the error bars are taken of: Wh RMS x, y, z, a_hv, and the
+/// per-blow values (a value the run lacks — no blow, target not reached —
+/// is NaN, which `estimate` refuses).
+fn bar_values(o: &Outcome) -> [f64; 8] {
+    let (m, t) = (&o.metrics, &o.summary.tightening);
+    let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    [
+        m.wh_rms.x,
+        m.wh_rms.y,
+        m.wh_rms.z,
+        m.a_hv,
+        v(t.energy_per_blow_j),
+        v(t.peak_torque_nm),
+        v(t.impulse_per_blow_nms),
+        v(t.time_to_target_s),
+    ]
+}
+
+/// The error bars of a run from its [`bar_values`] at dt, dt/2 (, dt/4).
+fn bars_of(series: &[[f64; 8]], base: &Outcome) -> ErrorBars {
     let of = |k: usize| estimate(&series.iter().map(|v| v[k]).collect::<Vec<_>>());
     let wh_rms = [of(0), of(1), of(2)];
-    Ok(ErrorBars {
+    ErrorBars {
         levels: series.len() as u8,
         wh_rms,
         a_hv: crate::convergence::a_hv_bound(base.metrics.wh_rms.to_array(), wh_rms, of(3)),
@@ -245,7 +359,7 @@ pub fn error_bars(
         peak_torque: of(5),
         impulse_per_blow: of(6),
         time_to_target: of(7),
-    })
+    }
 }
 
 /// Runs `params` to the end with metrics.

@@ -19,6 +19,11 @@ pub struct RunArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// SIMD lanes a batch of runs steps in: 1 (one run at a time), 4 (AVX2)
+    /// or 8 (AVX-512); default the widest this CPU runs. The numbers do not
+    /// depend on it.
+    #[arg(long)]
+    lanes: Option<usize>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -86,6 +91,7 @@ pub fn run(a: RunArgs) -> Result<u8> {
         shard: a.shard,
         on_computed,
         confirm_large: a.yes,
+        lanes: a.lanes,
     };
     let o = run_study(plan, &opts).with_context(|| format!("running {}", a.study.display()))?;
     print_outcome(&o, !a.quiet);

@@ -349,6 +349,7 @@ impl<T: Real> Model<T> {
     /// Total axial momentum of the tool (housing, carrier, hammer), kg m/s:
     /// the z row of the mass matrix times the velocities (the published
     /// form: the housing's momentum state).
+    #[inline(always)]
     pub fn axial_momentum(&self, s: &State<T>) -> T {
         match &self.ext {
             None => s.p_z,

@@ -255,11 +255,21 @@ impl<T: Real> StepRecord<T> {
 /// Receives every step of a simulation.
 pub trait Observer {
     fn observe(&mut self, i: u64, rec: &StepRecord);
+
+    /// Lane `l`'s step in a batch ([`batch`]): by default its whole record
+    /// to [`Observer::observe`]; an observer that reads a few fields may
+    /// take just those.
+    #[inline(always)]
+    fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
+        self.observe(i, &rec.lane(l));
+    }
 }
 
 impl Observer for () {
     #[inline(always)]
     fn observe(&mut self, _: u64, _: &StepRecord) {}
+    #[inline(always)]
+    fn observe_lane<T: Real>(&mut self, _: u64, _: &StepRecord<T>, _: usize) {}
 }
 
 impl<A: Observer, B: Observer> Observer for (A, B) {
@@ -268,12 +278,21 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.observe(i, rec);
         self.1.observe(i, rec);
     }
+    #[inline(always)]
+    fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
+        self.0.observe_lane(i, rec, l);
+        self.1.observe_lane(i, rec, l);
+    }
 }
 
-impl<O: Observer + ?Sized> Observer for &mut O {
+impl<O: Observer> Observer for &mut O {
     #[inline(always)]
     fn observe(&mut self, i: u64, rec: &StepRecord) {
         (**self).observe(i, rec);
+    }
+    #[inline(always)]
+    fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
+        (**self).observe_lane(i, rec, l);
     }
 }
 
@@ -1257,10 +1276,36 @@ pub(crate) fn simulate_lanes<T: Real, O: Observer, const L: usize>(
 ) -> [Result<SimSummary, SimError>; L] {
     // one monomorphised loop per form, so the published loop has no branch
     match (&model.ext, model.converged) {
-        (None, false) => simulate_with(model, obs, |s: &mut State<T>| model.step_with::<false>(s)),
-        (None, true) => simulate_with(model, obs, |s: &mut State<T>| model.step_with::<true>(s)),
-        (Some(x), false) => simulate_with(model, obs, |s: &mut State<T>| model.step_extended::<false>(x, s)),
-        (Some(x), true) => simulate_with(model, obs, |s: &mut State<T>| model.step_extended::<true>(x, s)),
+        (None, false) => simulate_with(model, obs, Published::<false>),
+        (None, true) => simulate_with(model, obs, Published::<true>),
+        (Some(_), false) => simulate_with(model, obs, Extended::<false>),
+        (Some(_), true) => simulate_with(model, obs, Extended::<true>),
+    }
+}
+
+/// One step of a form's equations (a type, not a closure, so that the
+/// step inlines into the lane batches' target-feature entry points).
+trait Step<T: Real> {
+    fn step(&self, model: &Model<T>, s: &mut State<T>) -> StepRecord<T>;
+}
+
+/// The published equations, explicit (`false`) or converged (`true`).
+struct Published<const SEMI: bool>;
+/// The extended equations, explicit or converged.
+struct Extended<const SEMI: bool>;
+
+impl<T: Real, const SEMI: bool> Step<T> for Published<SEMI> {
+    #[inline(always)]
+    fn step(&self, model: &Model<T>, s: &mut State<T>) -> StepRecord<T> {
+        model.step_with::<SEMI>(s)
+    }
+}
+
+impl<T: Real, const SEMI: bool> Step<T> for Extended<SEMI> {
+    #[inline(always)]
+    fn step(&self, model: &Model<T>, s: &mut State<T>) -> StepRecord<T> {
+        let x = model.ext.as_deref().expect("the extended equations' coefficients");
+        model.step_extended::<SEMI>(x, s)
     }
 }
 
@@ -1289,26 +1334,28 @@ impl LaneTally {
         }
     }
 
-    /// Counts the strikes and blows of one step (`in_window`: the step lies
-    /// in the metrics window; `j_ham`, `r_ham`: the lane's hammer).
+    /// Counts the strikes and blows of lane `l`'s step (`in_window`: the
+    /// step lies in the metrics window; `j_ham`, `r_ham`: the lane's hammer).
     #[inline(always)]
-    fn record(&mut self, rec: &StepRecord, in_window: bool, j_ham: f64, r_ham: f64, dt: f64) {
+    fn record<T: Real>(&mut self, rec: &StepRecord<T>, l: usize, in_window: bool, model: &Model<T>) {
         for k in 0..2 {
-            let event = rec.impact_event[k];
+            let event = rec.impact_event[k].lane(l);
             // outside strike events (and after the step that ended one, which
             // closed its blow) a step changes nothing here
             if !event && !self.was_event[k] {
                 continue;
             }
+            let (j_ham, r_ham) = (model.j_ham.lane(l), model.r_ham.lane(l));
+            let (f_impact, w_rel) = (rec.f_impact[k].lane(l), rec.w_ham.lane(l) - rec.w_anv.lane(l));
             let tally = &mut self.tally;
             if event && !self.was_event[k] {
-                tally.onset_w_rel[k] = rec.w_ham - rec.w_anv;
+                tally.onset_w_rel[k] = w_rel;
             }
             self.was_event[k] = event;
             if !event {
                 self.counted[k] = false;
-                tally.close(k, r_ham, dt);
-            } else if rec.f_impact[k] > 0.0 && !self.counted[k] {
+                tally.close(k, r_ham, model.dt);
+            } else if f_impact > 0.0 && !self.counted[k] {
                 self.counted[k] = true;
                 self.all_blows += 1;
                 if in_window {
@@ -1321,9 +1368,9 @@ impl LaneTally {
                 }
             }
             if tally.open[k] {
-                tally.peak[k] = tally.peak[k].max(rec.f_impact[k]);
-                tally.impulse[k] += rec.f_impact[k];
-                tally.contact(k, rec.f_impact[k] > 0.0, rec.w_ham - rec.w_anv, j_ham);
+                tally.peak[k] = tally.peak[k].max(f_impact);
+                tally.impulse[k] += f_impact;
+                tally.contact(k, f_impact > 0.0, w_rel, j_ham);
             }
         }
     }
@@ -1345,10 +1392,10 @@ struct LaneSums<T: Real> {
 }
 
 #[inline(always)]
-fn simulate_with<T: Real, O: Observer, F: Fn(&mut State<T>) -> StepRecord<T>, const L: usize>(
+fn simulate_with<T: Real, O: Observer, S: Step<T>, const L: usize>(
     model: &Model<T>,
     obs: &mut [O],
-    step: F,
+    step: S,
 ) -> [Result<SimSummary, SimError>; L] {
     let n = obs.len();
     assert!(n <= T::LANES && L == T::LANES, "{n} observers for {} lanes", T::LANES);
@@ -1376,18 +1423,17 @@ fn simulate_with<T: Real, O: Observer, F: Fn(&mut State<T>) -> StepRecord<T>, co
         if i == model.window_start {
             sums.output_angle_0 = s.joint_angle;
         }
-        let rec = step(&mut s);
+        let rec = step.step(model, &mut s);
         let in_window = i >= model.window_start;
         for (l, (o, lane)) in obs.iter_mut().zip(lanes.iter_mut()).enumerate() {
             if lane.failed.is_some() {
                 continue;
             }
-            let r = rec.lane(l);
-            o.observe(i, &r);
-            lane.record(&r, in_window, model.j_ham.lane(l), model.r_ham.lane(l), model.dt);
+            o.observe_lane(i, &rec, l);
+            lane.record(&rec, l, in_window, model);
             if let Some(j) = joint {
-                if lane.to_target.is_none() && r.joint_torque >= j.target.lane(l) {
-                    lane.to_target = Some((lane.all_blows, r.t));
+                if lane.to_target.is_none() && rec.joint_torque.lane(l) >= j.target.lane(l) {
+                    lane.to_target = Some((lane.all_blows, rec.t));
                 }
             }
         }

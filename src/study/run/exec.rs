@@ -24,7 +24,35 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
         Some(levels) => simulation::run_estimated(&spec.params, &settings.metrics, settings.daily_hours, levels)
             .map(|(o, e)| (o, Some(e))),
     };
-    let wall_s = t0.elapsed().as_secs_f64();
+    result(spec, hash, outcome, t0.elapsed().as_secs_f64())
+}
+
+/// Computes runs in SIMD lanes of `width` ([`simulation::run_batch`]);
+/// each run's wall time is its share of the batch's.
+fn compute_batch(batch: &[(&RunSpec, String)], settings: &RunSettings, width: usize) -> Vec<RunResult> {
+    let t0 = Instant::now();
+    let params: Vec<&crate::params::Params> = batch.iter().map(|(spec, _)| &spec.params).collect();
+    let outcomes = simulation::run_batch_estimated(
+        &params,
+        &settings.metrics,
+        settings.daily_hours,
+        settings.error_levels,
+        width,
+    );
+    let wall_s = t0.elapsed().as_secs_f64() / batch.len().max(1) as f64;
+    batch
+        .iter()
+        .zip(outcomes)
+        .map(|((spec, hash), o)| result(spec, hash.clone(), o, wall_s))
+        .collect()
+}
+
+fn result(
+    spec: &RunSpec,
+    hash: String,
+    outcome: Result<(simulation::Outcome, Option<simulation::ErrorBars>), crate::error::SimError>,
+    wall_s: f64,
+) -> RunResult {
     RunResult {
         index: spec.index,
         variant: spec.variant.clone(),
@@ -47,6 +75,25 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
     }
 }
 
+/// The batches the runs not in the cache are computed in: runs of one
+/// structure ([`crate::model::Structure`]) in the order they come, `width`
+/// at a time (a run whose parameters the model refuses goes alone, to fail
+/// as it would on its own).
+fn batches(specs: &[RunSpec], todo: &[usize], width: usize) -> Vec<Vec<usize>> {
+    let mut groups: Vec<(Option<crate::model::Structure>, Vec<usize>)> = Vec::new();
+    for &k in todo {
+        let key = crate::model::Model::new(&specs[k].params).ok().map(|m| m.structure());
+        match groups.iter_mut().find(|g| key.is_some() && g.0 == key) {
+            Some(g) => g.1.push(k),
+            None => groups.push((key, vec![k])),
+        }
+    }
+    groups
+        .into_iter()
+        .flat_map(|(_, ks)| ks.chunks(width.max(1)).map(<[usize]>::to_vec).collect::<Vec<_>>())
+        .collect()
+}
+
 /// Called with the number of runs computed so far, each time a run has
 /// been computed and stored (progress reporting; a crash test aborts here).
 pub type OnComputed = std::sync::Arc<dyn Fn(usize) + Send + Sync>;
@@ -62,6 +109,10 @@ pub struct ExecOptions {
     pub cache: Option<Cache>,
     /// Told after every computed (not cached) run.
     pub on_computed: Option<OnComputed>,
+    /// SIMD lanes a batch of runs steps in; `None` = the widest this CPU
+    /// runs ([`crate::model::lane_width`]), `Some(1)` = one run at a time.
+    /// The numbers do not depend on it.
+    pub lane_width: Option<usize>,
 }
 
 /// Runs `specs` and returns their results in the order of `specs`; the
@@ -84,17 +135,41 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
     let computed = AtomicUsize::new(0);
     let cached = AtomicUsize::new(0);
     let corrupt = AtomicUsize::new(0);
-    let results = pool.install(|| {
+    let width = opts.lane_width.unwrap_or_else(crate::model::lane_width);
+    let mut results: Vec<Option<RunResult>> = pool.install(|| {
         specs
             .par_iter()
-            .with_max_len(1)
             .map(|spec| {
-                let r = run_one(spec, settings, opts, &computed, &cached, &corrupt);
-                bar.inc(1);
-                r
+                let hit = lookup(spec, settings, opts, &cached, &corrupt);
+                if hit.is_some() {
+                    bar.inc(1);
+                }
+                hit
+            })
+            .collect()
+    });
+    let hashes: Vec<String> = specs.iter().map(|spec| run_hash(spec, settings)).collect();
+    let todo: Vec<usize> = (0..specs.len()).filter(|k| results[*k].is_none()).collect();
+    let batches = batches(specs, &todo, width);
+    let fresh = pool.install(|| {
+        batches
+            .par_iter()
+            .with_max_len(1)
+            .map(|ks| {
+                let batch: Vec<(&RunSpec, String)> = ks.iter().map(|&k| (&specs[k], hashes[k].clone())).collect();
+                let rs = compute_batch(&batch, settings, width);
+                for r in &rs {
+                    keep(r, opts, &computed);
+                    bar.inc(1);
+                }
+                ks.iter().copied().zip(rs).collect::<Vec<_>>()
             })
             .collect::<Vec<_>>()
     });
+    for (k, r) in fresh.into_iter().flatten() {
+        results[k] = Some(r);
+    }
+    let results: Vec<RunResult> = results.into_iter().map(|r| r.expect("every run")).collect();
     bar.finish_and_clear();
     (
         results,
@@ -106,38 +181,41 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
     )
 }
 
-fn run_one(
+/// The cached result of `spec`, when the cache holds a sound one.
+fn lookup(
     spec: &RunSpec,
     settings: &RunSettings,
     opts: &ExecOptions,
-    computed: &AtomicUsize,
     cached: &AtomicUsize,
     corrupt: &AtomicUsize,
-) -> RunResult {
+) -> Option<RunResult> {
+    let cache = opts.cache.as_ref()?;
     let hash = run_hash(spec, settings);
-    if let Some(cache) = &opts.cache {
-        match cache.load(&hash) {
-            Lookup::Hit(mut r) => {
-                cached.fetch_add(1, Ordering::Relaxed);
-                r.index = spec.index;
-                r.variant = spec.variant.clone();
-                r.concept = spec.concept.clone();
-                r.hand = spec.hand.clone();
-                r.form = spec.form.clone();
-                r.swept = spec.swept.clone();
-                r.cached = true;
-                return *r;
-            }
-            Lookup::Corrupt(why) => {
-                corrupt.fetch_add(1, Ordering::Relaxed);
-                eprintln!("warning: cache record {hash} is corrupt ({why}); recomputing");
-            }
-            Lookup::Miss => {}
+    match cache.load(&hash) {
+        Lookup::Hit(mut r) => {
+            cached.fetch_add(1, Ordering::Relaxed);
+            r.index = spec.index;
+            r.variant = spec.variant.clone();
+            r.concept = spec.concept.clone();
+            r.hand = spec.hand.clone();
+            r.form = spec.form.clone();
+            r.swept = spec.swept.clone();
+            r.cached = true;
+            Some(*r)
         }
+        Lookup::Corrupt(why) => {
+            corrupt.fetch_add(1, Ordering::Relaxed);
+            eprintln!("warning: cache record {hash} is corrupt ({why}); recomputing");
+            None
+        }
+        Lookup::Miss => None,
     }
-    let r = compute_hashed(spec, settings, hash);
+}
+
+/// Stores a computed run in the cache and tells `on_computed`.
+fn keep(r: &RunResult, opts: &ExecOptions, computed: &AtomicUsize) {
     if let Some(cache) = &opts.cache {
-        if let Err(e) = cache.store(&r) {
+        if let Err(e) = cache.store(r) {
             eprintln!("warning: cannot write cache record {}: {e}", r.hash);
         }
     }
@@ -145,5 +223,4 @@ fn run_one(
     if let Some(f) = &opts.on_computed {
         f(n);
     }
-    r
 }

@@ -44,6 +44,8 @@ pub struct RunOptions {
     pub on_computed: Option<OnComputed>,
     /// Run even beyond the confirmation limits of `budget` (`--yes`).
     pub confirm_large: bool,
+    /// SIMD lanes per batch (`--lanes`); `None` = the widest this CPU runs.
+    pub lanes: Option<usize>,
 }
 
 impl Default for RunOptions {
@@ -56,6 +58,7 @@ impl Default for RunOptions {
             shard: None,
             on_computed: None,
             confirm_large: false,
+            lanes: None,
         }
     }
 }
@@ -101,6 +104,18 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
     if opts.threads == Some(0) {
         return Err(StudyError::Usage("--threads 0: give at least one thread".into()));
     }
+    if let Some(w) = opts.lanes {
+        if !crate::model::batch::supports(w) {
+            return Err(StudyError::Usage(format!(
+                "--lanes {w}: this CPU runs 1{} lanes; give one of those",
+                match crate::model::lane_width() {
+                    8 => ", 4 or 8",
+                    4 => " or 4",
+                    _ => "",
+                }
+            )));
+        }
+    }
     plan.estimate
         .check_confirmed(opts.confirm_large || plan.file.study.confirm_large)?;
     // measurements (records read and analysed once) and calibration settings
@@ -127,6 +142,7 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
         progress: opts.progress,
         cache,
         on_computed: opts.on_computed.clone(),
+        lane_width: opts.lanes,
     };
     let t0 = Instant::now();
     let (plan, results, stats) = match &plan.file.study.calibration {
