@@ -443,8 +443,18 @@ impl MetricsStream {
         }
     }
 
+    /// Reduces the full block (compiled for the CPU's vector unit through
+    /// `pulp`: the same operations in the same order, so the same bits).
     #[inline(never)]
     fn flush_block(&mut self, last: u64) {
+        pulp::Arch::new().dispatch(
+            #[inline(always)]
+            || self.flush_block_here(last),
+        )
+    }
+
+    #[inline(always)]
+    fn flush_block_here(&mut self, last: u64) {
         let n = self.fill;
         self.fill = 0;
         let in_window = last >= self.window_start;
