@@ -28,7 +28,11 @@ fn main() {
         let mut obs = vec![(); 8];
         let t = Instant::now();
         let r = mitigate::model::simulate_batch(&mrefs, &mut obs, w);
-        println!("   model only: {:.1} ms per run ({})", t.elapsed().as_secs_f64() / 8.0 * 1e3, r.len());
+        println!(
+            "   model only: {:.1} ms per run ({})",
+            t.elapsed().as_secs_f64() / 8.0 * 1e3,
+            r.len()
+        );
     }
 }
 #[allow(dead_code)]

@@ -75,23 +75,47 @@ fn result(
     }
 }
 
-/// The batches the runs not in the cache are computed in: runs of one
-/// structure ([`crate::model::Structure`]) in the order they come, `width`
-/// at a time (a run whose parameters the model refuses goes alone, to fail
-/// as it would on its own).
-fn batches(specs: &[RunSpec], todo: &[usize], width: usize) -> Vec<Vec<usize>> {
-    let mut groups: Vec<(Option<crate::model::Structure>, Vec<usize>)> = Vec::new();
+/// The batches the runs not in the cache are computed in, each with its
+/// lane width: runs of one structure ([`crate::model::Structure`]) in the
+/// order they come, split into as few batches of at most `width` as hold
+/// them, of even size (10 runs on 8 lanes: 5 + 5, not 8 + 2), each on the
+/// narrowest supported width that holds it (a batch of 3 on 4 lanes, not
+/// 8). A run whose parameters the model refuses goes alone, to fail as it
+/// would on its own. The costliest batches come first, so that the last
+/// ones to finish are short; the numbers do not depend on any of this.
+pub fn batches(specs: &[RunSpec], todo: &[usize], width: usize) -> Vec<(Vec<usize>, usize)> {
+    let mut groups: Vec<(Option<crate::model::Structure>, f64, Vec<usize>)> = Vec::new();
     for &k in todo {
-        let key = crate::model::Model::new(&specs[k].params).ok().map(|m| m.structure());
+        let p = &specs[k].params;
+        let key = crate::model::Model::new(p).ok().map(|m| m.structure());
         match groups.iter_mut().find(|g| key.is_some() && g.0 == key) {
-            Some(g) => g.1.push(k),
-            None => groups.push((key, vec![k])),
+            Some(g) => g.2.push(k),
+            None => groups.push((
+                key,
+                p.steps() as f64 * crate::study::expand::budget::ns_per_step(p),
+                vec![k],
+            )),
         }
     }
-    groups
-        .into_iter()
-        .flat_map(|(_, ks)| ks.chunks(width.max(1)).map(<[usize]>::to_vec).collect::<Vec<_>>())
-        .collect()
+    let width = width.max(1);
+    let mut out: Vec<(f64, Vec<usize>, usize)> = Vec::new();
+    for (_, step_cost, ks) in groups {
+        let n = ks.len().div_ceil(width);
+        let (size, extra) = (ks.len() / n, ks.len() % n);
+        let mut start = 0;
+        for b in 0..n {
+            let len = size + usize::from(b < extra);
+            let lanes = [1, 4, 8]
+                .into_iter()
+                .find(|w| *w >= len && *w <= width && crate::model::batch::supports(*w))
+                .unwrap_or(width);
+            out.push((step_cost * lanes as f64, ks[start..start + len].to_vec(), lanes));
+            start += len;
+        }
+    }
+    // costliest first; among equals, in the order they came
+    out.sort_by(|a, b| b.0.total_cmp(&a.0));
+    out.into_iter().map(|(_, ks, lanes)| (ks, lanes)).collect()
 }
 
 /// Called with the number of runs computed so far, each time a run has
@@ -155,9 +179,9 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
         batches
             .par_iter()
             .with_max_len(1)
-            .map(|ks| {
+            .map(|(ks, lanes)| {
                 let batch: Vec<(&RunSpec, String)> = ks.iter().map(|&k| (&specs[k], hashes[k].clone())).collect();
-                let rs = compute_batch(&batch, settings, width);
+                let rs = compute_batch(&batch, settings, *lanes);
                 for r in &rs {
                     keep(r, opts, &computed);
                     bar.inc(1);
