@@ -142,5 +142,59 @@ fn small_study(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, step, whole_run, metrics_pipeline, small_study);
+/// Eight 0.5 s runs (five operators and three grip frequencies) with their
+/// metrics, one run at a time and on the CPU's SIMD lanes, per form and
+/// scheme: the per-run cost `check` estimates with (`budget::LANE_SPEEDUP`).
+fn lanes(c: &mut Criterion) {
+    use mitigate::params::IntegrationScheme;
+    let mut g = c.benchmark_group("lanes");
+    g.sample_size(10);
+    let cfg = MetricsConfig::default();
+    let width = mitigate::model::lane_width();
+    println!("lane width {width}");
+    let forms = [
+        ("published", MechanismForm::Published, IntegrationScheme::PublishedEuler),
+        (
+            "consistent",
+            MechanismForm::Consistent,
+            IntegrationScheme::PublishedEuler,
+        ),
+        (
+            "floating-anvil",
+            MechanismForm::FloatingAnvil,
+            IntegrationScheme::PublishedEuler,
+        ),
+        (
+            "published-converged",
+            MechanismForm::Published,
+            IntegrationScheme::Converged,
+        ),
+    ];
+    for (name, form, scheme) in forms {
+        let params: Vec<_> = (0..8)
+            .map(|k| {
+                let mut p = preset("fixed-anvil").unwrap();
+                hand(["sample-1", "sample-2", "sample-3", "sample-4", "sample-5"][k % 5])
+                    .unwrap()
+                    .apply(&mut p);
+                p.grip.z_hz += 5.0 * (k / 5) as f64;
+                p.mechanism.form = form;
+                p.integration.scheme = scheme;
+                p.integration.duration_s = 0.5;
+                p.integration.window_s = 0.4;
+                p
+            })
+            .collect();
+        let refs: Vec<_> = params.iter().collect();
+        g.throughput(Throughput::Elements(8));
+        for w in [1, 4, 8].into_iter().filter(|w| *w <= width) {
+            g.bench_function(format!("{name}/8-runs-0.5s/{w}-lanes"), |b| {
+                b.iter(|| black_box(simulation::run_batch(&refs, &cfg, 1.0, w).len()))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, step, whole_run, metrics_pipeline, small_study, lanes);
 criterion_main!(benches);

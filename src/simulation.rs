@@ -183,6 +183,9 @@ fn finish(params: &Params, summary: SimSummary, obs: MetricsObserver, daily_hour
     })
 }
 
+/// A run ready to start: its index, model and metrics.
+type Ready = (usize, Model, MetricsObserver);
+
 /// Runs every `params` with metrics, those that share a [`Structure`] in
 /// SIMD lanes of `width` ([`crate::model::batch`]); the outcomes in the
 /// order of `params`, each equal to [`run`]'s.
@@ -194,7 +197,7 @@ pub fn run_batch(
 ) -> Vec<Result<Outcome, SimError>> {
     let mut out: Vec<Option<Result<Outcome, SimError>>> = params.iter().map(|_| None).collect();
     // the runs that can start, by structure in the order they come
-    let mut groups: Vec<(Structure, Vec<(usize, Model, MetricsObserver)>)> = Vec::new();
+    let mut groups: Vec<(Structure, Vec<Ready>)> = Vec::new();
     for (k, p) in params.iter().enumerate() {
         let ready = Model::new(p).map_err(SimError::from).and_then(|m| {
             let stream = stream_for(p, &m, cfg)?;

@@ -272,7 +272,19 @@ fn the_size_guard_refuses_with_numbers_before_allocating() {
         .assert()
         .code(2);
     let e = stderr_of(&a);
-    assert!(e.contains("1.00e15 Euler steps") && e.contains("2.2 years"), "{e}");
+    // 1e15 steps at the cost of a step on this CPU's lanes (2.2 years one
+    // run at a time, 70 ns a step)
+    let p = mitigate::presets::preset("fixed-anvil").unwrap();
+    let cpu_s = 1.0e15 * mitigate::study::expand::budget::ns_per_step(&p) * 1e-9;
+    let said = if cpu_s >= 2.0 * 365.0 * 86400.0 {
+        format!("{:.1} years", cpu_s / (365.25 * 86400.0))
+    } else {
+        format!("{:.0} days", cpu_s / 86400.0)
+    };
+    assert!(
+        e.contains("1.00e15 Euler steps") && e.contains(&said),
+        "{e} (expected {said})"
+    );
 }
 
 #[test]

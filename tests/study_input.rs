@@ -225,12 +225,15 @@ fn check_estimates_each_run_by_its_form_and_scheme() {
         let (out, _) = check_timed(body);
         out.lines().find(|l| l.starts_with("estimate:")).unwrap().to_string()
     };
-    // 5.5 s runs, so that the estimates differ in the digits printed
+    // ten 5.5 s runs each, so that the estimates differ in the digits
+    // printed (on SIMD lanes the extended equations gain more than the
+    // published ones, so their steps differ less than one at a time)
+    let sweep = "sweep: Some(Values(path: \"tip.hz\", values: [50, 60, 70, 80, 90, 100, 110, 120, 130, 140]))";
     let published = time(&format!(
-        "{HEAD_FREE} variants: [Variant(name: \"a\", transforms: [RemoveAxialImpact])])"
+        "{HEAD_FREE} variants: [Variant(name: \"a\", transforms: [RemoveAxialImpact], {sweep})])"
     ));
     let extended = time(&format!(
-        "{HEAD_FREE} variants: [Variant(name: \"a\", transforms: [Mechanism(Consistent)])])"
+        "{HEAD_FREE} variants: [Variant(name: \"a\", transforms: [Mechanism(Consistent)], {sweep})])"
     ));
     assert_ne!(published, extended, "the extended equations cost more");
 }

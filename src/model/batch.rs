@@ -225,23 +225,17 @@ mod tests {
     use crate::params::{IntegrationScheme, MechanismForm, Params};
     use crate::presets::{hand, preset};
 
-    /// Every step's record, as bits.
+    /// Every step's whole record as Rust prints it (every field; −0 told
+    /// from 0, NaNs compared), hashed.
     #[derive(Default)]
     struct Bits(Vec<u64>);
 
     impl Observer for Bits {
         fn observe(&mut self, _: u64, r: &StepRecord) {
-            let v = [
-                r.accel[0],
-                r.accel[1],
-                r.accel[2],
-                r.f_impact[0],
-                r.f_impact[1],
-                r.y_ham,
-                r.tau_mot,
-            ];
-            self.0.extend(v.map(f64::to_bits));
-            self.0.push(r.impact_event[0] as u64 + 2 * r.impact_event[1] as u64);
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            format!("{r:?}").hash(&mut h);
+            self.0.push(h.finish());
         }
     }
 
@@ -295,7 +289,12 @@ mod tests {
                 for (k, m) in models.iter().enumerate() {
                     let mut o = Bits::default();
                     let scalar = simulate(m, &mut o).unwrap();
-                    assert_eq!(lanes[k].as_ref().unwrap(), &scalar, "summary, width {width}, run {k}");
+                    let lane = lanes[k].as_ref().unwrap();
+                    assert_eq!(
+                        format!("{lane:?}"),
+                        format!("{scalar:?}"),
+                        "summary, width {width}, run {k}"
+                    );
                     assert!(o.0 == lane_obs[k].0, "steps differ, width {width}, run {k}: {base:?}");
                 }
             }

@@ -33,14 +33,41 @@ pub const NS_PER_STEP_CONVERGED: f64 = 85.0;
 pub const NS_PER_STEP_CONVERGED_EXTENDED: f64 = 190.0;
 
 /// The cost of one step of a run with these parameters, ns: by the form
-/// of its equations and its scheme.
-pub fn ns_per_step(p: &Params) -> f64 {
+/// of its equations and its scheme, one run at a time.
+pub fn scalar_ns_per_step(p: &Params) -> f64 {
     match (p.integration.scheme, p.uses_extended_model()) {
         (IntegrationScheme::PublishedEuler, false) => NS_PER_STEP,
         (IntegrationScheme::PublishedEuler, true) => NS_PER_STEP_EXTENDED,
         (IntegrationScheme::Converged, false) => NS_PER_STEP_CONVERGED,
         (IntegrationScheme::Converged, true) => NS_PER_STEP_CONVERGED_EXTENDED,
     }
+}
+
+/// What a run costs less on `width` SIMD lanes than alone, with its
+/// metrics: (width, published equations, extended equations). Measured with
+/// `cargo bench --bench step -- lanes` (eight 0.5 s fixed-anvil runs with
+/// their metrics, one at a time and in one batch, one thread; December 2026,
+/// the 2-core CI machine class): published 144 ms alone, 100 on 4 lanes,
+/// 87 on 8 (1.44×, 1.65×; the converged scheme 1.53×, 1.72×); consistent
+/// 301 / 151 / 112 (1.99×, 2.69×); floating anvil 320 / 165 / 124 (1.94×,
+/// 2.58×). The extended figure is the lower of the two extended forms.
+pub const LANE_SPEEDUP: [(usize, f64, f64); 2] = [(4, 1.44, 1.94), (8, 1.65, 2.58)];
+
+/// The cost of one step of a run with these parameters, ns, as the
+/// executor runs it on this CPU: [`scalar_ns_per_step`] over the speed-up
+/// of its lanes ([`LANE_SPEEDUP`], at [`crate::model::lane_width`]). A
+/// batch the study cannot fill (fewer runs of one structure than lanes)
+/// costs more per run than this.
+pub fn ns_per_step(p: &Params) -> f64 {
+    let width = crate::model::lane_width();
+    let speedup = LANE_SPEEDUP
+        .iter()
+        .find(|(w, _, _)| *w == width)
+        .map_or(
+            1.0,
+            |(_, published, extended)| if p.uses_extended_model() { *extended } else { *published },
+        );
+    scalar_ns_per_step(p) / speedup
 }
 
 /// Steps of an error estimate's runs per step of the run itself: the run
@@ -172,14 +199,20 @@ impl Estimate {
 
     /// The estimate in words.
     pub fn describe(&self) -> String {
+        let lanes = crate::model::lane_width();
         format!(
-            "{} runs, {:.2e} Euler steps, about {} of computing ({} on {} thread{}), about {} of memory",
+            "{} runs, {:.2e} Euler steps, about {} of computing ({} on {} thread{}{}), about {} of memory",
             self.runs,
             self.steps as f64,
             duration(self.cpu_s),
             duration(self.wall_s),
             self.threads,
             if self.threads == 1 { "" } else { "s" },
+            if lanes > 1 {
+                format!(" of {lanes} SIMD lanes")
+            } else {
+                String::new()
+            },
             bytes(self.memory_bytes)
         )
     }
@@ -255,13 +288,26 @@ mod tests {
     #[test]
     fn the_cost_of_a_step_follows_form_and_scheme() {
         let mut p = crate::presets::preset("fixed-anvil").unwrap();
-        assert_eq!(ns_per_step(&p), NS_PER_STEP);
+        let lanes = |p: &Params| scalar_ns_per_step(p) / ns_per_step(p);
+        assert_eq!(scalar_ns_per_step(&p), NS_PER_STEP);
+        let published = lanes(&p);
         p.integration.scheme = IntegrationScheme::Converged;
-        assert_eq!(ns_per_step(&p), NS_PER_STEP_CONVERGED);
+        assert_eq!(scalar_ns_per_step(&p), NS_PER_STEP_CONVERGED);
+        assert_eq!(lanes(&p), published);
         p.mechanism.form = crate::params::MechanismForm::Consistent;
-        assert_eq!(ns_per_step(&p), NS_PER_STEP_CONVERGED_EXTENDED);
+        assert_eq!(scalar_ns_per_step(&p), NS_PER_STEP_CONVERGED_EXTENDED);
+        let extended = lanes(&p);
         p.integration.scheme = IntegrationScheme::PublishedEuler;
-        assert_eq!(ns_per_step(&p), NS_PER_STEP_EXTENDED);
+        assert_eq!(scalar_ns_per_step(&p), NS_PER_STEP_EXTENDED);
+        // the lanes' gain on this CPU: none without a vector unit, the measured one with it
+        match crate::model::lane_width() {
+            1 => assert_eq!((published, extended), (1.0, 1.0)),
+            w => {
+                let (_, pu, ex) = LANE_SPEEDUP.iter().find(|l| l.0 == w).copied().unwrap();
+                assert_eq!((published, extended), (pu, ex));
+                assert!(pu > 1.0 && ex > 1.0);
+            }
+        }
         assert_eq!(error_estimate_factor(false, 3), 1.0);
         assert_eq!(error_estimate_factor(true, 2), 3.0);
         assert_eq!(error_estimate_factor(true, 3), 7.0);

@@ -1869,7 +1869,11 @@ mod tests {
         ))
         .unwrap();
         let steps = p.runs[0].params.steps() as f64;
-        let expected = 2.0 * steps * (2.0 * budget::NS_PER_STEP + budget::NS_PER_STEP_EXTENDED) * 1e-9;
+        // each by its form, on the lanes of this CPU
+        let (published, extended) = (&p.runs[0].params, &p.runs[2].params);
+        assert!(!published.uses_extended_model() && extended.uses_extended_model());
+        let expected = 2.0 * steps * (2.0 * budget::ns_per_step(published) + budget::ns_per_step(extended)) * 1e-9;
+        assert!(budget::ns_per_step(extended) / budget::ns_per_step(published) > 1.0);
         assert!(
             (p.estimate.cpu_s - expected).abs() < 1e-12 * expected,
             "{} vs {expected}",

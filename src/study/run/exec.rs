@@ -134,8 +134,9 @@ pub struct ExecOptions {
     /// Told after every computed (not cached) run.
     pub on_computed: Option<OnComputed>,
     /// SIMD lanes a batch of runs steps in; `None` = the widest this CPU
-    /// runs ([`crate::model::lane_width`]), `Some(1)` = one run at a time.
-    /// The numbers do not depend on it.
+    /// runs ([`crate::model::lane_width`]), `Some(1)` = one run at a time
+    /// (a width the CPU does not run: the widest it runs below it). The
+    /// numbers do not depend on it.
     pub lane_width: Option<usize>,
 }
 
@@ -159,7 +160,14 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
     let computed = AtomicUsize::new(0);
     let cached = AtomicUsize::new(0);
     let corrupt = AtomicUsize::new(0);
-    let width = opts.lane_width.unwrap_or_else(crate::model::lane_width);
+    // a width this CPU does not run: the widest it runs below it
+    let width = match opts.lane_width {
+        None => crate::model::lane_width(),
+        Some(w) => [8, 4, 1]
+            .into_iter()
+            .find(|l| *l <= w.max(1) && crate::model::batch::supports(*l))
+            .unwrap_or(1),
+    };
     let mut results: Vec<Option<RunResult>> = pool.install(|| {
         specs
             .par_iter()
