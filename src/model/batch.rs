@@ -143,9 +143,17 @@ pub fn lane_width() -> usize {
     1
 }
 
+/// The lane widths a batch can run on, narrowest first (1: the scalar loop).
+pub const WIDTHS: [usize; 3] = [1, 4, 8];
+
 /// Whether this CPU can run `width` lanes (1 always).
 pub fn supports(width: usize) -> bool {
-    width == 1 || (matches!(width, 4 | 8) && width <= lane_width())
+    WIDTHS.contains(&width) && (width == 1 || width <= lane_width())
+}
+
+/// The widths this CPU runs, narrowest first.
+pub fn supported_widths() -> impl Iterator<Item = usize> {
+    WIDTHS.into_iter().filter(|w| supports(*w))
 }
 
 /// Runs `models` (all of one [`Structure`]) in batches of `width` lanes,

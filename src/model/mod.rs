@@ -1495,7 +1495,11 @@ fn check_lanes<T: Real>(s: &State<T>, t_s: f64, lanes: &mut [LaneTally], alive: 
 
 /// Lane `l`'s summary at the end of its run.
 fn summary<T: Real>(model: &Model<T>, l: usize, t: LaneTally, sums: &LaneSums<T>, s: &State<T>) -> SimSummary {
-    let tally = t.tally_closed(model.r_ham.lane(l), model.dt);
+    // the blows still open at the end closed
+    let mut tally = t.tally;
+    for k in 0..2 {
+        tally.close(k, model.r_ham.lane(l), model.dt);
+    }
     let joint = model.ext.as_ref().and_then(|x| x.joint);
     let joint_angle = s.joint_angle.lane(l);
     let n_win = (model.steps - model.window_start) as f64;
@@ -1534,17 +1538,6 @@ fn summary<T: Real>(model: &Model<T>, l: usize, t: LaneTally, sums: &LaneSums<T>
         hand_axial_force_mean_n: floating.then(|| sums.axial[1].lane(l) / n_win),
         tip_axial_force_mean_n: floating.then(|| sums.axial[2].lane(l) / n_win),
         anvil_travel_mm: floating.then(|| sums.anvil_range.map(|z| z.lane(l) * 1e3)),
-    }
-}
-
-impl LaneTally {
-    /// The tally with the blows still open at the end closed.
-    fn tally_closed(&self, r_ham: f64, dt: f64) -> BlowTally {
-        let mut tally = self.tally.clone();
-        for k in 0..2 {
-            tally.close(k, r_ham, dt);
-        }
-        tally
     }
 }
 

@@ -105,9 +105,8 @@ pub fn batches(specs: &[RunSpec], todo: &[usize], width: usize) -> Vec<(Vec<usiz
         let mut start = 0;
         for b in 0..n {
             let len = size + usize::from(b < extra);
-            let lanes = [1, 4, 8]
-                .into_iter()
-                .find(|w| *w >= len && *w <= width && crate::model::batch::supports(*w))
+            let lanes = crate::model::batch::supported_widths()
+                .find(|w| *w >= len && *w <= width)
                 .unwrap_or(width);
             out.push((step_cost * lanes as f64, ks[start..start + len].to_vec(), lanes));
             start += len;
@@ -163,16 +162,18 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
     // a width this CPU does not run: the widest it runs below it
     let width = match opts.lane_width {
         None => crate::model::lane_width(),
-        Some(w) => [8, 4, 1]
-            .into_iter()
-            .find(|l| *l <= w.max(1) && crate::model::batch::supports(*l))
+        Some(w) => crate::model::batch::supported_widths()
+            .filter(|l| *l <= w.max(1))
+            .last()
             .unwrap_or(1),
     };
+    let hashes: Vec<String> = pool.install(|| specs.par_iter().map(|spec| run_hash(spec, settings)).collect());
     let mut results: Vec<Option<RunResult>> = pool.install(|| {
         specs
             .par_iter()
-            .map(|spec| {
-                let hit = lookup(spec, settings, opts, &cached, &corrupt);
+            .zip(&hashes)
+            .map(|(spec, hash)| {
+                let hit = lookup(spec, hash, opts, &cached, &corrupt);
                 if hit.is_some() {
                     bar.inc(1);
                 }
@@ -180,7 +181,6 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
             })
             .collect()
     });
-    let hashes: Vec<String> = specs.iter().map(|spec| run_hash(spec, settings)).collect();
     let todo: Vec<usize> = (0..specs.len()).filter(|k| results[*k].is_none()).collect();
     let batches = batches(specs, &todo, width);
     let fresh = pool.install(|| {
@@ -213,17 +213,16 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
     )
 }
 
-/// The cached result of `spec`, when the cache holds a sound one.
+/// The cached result of `spec` (whose hash is `hash`), when the cache holds a sound one.
 fn lookup(
     spec: &RunSpec,
-    settings: &RunSettings,
+    hash: &str,
     opts: &ExecOptions,
     cached: &AtomicUsize,
     corrupt: &AtomicUsize,
 ) -> Option<RunResult> {
     let cache = opts.cache.as_ref()?;
-    let hash = run_hash(spec, settings);
-    match cache.load(&hash) {
+    match cache.load(hash) {
         Lookup::Hit(mut r) => {
             cached.fetch_add(1, Ordering::Relaxed);
             r.index = spec.index;

@@ -106,13 +106,13 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
     }
     if let Some(w) = opts.lanes {
         if !crate::model::batch::supports(w) {
+            let widths: Vec<String> = crate::model::batch::supported_widths().map(|w| w.to_string()).collect();
+            let listed = match widths.split_last() {
+                Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+                _ => widths.join(""),
+            };
             return Err(StudyError::Usage(format!(
-                "--lanes {w}: this CPU runs 1{} lanes; give one of those",
-                match crate::model::lane_width() {
-                    8 => ", 4 or 8",
-                    4 => " or 4",
-                    _ => "",
-                }
+                "--lanes {w}: this CPU runs {listed} lanes; give one of those"
             )));
         }
     }
