@@ -8,6 +8,7 @@
 pub mod convergence;
 pub mod declaration;
 pub mod error;
+pub mod lanes;
 pub mod metrics;
 pub mod model;
 pub mod params;

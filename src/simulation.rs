@@ -3,10 +3,14 @@
 //! trajectory writer, say) to see every step.
 
 use crate::convergence::{estimate, Estimate};
+use crate::error::MetricsError;
 use crate::error::SimError;
+use crate::lanes::Mask;
 use crate::metrics::{Metrics, MetricsConfig, MetricsStream, Spectra};
 pub use crate::model::Tightening;
-use crate::model::{simulate, simulate_batch, Model, Observer, Real, SimSummary, StepRecord, Structure};
+use crate::model::{
+    simulate, simulate_batch, LaneObserver, Model, Observer, Observers, Real, SimSummary, StepRecord, Structure,
+};
 use crate::params::Params;
 use serde::{Deserialize, Serialize};
 
@@ -15,11 +19,12 @@ use serde::{Deserialize, Serialize};
 /// seated (lift below [`BLOW_ONSET_LIFT_M`]) after it had lifted clear; the
 /// later contacts of the same blow, at millimetres of lift, and a contact's
 /// chatter do not start one — so that the window's statistical error is
-/// taken over whole blows.
-pub struct MetricsObserver {
-    pub stream: MetricsStream,
-    /// The hammer has lifted clear since the last blow started.
-    pub armed: bool,
+/// taken over whole blows. With `T` = [`crate::lanes::Lanes`] it observes a
+/// batch's lanes at once, each lane as its own run's observer would.
+pub struct MetricsObserver<T: Real = f64> {
+    pub stream: MetricsStream<T>,
+    /// The hammer has lifted clear since the last blow started (per lane).
+    pub armed: T::Mask,
 }
 
 /// Largest hammer lift at which a contact starts a blow, m: the first
@@ -27,23 +32,25 @@ pub struct MetricsObserver {
 /// seated (lift ≈ 0); its second contact comes at 0.8-2.4 mm of lift.
 pub const BLOW_ONSET_LIFT_M: f64 = 0.5e-3;
 
-impl MetricsObserver {
-    pub fn new(stream: MetricsStream) -> Self {
-        Self { stream, armed: true }
+impl<T: Real> MetricsObserver<T> {
+    pub fn new(stream: MetricsStream<T>) -> Self {
+        Self {
+            stream,
+            armed: T::Mask::splat(true),
+        }
     }
-}
 
-impl MetricsObserver {
     /// One step: the sensor accelerations, the impact forces and the hammer's lift.
     #[inline(always)]
-    fn step(&mut self, i: u64, accel: [f64; 3], f_impact: [f64; 2], y_ham: f64) {
-        let touching = f_impact[0] != 0.0 || f_impact[1] != 0.0;
-        if y_ham > BLOW_ONSET_LIFT_M {
-            // lifted clear: the next seated contact starts a blow
-            self.armed = true;
-        } else if touching && self.armed {
-            self.stream.mark_cycle();
-            self.armed = false;
+    fn step(&mut self, i: u64, accel: [T; 3], f_impact: [T; 2], y_ham: T) {
+        let z = T::zero();
+        let touching = f_impact[0].ne(z) | f_impact[1].ne(z);
+        // lifted clear: the next seated contact starts a blow
+        let lifted = y_ham.gt(T::splat(BLOW_ONSET_LIFT_M));
+        let starts = !lifted & touching & self.armed;
+        self.armed = lifted | (self.armed & !starts);
+        if starts.any() {
+            self.stream.mark_cycles(starts);
         }
         self.stream.push(i, accel);
     }
@@ -56,13 +63,74 @@ impl Observer for MetricsObserver {
     }
 
     #[inline(always)]
-    fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
+    fn observe_lane<U: Real>(&mut self, i: u64, rec: &StepRecord<U>, l: usize) {
         self.step(
             i,
             rec.accel.map(|a| a.lane(l)),
             rec.f_impact.map(|f| f.lane(l)),
             rec.y_ham.lane(l),
         );
+    }
+}
+
+impl<T: Real> LaneObserver<T> for MetricsObserver<T> {
+    /// Every lane, live or not: the lanes do not mix, and a lane that
+    /// diverged is reported by its run's error, not by its metrics.
+    #[inline(always)]
+    fn observe_lanes(&mut self, i: u64, rec: &StepRecord<T>, _live: T::Mask) {
+        self.step(i, rec.accel, rec.f_impact, rec.y_ham);
+    }
+}
+
+/// The metrics of a batch's runs (all of one [`Structure`], so of one
+/// record layout), observed lanes at a time: the lanes' stream in lane
+/// vectors, each run's metrics taken out of its lane when its lanes end.
+struct MetricsRuns<'p> {
+    /// The record's rate, length and window, and the settings.
+    layout: (f64, u64, u64, &'p MetricsConfig),
+    daily_hours: f64,
+    metrics: Vec<Option<Result<(Metrics, Spectra), MetricsError>>>,
+}
+
+/// A [`MetricsRuns`]' lanes.
+struct MetricsLanes<'a, T: Real> {
+    obs: MetricsObserver<T>,
+    daily_hours: f64,
+    out: &'a mut [Option<Result<(Metrics, Spectra), MetricsError>>],
+}
+
+impl<T: Real> LaneObserver<T> for MetricsLanes<'_, T> {
+    #[inline(always)]
+    fn observe_lanes(&mut self, i: u64, rec: &StepRecord<T>, live: T::Mask) {
+        self.obs.observe_lanes(i, rec, live);
+    }
+
+    fn close(self) {
+        for (l, out) in self.out.iter_mut().enumerate() {
+            *out = Some(self.obs.stream.finish_lane(l, self.daily_hours));
+        }
+    }
+}
+
+impl Observers for MetricsRuns<'_> {
+    type Lanes<'a, T: Real>
+        = MetricsLanes<'a, T>
+    where
+        Self: 'a;
+
+    fn runs(&self) -> usize {
+        self.metrics.len()
+    }
+
+    fn lanes<T: Real>(&mut self, range: std::ops::Range<usize>) -> MetricsLanes<'_, T> {
+        let (fs, total, window, cfg) = self.layout;
+        let stream =
+            MetricsStream::new_lanes(fs, total, window, cfg.clone()).expect("the layout each run's stream took");
+        MetricsLanes {
+            obs: MetricsObserver::new(stream),
+            daily_hours: self.daily_hours,
+            out: &mut self.metrics[range],
+        }
     }
 }
 
@@ -141,7 +209,7 @@ pub fn run_with<O: Observer>(
     let model = Model::new(params)?;
     let mut obs = (MetricsObserver::new(stream_for(params, &model, cfg)?), extra);
     let summary = simulate(&model, &mut obs)?;
-    finish(params, summary, obs.0, daily_hours)
+    finish(params, summary, obs.0.stream.finish(daily_hours))
 }
 
 /// The metrics stream of a run of `model`.
@@ -160,8 +228,12 @@ fn window_error(params: &Params, e: impl std::fmt::Display) -> SimError {
 }
 
 /// A finished run's outcome from its summary and metrics stream.
-fn finish(params: &Params, summary: SimSummary, obs: MetricsObserver, daily_hours: f64) -> Result<Outcome, SimError> {
-    let (metrics, spectra) = obs.stream.finish(daily_hours).map_err(|e| window_error(params, e))?;
+fn finish(
+    params: &Params,
+    summary: SimSummary,
+    metrics: Result<(Metrics, Spectra), MetricsError>,
+) -> Result<Outcome, SimError> {
+    let (metrics, spectra) = metrics.map_err(|e| window_error(params, e))?;
     for v in metrics
         .wh_rms
         .to_array()
@@ -183,12 +255,10 @@ fn finish(params: &Params, summary: SimSummary, obs: MetricsObserver, daily_hour
     })
 }
 
-/// A run ready to start: its index, model and metrics.
-type Ready = (usize, Model, MetricsObserver);
-
 /// Runs every `params` with metrics, those that share a [`Structure`] in
-/// SIMD lanes of `width` ([`crate::model::batch`]); the outcomes in the
-/// order of `params`, each equal to [`run`]'s.
+/// SIMD lanes of `width` ([`crate::model::batch`]) with their metrics
+/// streamed in lanes too; the outcomes in the order of `params`, each
+/// equal to [`run`]'s.
 pub fn run_batch(
     params: &[&Params],
     cfg: &MetricsConfig,
@@ -196,31 +266,37 @@ pub fn run_batch(
     width: usize,
 ) -> Vec<Result<Outcome, SimError>> {
     let mut out: Vec<Option<Result<Outcome, SimError>>> = params.iter().map(|_| None).collect();
-    // the runs that can start, by structure in the order they come
-    let mut groups: Vec<(Structure, Vec<Ready>)> = Vec::new();
+    // the runs that can start (model and metrics layout valid), by
+    // structure in the order they come
+    let mut groups: Vec<(Structure, Vec<(usize, Model)>)> = Vec::new();
     for (k, p) in params.iter().enumerate() {
-        let ready = Model::new(p).map_err(SimError::from).and_then(|m| {
-            let stream = stream_for(p, &m, cfg)?;
-            Ok((m, MetricsObserver::new(stream)))
-        });
+        let ready = Model::new(p)
+            .map_err(SimError::from)
+            .and_then(|m| stream_for(p, &m, cfg).map(|_| m));
         match ready {
             Err(e) => out[k] = Some(Err(e)),
-            Ok((m, o)) => {
+            Ok(m) => {
                 let s = m.structure();
                 match groups.iter_mut().find(|g| g.0 == s) {
-                    Some(g) => g.1.push((k, m, o)),
-                    None => groups.push((s, vec![(k, m, o)])),
+                    Some(g) => g.1.push((k, m)),
+                    None => groups.push((s, vec![(k, m)])),
                 }
             }
         }
     }
     for (_, runs) in groups {
-        let (ks, (models, mut obs)): (Vec<usize>, (Vec<Model>, Vec<MetricsObserver>)) =
-            runs.into_iter().map(|(k, m, o)| (k, (m, o))).unzip();
+        let (ks, models): (Vec<usize>, Vec<Model>) = runs.into_iter().unzip();
+        let m = &models[0];
+        let mut metrics = MetricsRuns {
+            layout: (1.0 / m.dt, m.steps, m.steps - m.window_start, cfg),
+            daily_hours,
+            metrics: ks.iter().map(|_| None).collect(),
+        };
         let refs: Vec<&Model> = models.iter().collect();
-        let summaries = simulate_batch(&refs, &mut obs, width);
-        for ((k, summary), o) in ks.into_iter().zip(summaries).zip(obs) {
-            out[k] = Some(summary.and_then(|s| finish(params[k], s, o, daily_hours)));
+        let summaries = simulate_batch(&refs, &mut metrics, width);
+        for ((k, summary), m) in ks.into_iter().zip(summaries).zip(metrics.metrics) {
+            let m = m.expect("every lane closed");
+            out[k] = Some(summary.and_then(|s| finish(params[k], s, m)));
         }
     }
     out.into_iter().map(|o| o.expect("every run computed")).collect()
@@ -368,4 +444,48 @@ fn bars_of(series: &[[f64; 8]], base: &Outcome) -> ErrorBars {
 /// Runs `params` to the end with metrics.
 pub fn run(params: &Params, cfg: &MetricsConfig, daily_hours: f64) -> Result<Outcome, SimError> {
     run_with(params, cfg, daily_hours, &mut ())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::batch::supported_widths;
+    use crate::params::MechanismForm;
+    use crate::presets::{hand, preset};
+
+    /// Runs in lanes, their metrics streamed in lanes too, give each run's
+    /// own outcome to the bit: over a window long enough for the blow
+    /// statistics (blocks closing on each lane's own blows), in the
+    /// published and the consistent form, with a run that cannot start.
+    #[test]
+    fn a_batch_gives_each_run_its_own_outcome() {
+        let mut params = Vec::new();
+        for form in [MechanismForm::Published, MechanismForm::Consistent] {
+            for (k, h) in ["sample-1", "sample-2", "sample-3", "sample-4", "sample-5"]
+                .iter()
+                .enumerate()
+            {
+                let mut p = preset("fixed-anvil").unwrap();
+                hand(h).unwrap().apply(&mut p);
+                p.mechanism.form = form;
+                p.motor.speed_rpm *= 1.0 + 0.02 * k as f64;
+                p.integration.duration_s = 0.7;
+                p.integration.window_s = 0.6;
+                params.push(p);
+            }
+        }
+        // a window longer than the run: refused before any step, alone
+        params[3].integration.window_s = 0.9;
+        let refs: Vec<&Params> = params.iter().collect();
+        let cfg = MetricsConfig::default();
+        let alone: Vec<String> = refs.iter().map(|p| format!("{:?}", run(p, &cfg, 2.0))).collect();
+        assert!(alone[3].contains("window_s"), "{}", alone[3]);
+        assert!(alone[0].contains("wh_rms_stat_pct: Some"), "{}", alone[0]);
+        for width in supported_widths() {
+            let batch = run_batch(&refs, &cfg, 2.0, width);
+            for (k, b) in batch.iter().enumerate() {
+                assert!(format!("{b:?}") == alone[k], "width {width}, run {k}: {b:?}");
+            }
+        }
+    }
 }

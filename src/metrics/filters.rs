@@ -3,6 +3,7 @@
 //! low-passes, and the rate changers that keep the weighting accurate at any
 //! sampling rate (CIC-2 decimation above, windowed-sinc interpolation below).
 
+use crate::lanes::Real;
 use std::f64::consts::PI;
 
 /// A second-order section in transposed direct form II.
@@ -59,53 +60,48 @@ impl Biquad {
     }
 }
 
-/// One biquad applied to four channels at once (same coefficients, a
-/// state per lane): the lanes vectorise, and each lane computes exactly
-/// what [`Biquad::process`] computes.
+/// One biquad applied to the three axes (same coefficients, a state per
+/// axis), in any number type [`Real`]: with [`crate::lanes::Lanes`] the
+/// axes of several runs at once. Each axis of each lane computes exactly
+/// what [`Biquad::process`] computes (products are commutative in IEEE
+/// arithmetic, so `x·b` is `b·x` to the bit).
 #[derive(Debug, Clone, PartialEq)]
-pub struct BiquadBank {
+pub struct BiquadBank<T: Real = f64> {
     b: [f64; 3],
     a: [f64; 2],
-    z0: [f64; LANES],
-    z1: [f64; LANES],
+    z0: [T; 3],
+    z1: [T; 3],
 }
 
-/// Lanes of a [`BiquadBank`]: the three axes and one padding lane.
-pub const LANES: usize = 4;
-
-impl BiquadBank {
+impl<T: Real> BiquadBank<T> {
     pub fn new(q: &Biquad) -> Self {
         Self {
             b: q.b,
             a: q.a,
-            z0: [0.0; LANES],
-            z1: [0.0; LANES],
+            z0: [T::zero(); 3],
+            z1: [T::zero(); 3],
         }
     }
 
     #[inline(always)]
-    pub fn process(&mut self, x: [f64; LANES]) -> [f64; LANES] {
-        let mut y = [0.0; LANES];
-        for l in 0..LANES {
-            y[l] = self.b[0] * x[l] + self.z0[l];
-        }
-        for l in 0..LANES {
-            self.z0[l] = self.b[1] * x[l] - self.a[0] * y[l] + self.z1[l];
-        }
-        for l in 0..LANES {
-            self.z1[l] = self.b[2] * x[l] - self.a[1] * y[l];
+    pub fn process(&mut self, x: [T; 3]) -> [T; 3] {
+        let mut y = [T::zero(); 3];
+        for c in 0..3 {
+            y[c] = x[c] * self.b[0] + self.z0[c];
+            self.z0[c] = x[c] * self.b[1] - y[c] * self.a[0] + self.z1[c];
+            self.z1[c] = x[c] * self.b[2] - y[c] * self.a[1];
         }
         y
     }
 }
 
-/// A cascade of biquads applied to four channels.
+/// A cascade of biquads applied to the three axes.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Cascade<const N: usize> {
-    sections: [BiquadBank; N],
+pub struct Cascade<const N: usize, T: Real = f64> {
+    sections: [BiquadBank<T>; N],
 }
 
-impl<const N: usize> Cascade<N> {
+impl<const N: usize, T: Real> Cascade<N, T> {
     pub fn new(sections: &[Biquad; N]) -> Self {
         Self {
             sections: std::array::from_fn(|k| BiquadBank::new(&sections[k])),
@@ -113,7 +109,7 @@ impl<const N: usize> Cascade<N> {
     }
 
     #[inline(always)]
-    pub fn process(&mut self, mut x: [f64; LANES]) -> [f64; LANES] {
+    pub fn process(&mut self, mut x: [T; 3]) -> [T; 3] {
         for s in self.sections.iter_mut() {
             x = s.process(x);
         }
@@ -223,8 +219,8 @@ impl WhFilter {
         self.sections.iter().map(|s| s.magnitude(f, fs)).product()
     }
 
-    /// The same filter for four channels.
-    pub fn bank(&self) -> Cascade<3> {
+    /// The same filter for the three axes.
+    pub fn bank<T: Real>(&self) -> Cascade<3, T> {
         Cascade::new(&self.sections)
     }
 }
@@ -257,8 +253,8 @@ impl Butterworth4 {
         self.sections.iter().map(|s| s.magnitude(f, fs)).product()
     }
 
-    /// The same filter for four channels.
-    pub fn bank(&self) -> Cascade<2> {
+    /// The same filter for the three axes.
+    pub fn bank<T: Real>(&self) -> Cascade<2, T> {
         Cascade::new(&self.sections)
     }
 }
@@ -317,23 +313,23 @@ impl RateChange {
 /// mean of the last 2M-1 inputs, emitted once every M inputs. Sums restart
 /// every block, so there is no floating-point drift.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Cic2 {
+pub struct Cic2<T: Real = f64> {
     m: usize,
     k: usize,
-    s: [f64; 3],
-    t: [f64; 3],
-    prev_tail: [f64; 3],
+    s: [T; 3],
+    t: [T; 3],
+    prev_tail: [T; 3],
     norm: f64,
 }
 
-impl Cic2 {
+impl<T: Real> Cic2<T> {
     pub fn new(m: usize) -> Self {
         Self {
             m,
             k: 0,
-            s: [0.0; 3],
-            t: [0.0; 3],
-            prev_tail: [0.0; 3],
+            s: [T::zero(); 3],
+            t: [T::zero(); 3],
+            prev_tail: [T::zero(); 3],
             norm: 1.0 / (m as f64 * m as f64),
         }
     }
@@ -341,29 +337,29 @@ impl Cic2 {
     /// Reduces one whole block of `n` = M samples per channel (channel-major)
     /// to the decimated sample.
     #[inline(always)]
-    pub fn push_block(&mut self, blk: &[[f64; MAX_BLOCK]; 3], n: usize) -> [f64; 3] {
+    pub fn push_block(&mut self, blk: &[[T; MAX_BLOCK]; 3], n: usize) -> [T; 3] {
         debug_assert_eq!(n, self.m);
         let m = self.m as f64;
         let w = &BLOCK_INDEX[..n];
-        let mut out = [0.0; 3];
+        let mut out = [T::zero(); 3];
         for c in 0..3 {
-            let (mut s, mut t) = ([0.0f64; 4], [0.0f64; 4]);
+            let (mut s, mut t) = ([T::zero(); 4], [T::zero(); 4]);
             let x = &blk[c][..n];
             let (xc, wc) = (x.chunks_exact(4), w.chunks_exact(4));
             let (xr, wr) = (xc.remainder(), wc.remainder());
             for (xs, ws) in xc.zip(wc) {
                 for j in 0..4 {
                     s[j] += xs[j];
-                    t[j] += ws[j] * xs[j];
+                    t[j] += xs[j] * ws[j];
                 }
             }
             for (xv, wv) in xr.iter().zip(wr) {
-                s[0] += xv;
-                t[0] += wv * xv;
+                s[0] += *xv;
+                t[0] += *xv * *wv;
             }
             let s = (s[0] + s[1]) + (s[2] + s[3]);
             let t = (t[0] + t[1]) + (t[2] + t[3]);
-            out[c] = (m * s - t + self.prev_tail[c]) * self.norm;
+            out[c] = (s * m - t + self.prev_tail[c]) * self.norm;
             self.prev_tail[c] = t;
         }
         out
@@ -371,24 +367,24 @@ impl Cic2 {
 
     /// Pushes one sample; returns the decimated sample at the end of a block.
     #[inline(always)]
-    pub fn push(&mut self, x: [f64; 3]) -> Option<[f64; 3]> {
+    pub fn push(&mut self, x: [T; 3]) -> Option<[T; 3]> {
         let kf = self.k as f64;
         for c in 0..3 {
             self.s[c] += x[c];
-            self.t[c] += kf * x[c];
+            self.t[c] += x[c] * kf;
         }
         self.k += 1;
         if self.k < self.m {
             return None;
         }
-        let mut out = [0.0; 3];
+        let mut out = [T::zero(); 3];
         let m = self.m as f64;
         for c in 0..3 {
             // triangular weights: M-k on this block, k on the previous one
-            out[c] = (m * self.s[c] - self.t[c] + self.prev_tail[c]) * self.norm;
+            out[c] = (self.s[c] * m - self.t[c] + self.prev_tail[c]) * self.norm;
             self.prev_tail[c] = self.t[c];
-            self.s[c] = 0.0;
-            self.t[c] = 0.0;
+            self.s[c] = T::zero();
+            self.t[c] = T::zero();
         }
         self.k = 0;
         Some(out)
@@ -400,26 +396,26 @@ impl Cic2 {
 /// which cancels the 2·(ωT)²/6… droop of the CIC-2 stage to second order.
 /// Delays by one sample.
 #[derive(Debug, Clone, PartialEq)]
-pub struct DroopCompensator {
-    x1: [f64; 3],
-    x2: [f64; 3],
+pub struct DroopCompensator<T: Real = f64> {
+    x1: [T; 3],
+    x2: [T; 3],
 }
 
 const DROOP_A: f64 = 1.0 / 6.0;
 
-impl DroopCompensator {
+impl<T: Real> DroopCompensator<T> {
     pub fn new() -> Self {
         Self {
-            x1: [0.0; 3],
-            x2: [0.0; 3],
+            x1: [T::zero(); 3],
+            x2: [T::zero(); 3],
         }
     }
 
     #[inline(always)]
-    pub fn process(&mut self, x: [f64; 3]) -> [f64; 3] {
-        let mut y = [0.0; 3];
+    pub fn process(&mut self, x: [T; 3]) -> [T; 3] {
+        let mut y = [T::zero(); 3];
         for c in 0..3 {
-            y[c] = (1.0 + 2.0 * DROOP_A) * self.x1[c] - DROOP_A * (self.x2[c] + x[c]);
+            y[c] = self.x1[c] * (1.0 + 2.0 * DROOP_A) - (self.x2[c] + x[c]) * DROOP_A;
             self.x2[c] = self.x1[c];
             self.x1[c] = x[c];
         }
@@ -427,7 +423,7 @@ impl DroopCompensator {
     }
 }
 
-impl Default for DroopCompensator {
+impl<T: Real> Default for DroopCompensator<T> {
     fn default() -> Self {
         Self::new()
     }
@@ -436,13 +432,13 @@ impl Default for DroopCompensator {
 /// Polyphase interpolator by an integer factor for three channels
 /// (Kaiser-windowed sinc, cut-off at the input Nyquist frequency).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Interpolator {
+pub struct Interpolator<T: Real = f64> {
     l: usize,
     taps_per_phase: usize,
     /// phase-major coefficients: h[p * taps + j]
     h: Vec<f64>,
     /// ring buffer of the last `taps_per_phase` inputs per channel
-    hist: [Vec<f64>; 3],
+    hist: [Vec<T>; 3],
     pos: usize,
 }
 
@@ -450,7 +446,7 @@ pub struct Interpolator {
 const INTERP_HALF: usize = 24;
 const KAISER_BETA: f64 = 9.0;
 
-impl Interpolator {
+impl<T: Real> Interpolator<T> {
     pub fn new(l: usize) -> Self {
         let taps = 2 * INTERP_HALF;
         let n = taps * l;
@@ -480,14 +476,14 @@ impl Interpolator {
             l,
             taps_per_phase: taps,
             h,
-            hist: [vec![0.0; taps], vec![0.0; taps], vec![0.0; taps]],
+            hist: std::array::from_fn(|_| vec![T::zero(); taps]),
             pos: 0,
         }
     }
 
     /// Pushes one input sample and hands the `l` output samples to `out`.
     #[inline]
-    pub fn push(&mut self, x: [f64; 3], mut out: impl FnMut([f64; 3])) {
+    pub fn push(&mut self, x: [T; 3], mut out: impl FnMut([T; 3])) {
         let taps = self.taps_per_phase;
         for (c, hist) in self.hist.iter_mut().enumerate() {
             hist[self.pos] = x[c];
@@ -497,12 +493,12 @@ impl Interpolator {
         // at fraction (l-1-p)/l, so walk the phases backwards
         for p in (0..self.l).rev() {
             let coef = &self.h[p * taps..(p + 1) * taps];
-            let mut y = [0.0; 3];
+            let mut y = [T::zero(); 3];
             // newest sample pairs with the highest-index tap of the phase
             for (j, &cj) in coef.iter().enumerate() {
                 let idx = (self.pos + j) % taps;
                 for c in 0..3 {
-                    y[c] += cj * self.hist[c][idx];
+                    y[c] += self.hist[c][idx] * cj;
                 }
             }
             out(y);
@@ -594,11 +590,11 @@ mod tests {
     fn a_bank_computes_what_the_scalar_filter_computes() {
         let fs = 40_000.0;
         let mut scalar = [WhFilter::new(fs), WhFilter::new(fs), WhFilter::new(fs)];
-        let mut bank = WhFilter::new(fs).bank();
+        let mut bank = WhFilter::new(fs).bank::<f64>();
         for i in 0..5000 {
             let t = i as f64 / fs;
             let x = [(300.0 * t).sin(), (31.0 * t).cos(), ((i * 7919) % 97) as f64];
-            let y = bank.process([x[0], x[1], x[2], 0.0]);
+            let y = bank.process(x);
             for c in 0..3 {
                 assert_eq!(y[c], scalar[c].process(x[c]));
             }

@@ -18,6 +18,7 @@ pub mod filters;
 pub mod spectrum;
 
 use crate::error::MetricsError;
+use crate::lanes::{Mask, Real};
 pub use bands::Band;
 use filters::{Butterworth4, Cascade, Cic2, DroopCompensator, Interpolator, RateChange, WhFilter, MAX_BLOCK};
 use serde::{Deserialize, Serialize};
@@ -291,9 +292,13 @@ impl Spectra {
     }
 }
 
-/// Streaming metrics of a three-axis record.
+/// Streaming metrics of a three-axis record, in any number type [`Real`]:
+/// `f64` for one record, [`crate::lanes::Lanes`] for the records of runs
+/// stepped together in SIMD lanes (one record a lane, every lane's numbers
+/// the ones its own `f64` stream computes: the same operations in the same
+/// order).
 #[derive(Debug, Clone)]
-pub struct MetricsStream {
+pub struct MetricsStream<T: Real = f64> {
     cfg: MetricsConfig,
     fs: f64,
     proc_fs: f64,
@@ -302,36 +307,38 @@ pub struct MetricsStream {
     rate: RateChange,
     block: usize,
     fill: usize,
-    blk: Box<[[f64; MAX_BLOCK]; 3]>,
-    cic: Option<Cic2>,
-    droop: DroopCompensator,
-    interp: Option<Interpolator>,
-    wh: Cascade<3>,
-    lp: Cascade<2>,
+    blk: Box<[[T; MAX_BLOCK]; 3]>,
+    cic: Option<Cic2<T>>,
+    droop: DroopCompensator<T>,
+    interp: Option<Interpolator<T>>,
+    wh: Cascade<3, T>,
+    lp: Cascade<2, T>,
     spec_decim: usize,
     spec_phase: usize,
-    spec: [Vec<f64>; 3],
-    raw_sumsq: [f64; 3],
-    raw_peak: [f64; 3],
-    wh_sumsq: [f64; 3],
-    lp_sumsq: [f64; 3],
+    spec: [Vec<T>; 3],
+    raw_sumsq: [T; 3],
+    raw_peak: [T; 3],
+    wh_sumsq: [T; 3],
+    lp_sumsq: [T; 3],
     proc_n: u64,
-    /// Processing samples per statistics block, the running block sums of
-    /// the squared Wh signal, and the block means (capacity fixed at `new`).
+    /// Processing samples per statistics block, each lane's samples in its
+    /// open block (a count, exact in f64) and running sums of the squared
+    /// Wh signal, and each lane's block means (capacity fixed at `new`).
     stat_len: u64,
-    stat_fill: u64,
-    stat_acc: [f64; 3],
-    stat_blocks: [Vec<f64>; 3],
+    stat_fill: T,
+    stat_acc: [T; 3],
+    stat_blocks: Vec<[Vec<f64>; 3]>,
     /// Whether the record marks its cycles ([`MetricsStream::mark_cycle`]),
     /// and whether a mark waits for the block to close.
-    cycles_marked: bool,
-    cycle_pending: bool,
+    cycles_marked: T::Mask,
+    cycle_pending: T::Mask,
 }
 
-impl MetricsStream {
-    /// A stream for a record of `total` samples at `fs` Hz whose window is the
-    /// last `window_len` samples.
-    pub fn new(fs: f64, total: u64, window_len: u64, cfg: MetricsConfig) -> Result<Self, MetricsError> {
+impl<T: Real> MetricsStream<T> {
+    /// A stream for records of `total` samples at `fs` Hz whose window is
+    /// the last `window_len` samples, one record a lane ([`MetricsStream::new`]
+    /// for one record).
+    pub fn new_lanes(fs: f64, total: u64, window_len: u64, cfg: MetricsConfig) -> Result<Self, MetricsError> {
         cfg.validate()?;
         if !(fs.is_finite() && fs > 0.0) {
             return Err(MetricsError::Invalid {
@@ -370,6 +377,7 @@ impl MetricsStream {
         let cap = (window_len as f64 * proc_per_input / spec_decim as f64).ceil() as usize + 8;
         let stat_len = ((batch::BASE_BLOCK_S * proc_fs).round() as u64).max(1);
         let stat_cap = (window_len as f64 * proc_per_input / stat_len as f64).ceil() as usize + 2;
+        let z = T::zero();
         Ok(Self {
             fs,
             proc_fs,
@@ -381,7 +389,7 @@ impl MetricsStream {
                 _ => 1,
             },
             fill: 0,
-            blk: Box::new([[0.0; MAX_BLOCK]; 3]),
+            blk: Box::new([[z; MAX_BLOCK]; 3]),
             cic: match rate {
                 RateChange::Decimate(m) => Some(Cic2::new(m)),
                 _ => None,
@@ -396,31 +404,34 @@ impl MetricsStream {
             spec_decim,
             spec_phase: 0,
             spec: std::array::from_fn(|_| Vec::with_capacity(cap)),
-            raw_sumsq: [0.0; 3],
-            raw_peak: [0.0; 3],
-            wh_sumsq: [0.0; 3],
-            lp_sumsq: [0.0; 3],
+            raw_sumsq: [z; 3],
+            raw_peak: [z; 3],
+            wh_sumsq: [z; 3],
+            lp_sumsq: [z; 3],
             proc_n: 0,
             stat_len,
-            stat_fill: 0,
-            stat_acc: [0.0; 3],
-            stat_blocks: std::array::from_fn(|_| Vec::with_capacity(stat_cap)),
-            cycles_marked: false,
-            cycle_pending: false,
+            stat_fill: z,
+            stat_acc: [z; 3],
+            stat_blocks: (0..T::LANES)
+                .map(|_| std::array::from_fn(|_| Vec::with_capacity(stat_cap)))
+                .collect(),
+            cycles_marked: T::Mask::splat(false),
+            cycle_pending: T::Mask::splat(false),
             cfg,
         })
     }
 
-    /// Marks the start of a cycle of the record (a blow): the statistics
-    /// blocks then close on cycle starts only, so that each holds whole
-    /// blows (a block of a fixed length holds 2 or 3 blows in turn, and that
-    /// alternation is not sampling error). A record that never marks is cut
-    /// into blocks of fixed length.
+    /// Marks the start of a cycle of the record (a blow) on the lanes of
+    /// `lanes`: the statistics blocks then close on cycle starts only, so
+    /// that each holds whole blows (a block of a fixed length holds 2 or 3
+    /// blows in turn, and that alternation is not sampling error). A record
+    /// that never marks is cut into blocks of fixed length.
     #[inline(always)]
-    pub fn mark_cycle(&mut self) {
-        self.cycles_marked = true;
+    pub fn mark_cycles(&mut self, lanes: T::Mask) {
+        self.cycles_marked = self.cycles_marked | lanes;
         // only a block that holds its length closes, at the first cycle start after
-        self.cycle_pending = self.stat_fill >= self.stat_len;
+        let full = self.stat_fill.ge(T::splat(self.stat_len as f64));
+        self.cycle_pending = (lanes & full) | (!lanes & self.cycle_pending);
     }
 
     /// Rate at which the weighting runs, Hz.
@@ -428,11 +439,11 @@ impl MetricsStream {
         self.proc_fs
     }
 
-    /// Feeds sample `i` (0-based) of the record. Samples are gathered in
-    /// blocks of the decimation factor and reduced block by block, which
-    /// keeps the per-sample cost to three stores.
+    /// Feeds sample `i` (0-based) of the record, one value a lane. Samples
+    /// are gathered in blocks of the decimation factor and reduced block by
+    /// block, which keeps the per-sample cost to three stores.
     #[inline(always)]
-    pub fn push(&mut self, i: u64, a: [f64; 3]) {
+    pub fn push(&mut self, i: u64, a: [T; 3]) {
         let k = self.fill;
         self.blk[0][k] = a[0];
         self.blk[1][k] = a[1];
@@ -475,69 +486,67 @@ impl MetricsStream {
     }
 
     #[inline(always)]
-    fn process(&mut self, y: [f64; 3], in_window: bool) {
-        let x = [y[0], y[1], y[2], 0.0];
-        let w4 = self.wh.process(x);
-        let lp4 = self.lp.process(x);
-        let lp = [lp4[0], lp4[1], lp4[2]];
-        for c in 0..3 {
-            let w = w4[c];
-            if in_window {
-                self.wh_sumsq[c] += w * w;
-                self.stat_acc[c] += w * w;
-                self.lp_sumsq[c] += lp[c] * lp[c];
-                self.raw_sumsq[c] += y[c] * y[c];
-                self.raw_peak[c] = self.raw_peak[c].max(y[c].abs());
-            }
+    fn process(&mut self, y: [T; 3], in_window: bool) {
+        let w = self.wh.process(y);
+        let lp = self.lp.process(y);
+        if !in_window {
+            return;
         }
-        if in_window {
-            self.proc_n += 1;
-            self.stat_fill += 1;
-            // a block closes once it holds its length: at once for a plain
-            // record, at the next cycle mark for one that marks its cycles
-            let full = self.stat_fill >= self.stat_len;
-            if full && (!self.cycles_marked || self.cycle_pending) {
-                let n = self.stat_fill as f64;
+        for c in 0..3 {
+            self.wh_sumsq[c] += w[c] * w[c];
+            self.stat_acc[c] += w[c] * w[c];
+            self.lp_sumsq[c] += lp[c] * lp[c];
+            self.raw_sumsq[c] += y[c] * y[c];
+            self.raw_peak[c] = self.raw_peak[c].max(y[c].abs());
+        }
+        self.proc_n += 1;
+        self.stat_fill += T::splat(1.0);
+        // a block closes once it holds its length: at once for a plain
+        // record, at the next cycle mark for one that marks its cycles
+        let full = self.stat_fill.ge(T::splat(self.stat_len as f64));
+        let close = full & (!self.cycles_marked | self.cycle_pending);
+        if close.any() {
+            for (l, blocks) in self.stat_blocks.iter_mut().enumerate() {
+                if !close.lane(l) {
+                    continue;
+                }
+                let n = self.stat_fill.lane(l);
                 for c in 0..3 {
                     // within the capacity reserved for the window: no allocation
-                    if self.stat_blocks[c].len() < self.stat_blocks[c].capacity() {
-                        self.stat_blocks[c].push(self.stat_acc[c] / n);
+                    if blocks[c].len() < blocks[c].capacity() {
+                        blocks[c].push(self.stat_acc[c].lane(l) / n);
                     }
-                    self.stat_acc[c] = 0.0;
-                }
-                self.stat_fill = 0;
-                self.cycle_pending = false;
-            }
-            if self.spec_phase == 0 {
-                for (c, v) in lp.iter().enumerate() {
-                    self.spec[c].push(*v);
                 }
             }
-            self.spec_phase += 1;
-            if self.spec_phase == self.spec_decim {
-                self.spec_phase = 0;
+            let z = T::zero();
+            for c in 0..3 {
+                self.stat_acc[c] = T::select(close, z, self.stat_acc[c]);
             }
+            self.stat_fill = T::select(close, z, self.stat_fill);
+            self.cycle_pending = self.cycle_pending & !close;
+        }
+        if self.spec_phase == 0 {
+            for (c, v) in lp.iter().enumerate() {
+                self.spec[c].push(*v);
+            }
+        }
+        self.spec_phase += 1;
+        if self.spec_phase == self.spec_decim {
+            self.spec_phase = 0;
         }
     }
 
-    /// The window's statistical errors of the Wh RMS per axis and of a_hv, %
-    /// (one standard error), from the block means of the squared signal.
-    fn statistical_errors(&self) -> (Option<Xyz>, Option<f64>) {
-        let pct = |blocks: &[f64]| {
-            let ms = blocks.iter().sum::<f64>() / blocks.len().max(1) as f64;
-            batch::standard_error(blocks).and_then(|se| batch::rms_error_pct(se, ms))
-        };
-        let axes: Option<Vec<f64>> = self.stat_blocks.iter().map(|b| pct(b)).collect();
-        let total: Vec<f64> = (0..self.stat_blocks[0].len())
-            .map(|i| self.stat_blocks.iter().map(|b| b[i]).sum())
-            .collect();
-        (axes.map(|a| Xyz::from_array([a[0], a[1], a[2]])), pct(&total))
-    }
-
-    /// Closes the record: RMS values, a_hv, exposure for `daily_hours`,
-    /// spectra and peaks.
+    /// Lane `l`'s record closed: its RMS values, a_hv, exposure for
+    /// `daily_hours`, spectra and peaks.
     #[inline(never)]
-    pub fn finish(self, daily_hours: f64) -> Result<(Metrics, Spectra), MetricsError> {
+    pub fn finish_lane(&self, l: usize, daily_hours: f64) -> Result<(Metrics, Spectra), MetricsError> {
+        let lane = |v: [T; 3]| v.map(|x| x.lane(l));
+        let (wh_sumsq, raw_sumsq, lp_sumsq, raw_peak) = (
+            lane(self.wh_sumsq),
+            lane(self.raw_sumsq),
+            lane(self.lp_sumsq),
+            lane(self.raw_peak),
+        );
         let expected = (self.window_len as f64 * self.proc_fs / self.fs).floor() as u64;
         if self.proc_n + 2 < expected || self.proc_n < 2 {
             return Err(MetricsError::TooShort {
@@ -546,7 +555,7 @@ impl MetricsStream {
             });
         }
         let rms = |s: [f64; 3], n: u64| Xyz::from_array(s.map(|v| (v / n as f64).sqrt()));
-        let sums = [self.wh_sumsq, self.raw_sumsq, self.lp_sumsq, self.raw_peak];
+        let sums = [wh_sumsq, raw_sumsq, lp_sumsq, raw_peak];
         if let Some(v) = sums.iter().flatten().find(|v| !v.is_finite()) {
             return Err(MetricsError::Invalid {
                 field: "acceleration".into(),
@@ -556,13 +565,16 @@ impl MetricsStream {
                     .into(),
             });
         }
-        let wh_rms = rms(self.wh_sumsq, self.proc_n);
+        let wh_rms = rms(wh_sumsq, self.proc_n);
         let a_hv = vibration_total_value(wh_rms);
-        let (wh_rms_stat_pct, a_hv_stat_pct) = self.statistical_errors();
+        let (wh_rms_stat_pct, a_hv_stat_pct) = statistical_errors(&self.stat_blocks[l]);
         let spec_fs = self.proc_fs / self.spec_decim as f64;
         let cfg = &self.cfg;
         // the whole spectral channel for the bands, then kept up to spectrum_max_hz
-        let mut spectra: [Spectrum; 3] = std::array::from_fn(|c| amplitude_spectrum(&self.spec[c], spec_fs, spec_fs));
+        let mut spectra: [Spectrum; 3] = std::array::from_fn(|c| {
+            let channel: Vec<f64> = self.spec[c].iter().map(|v| v.lane(l)).collect();
+            amplitude_spectrum(&channel, spec_fs, spec_fs)
+        });
         let lp = Butterworth4::new(cfg.lowpass_hz, self.proc_fs);
         // bands are given where the low-pass keeps at least 5 % and below 45 % of the channel's rate
         let mut valid_hz = (0.45 * spec_fs).min(crate::metrics::bands::band_edges(23).1);
@@ -591,9 +603,9 @@ impl MetricsStream {
             Metrics {
                 wh_rms,
                 wh_rms_g: wh_rms.map(|v| v / G),
-                unweighted_rms: rms(self.raw_sumsq, self.proc_n),
-                lowpass_rms: rms(self.lp_sumsq, self.proc_n),
-                peak: Xyz::from_array(self.raw_peak),
+                unweighted_rms: rms(raw_sumsq, self.proc_n),
+                lowpass_rms: rms(lp_sumsq, self.proc_n),
+                peak: Xyz::from_array(raw_peak),
                 a_hv,
                 a_hv_g: a_hv / G,
                 peaks_hz: PeaksXyz { x: px, y: py, z: pz },
@@ -608,6 +620,40 @@ impl MetricsStream {
             Spectra { x: sx, y: sy, z: sz },
         ))
     }
+}
+
+impl MetricsStream {
+    /// A stream for a record of `total` samples at `fs` Hz whose window is the
+    /// last `window_len` samples.
+    pub fn new(fs: f64, total: u64, window_len: u64, cfg: MetricsConfig) -> Result<Self, MetricsError> {
+        Self::new_lanes(fs, total, window_len, cfg)
+    }
+
+    /// Marks the start of a cycle of the record (see [`MetricsStream::mark_cycles`]).
+    #[inline(always)]
+    pub fn mark_cycle(&mut self) {
+        self.mark_cycles(true);
+    }
+
+    /// Closes the record: RMS values, a_hv, exposure for `daily_hours`,
+    /// spectra and peaks.
+    pub fn finish(self, daily_hours: f64) -> Result<(Metrics, Spectra), MetricsError> {
+        self.finish_lane(0, daily_hours)
+    }
+}
+
+/// The window's statistical errors of the Wh RMS per axis and of a_hv, %
+/// (one standard error), from the block means of the squared signal.
+fn statistical_errors(stat_blocks: &[Vec<f64>; 3]) -> (Option<Xyz>, Option<f64>) {
+    let pct = |blocks: &[f64]| {
+        let ms = blocks.iter().sum::<f64>() / blocks.len().max(1) as f64;
+        batch::standard_error(blocks).and_then(|se| batch::rms_error_pct(se, ms))
+    };
+    let axes: Option<Vec<f64>> = stat_blocks.iter().map(|b| pct(b)).collect();
+    let total: Vec<f64> = (0..stat_blocks[0].len())
+        .map(|i| stat_blocks.iter().map(|b| b[i]).sum())
+        .collect();
+    (axes.map(|a| Xyz::from_array([a[0], a[1], a[2]])), pct(&total))
 }
 
 /// The samples of a window of `window_s` seconds at `fs` in a record of `n`
@@ -764,6 +810,54 @@ mod tests {
         assert!((m.peaks_hz.z[1] - 88.0).abs() < 0.05, "{:?}", m.peaks_hz.z);
         let top = sp.z.amplitude.iter().cloned().fold(0.0, f64::max);
         assert!((top - 2.0).abs() < 0.01, "amplitude {top}");
+    }
+
+    /// Each lane of a lane stream computes what its own stream computes,
+    /// bit for bit (every field as printed: −0 told from 0), with its own
+    /// signal and its own cycle marks, at a decimating, a plain and an
+    /// interpolating rate.
+    #[test]
+    fn a_lane_stream_is_its_lanes_own_streams() {
+        use crate::lanes::{LaneMask, Lanes};
+        for fs in [1_000_000.0, 50_000.0, 10_000.0] {
+            let n = (1.2 * fs) as u64;
+            let window = (0.9 * fs) as u64;
+            let cfg = MetricsConfig::default();
+            let mut lanes = MetricsStream::<Lanes<4>>::new_lanes(fs, n, window, cfg.clone()).unwrap();
+            let mut alone: Vec<MetricsStream> = (0..4)
+                .map(|_| MetricsStream::new(fs, n, window, cfg.clone()).unwrap())
+                .collect();
+            // lane l: a blow train at 40 + 3l Hz marked at each blow (lane 3
+            // never marks: fixed blocks), sines and a ramp
+            let period = |l: usize| (fs / (40.0 + 3.0 * l as f64)).round() as u64;
+            for i in 0..n {
+                let t = i as f64 / fs;
+                let a: [[f64; 3]; 4] = std::array::from_fn(|l| {
+                    let ph = (i % period(l)) as f64 / fs;
+                    let blow = 50.0 * (-ph * 900.0).exp() * (2.0 * PI * 700.0 * ph).sin();
+                    [
+                        blow + (l as f64) * (2.0 * PI * 9.0 * t).sin(),
+                        -blow * 0.3 + t,
+                        0.1 * blow,
+                    ]
+                });
+                let marks: [bool; 4] = std::array::from_fn(|l| l < 3 && i % period(l) == 0);
+                lanes.mark_cycles(LaneMask(marks));
+                for l in 0..4 {
+                    if marks[l] {
+                        alone[l].mark_cycle();
+                    }
+                    alone[l].push(i, a[l]);
+                }
+                lanes.push(i, std::array::from_fn(|c| Lanes(std::array::from_fn(|l| a[l][c]))));
+            }
+            for (l, s) in alone.into_iter().enumerate() {
+                let own = format!("{:?}", s.finish(2.0).unwrap());
+                let lane = format!("{:?}", lanes.finish_lane(l, 2.0).unwrap());
+                assert!(own == lane, "fs {fs}, lane {l}: {lane} vs {own}");
+                assert!(own.contains("wh_rms_stat_pct: Some"), "{own}");
+            }
+        }
     }
 
     #[test]

@@ -16,9 +16,11 @@
 //! `pulp`'s target-feature entry points, where the lane loops become vector
 //! instructions.
 
-use super::lanes::{Lanes, Real};
-use super::{simulate_lanes, ExtendedStructure, Model, Observer, RestraintRates, SimSummary};
+use super::{
+    simulate_lanes, simulate_one, ExtendedStructure, LaneObserver, Model, Observers, RestraintRates, SimSummary,
+};
 use crate::error::SimError;
+use crate::lanes::{Lanes, Real};
 
 /// What changes the control flow of a run's equations; runs that share it
 /// can step in lanes together.
@@ -157,19 +159,20 @@ pub fn supported_widths() -> impl Iterator<Item = usize> {
 }
 
 /// Runs `models` (all of one [`Structure`]) in batches of `width` lanes,
-/// model `k` streaming its steps to `obs[k]`; the results in the order of
-/// `models`, each equal to [`super::simulate`]'s for that model and observer.
+/// model `k` streaming its steps to run `k` of `obs` (a slice of
+/// [`super::Observer`]s, one a run, or observers that keep their own lane
+/// state); the results in the order of `models`, each equal to
+/// [`super::simulate`]'s for that model and observer.
 ///
 /// # Panics
-/// When the models do not share a structure, when `obs` and `models`
-/// differ in length, or when the CPU cannot run `width` lanes
-/// ([`supports`]).
-pub fn simulate_batch<O: Observer>(
+/// When the models do not share a structure, when `obs` observes another
+/// number of runs, or when the CPU cannot run `width` lanes ([`supports`]).
+pub fn simulate_batch<B: Observers + ?Sized>(
     models: &[&Model],
-    obs: &mut [O],
+    obs: &mut B,
     width: usize,
 ) -> Vec<Result<SimSummary, SimError>> {
-    assert_eq!(models.len(), obs.len(), "one observer per model");
+    assert_eq!(models.len(), obs.runs(), "one observed run per model");
     assert!(supports(width), "this CPU cannot run {width} lanes");
     if let Some(first) = models.first() {
         let s = first.structure();
@@ -179,33 +182,55 @@ pub fn simulate_batch<O: Observer>(
         );
     }
     let mut out = Vec::with_capacity(models.len());
-    for (chunk, obs) in models.chunks(width.max(1)).zip(obs.chunks_mut(width.max(1))) {
+    let width = width.max(1);
+    for (c, chunk) in models.chunks(width).enumerate() {
+        let range = c * width..c * width + chunk.len();
         match width {
             #[cfg(target_arch = "x86_64")]
-            8 => out.extend(on_lanes::<O, _, 8>(
+            8 => out.extend(on_lanes::<B, _, 8>(
                 pulp::x86::V4::try_new().expect("AVX-512"),
                 chunk,
                 obs,
+                range,
             )),
             #[cfg(target_arch = "x86_64")]
-            4 => out.extend(on_lanes::<O, _, 4>(pulp::x86::V3::try_new().expect("AVX2"), chunk, obs)),
-            _ => out.extend(chunk.iter().zip(obs.iter_mut()).map(|(m, o)| super::simulate(m, o))),
+            4 => out.extend(on_lanes::<B, _, 4>(
+                pulp::x86::V3::try_new().expect("AVX2"),
+                chunk,
+                obs,
+                range,
+            )),
+            _ => {
+                for (k, m) in range.zip(chunk) {
+                    let mut lanes = obs.lanes::<f64>(k..k + 1);
+                    let r = simulate_one(m, &mut lanes);
+                    lanes.close();
+                    out.push(r);
+                }
+            }
         }
     }
     out
 }
 
 /// One batch of up to N runs on N lanes (the lanes past `chunk.len()`
-/// repeat its last run and are not observed).
+/// repeat its last run and are not reported).
 #[cfg(target_arch = "x86_64")]
-fn on_lanes<O: Observer, S: pulp::Simd, const N: usize>(
+fn on_lanes<B: Observers + ?Sized, S: pulp::Simd, const N: usize>(
     simd: S,
     chunk: &[&Model],
-    obs: &mut [O],
+    obs: &mut B,
+    range: std::ops::Range<usize>,
 ) -> Vec<Result<SimSummary, SimError>> {
     let parts: Vec<&Model> = (0..N).map(|l| chunk[l.min(chunk.len() - 1)]).collect();
     let model = Model::<Lanes<N>>::gather(&parts);
-    let all = simd.vectorize(Batch::<O, N> { model: &model, obs });
+    let mut lanes = obs.lanes::<Lanes<N>>(range);
+    let all = simd.vectorize(Batch::<_, N> {
+        model: &model,
+        obs: &mut lanes,
+        n: chunk.len(),
+    });
+    lanes.close();
     all.into_iter().take(chunk.len()).collect()
 }
 
@@ -213,23 +238,24 @@ fn on_lanes<O: Observer, S: pulp::Simd, const N: usize>(
 #[cfg(target_arch = "x86_64")]
 struct Batch<'a, O, const N: usize> {
     model: &'a Model<Lanes<N>>,
-    obs: &'a mut [O],
+    obs: &'a mut O,
+    n: usize,
 }
 
 #[cfg(target_arch = "x86_64")]
-impl<O: Observer, const N: usize> pulp::WithSimd for Batch<'_, O, N> {
+impl<O: LaneObserver<Lanes<N>>, const N: usize> pulp::WithSimd for Batch<'_, O, N> {
     type Output = [Result<SimSummary, SimError>; N];
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        simulate_lanes::<Lanes<N>, O, N>(self.model, self.obs)
+        simulate_lanes::<Lanes<N>, O, N>(self.model, self.obs, self.n)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{simulate, StepRecord};
+    use crate::model::{simulate, Observer, StepRecord};
     use crate::params::{IntegrationScheme, MechanismForm, Params};
     use crate::presets::{hand, preset};
 
@@ -293,7 +319,7 @@ mod tests {
                 let models: Vec<Model> = params.iter().map(|p| Model::new(p).unwrap()).collect();
                 let refs: Vec<&Model> = models.iter().collect();
                 let mut lane_obs: Vec<Bits> = models.iter().map(|_| Bits::default()).collect();
-                let lanes = simulate_batch(&refs, &mut lane_obs, width);
+                let lanes = simulate_batch(&refs, &mut lane_obs[..], width);
                 for (k, m) in models.iter().enumerate() {
                     let mut o = Bits::default();
                     let scalar = simulate(m, &mut o).unwrap();
@@ -324,7 +350,7 @@ mod tests {
         assert!(scalar[1].is_err() && scalar[0].is_ok());
         for width in [1, 4, 8].into_iter().filter(|w| supports(*w)) {
             let mut obs = vec![(); models.len()];
-            let lanes = simulate_batch(&refs, &mut obs, width);
+            let lanes = simulate_batch(&refs, &mut obs[..], width);
             for k in 0..models.len() {
                 match (&lanes[k], &scalar[k]) {
                     (Ok(a), Ok(b)) => assert_eq!(a, b, "run {k}"),

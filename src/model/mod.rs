@@ -18,11 +18,10 @@ use std::f64::consts::PI;
 pub mod batch;
 mod extended;
 pub mod inertia;
-pub mod lanes;
 
+pub use crate::lanes::{LaneMask, Lanes, Mask, Real};
 pub use batch::{lane_width, simulate_batch, Structure};
 pub use extended::ExtendedStructure;
-pub use lanes::{LaneMask, Lanes, Mask, Real};
 
 /// Coefficients of one configuration, derived from [`Params`] exactly the way
 /// the published script derives them.
@@ -293,6 +292,64 @@ impl<O: Observer> Observer for &mut O {
     #[inline(always)]
     fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
         (**self).observe_lane(i, rec, l);
+    }
+}
+
+/// Receives every step of a batch's lanes at once ([`batch`]): an observer
+/// that keeps its state in lane vectors too (the metrics stream) processes
+/// all lanes with the same vector operations. `live` says which lanes are
+/// still running: a lane that diverged is not (its run's error is
+/// reported), padding lanes are (they repeat a run and are not reported).
+pub trait LaneObserver<T: Real> {
+    fn observe_lanes(&mut self, i: u64, rec: &StepRecord<T>, live: T::Mask);
+
+    /// The lanes' runs have ended (an observer that holds lane state hands
+    /// each run its own here).
+    fn close(self)
+    where
+        Self: Sized,
+    {
+    }
+}
+
+/// The observers of a batch's runs, taken lanes at a time.
+pub trait Observers {
+    /// The observer of some runs on the lanes of `T`.
+    type Lanes<'a, T: Real>: LaneObserver<T>
+    where
+        Self: 'a;
+    /// The runs observed.
+    fn runs(&self) -> usize;
+    /// The observer of runs `range`, run `range.start + l` on lane `l`
+    /// (lanes past the range are padding).
+    fn lanes<T: Real>(&mut self, range: std::ops::Range<usize>) -> Self::Lanes<'_, T>;
+}
+
+impl<O: Observer> Observers for [O] {
+    type Lanes<'a, T: Real>
+        = PerLane<'a, O>
+    where
+        O: 'a;
+    fn runs(&self) -> usize {
+        self.len()
+    }
+    fn lanes<T: Real>(&mut self, range: std::ops::Range<usize>) -> PerLane<'_, O> {
+        PerLane(&mut self[range])
+    }
+}
+
+/// Observers of single runs as one [`LaneObserver`]: lane `l`'s steps go to
+/// `self.0[l]` while it is live (lanes past the slice are padding).
+pub struct PerLane<'a, O>(pub &'a mut [O]);
+
+impl<T: Real, O: Observer> LaneObserver<T> for PerLane<'_, O> {
+    #[inline(always)]
+    fn observe_lanes(&mut self, i: u64, rec: &StepRecord<T>, live: T::Mask) {
+        for (l, o) in self.0.iter_mut().enumerate() {
+            if live.lane(l) {
+                o.observe_lane(i, rec, l);
+            }
+        }
     }
 }
 
@@ -1260,26 +1317,34 @@ const DIVERGENCE_LIMIT: f64 = 1.0e6;
 /// Runs one configuration from the code's initial state to the end, streaming
 /// every step to `obs`.
 pub fn simulate<O: Observer>(model: &Model, obs: &mut O) -> Result<SimSummary, SimError> {
-    let [out] = simulate_lanes(model, std::slice::from_mut(obs));
+    simulate_one(model, &mut PerLane(std::slice::from_mut(obs)))
+}
+
+/// One run, its steps to `obs` (a loop of its own, not inlined into its
+/// caller: the compiler gives the loop its registers).
+#[inline(never)]
+pub(crate) fn simulate_one<O: LaneObserver<f64>>(model: &Model, obs: &mut O) -> Result<SimSummary, SimError> {
+    let [out] = simulate_lanes(model, obs, 1);
     out
 }
 
 /// Runs `model`'s lanes (one run per lane, see [`batch`]) from the code's
-/// initial state to the end, streaming each step of lane `l` to `obs[l]`
-/// (lanes past `obs.len()` are padding: computed, never observed). A lane
+/// initial state to the end, streaming each step to `obs`; the first `n`
+/// lanes are runs, the others padding (computed, not reported). A lane
 /// that diverges is reported at the check that finds it, exactly as its
-/// scalar run, and masked out from then on.
+/// scalar run, and is no longer live from then on.
 #[inline(always)]
-pub(crate) fn simulate_lanes<T: Real, O: Observer, const L: usize>(
+pub(crate) fn simulate_lanes<T: Real, O: LaneObserver<T>, const L: usize>(
     model: &Model<T>,
-    obs: &mut [O],
+    obs: &mut O,
+    n: usize,
 ) -> [Result<SimSummary, SimError>; L] {
     // one monomorphised loop per form, so the published loop has no branch
     match (&model.ext, model.converged) {
-        (None, false) => simulate_with(model, obs, Published::<false>),
-        (None, true) => simulate_with(model, obs, Published::<true>),
-        (Some(_), false) => simulate_with(model, obs, Extended::<false>),
-        (Some(_), true) => simulate_with(model, obs, Extended::<true>),
+        (None, false) => simulate_with(model, obs, n, Published::<false>),
+        (None, true) => simulate_with(model, obs, n, Published::<true>),
+        (Some(_), false) => simulate_with(model, obs, n, Extended::<false>),
+        (Some(_), true) => simulate_with(model, obs, n, Extended::<true>),
     }
 }
 
@@ -1392,13 +1457,13 @@ struct LaneSums<T: Real> {
 }
 
 #[inline(always)]
-fn simulate_with<T: Real, O: Observer, S: Step<T>, const L: usize>(
+fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
     model: &Model<T>,
-    obs: &mut [O],
+    obs: &mut O,
+    n: usize,
     step: S,
 ) -> [Result<SimSummary, SimError>; L] {
-    let n = obs.len();
-    assert!(n <= T::LANES && L == T::LANES, "{n} observers for {} lanes", T::LANES);
+    assert!(n <= T::LANES && L == T::LANES, "{n} runs on {} lanes", T::LANES);
     let mut s = model.initial_state();
     let mut lanes: [LaneTally; L] = std::array::from_fn(|_| LaneTally::new());
     let joint = model.ext.as_ref().and_then(|x| x.joint);
@@ -1419,22 +1484,39 @@ fn simulate_with<T: Real, O: Observer, S: Step<T>, const L: usize>(
     let extended = model.is_extended();
     let floating = model.has_floating_anvil();
     let mut alive = n;
+    // the lanes still running (padding lanes too, unreported), those
+    // whose joint has not yet reached its target, and whether the last
+    // step held a strike event on a live lane
+    let mut live = T::Mask::splat(true);
+    let mut short_of_target = T::Mask::splat(true);
+    let mut was_event = false;
     for i in 0..model.steps {
         if i == model.window_start {
             sums.output_angle_0 = s.joint_angle;
         }
         let rec = step.step(model, &mut s);
         let in_window = i >= model.window_start;
-        for (l, (o, lane)) in obs.iter_mut().zip(lanes.iter_mut()).enumerate() {
-            if lane.failed.is_some() {
-                continue;
-            }
-            o.observe_lane(i, &rec, l);
-            lane.record(&rec, l, in_window, model);
-            if let Some(j) = joint {
-                if lane.to_target.is_none() && rec.joint_torque.lane(l) >= j.target.lane(l) {
-                    lane.to_target = Some((lane.all_blows, rec.t));
+        obs.observe_lanes(i, &rec, live);
+        // outside strike events (and after the step that ended one, which
+        // closed its blow) a step changes no lane's tally
+        let event = ((rec.impact_event[0] | rec.impact_event[1]) & live).any();
+        if event || was_event {
+            for (l, lane) in lanes[..n].iter_mut().enumerate() {
+                if live.lane(l) {
+                    lane.record(&rec, l, in_window, model);
                 }
+            }
+        }
+        was_event = event;
+        if let Some(j) = joint {
+            let reached = rec.joint_torque.ge(j.target) & short_of_target & live;
+            if reached.any() {
+                for (l, lane) in lanes[..n].iter_mut().enumerate() {
+                    if reached.lane(l) {
+                        lane.to_target = Some((lane.all_blows, rec.t));
+                    }
+                }
+                short_of_target = short_of_target & !reached;
             }
         }
         sums.max_lift = sums.max_lift.max(rec.y_ham);
@@ -1459,11 +1541,17 @@ fn simulate_with<T: Real, O: Observer, S: Step<T>, const L: usize>(
             let [a, b, c] = s.handle_q;
             sums.handle_travel = sums.handle_travel.max((a * a + b * b + c * c).sqrt());
         }
-        if i % DIVERGENCE_CHECK_EVERY == 0 && check_lanes(&s, rec.t, &mut lanes[..n], &mut alive) {
+        if i % DIVERGENCE_CHECK_EVERY == 0 && check_lanes(&s, rec.t, &mut lanes[..n], &mut alive, &mut live) {
             break;
         }
     }
-    check_lanes(&s, model.steps as f64 * model.dt, &mut lanes[..n], &mut alive);
+    check_lanes(
+        &s,
+        model.steps as f64 * model.dt,
+        &mut lanes[..n],
+        &mut alive,
+        &mut live,
+    );
     let mut lane = 0;
     lanes.map(|t| {
         let l = lane;
@@ -1475,10 +1563,16 @@ fn simulate_with<T: Real, O: Observer, S: Step<T>, const L: usize>(
     })
 }
 
-/// Checks every live lane for divergence, marks the lanes that diverged;
-/// true when none is left.
+/// Checks every live lane for divergence, marks the lanes that diverged
+/// (and takes them out of `live`); true when no run is left.
 #[inline(always)]
-fn check_lanes<T: Real>(s: &State<T>, t_s: f64, lanes: &mut [LaneTally], alive: &mut usize) -> bool {
+fn check_lanes<T: Real>(
+    s: &State<T>,
+    t_s: f64,
+    lanes: &mut [LaneTally],
+    alive: &mut usize,
+    live: &mut T::Mask,
+) -> bool {
     let ok = [s.p_z, s.h_roll, s.h_mot, s.h_ham, s.y_ham, s.p_x, s.p_y]
         .into_iter()
         .fold(T::Mask::splat(true), |m, v| m & v.within(DIVERGENCE_LIMIT));
@@ -1489,6 +1583,7 @@ fn check_lanes<T: Real>(s: &State<T>, t_s: f64, lanes: &mut [LaneTally], alive: 
                 *alive -= 1;
             }
         }
+        *live = *live & ok;
     }
     *alive == 0
 }
