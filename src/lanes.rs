@@ -23,6 +23,8 @@ pub trait Mask: Copy + Debug + PartialEq + BitAnd<Output = Self> + BitOr<Output 
     fn any(self) -> bool;
     /// Lane `l`.
     fn lane(self, l: usize) -> bool;
+    /// Bit `l` set for each set lane `l`.
+    fn bits(self) -> u64;
 }
 
 /// The number type of the equations (see the module doc).
@@ -86,6 +88,10 @@ impl Mask for bool {
     #[inline(always)]
     fn lane(self, _: usize) -> bool {
         self
+    }
+    #[inline(always)]
+    fn bits(self) -> u64 {
+        self as u64
     }
 }
 
@@ -171,9 +177,25 @@ impl Real for f64 {
 #[repr(C, align(64))]
 pub struct Lanes<const N: usize>(pub [f64; N]);
 
-/// N lane flags.
+/// N lane flags, each all ones (set) or all zeros, as vector units keep
+/// a comparison's result: a select is then a bitwise blend, and no flag
+/// is packed into or out of bytes.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LaneMask<const N: usize>(pub [bool; N]);
+#[repr(C, align(64))]
+pub struct LaneMask<const N: usize>(pub [u64; N]);
+
+impl<const N: usize> LaneMask<N> {
+    /// The mask of these flags.
+    pub fn from_bools(b: [bool; N]) -> Self {
+        Self(each(|l| flag(b[l])))
+    }
+}
+
+/// A lane flag: all ones for `true`.
+#[inline(always)]
+fn flag(b: bool) -> u64 {
+    (b as u64).wrapping_neg()
+}
 
 impl<const N: usize> Default for Lanes<N> {
     #[inline(always)]
@@ -185,7 +207,7 @@ impl<const N: usize> Default for Lanes<N> {
 impl<const N: usize> Default for LaneMask<N> {
     #[inline(always)]
     fn default() -> Self {
-        Self([false; N])
+        Self([0; N])
     }
 }
 
@@ -265,15 +287,23 @@ impl<const N: usize> Not for LaneMask<N> {
 impl<const N: usize> Mask for LaneMask<N> {
     #[inline(always)]
     fn splat(b: bool) -> Self {
-        Self([b; N])
+        Self([flag(b); N])
     }
     #[inline(always)]
     fn any(self) -> bool {
-        self.0.iter().fold(false, |a, b| a | b)
+        self.0.iter().fold(0, |a, b| a | b) != 0
     }
     #[inline(always)]
     fn lane(self, l: usize) -> bool {
-        self.0[l]
+        self.0[l] != 0
+    }
+    #[inline(always)]
+    fn bits(self) -> u64 {
+        let mut b = 0;
+        for l in 0..N {
+            b |= (self.0[l] & 1) << l;
+        }
+        b
     }
 }
 
@@ -294,27 +324,30 @@ impl<const N: usize> Real for Lanes<N> {
     }
     #[inline(always)]
     fn gt(self, o: Self) -> LaneMask<N> {
-        LaneMask(each(|l| self.0[l] > o.0[l]))
+        LaneMask(each(|l| flag(self.0[l] > o.0[l])))
     }
     #[inline(always)]
     fn ge(self, o: Self) -> LaneMask<N> {
-        LaneMask(each(|l| self.0[l] >= o.0[l]))
+        LaneMask(each(|l| flag(self.0[l] >= o.0[l])))
     }
     #[inline(always)]
     fn lt(self, o: Self) -> LaneMask<N> {
-        LaneMask(each(|l| self.0[l] < o.0[l]))
+        LaneMask(each(|l| flag(self.0[l] < o.0[l])))
     }
     #[inline(always)]
     fn le(self, o: Self) -> LaneMask<N> {
-        LaneMask(each(|l| self.0[l] <= o.0[l]))
+        LaneMask(each(|l| flag(self.0[l] <= o.0[l])))
     }
     #[inline(always)]
     fn ne(self, o: Self) -> LaneMask<N> {
-        LaneMask(each(|l| self.0[l] != o.0[l]))
+        LaneMask(each(|l| flag(self.0[l] != o.0[l])))
     }
     #[inline(always)]
     fn select(m: LaneMask<N>, a: Self, b: Self) -> Self {
-        Self(each(|l| if m.0[l] { a.0[l] } else { b.0[l] }))
+        // the bits of `a` where the flag is set, of `b` elsewhere
+        Self(each(|l| {
+            f64::from_bits((a.0[l].to_bits() & m.0[l]) | (b.0[l].to_bits() & !m.0[l]))
+        }))
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
@@ -340,7 +373,7 @@ impl<const N: usize> Real for Lanes<N> {
     fn sin_cos_where(self, m: LaneMask<N>) -> (Self, Self) {
         let (mut s, mut c) = ([0.0; N], [0.0; N]);
         for l in 0..N {
-            if m.0[l] {
+            if m.0[l] != 0 {
                 (s[l], c[l]) = self.0[l].sin_cos();
             }
         }
@@ -348,7 +381,7 @@ impl<const N: usize> Real for Lanes<N> {
     }
     #[inline(always)]
     fn within(self, limit: f64) -> LaneMask<N> {
-        LaneMask(each(|l| self.0[l].is_finite() && self.0[l].abs() <= limit))
+        LaneMask(each(|l| flag(self.0[l].is_finite() && self.0[l].abs() <= limit)))
     }
 }
 
@@ -383,15 +416,25 @@ mod tests {
         });
         let m = a.gt(b);
         for l in 0..6 {
-            assert_eq!(m.0[l], xs[l] > ys[l]);
-            assert_eq!(a.within(1e6).0[l], xs[l].within(1e6));
+            assert_eq!(m.lane(l), xs[l] > ys[l]);
+            assert_eq!(m.0[l], if xs[l] > ys[l] { u64::MAX } else { 0 });
+            assert_eq!(a.within(1e6).lane(l), xs[l].within(1e6));
         }
         same(Lanes::select(m, a, b), &|x, y| if x > y { x } else { y });
-        let (s, c) = a.sin_cos_where(LaneMask([true, true, true, false, true, true]));
+        let (s, c) = a.sin_cos_where(LaneMask::from_bools([true, true, true, false, true, true]));
         for l in 0..6 {
             let (s0, c0) = if l == 3 { (0.0, 0.0) } else { xs[l].sin_cos() };
             assert_eq!((s.0[l].to_bits(), c.0[l].to_bits()), (s0.to_bits(), c0.to_bits()));
         }
-        assert!(LaneMask([false, true]).any() && !LaneMask([false, false]).any());
+        assert!(LaneMask::from_bools([false, true]).any() && !LaneMask::from_bools([false, false]).any());
+        let (p, q) = (
+            LaneMask::from_bools([true, true, false]),
+            LaneMask::from_bools([true, false, false]),
+        );
+        assert_eq!(p & q, q);
+        assert_eq!(p | q, p);
+        assert_eq!(!p, LaneMask::from_bools([false, false, true]));
+        assert_eq!((p.bits(), q.bits(), (!p).bits()), (0b011, 0b001, 0b100));
+        assert_eq!((true.bits(), false.bits()), (1, 0));
     }
 }

@@ -842,7 +842,7 @@ mod tests {
                     ]
                 });
                 let marks: [bool; 4] = std::array::from_fn(|l| l < 3 && i % period(l) == 0);
-                lanes.mark_cycles(LaneMask(marks));
+                lanes.mark_cycles(LaneMask::from_bools(marks));
                 for l in 0..4 {
                     if marks[l] {
                         alone[l].mark_cycle();

@@ -251,6 +251,12 @@ impl<T: Real> StepRecord<T> {
     }
 }
 
+/// The housing's roll torque from its terms, left to right as published.
+#[inline(always)]
+fn roll_torque<T: Real>(head: T, tau_mot: T, tau_grip: T, grip_tran: T, tau_long: T, tip_tran: T) -> T {
+    head - tau_mot - tau_grip - grip_tran - tau_long + tip_tran
+}
+
 /// Receives every step of a simulation.
 pub trait Observer {
     fn observe(&mut self, i: u64, rec: &StepRecord);
@@ -707,7 +713,10 @@ impl<T: Real> Model<T> {
         }
         let phi_rel = [phiham_2pi - phianv_2pi, phiham_2pi - phianv2_2pi];
 
-        let below_anvil = (lift / self.y_ham_max).le(one);
+        // the code's `lift / y_ham_max <= 1`, decided without the division:
+        // for a positive, finite height (as validated) the rounded quotient
+        // is at most 1 exactly when lift <= y_ham_max (see `limit_tests`)
+        let below_anvil = lift.le(self.y_ham_max);
         let dq_contact = self.r_ham * (v.w_ham - v.w_anv + v.w_cg);
         let mut f_p = [zero; 2];
         let mut dq_p = [zero; 2];
@@ -741,13 +750,8 @@ impl<T: Real> Model<T> {
                 let start = dq_contact * by_angle.min(by_drop).clamp(zero, one) * self.dt;
                 s.q_impact[k] = T::select(onset, start, s.q_impact[k]);
             }
-            let force = |q: T| match law {
-                ContactLaw::Published => self.kp_hi * q + self.bp_hi * dq_contact,
-                ContactLaw::ClampedLinear => (self.kp_hi * q + self.bp_hi * dq_contact).max(zero),
-                ContactLaw::HuntCrossley => {
-                    (self.kp_hi * q * (one + hc_factor * dq_contact / s.onset_speed[k])).max(zero)
-                }
-            };
+            let onset_speed = s.onset_speed[k];
+            let force = |q: T| self.impact_force(law, q, dq_contact, hc_factor, onset_speed);
             let q = s.q_impact[k];
             let touching = event & q.gt(zero);
             if touching.any() {
@@ -774,6 +778,20 @@ impl<T: Real> Model<T> {
             s.q_impact[k] = T::select(event, s.q_impact[k], zero);
         }
         (f_p, dq_p)
+    }
+
+    /// A tooth's impact force at compression `q` and rate `dq_contact` by
+    /// the contact law (Hunt-Crossley: `hc_factor` and the onset speed).
+    #[inline(always)]
+    fn impact_force(&self, law: ContactLaw, q: T, dq_contact: T, hc_factor: T, onset_speed: T) -> T {
+        let zero = T::zero();
+        match law {
+            ContactLaw::Published => self.kp_hi * q + self.bp_hi * dq_contact,
+            ContactLaw::ClampedLinear => (self.kp_hi * q + self.bp_hi * dq_contact).max(zero),
+            ContactLaw::HuntCrossley => {
+                (self.kp_hi * q * (T::splat(1.0) + hc_factor * dq_contact / onset_speed)).max(zero)
+            }
+        }
     }
 
     /// Horizontal and vertical components of the tooth forces on the housing.
@@ -927,15 +945,14 @@ impl<T: Real> Model<T> {
 
         // rigid body; the motor's reaction torque closes the roll equation
         let dpm_cg = f_axial_housing - f_long - f_long_t;
-        let roll = |tau_mot: T| {
-            -self.m_theta * (f_ham_spring - fp_ham_spring)
-                - self.l_cg * fp_hor
-                - tau_mot
-                - r.tau_grip
-                - self.lg_v * f_tran
-                - r.tau_long
-                + self.l_cg * f_tran_t
-        };
+        // −Mθ·(F_spring − F_floor) − l_cg·F_hor − τ_mot − τ_grip − lg_v·F_tran
+        // − τ_long + l_cg·F_tran,tip, evaluated left to right as published
+        // (a function, not a closure: a closure called twice may be
+        // compiled apart from the batch's target-feature entry point,
+        // without its vector unit)
+        let head = -self.m_theta * (f_ham_spring - fp_ham_spring) - self.l_cg * fp_hor;
+        let (grip_tran, tip_tran) = (self.lg_v * f_tran, self.l_cg * f_tran_t);
+        let roll = |tau_mot: T| roll_torque(head, tau_mot, r.tau_grip, grip_tran, r.tau_long, tip_tran);
         let tau_mot = if self.motor_control {
             self.feedback_torque(self.kp_wshaft * er_wmot + self.kp_wcg * w_cg, roll(zero))
         } else {
@@ -1487,9 +1504,11 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
     // the lanes still running (padding lanes too, unreported), those
     // whose joint has not yet reached its target, and whether the last
     // step held a strike event on a live lane
+    // (the live runs also as bits, for the loops over lanes)
     let mut live = T::Mask::splat(true);
+    let mut live_bits = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
     let mut short_of_target = T::Mask::splat(true);
-    let mut was_event = false;
+    let mut was_event = 0u64;
     for i in 0..model.steps {
         if i == model.window_start {
             sums.output_angle_0 = s.joint_angle;
@@ -1498,14 +1517,14 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         let in_window = i >= model.window_start;
         obs.observe_lanes(i, &rec, live);
         // outside strike events (and after the step that ended one, which
-        // closed its blow) a step changes no lane's tally
-        let event = ((rec.impact_event[0] | rec.impact_event[1]) & live).any();
-        if event || was_event {
-            for (l, lane) in lanes[..n].iter_mut().enumerate() {
-                if live.lane(l) {
-                    lane.record(&rec, l, in_window, model);
-                }
-            }
+        // closed its blow) a step changes no lane's tally: only the live
+        // lanes in an event now or at the last step are looked at
+        let event = (rec.impact_event[0] | rec.impact_event[1]).bits() & live_bits;
+        let mut todo = (event | was_event) & live_bits;
+        while todo != 0 {
+            let l = todo.trailing_zeros() as usize;
+            todo &= todo - 1;
+            lanes[l].record(&rec, l, in_window, model);
         }
         was_event = event;
         if let Some(j) = joint {
@@ -1541,7 +1560,9 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
             let [a, b, c] = s.handle_q;
             sums.handle_travel = sums.handle_travel.max((a * a + b * b + c * c).sqrt());
         }
-        if i % DIVERGENCE_CHECK_EVERY == 0 && check_lanes(&s, rec.t, &mut lanes[..n], &mut alive, &mut live) {
+        if i % DIVERGENCE_CHECK_EVERY == 0
+            && check_lanes(&s, rec.t, &mut lanes[..n], &mut alive, &mut live, &mut live_bits)
+        {
             break;
         }
     }
@@ -1551,6 +1572,7 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         &mut lanes[..n],
         &mut alive,
         &mut live,
+        &mut live_bits,
     );
     let mut lane = 0;
     lanes.map(|t| {
@@ -1572,6 +1594,7 @@ fn check_lanes<T: Real>(
     lanes: &mut [LaneTally],
     alive: &mut usize,
     live: &mut T::Mask,
+    live_bits: &mut u64,
 ) -> bool {
     let ok = [s.p_z, s.h_roll, s.h_mot, s.h_ham, s.y_ham, s.p_x, s.p_y]
         .into_iter()
@@ -1584,6 +1607,7 @@ fn check_lanes<T: Real>(
             }
         }
         *live = *live & ok;
+        *live_bits &= ok.bits();
     }
     *alive == 0
 }
@@ -1655,6 +1679,54 @@ fn check_finite<T: Real>(s: &State<T>, l: usize, t_s: f64) -> Result<(), SimErro
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod limit_tests {
+    /// `x / d <= 1` in f64 arithmetic is `x <= d` for every positive,
+    /// finite `d` and every `x` (±∞ and NaN too): a rounded quotient is
+    /// nondecreasing in `x`, `d / d` is 1, and `next_up(d) / d` is
+    /// 1 + δ with δ > 2⁻⁵³ (half an ulp of 1), which rounds above 1.
+    /// Checked at the edge (ulps either side), far from it and at the
+    /// specials, over divisors from 1e-300 to 1e300, subnormals and around
+    /// the default anvil height.
+    #[test]
+    fn the_comparison_decides_what_the_division_decides() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut divisors = vec![4e-3, 1e-300, 1e300, 1.0, 3.0, 0.1, 5e-324, 1e-310, f64::MAX];
+        divisors.extend((0..2000).map(|_| 10f64.powf(600.0 * uniform() - 300.0)));
+        divisors.extend((0..2000).map(|_| 4e-3 * (0.5 + uniform())));
+        for d in divisors {
+            let mut xs = vec![
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NAN,
+                0.0,
+                -0.0,
+                -d,
+                2.0 * d,
+                f64::MAX,
+            ];
+            let mut x = d;
+            for _ in 0..4 {
+                x = x.next_down();
+            }
+            for _ in 0..8 {
+                xs.push(x);
+                x = x.next_up();
+            }
+            xs.extend((0..20).map(|_| d * (2.0 * uniform())));
+            for x in xs {
+                assert_eq!(x / d <= 1.0, x <= d, "d {d}, x {x}");
+            }
+        }
+    }
 }
 
 #[cfg(test)]
