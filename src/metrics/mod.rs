@@ -458,10 +458,7 @@ impl<T: Real> MetricsStream<T> {
     /// `pulp`: the same operations in the same order, so the same bits).
     #[inline(never)]
     fn flush_block(&mut self, last: u64) {
-        pulp::Arch::new().dispatch(
-            #[inline(always)]
-            || self.flush_block_here(last),
-        )
+        pulp::Arch::new().dispatch(Flush(self, last))
     }
 
     #[inline(always)]
@@ -619,6 +616,20 @@ impl<T: Real> MetricsStream<T> {
             },
             Spectra { x: sx, y: sy, z: sz },
         ))
+    }
+}
+
+/// A block's reduction as `pulp` runs it inside its target-feature entry
+/// point (a type, not a closure: a closure's body is compiled apart from
+/// the entry point, for the baseline instruction set).
+struct Flush<'a, T: Real>(&'a mut MetricsStream<T>, u64);
+
+impl<T: Real> pulp::WithSimd for Flush<'_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        self.0.flush_block_here(self.1)
     }
 }
 

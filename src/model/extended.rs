@@ -362,6 +362,17 @@ impl<T: Real> Model<T> {
         }
     }
 
+    /// The hand's restraint forces for the deflection rates `dq`, with the
+    /// operator's feed force on a floating anvil.
+    #[inline(always)]
+    fn hand_with_feed(&self, x: &Extended<T>, s: &State<T>, dq: &[T; 3]) -> [T; 3] {
+        let mut f = self.hand_forces(&s.q_grip, dq);
+        if let Some(a) = x.anvil {
+            f[2] += a.feed;
+        }
+        f
+    }
+
     /// One explicit Euler step of the extended equations.
     ///
     /// This function stays long on purpose: it is the hot loop of every
@@ -396,13 +407,9 @@ impl<T: Real> Model<T> {
 
         // the hand holds the housing's grip point, or the handle on its mount
         let grip = self.grip_point_velocity(&v);
-        let hand = |dq: &[T; 3]| {
-            let mut f = self.hand_forces(&s.q_grip, dq);
-            if let Some(a) = x.anvil {
-                f[2] += a.feed;
-            }
-            f
-        };
+        // (a function, not a closure: a closure used twice may be compiled
+        // apart from the batch's target-feature entry point)
+        let hand = |dq: &[T; 3]| self.hand_with_feed(x, s, dq);
         let (f_body, dq_hand, f_hand, dq_mount) = match &x.handle {
             None => {
                 let f = hand(&grip);
