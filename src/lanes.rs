@@ -1,7 +1,9 @@
-//! The number type of the model's equations: `f64` for one run, or
-//! [`Lanes<N>`] for N runs of one structure stepped together.
+//! The number type of the model's equations and of the metrics stream:
+//! `f64` for one run, or [`Lanes<N>`] for N runs of one structure stepped
+//! together.
 //!
-//! The equations of [`crate::model::Model`] and the metrics stream ([`crate::metrics::MetricsStream`]) are written once, generic over
+//! The equations of [`crate::model::Model`] and the filters of
+//! [`crate::metrics::MetricsStream`] are written once, generic over
 //! [`Real`]. A branch that depends on the state becomes a lane [`Mask`] and
 //! a [`Real::select`] (with `f64`, a mask is a `bool` and a select an `if`,
 //! so the scalar instantiation is the published arithmetic). Every
@@ -9,9 +11,11 @@
 //! the same IEEE additions, products, quotients, square roots, `f64::max`,
 //! `f64::min`, `f64::clamp` and `f64::sin_cos` — so each lane's numbers are
 //! bit-identical to its scalar run: no fused multiply-add, no vector
-//! approximation of a transcendental, no reordered sum. The compiler turns
-//! the lane loops into vector instructions inside the target-feature entry
-//! points of [`crate::model::batch`] (AVX-512: 8 doubles a register, AVX2: 4).
+//! approximation of a transcendental, no reordered sum. A lane mask holds
+//! all ones or all zeros per lane, as a vector comparison leaves it, and a
+//! select blends the bits. The compiler turns the lane loops into vector
+//! instructions inside the target-feature entry points of
+//! [`crate::model::batch`] (AVX-512: 8 doubles a register, AVX2: 4).
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, Neg, Not, Sub, SubAssign};

@@ -453,6 +453,63 @@ mod tests {
     use crate::params::MechanismForm;
     use crate::presets::{hand, preset};
 
+    /// A run that diverges in a batch whose metrics stream in lanes fails
+    /// as it fails alone; its neighbours' outcomes are their own, bit for
+    /// bit (the diverged lane's garbage stays in its lane).
+    #[test]
+    fn a_diverging_lane_leaves_its_neighbours_metrics_alone() {
+        let params: Vec<Params> = ["sample-1", "sample-2", "sample-3", "sample-4", "sample-5"]
+            .iter()
+            .map(|h| {
+                let mut p = preset("fixed-anvil").unwrap();
+                hand(h).unwrap().apply(&mut p);
+                p.integration.duration_s = 0.7;
+                p.integration.window_s = 0.6;
+                p
+            })
+            .collect();
+        let cfg = MetricsConfig::default();
+        let models: Vec<Model> = params
+            .iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let mut m = Model::new(p).unwrap();
+                if k == 2 {
+                    m.stiffen_grip_for_tests(1e8);
+                }
+                m
+            })
+            .collect();
+        let alone: Vec<String> = models
+            .iter()
+            .zip(&params)
+            .map(|(m, p)| {
+                let mut obs = MetricsObserver::new(stream_for(p, m, &cfg).unwrap());
+                let out = simulate(m, &mut obs).and_then(|s| finish(p, s, obs.stream.finish(2.0)));
+                format!("{out:?}")
+            })
+            .collect();
+        assert!(
+            alone[2].contains("Diverged") && alone[1].contains("wh_rms_stat_pct: Some"),
+            "{}",
+            alone[2]
+        );
+        for width in supported_widths() {
+            let m = &models[0];
+            let mut metrics = MetricsRuns {
+                layout: (1.0 / m.dt, m.steps, m.steps - m.window_start, &cfg),
+                daily_hours: 2.0,
+                metrics: models.iter().map(|_| None).collect(),
+            };
+            let refs: Vec<&Model> = models.iter().collect();
+            let summaries = simulate_batch(&refs, &mut metrics, width);
+            for (k, (summary, m)) in summaries.into_iter().zip(metrics.metrics).enumerate() {
+                let out = summary.and_then(|s| finish(&params[k], s, m.unwrap()));
+                assert!(format!("{out:?}") == alone[k], "width {width}, run {k}: {out:?}");
+            }
+        }
+    }
+
     /// Runs in lanes, their metrics streamed in lanes too, give each run's
     /// own outcome to the bit: over a window long enough for the blow
     /// statistics (blocks closing on each lane's own blows), in the

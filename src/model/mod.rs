@@ -257,6 +257,15 @@ fn roll_torque<T: Real>(head: T, tau_mot: T, tau_grip: T, grip_tran: T, tau_long
     head - tau_mot - tau_grip - grip_tran - tau_long + tip_tran
 }
 
+#[cfg(test)]
+impl Model {
+    /// Makes the grip `factor` times stiffer behind validation's back (a
+    /// test's way to a run that diverges).
+    pub(crate) fn stiffen_grip_for_tests(&mut self, factor: f64) {
+        self.restraint.k_long *= factor;
+    }
+}
+
 /// Receives every step of a simulation.
 pub trait Observer {
     fn observe(&mut self, i: u64, rec: &StepRecord);

@@ -46,12 +46,13 @@ pub fn scalar_ns_per_step(p: &Params) -> f64 {
 /// What a run costs less on `width` SIMD lanes than alone, with its
 /// metrics: (width, published equations, extended equations). Measured with
 /// `cargo bench --bench step -- lanes` (eight 0.5 s fixed-anvil runs with
-/// their metrics, one at a time and in one batch, one thread; December 2026,
-/// the 2-core CI machine class): published 144 ms alone, 100 on 4 lanes,
-/// 87 on 8 (1.44×, 1.65×; the converged scheme 1.53×, 1.72×); consistent
-/// 301 / 151 / 112 (1.99×, 2.69×); floating anvil 320 / 165 / 124 (1.94×,
-/// 2.58×). The extended figure is the lower of the two extended forms.
-pub const LANE_SPEEDUP: [(usize, f64, f64); 2] = [(4, 1.44, 1.94), (8, 1.65, 2.58)];
+/// their metrics, one at a time and in one batch, one thread; 15 December
+/// 2026, the 2-core CI machine class, the model and the metrics stream in
+/// lanes): published 145 ms alone, 89.5 on 4 lanes, 49.6 on 8 (1.62×,
+/// 2.92×; the converged scheme 164 / 88.9 / 52.4, 1.85×, 3.14×);
+/// consistent 289 / 136 / 78.3 (2.13×, 3.70×); floating anvil 301 / 145 /
+/// 87.4 (2.08×, 3.44×). Each figure is the lower of its forms and schemes.
+pub const LANE_SPEEDUP: [(usize, f64, f64); 2] = [(4, 1.62, 2.08), (8, 2.92, 3.44)];
 
 /// The cost of one step of a run with these parameters, ns, as the
 /// executor runs it on this CPU: [`scalar_ns_per_step`] over the speed-up
