@@ -214,9 +214,13 @@ pub fn run_with<O: Observer>(
 
 /// The metrics stream of a run of `model`.
 fn stream_for(params: &Params, model: &Model, cfg: &MetricsConfig) -> Result<MetricsStream, SimError> {
-    let fs = 1.0 / model.dt;
-    MetricsStream::new(fs, model.steps, model.steps - model.window_start, cfg.clone())
-        .map_err(|e| window_error(params, e))
+    let (fs, total, window) = layout(model);
+    MetricsStream::new(fs, total, window, cfg.clone()).map_err(|e| window_error(params, e))
+}
+
+/// A run's record for the metrics: rate, samples, window.
+fn layout(model: &Model) -> (f64, u64, u64) {
+    (1.0 / model.dt, model.steps, model.steps - model.window_start)
 }
 
 fn window_error(params: &Params, e: impl std::fmt::Display) -> SimError {
@@ -270,9 +274,11 @@ pub fn run_batch(
     // structure in the order they come
     let mut groups: Vec<(Structure, Vec<(usize, Model)>)> = Vec::new();
     for (k, p) in params.iter().enumerate() {
-        let ready = Model::new(p)
-            .map_err(SimError::from)
-            .and_then(|m| stream_for(p, &m, cfg).map(|_| m));
+        let ready = Model::new(p).map_err(SimError::from).and_then(|m| {
+            let (fs, total, window) = layout(&m);
+            crate::metrics::check_stream(fs, total, window, cfg).map_err(|e| window_error(p, e))?;
+            Ok(m)
+        });
         match ready {
             Err(e) => out[k] = Some(Err(e)),
             Ok(m) => {
@@ -286,9 +292,9 @@ pub fn run_batch(
     }
     for (_, runs) in groups {
         let (ks, models): (Vec<usize>, Vec<Model>) = runs.into_iter().unzip();
-        let m = &models[0];
+        let (fs, total, window) = layout(&models[0]);
         let mut metrics = MetricsRuns {
-            layout: (1.0 / m.dt, m.steps, m.steps - m.window_start, cfg),
+            layout: (fs, total, window, cfg),
             daily_hours,
             metrics: ks.iter().map(|_| None).collect(),
         };
@@ -495,9 +501,9 @@ mod tests {
             alone[2]
         );
         for width in supported_widths() {
-            let m = &models[0];
+            let (fs, total, window) = layout(&models[0]);
             let mut metrics = MetricsRuns {
-                layout: (1.0 / m.dt, m.steps, m.steps - m.window_start, &cfg),
+                layout: (fs, total, window, &cfg),
                 daily_hours: 2.0,
                 metrics: models.iter().map(|_| None).collect(),
             };

@@ -339,39 +339,7 @@ impl<T: Real> MetricsStream<T> {
     /// the last `window_len` samples, one record a lane ([`MetricsStream::new`]
     /// for one record).
     pub fn new_lanes(fs: f64, total: u64, window_len: u64, cfg: MetricsConfig) -> Result<Self, MetricsError> {
-        cfg.validate()?;
-        if !(fs.is_finite() && fs > 0.0) {
-            return Err(MetricsError::Invalid {
-                field: "sample rate".into(),
-                value: fs,
-                fix: "the time column must increase".into(),
-            });
-        }
-        if fs < MIN_SAMPLE_RATE_HZ {
-            return Err(MetricsError::Invalid {
-                field: "sample rate (Hz)".into(),
-                value: fs,
-                fix: format!(
-                    "the Wh weighting covers 6.3-1250 Hz (bands up to 1403 Hz), so a record needs at least \
-                     {MIN_SAMPLE_RATE_HZ:.0} samples per second; resample or record faster"
-                ),
-            });
-        }
-        if window_len < 2 || window_len > total {
-            return Err(MetricsError::TooShort {
-                have: total as usize,
-                need: window_len.max(2) as usize,
-            });
-        }
-        let rate = RateChange::for_rate(fs);
-        let proc_fs = rate.output_rate(fs);
-        if cfg.lowpass_hz >= 0.4 * proc_fs {
-            return Err(MetricsError::Invalid {
-                field: "metrics.lowpass_hz".into(),
-                value: cfg.lowpass_hz,
-                fix: format!("must stay below 40 % of the processing rate {proc_fs:.0} Hz"),
-            });
-        }
+        let (rate, proc_fs) = check_layout(fs, total, window_len, &cfg)?;
         let spec_decim = ((proc_fs / (8.0 * cfg.lowpass_hz)).floor() as usize).max(1);
         let proc_per_input = proc_fs / fs;
         let cap = (window_len as f64 * proc_per_input / spec_decim as f64).ceil() as usize + 8;
@@ -617,6 +585,52 @@ impl<T: Real> MetricsStream<T> {
             Spectra { x: sx, y: sy, z: sz },
         ))
     }
+}
+
+/// Refuses a record layout the stream cannot honour (settings, rate,
+/// window), before anything is allocated; the rate change and the
+/// processing rate of one it can.
+fn check_layout(fs: f64, total: u64, window_len: u64, cfg: &MetricsConfig) -> Result<(RateChange, f64), MetricsError> {
+    cfg.validate()?;
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(MetricsError::Invalid {
+            field: "sample rate".into(),
+            value: fs,
+            fix: "the time column must increase".into(),
+        });
+    }
+    if fs < MIN_SAMPLE_RATE_HZ {
+        return Err(MetricsError::Invalid {
+            field: "sample rate (Hz)".into(),
+            value: fs,
+            fix: format!(
+                "the Wh weighting covers 6.3-1250 Hz (bands up to 1403 Hz), so a record needs at least \
+                     {MIN_SAMPLE_RATE_HZ:.0} samples per second; resample or record faster"
+            ),
+        });
+    }
+    if window_len < 2 || window_len > total {
+        return Err(MetricsError::TooShort {
+            have: total as usize,
+            need: window_len.max(2) as usize,
+        });
+    }
+    let rate = RateChange::for_rate(fs);
+    let proc_fs = rate.output_rate(fs);
+    if cfg.lowpass_hz >= 0.4 * proc_fs {
+        return Err(MetricsError::Invalid {
+            field: "metrics.lowpass_hz".into(),
+            value: cfg.lowpass_hz,
+            fix: format!("must stay below 40 % of the processing rate {proc_fs:.0} Hz"),
+        });
+    }
+    Ok((rate, proc_fs))
+}
+
+/// Whether [`MetricsStream::new`] takes this layout (the same error if
+/// not), without building the stream.
+pub fn check_stream(fs: f64, total: u64, window_len: u64, cfg: &MetricsConfig) -> Result<(), MetricsError> {
+    check_layout(fs, total, window_len, cfg).map(|_| ())
 }
 
 /// A block's reduction as `pulp` runs it inside its target-feature entry
