@@ -183,10 +183,12 @@ pub struct Lanes<const N: usize>(pub [f64; N]);
 
 /// N lane flags, each all ones (set) or all zeros, as vector units keep
 /// a comparison's result: a select is then a bitwise blend, and no flag
-/// is packed into or out of bytes.
+/// is packed into or out of bytes. The lanes are private, so that no
+/// other pattern can be built ([`LaneMask::from_bools`], the comparisons
+/// and the mask operations make only these two).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct LaneMask<const N: usize>(pub [u64; N]);
+pub struct LaneMask<const N: usize>([u64; N]);
 
 impl<const N: usize> LaneMask<N> {
     /// The mask of these flags.
@@ -303,6 +305,7 @@ impl<const N: usize> Mask for LaneMask<N> {
     }
     #[inline(always)]
     fn bits(self) -> u64 {
+        const { assert!(N <= 64, "a lane's bit in a u64: at most 64 lanes") };
         let mut b = 0;
         for l in 0..N {
             b |= (self.0[l] & 1) << l;
