@@ -112,6 +112,18 @@ impl<T: Real> LaneObserver<T> for MetricsLanes<'_, T> {
     }
 }
 
+impl<'p> MetricsRuns<'p> {
+    /// The metrics of `runs` runs of `model`'s structure.
+    fn new(model: &Model, cfg: &'p MetricsConfig, daily_hours: f64, runs: usize) -> Self {
+        let (fs, total, window) = layout(model);
+        Self {
+            layout: (fs, total, window, cfg),
+            daily_hours,
+            metrics: (0..runs).map(|_| None).collect(),
+        }
+    }
+}
+
 impl Observers for MetricsRuns<'_> {
     type Lanes<'a, T: Real>
         = MetricsLanes<'a, T>
@@ -276,7 +288,7 @@ pub fn run_batch(
     for (k, p) in params.iter().enumerate() {
         let ready = Model::new(p).map_err(SimError::from).and_then(|m| {
             let (fs, total, window) = layout(&m);
-            crate::metrics::check_stream(fs, total, window, cfg).map_err(|e| window_error(p, e))?;
+            crate::metrics::check_layout(fs, total, window, cfg).map_err(|e| window_error(p, e))?;
             Ok(m)
         });
         match ready {
@@ -292,12 +304,7 @@ pub fn run_batch(
     }
     for (_, runs) in groups {
         let (ks, models): (Vec<usize>, Vec<Model>) = runs.into_iter().unzip();
-        let (fs, total, window) = layout(&models[0]);
-        let mut metrics = MetricsRuns {
-            layout: (fs, total, window, cfg),
-            daily_hours,
-            metrics: ks.iter().map(|_| None).collect(),
-        };
+        let mut metrics = MetricsRuns::new(&models[0], cfg, daily_hours, ks.len());
         let refs: Vec<&Model> = models.iter().collect();
         let summaries = simulate_batch(&refs, &mut metrics, width);
         for ((k, summary), m) in ks.into_iter().zip(summaries).zip(metrics.metrics) {
@@ -501,12 +508,7 @@ mod tests {
             alone[2]
         );
         for width in supported_widths() {
-            let (fs, total, window) = layout(&models[0]);
-            let mut metrics = MetricsRuns {
-                layout: (fs, total, window, &cfg),
-                daily_hours: 2.0,
-                metrics: models.iter().map(|_| None).collect(),
-            };
+            let mut metrics = MetricsRuns::new(&models[0], &cfg, 2.0, models.len());
             let refs: Vec<&Model> = models.iter().collect();
             let summaries = simulate_batch(&refs, &mut metrics, width);
             for (k, (summary, m)) in summaries.into_iter().zip(metrics.metrics).enumerate() {

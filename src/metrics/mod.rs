@@ -588,9 +588,15 @@ impl<T: Real> MetricsStream<T> {
 }
 
 /// Refuses a record layout the stream cannot honour (settings, rate,
-/// window), before anything is allocated; the rate change and the
-/// processing rate of one it can.
-fn check_layout(fs: f64, total: u64, window_len: u64, cfg: &MetricsConfig) -> Result<(RateChange, f64), MetricsError> {
+/// window) with the error [`MetricsStream::new`] would give, before
+/// anything is allocated; the rate change and the processing rate of one
+/// it can.
+pub fn check_layout(
+    fs: f64,
+    total: u64,
+    window_len: u64,
+    cfg: &MetricsConfig,
+) -> Result<(RateChange, f64), MetricsError> {
     cfg.validate()?;
     if !(fs.is_finite() && fs > 0.0) {
         return Err(MetricsError::Invalid {
@@ -625,12 +631,6 @@ fn check_layout(fs: f64, total: u64, window_len: u64, cfg: &MetricsConfig) -> Re
         });
     }
     Ok((rate, proc_fs))
-}
-
-/// Whether [`MetricsStream::new`] takes this layout (the same error if
-/// not), without building the stream.
-pub fn check_stream(fs: f64, total: u64, window_len: u64, cfg: &MetricsConfig) -> Result<(), MetricsError> {
-    check_layout(fs, total, window_len, cfg).map(|_| ())
 }
 
 /// A block's reduction as `pulp` runs it inside its target-feature entry

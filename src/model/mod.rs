@@ -1509,11 +1509,10 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
     };
     let extended = model.is_extended();
     let floating = model.has_floating_anvil();
-    let mut alive = n;
-    // the lanes still running (padding lanes too, unreported), those
-    // whose joint has not yet reached its target, and whether the last
-    // step held a strike event on a live lane
-    // (the live runs also as bits, for the loops over lanes)
+    // the lanes still running as a mask (padding lanes too, unreported)
+    // and the runs still running as bits (for the loops over lanes; none
+    // left ends the loop), the lanes whose joint has not yet reached its
+    // target, and the live lanes in a strike event at the last step
     let mut live = T::Mask::splat(true);
     let mut live_bits = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
     let mut short_of_target = T::Mask::splat(true);
@@ -1569,9 +1568,7 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
             let [a, b, c] = s.handle_q;
             sums.handle_travel = sums.handle_travel.max((a * a + b * b + c * c).sqrt());
         }
-        if i % DIVERGENCE_CHECK_EVERY == 0
-            && check_lanes(&s, rec.t, &mut lanes[..n], &mut alive, &mut live, &mut live_bits)
-        {
+        if i % DIVERGENCE_CHECK_EVERY == 0 && check_lanes(&s, rec.t, &mut lanes[..n], &mut live, &mut live_bits) {
             break;
         }
     }
@@ -1579,7 +1576,6 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         &s,
         model.steps as f64 * model.dt,
         &mut lanes[..n],
-        &mut alive,
         &mut live,
         &mut live_bits,
     );
@@ -1595,13 +1591,12 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
 }
 
 /// Checks every live lane for divergence, marks the lanes that diverged
-/// (and takes them out of `live`); true when no run is left.
+/// (and takes them out of `live` and `live_bits`); true when no run is left.
 #[inline(always)]
 fn check_lanes<T: Real>(
     s: &State<T>,
     t_s: f64,
     lanes: &mut [LaneTally],
-    alive: &mut usize,
     live: &mut T::Mask,
     live_bits: &mut u64,
 ) -> bool {
@@ -1612,13 +1607,12 @@ fn check_lanes<T: Real>(
         for (l, lane) in lanes.iter_mut().enumerate() {
             if lane.failed.is_none() && !ok.lane(l) {
                 lane.failed = check_finite(s, l, t_s).err();
-                *alive -= 1;
             }
         }
         *live = *live & ok;
         *live_bits &= ok.bits();
     }
-    *alive == 0
+    *live_bits == 0
 }
 
 /// Lane `l`'s summary at the end of its run.
