@@ -203,6 +203,118 @@ pub struct Outcome {
     pub summary: SimSummary,
     pub metrics: Metrics,
     pub spectra: Spectra,
+    /// Where the vibration comes from (when the run decomposed it, [`run_paths`]).
+    pub paths: Option<Vec<PathContribution>>,
+}
+
+/// One transfer path's contribution to the sensor's Wh-weighted vibration
+/// over the window ([`crate::model::paths`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PathContribution {
+    /// The path's name ([`crate::model::paths::PATHS`]).
+    pub path: String,
+    /// Wh RMS of the contribution alone per axis, m/s².
+    pub wh_rms: crate::metrics::Xyz,
+    /// Its share of each axis' Wh mean square: the projection of its
+    /// weighted contribution on the weighted total, Σ w_p·w / Σ w²; the
+    /// shares of all paths sum to 1 (a share is negative where a path
+    /// cancels part of the others).
+    pub share: crate::metrics::Xyz,
+    /// Its share of a_hv² (the axes' projections summed over their sum).
+    pub share_a_hv: f64,
+    /// One-third-octave Wh bands of the contribution alone.
+    pub bands: Vec<crate::metrics::Band>,
+}
+
+/// The path contributions of a run, streamed: the total's weighted signal
+/// and each path's, with the projections accumulated as they come.
+struct PathsObserver {
+    total: MetricsStream,
+    paths: Vec<MetricsStream>,
+    dot: [[f64; 3]; crate::model::paths::NPATHS],
+    total_sq: [f64; 3],
+    seen: u64,
+}
+
+impl Observer for PathsObserver {
+    #[inline(always)]
+    fn observe(&mut self, i: u64, rec: &StepRecord) {
+        self.total.push(i, rec.accel);
+    }
+
+    #[inline(always)]
+    fn observe_paths(&mut self, i: u64, c: &[[f64; 3]; crate::model::paths::NPATHS]) {
+        for (s, a) in self.paths.iter_mut().zip(c) {
+            s.push(i, *a);
+        }
+        let n = self.total.window_samples_processed();
+        if n != self.seen {
+            self.seen = n;
+            let w = self.total.last_weighted();
+            for k in 0..3 {
+                self.total_sq[k] += w[k] * w[k];
+            }
+            for (d, s) in self.dot.iter_mut().zip(&self.paths) {
+                let wp = s.last_weighted();
+                for k in 0..3 {
+                    d[k] += wp[k] * w[k];
+                }
+            }
+        }
+    }
+}
+
+impl PathsObserver {
+    fn finish(self, daily_hours: f64) -> Result<Vec<PathContribution>, MetricsError> {
+        let all_sq: f64 = self.total_sq.iter().sum();
+        let ratio = |d: f64, t: f64| if t > 0.0 { d / t } else { 0.0 };
+        self.paths
+            .into_iter()
+            .zip(self.dot)
+            .zip(crate::model::paths::PATHS)
+            .map(|((s, d), info)| {
+                let (m, _) = s.finish(daily_hours)?;
+                Ok(PathContribution {
+                    path: info.name.to_string(),
+                    wh_rms: m.wh_rms,
+                    share: crate::metrics::Xyz::from_array(std::array::from_fn(|k| ratio(d[k], self.total_sq[k]))),
+                    share_a_hv: ratio(d.iter().sum(), all_sq),
+                    bands: m.bands,
+                })
+            })
+            .collect()
+    }
+}
+
+/// Runs `params` to the end with metrics and the path contributions
+/// ([`crate::model::paths`]): one run at a time (the receivers' cost grows
+/// with the paths; such runs are analyses, not sweeps).
+pub fn run_paths(params: &Params, cfg: &MetricsConfig, daily_hours: f64) -> Result<Outcome, SimError> {
+    let model = Model::new(params)?.with_paths();
+    let total = stream_for(params, &model, cfg)?;
+    if !total.at_most_one_per_sample() {
+        return Err(window_error(
+            params,
+            "the path contributions need a record at least as fast as the weighting runs (integration.dt_s at most 1e-4 s)",
+        ));
+    }
+    let paths = (0..crate::model::paths::NPATHS)
+        .map(|_| stream_for(params, &model, cfg))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut obs = (
+        MetricsObserver::new(stream_for(params, &model, cfg)?),
+        PathsObserver {
+            total,
+            paths,
+            dot: [[0.0; 3]; crate::model::paths::NPATHS],
+            total_sq: [0.0; 3],
+            seen: 0,
+        },
+    );
+    let summary = simulate(&model, &mut obs)?;
+    let mut outcome = finish(params, summary, obs.0.stream.finish(daily_hours))?;
+    outcome.paths = Some(obs.1.finish(daily_hours).map_err(|e| window_error(params, e))?);
+    Ok(outcome)
 }
 
 impl Outcome {
@@ -268,6 +380,7 @@ fn finish(
         summary,
         metrics,
         spectra,
+        paths: None,
     })
 }
 

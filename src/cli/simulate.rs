@@ -81,6 +81,10 @@ pub struct SimulateArgs {
     /// Rerun at dt/2 (and dt/4) and estimate each metric's discretization error.
     #[arg(long)]
     error_estimate: bool,
+    /// Say where the vibration comes from: each transfer path's share of
+    /// every axis and of a_hv (not with --trajectory).
+    #[arg(long, conflicts_with = "trajectory")]
+    paths: bool,
     /// Step levels of the error estimate: 3 (dt, dt/2, dt/4) or 2.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
     error_levels: u8,
@@ -180,6 +184,8 @@ struct SimulateJson<'a> {
     scheme: IntegrationScheme,
     #[serde(skip_serializing_if = "Option::is_none")]
     errors: Option<mitigate::simulation::ErrorBars>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    paths: Option<&'a Vec<mitigate::simulation::PathContribution>>,
     #[serde(flatten)]
     metrics: &'a Metrics,
 }
@@ -254,6 +260,7 @@ fn run_once(a: &SimulateArgs, p: &Params, cfg: &MetricsConfig) -> Result<Outcome
             }
             o
         }
+        None if a.paths => mitigate::simulation::run_paths(p, cfg, a.metrics.daily_hours)?,
         None => mitigate::simulation::run(p, cfg, a.metrics.daily_hours)?,
     })
 }
@@ -287,6 +294,7 @@ fn print_json(
         tightening: outcome.tightening(),
         scheme: p.integration.scheme,
         errors,
+        paths: outcome.paths.as_ref(),
         metrics: &outcome.metrics,
     };
     println!("{}", serde_json::to_string(&v)?);
@@ -332,6 +340,29 @@ fn print_summary(
     println!("  scheme {:?}, dt = {:e} s", p.integration.scheme, p.integration.dt_s);
     if let Some(e) = errors {
         print_errors(e);
+    }
+    if let Some(paths) = &outcome.paths {
+        print_paths(paths);
+    }
+}
+
+/// Each transfer path's share of every axis' Wh mean square and of a_hv².
+fn print_paths(paths: &[mitigate::simulation::PathContribution]) {
+    println!("  where the vibration comes from (share of the Wh mean square; the shares sum to 100 %):");
+    println!("    {:<14} {:>8} {:>8} {:>8} {:>8}", "path", "x", "y", "z", "a_hv");
+    for p in paths {
+        let s = p.share.to_array();
+        if s.iter().all(|v| *v == 0.0) {
+            continue;
+        }
+        println!(
+            "    {:<14} {:>7.1}% {:>7.1}% {:>7.1}% {:>7.1}%",
+            p.path,
+            100.0 * s[0],
+            100.0 * s[1],
+            100.0 * s[2],
+            100.0 * p.share_a_hv
+        );
     }
 }
 

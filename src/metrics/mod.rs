@@ -321,6 +321,8 @@ pub struct MetricsStream<T: Real = f64> {
     wh_sumsq: [T; 3],
     lp_sumsq: [T; 3],
     proc_n: u64,
+    /// The last Wh-weighted sample of the window (for a projection on it).
+    last_wh: [T; 3],
     /// Processing samples per statistics block, each lane's samples in its
     /// open block (a count, exact in f64) and running sums of the squared
     /// Wh signal, and each lane's block means (capacity fixed at `new`).
@@ -377,6 +379,7 @@ impl<T: Real> MetricsStream<T> {
             wh_sumsq: [z; 3],
             lp_sumsq: [z; 3],
             proc_n: 0,
+            last_wh: [z; 3],
             stat_len,
             stat_fill: z,
             stat_acc: [z; 3],
@@ -405,6 +408,22 @@ impl<T: Real> MetricsStream<T> {
     /// Rate at which the weighting runs, Hz.
     pub fn processing_rate(&self) -> f64 {
         self.proc_fs
+    }
+
+    /// Whether each input sample gives at most one processed sample (the
+    /// record is decimated or taken as it is, not interpolated).
+    pub fn at_most_one_per_sample(&self) -> bool {
+        !matches!(self.rate, RateChange::Interpolate(_))
+    }
+
+    /// How many Wh-weighted samples of the window were processed so far.
+    pub fn window_samples_processed(&self) -> u64 {
+        self.proc_n
+    }
+
+    /// The last Wh-weighted sample of the window, m/s² per axis.
+    pub fn last_weighted(&self) -> [T; 3] {
+        self.last_wh
     }
 
     /// Feeds sample `i` (0-based) of the record, one value a lane. Samples
@@ -465,6 +484,7 @@ impl<T: Real> MetricsStream<T> {
             self.raw_peak[c] = self.raw_peak[c].max(y[c].abs());
         }
         self.proc_n += 1;
+        self.last_wh = w;
         self.stat_fill += T::splat(1.0);
         // a block closes once it holds its length: at once for a plain
         // record, at the next cycle mark for one that marks its cycles

@@ -36,6 +36,8 @@ pub struct Structure {
     extended: Option<ExtendedStructure>,
     /// A person in the published loop.
     arm: bool,
+    /// Whether the paths' forces are recorded.
+    paths: bool,
 }
 
 impl Model {
@@ -49,6 +51,7 @@ impl Model {
             motor_control: self.motor_control,
             extended: self.ext.as_ref().map(|x| x.structure()),
             arm: self.arm.is_some(),
+            paths: self.paths,
         }
     }
 }
@@ -128,6 +131,7 @@ impl<T: Real> Model<T> {
                     body: super::hand_arm::BodyBlock::gather(&bodies),
                 })
             }),
+            paths: m.paths,
             ext: m.ext.as_ref().map(|_| {
                 let xs: Vec<&super::extended::Extended> =
                     parts.iter().map(|p| p.ext.as_deref().expect("one structure")).collect();

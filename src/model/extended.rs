@@ -68,6 +68,7 @@
 
 use super::hand_arm::ArmLinks;
 use super::inertia::{Inertias, CARRIER, HAM, HANDLE, MOT, N, PITCH, ROLL, X, Y, YAW, Z};
+use super::paths;
 use super::{contact, sign, Mask, Model, Real, State, StepRecord};
 use crate::error::ParamError;
 use crate::params::{ContactLaw, MechanismForm, Params};
@@ -93,7 +94,7 @@ impl SpringDamper {
 
 impl<T: Real> SpringDamper<T> {
     #[inline(always)]
-    fn force(&self, q: T, dq: T) -> T {
+    pub(super) fn force(&self, q: T, dq: T) -> T {
         self.k * q + self.b * dq
     }
 }
@@ -121,6 +122,12 @@ pub(super) struct Extended<T: Real = f64> {
     skin: [T; 3],
     /// An isolated handle's axial mass with the skin on it, kg (its entry of the mass matrix).
     handle_z_mass: T,
+    /// The receiver of the path contributions (`super::paths`): the inverse
+    /// of the mass matrix's block of the housing and the handle
+    /// ([`super::paths::RECEIVER`] rows and columns), and the block coupling
+    /// those rows to the mechanism's motor, hammer and carrier.
+    receiver_inv: [[T; paths::ROWS]; paths::ROWS],
+    receiver_mech: [[T; 3]; paths::ROWS],
 }
 
 /// The floating anvil's axial body and its contacts (see the module doc).
@@ -235,6 +242,32 @@ impl<T: Real> JointLoad<T> {
     }
 }
 
+/// The inverse of the mass matrix's block of the path receiver's rows.
+fn receiver_inverse(m: &super::inertia::MassMatrix) -> Result<[[f64; paths::ROWS]; paths::ROWS], ParamError> {
+    let r = paths::RECEIVER;
+    let block = nalgebra::SMatrix::<f64, { paths::ROWS }, { paths::ROWS }>::from_fn(|i, j| m[(r[i], r[j])]);
+    let inv = block.try_inverse().ok_or_else(|| ParamError::Invalid {
+        field: "mitigation.handle_mass_kg".into(),
+        value: 0.0,
+        fix: "the housing's block of the mass matrix is singular; check the handle and the tool's masses".into(),
+    })?;
+    Ok(std::array::from_fn(|i| std::array::from_fn(|j| inv[(i, j)])))
+}
+
+impl<T: Real> Extended<T> {
+    /// The receiver's accelerations for its generalised forces `q` (`super::paths`).
+    #[inline(always)]
+    pub(super) fn receive(&self, q: &[T; paths::ROWS]) -> [T; paths::ROWS] {
+        std::array::from_fn(|i| {
+            let mut a = T::zero();
+            for j in 0..paths::ROWS {
+                a += self.receiver_inv[i][j] * q[j];
+            }
+            a
+        })
+    }
+}
+
 fn to_rows(m: &super::inertia::MassMatrix) -> [[f64; N]; N] {
     let mut out = [[0.0; N]; N];
     for (i, row) in out.iter_mut().enumerate() {
@@ -342,6 +375,8 @@ impl Extended {
             arm,
             skin: inertias.skin_mass.unwrap_or([0.0; 3]),
             handle_z_mass: m[(HANDLE[2], HANDLE[2])],
+            receiver_inv: receiver_inverse(&m)?,
+            receiver_mech: std::array::from_fn(|i| [MOT, HAM, CARRIER].map(|j| m[(paths::RECEIVER[i], j)])),
             absorber: (mi.absorber_inertia_kgm2 > 0.0).then(|| {
                 let j = mi.absorber_inertia_kgm2;
                 (SpringDamper::tuned(j, mi.absorber_hz, mi.absorber_zeta), 1.0 / j)
@@ -516,15 +551,15 @@ impl<T: Real> Model<T> {
         // axis; the work pushes the anvil alone; the hand pushes along the
         // axis (its force at the grip, and the moment with which the wrist
         // keeps the tool in line with the bolt)
-        let (f_anvil, f_work) = match x.anvil {
-            None => (zero, zero),
+        let (f_anvil, f_work, f_housing) = match x.anvil {
+            None => (zero, zero, zero),
             Some(anv) => {
                 let [front, rear, work] = anv.forces::<SEMI>(s, anvil_rate, dt);
                 let f_pair = fp_ham_spring - f_fric;
                 let f_housing = f_pair - front + rear;
                 q[Z] += f_housing;
                 q[PITCH] += self.l_cg * f_housing - (self.l_cg - self.lg_v) * anv.feed;
-                (-f_pair + front - rear + work, work)
+                (-f_pair + front - rear + work, work, f_housing)
             }
         };
         let mut a = solve(&x.m_eff_inv, &q);
@@ -543,6 +578,28 @@ impl<T: Real> Model<T> {
                 q[k] = T::select(limited, q_lim[k], q[k]);
                 a[k] = T::select(limited, a_lim[k], a[k]);
             }
+        }
+        if self.paths {
+            let mech = [a[MOT], a[HAM], a[CARRIER]];
+            s.path_q = paths::extended(&paths::ExtendedForces {
+                fp_hor,
+                fp_ver,
+                tau_mot,
+                f_cam: -self.m_theta * roll_lift,
+                f_pub,
+                inertial: std::array::from_fn(|i| {
+                    -(x.receiver_mech[i][0] * mech[0]
+                        + x.receiver_mech[i][1] * mech[1]
+                        + x.receiver_mech[i][2] * mech[2])
+                }),
+                f_housing,
+                push: x.anvil.map_or(zero, |a| a.feed),
+                handle: x.handle.is_some(),
+                tau_absorber,
+                l_cg: self.l_cg,
+                lag_h: self.lag_h,
+                lg_v: self.lg_v,
+            });
         }
         // the socket drives the joint; the joint's reaction goes to the workpiece
         let (tau_socket, w_joint) = x.joint.map_or((zero, zero), |j| {
@@ -772,6 +829,8 @@ impl<T: Real> Extended<T> {
             }),
             skin: std::array::from_fn(|k| g(&|e| e.skin[k])),
             handle_z_mass: g(&|e| e.handle_z_mass),
+            receiver_inv: std::array::from_fn(|i| std::array::from_fn(|j| g(&|e| e.receiver_inv[i][j]))),
+            receiver_mech: std::array::from_fn(|i| std::array::from_fn(|j| g(&|e| e.receiver_mech[i][j]))),
             anvil: x.anvil.map(|a0| {
                 let a = |e: &Extended| e.anvil.expect("one structure");
                 AnvilAxial {

@@ -103,6 +103,16 @@ impl<T: Real> ArmLinks<T> {
     /// body and cancels on the masses.
     #[inline(always)]
     pub(super) fn forces(&self, s: &State<T>, xh: &[T; 3], vh: &[T; 3]) -> ArmForces<T> {
+        let mut out = self.linear_forces(s, xh, vh);
+        out.hand[2] += self.push;
+        out.body[2] += self.push;
+        out
+    }
+
+    /// The links' forces without the push: what they add to it as the arm
+    /// and the handle move (linear in their states).
+    #[inline(always)]
+    pub(super) fn linear_forces(&self, s: &State<T>, xh: &[T; 3], vh: &[T; 3]) -> ArmForces<T> {
         let zero = T::zero();
         let mut out = ArmForces {
             hand: [zero; 3],
@@ -119,8 +129,6 @@ impl<T: Real> ArmLinks<T> {
             out.hand[a] = f1;
             out.body[a] = f4;
         }
-        out.hand[2] += self.push;
-        out.body[2] += self.push;
         out
     }
 

@@ -19,6 +19,7 @@ pub mod batch;
 mod extended;
 mod hand_arm;
 pub mod inertia;
+pub mod paths;
 
 pub use crate::lanes::{LaneMask, Lanes, Mask, Real};
 pub use batch::{lane_width, simulate_batch, Structure};
@@ -81,6 +82,9 @@ pub struct Model<T: Real = f64> {
     /// A person holding the tool in the published loop (the extended
     /// equations hold theirs in `ext`); `None` = the spring hand.
     arm: Option<Box<hand_arm::PublishedArm<T>>>,
+    /// Whether each step records the forces of every transfer path on the
+    /// housing ([`State::path_q`], `paths`): for the path contributions.
+    paths: bool,
     m_ham: T,
     q_ham_0: T,
     qp_ham_0: T,
@@ -165,6 +169,11 @@ pub struct State<T: Real = f64> {
     pub arm_v: [[T; crate::arm::MAX_MASSES]; 3],
     /// Approach speed at first touch of the two teeth, m/s (Hunt–Crossley law).
     pub onset_speed: [T; 2],
+    /// The generalised forces each transfer path put on the housing (x, y,
+    /// z, roll, pitch, yaw) and an isolated handle (x, y, z) at the last
+    /// step, N and N m, when the model records them ([`Model::with_paths`];
+    /// zeros otherwise). See [`paths`].
+    pub path_q: [[T; paths::ROWS]; paths::NPATHS],
     /// Revolution counters of the code [`n_ham`, `n_anv`, `n_anv2`].
     pub n_rev: [T; 3],
     /// Strike events in progress at the two teeth [`imp_event1`, `imp_event2`].
@@ -295,6 +304,11 @@ pub trait Observer {
     fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
         self.observe(i, &rec.lane(l));
     }
+
+    /// Each transfer path's contribution to the sensor's acceleration at
+    /// step `i` (see [`LaneObserver::observe_paths`]); by default ignored.
+    #[inline(always)]
+    fn observe_paths(&mut self, _i: u64, _contributions: &[[f64; 3]; paths::NPATHS]) {}
 }
 
 impl Observer for () {
@@ -315,6 +329,11 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.observe_lane(i, rec, l);
         self.1.observe_lane(i, rec, l);
     }
+    #[inline(always)]
+    fn observe_paths(&mut self, i: u64, c: &[[f64; 3]; paths::NPATHS]) {
+        self.0.observe_paths(i, c);
+        self.1.observe_paths(i, c);
+    }
 }
 
 impl<O: Observer> Observer for &mut O {
@@ -326,6 +345,10 @@ impl<O: Observer> Observer for &mut O {
     fn observe_lane<T: Real>(&mut self, i: u64, rec: &StepRecord<T>, l: usize) {
         (**self).observe_lane(i, rec, l);
     }
+    #[inline(always)]
+    fn observe_paths(&mut self, i: u64, c: &[[f64; 3]; paths::NPATHS]) {
+        (**self).observe_paths(i, c);
+    }
 }
 
 /// Receives every step of a batch's lanes at once ([`batch`]): an observer
@@ -335,6 +358,13 @@ impl<O: Observer> Observer for &mut O {
 /// reported), padding lanes are (they repeat a run and are not reported).
 pub trait LaneObserver<T: Real> {
     fn observe_lanes(&mut self, i: u64, rec: &StepRecord<T>, live: T::Mask);
+
+    /// Each transfer path's contribution to the sensor's acceleration at
+    /// step `i` (x, y, z, m/s², per path of [`paths::PATHS`]), right after
+    /// [`LaneObserver::observe_lanes`] of the same step, when the model
+    /// records the paths ([`Model::with_paths`]).
+    #[inline(always)]
+    fn observe_paths(&mut self, _i: u64, _contributions: &[[T; 3]; paths::NPATHS], _live: T::Mask) {}
 
     /// The lanes' runs have ended (an observer that holds lane state hands
     /// each run its own here).
@@ -381,6 +411,14 @@ impl<T: Real, O: Observer> LaneObserver<T> for PerLane<'_, O> {
         for (l, o) in self.0.iter_mut().enumerate() {
             if live.lane(l) {
                 o.observe_lane(i, rec, l);
+            }
+        }
+    }
+    #[inline(always)]
+    fn observe_paths(&mut self, i: u64, c: &[[T; 3]; paths::NPATHS], live: T::Mask) {
+        for (l, o) in self.0.iter_mut().enumerate() {
+            if live.lane(l) {
+                o.observe_paths(i, &c.map(|p| p.map(|v| v.lane(l))));
             }
         }
     }
@@ -586,6 +624,7 @@ impl Model {
             converged: p.integration.scheme == IntegrationScheme::Converged,
             ext: None,
             arm: None,
+            paths: false,
             m_ham,
             q_ham_0: h.q_ham_0,
             qp_ham_0: h.qp_ham_0,
@@ -722,6 +761,7 @@ impl<T: Real> Model<T> {
             work_q: anvil.map_or(z, |a| a.work_q_rest),
             arm_x: [[z; crate::arm::MAX_MASSES]; 3],
             arm_v: [[z; crate::arm::MAX_MASSES]; 3],
+            path_q: [[z; paths::ROWS]; paths::NPATHS],
             onset_speed: [z; 2],
             n_rev: [T::splat(1.0); 3],
             impact_event: [T::Mask::splat(false); 2],
@@ -1045,6 +1085,17 @@ impl<T: Real> Model<T> {
         let dpcg_y = fp_hor - f_tran - f_tran_t;
         let dpcg_v = -fp_ver - f_vert - f_vert_t;
         let dpj_z = self.lag_h * fp_hor - r.tau_vert - self.lag_h * f_tran_t;
+        if self.paths {
+            s.path_q = paths::published_loop(&paths::PublishedForces {
+                f_axial: f_axial_housing,
+                f_cam: -self.m_theta * (f_ham_spring - fp_ham_spring),
+                fp_hor,
+                fp_ver,
+                tau_mot,
+                l_cg: self.l_cg,
+                lag_h: self.lag_h,
+            });
+        }
         // a person's skin rides on the grip point: the body's rates from its block
         let [dpcg_y, dpcg_v, dpm_cg, dpj_cg, dpj_y, dpj_z] = match &self.arm {
             None => [dpcg_y, dpcg_v, dpm_cg, dpj_cg, dpj_y, dpj_z],
@@ -1129,10 +1180,19 @@ impl<T: Real> Model<T> {
         s.y_ham += r.dq_ham * dt;
         s.q_impact[0] += r.dq_p[0] * dt;
         s.q_impact[1] += r.dq_p[1] * dt;
+        self.move_restraints(s, v, &r.grip, &r.tip);
+    }
+
+    /// The displacement part of an Euler step of the restraints at the grip
+    /// and the tip: the grip's and the tip's deflections at `grip` and `tip`
+    /// (m/s), the torsional twists with the body's rates.
+    #[inline(always)]
+    fn move_restraints(&self, s: &mut State<T>, v: &Velocities<T>, grip: &[T; 3], tip: &[T; 3]) {
+        let dt = self.dt;
         s.q_roll_grip += v.w_cg * dt;
         for k in 0..3 {
-            s.q_grip[k] += r.grip[k] * dt;
-            s.q_tip[k] += r.tip[k] * dt;
+            s.q_grip[k] += grip[k] * dt;
+            s.q_tip[k] += tip[k] * dt;
         }
         s.qtau_grip[2] += v.w_cg * dt;
         s.qtau_grip[0] += v.w_y * dt;
@@ -1588,6 +1648,8 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
     let mut live_bits = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
     let mut short_of_target = T::Mask::splat(true);
     let mut was_event = 0u64;
+    // a receiver per transfer path, when the model records them
+    let mut receivers = model.paths.then(|| paths::Receivers::new(model));
     for i in 0..model.steps {
         if i == model.window_start {
             sums.output_angle_0 = s.joint_angle;
@@ -1595,6 +1657,9 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         let rec = step.step(model, &mut s);
         let in_window = i >= model.window_start;
         obs.observe_lanes(i, &rec, live);
+        if let Some(r) = &mut receivers {
+            obs.observe_paths(i, &r.step(model, &s), live);
+        }
         // outside strike events (and after the step that ended one, which
         // closed its blow) a step changes no lane's tally: only the live
         // lanes in an event now or at the last step are looked at

@@ -592,6 +592,7 @@ pub fn search(
                     form: String::new(),
                     swept: v.swept.clone(),
                     params: p,
+                    paths: false,
                 };
                 evaluated.insert(k, spec.index);
                 variants.push(v);

@@ -1,8 +1,10 @@
 //! Measuring a study: the measurements it is compared with, validation and
-//! the calibration search, the sensitivity analysis of a design, and the
-//! Pareto front of vibration against tightening.
+//! the calibration search, the sensitivity analysis of a design, the
+//! Pareto front of vibration against tightening, and where the vibration
+//! comes from (the transfer paths).
 
 pub mod calibrate;
 pub mod measure;
 pub mod pareto;
+pub mod paths;
 pub mod sensitivity;

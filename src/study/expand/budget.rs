@@ -40,6 +40,13 @@ pub const NS_PER_STEP_CONVERGED_EXTENDED: f64 = 190.0;
 /// lanes; the larger, rounded up.
 pub const PERSON_COST: f64 = 1.4;
 
+/// What a run that decomposes its vibration into its transfer paths costs
+/// against the same run alone: seven receivers and eight metrics streams
+/// beside the model (`mitigate simulate --paths`, 1.1 s of the test
+/// condition with a person, 19 December 2026: 0.55–0.88 s against 0.10–0.12
+/// s alone, 5–8×), rounded up.
+pub const PATH_COST: f64 = 9.0;
+
 /// The cost of one step of a run with these parameters, ns: by the form
 /// of its equations and its scheme, one run at a time.
 pub fn scalar_ns_per_step(p: &Params) -> f64 {

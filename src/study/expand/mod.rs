@@ -70,6 +70,10 @@ pub struct RunSpec {
     pub form: String,
     pub swept: Point,
     pub params: Params,
+    /// Whether the run decomposes its vibration into its transfer paths
+    /// (the study's `paths`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub paths: bool,
 }
 
 /// One model form of a study with `forms`, as expanded.
@@ -646,11 +650,21 @@ fn study_cost(file: &StudyFile, costed: &[Costed], hands: usize) -> Result<Cost,
             extra = extra.and(calibration_grid_cost(c, measurements));
         }
         None => {
+            // a run that decomposes its paths runs alone, at PATH_COST its step
+            let apart = |p: &Params| p.steps() as f64 * factor * budget::PATH_COST;
             for c in costed {
                 let h = c.hands as u128;
-                work.add(c.base, c.base.steps() as f64 * factor, h);
+                if s.paths.decomposes(BASELINE) {
+                    work.add_apart(c.base, apart(c.base), h, 1);
+                } else {
+                    work.add(c.base, c.base.steps() as f64 * factor, h);
+                }
                 for ((n, p), v) in counts.iter().zip(&c.probes).zip(&s.variants) {
-                    add_variant_runs(&mut work, v, p, *n, h, factor);
+                    if s.paths.decomposes(&v.name) {
+                        work.add_apart(p, apart(p), n.saturating_mul(h), 1);
+                    } else {
+                        add_variant_runs(&mut work, v, p, *n, h, factor);
+                    }
                 }
             }
             for (n, v) in counts.iter().zip(&s.variants) {
@@ -1013,6 +1027,7 @@ fn variant_runs(
                 form: form.to_string(),
                 swept: v.swept.clone(),
                 params,
+                paths: file.study.paths.decomposes(&v.name),
             })
         })
         .collect()

@@ -20,6 +20,12 @@ pub struct Study {
     pub purpose: String,
     /// The configuration every variant starts from.
     pub baseline: Baseline,
+    /// Which runs decompose their vibration into its transfer paths (where
+    /// it enters the housing: `paths.csv` and the report's "Where the
+    /// vibration comes from"): `None` (default), `Baseline` (the baseline's
+    /// runs) or `All`. Such runs go one at a time, several times slower.
+    #[serde(default)]
+    pub paths: PathRuns,
     /// Hand population; every variant runs with every hand. Default: `sample-1` … `sample-5`.
     #[serde(default = "default_hands")]
     pub hands: Vec<HandRef>,
@@ -102,6 +108,26 @@ pub struct Study {
     /// Default: [`DEFAULT_MEASUREMENT_UNCERTAINTY_SOURCE`].
     #[serde(default = "default_measurement_uncertainty_source")]
     pub measurement_uncertainty_source: String,
+}
+
+/// Which runs of a study decompose their vibration into transfer paths.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum PathRuns {
+    #[default]
+    None,
+    Baseline,
+    All,
+}
+
+impl PathRuns {
+    /// Whether the runs of `variant` decompose.
+    pub fn decomposes(self, variant: &str) -> bool {
+        match self {
+            PathRuns::None => false,
+            PathRuns::Baseline => variant == BASELINE,
+            PathRuns::All => true,
+        }
+    }
 }
 
 /// Default standard uncertainty of a measured Wh RMS value, %.

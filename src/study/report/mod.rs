@@ -161,6 +161,10 @@ fn write_run_tables(
     let mut runs = tables::runs_frame(plan, results)?;
     tables::write_csv(&mut runs, &dir.join(names::RUNS_CSV))?;
     tables::write_parquet(&mut runs, &dir.join(names::RUNS_PARQUET))?;
+    if let Some((mut paths, mut bands)) = crate::study::analysis::paths::frames(results)? {
+        tables::write_csv(&mut paths, &dir.join(names::PATHS_CSV))?;
+        tables::write_csv(&mut bands, &dir.join(names::PATH_BANDS_CSV))?;
+    }
     Ok(runs)
 }
 
@@ -255,6 +259,7 @@ fn ranking_report(
         out,
     )?;
     insert_declaration(&mut doc, declared);
+    insert_paths(&mut doc, plan, results);
     write_documents(&doc, dir)?;
     Ok(top)
 }
@@ -267,6 +272,17 @@ fn declaration_part(plan: &Plan, results: &[RunResult], dir: &Path) -> Result<Op
     let rows = declaration::rows(plan, results);
     tables::write_csv(&mut declaration::frame(plan, &rows)?, &dir.join(names::DECLARATION))?;
     Ok(declaration::section(plan, &rows, declaration::measured(plan).as_ref()))
+}
+
+/// Where the vibration comes from goes after the baseline and the declaration.
+fn insert_paths(doc: &mut Document, plan: &Plan, results: &[RunResult]) {
+    if let Some(s) = crate::study::analysis::paths::section(plan, results) {
+        let at = ["Declaration", "Baseline"]
+            .iter()
+            .find_map(|h| doc.sections.iter().position(|s| s.heading == *h))
+            .map_or(0, |i| i + 1);
+        doc.sections.insert(at, s);
+    }
 }
 
 /// The declaration goes right after the baseline (first when there is none).
@@ -346,6 +362,7 @@ fn forms_report(
     let declared = declaration_part(plan, results, dir)?;
     let mut doc = content::forms_document(plan, results, &parts, &figures, out)?;
     insert_declaration(&mut doc, declared);
+    insert_paths(&mut doc, plan, results);
     write_documents(&doc, dir)?;
     let mut top = vec![];
     for p in &parts {

@@ -17,6 +17,10 @@ pub const VALIDATION: &str = "validation.csv";
 pub const CALIBRATION: &str = "calibration.csv";
 /// The declared emission a_hd ± K (studies with a type test).
 pub const DECLARATION: &str = "declaration.csv";
+/// Where the vibration comes from (studies with `paths: true`): per run,
+/// path and axis, and the paths' one-third-octave bands.
+pub const PATHS_CSV: &str = "paths.csv";
+pub const PATH_BANDS_CSV: &str = "path_bands.csv";
 /// Sensitivity indices and the design's samples (sensitivity studies).
 pub const SENSITIVITY: &str = "sensitivity.csv";
 pub const SAMPLES: &str = "samples.csv";
@@ -29,7 +33,7 @@ pub const MANIFEST: &str = "manifest.json";
 pub const CALIBRATED_HANDS: &str = "calibrated-hands.ron";
 
 /// The fixed data and document files of a report.
-pub const FILES: [&str; 13] = [
+pub const FILES: [&str; 15] = [
     RESULTS,
     SPECTRA,
     RUNS_CSV,
@@ -40,6 +44,8 @@ pub const FILES: [&str; 13] = [
     DECLARATION,
     SENSITIVITY,
     SAMPLES,
+    PATHS_CSV,
+    PATH_BANDS_CSV,
     REPORT_MD,
     REPORT_HTML,
     MANIFEST,

@@ -19,10 +19,15 @@ pub fn compute(spec: &RunSpec, settings: &RunSettings) -> RunResult {
 /// Computes one run whose hash is already known.
 fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunResult {
     let t0 = Instant::now();
-    let outcome = match settings.error_levels {
-        None => simulation::run(&spec.params, &settings.metrics, settings.daily_hours).map(|o| (o, None)),
-        Some(levels) => simulation::run_estimated(&spec.params, &settings.metrics, settings.daily_hours, levels)
-            .map(|(o, e)| (o, Some(e))),
+    let (p, cfg, hours) = (&spec.params, &settings.metrics, settings.daily_hours);
+    let outcome = match (settings.error_levels, spec.paths) {
+        (None, false) => simulation::run(p, cfg, hours).map(|o| (o, None)),
+        (Some(levels), false) => simulation::run_estimated(p, cfg, hours, levels).map(|(o, e)| (o, Some(e))),
+        // the path contributions at the run's step, the error bars from reruns without them
+        (levels, true) => simulation::run_paths(p, cfg, hours).and_then(|o| match levels {
+            None => Ok((o, None)),
+            Some(l) => simulation::error_bars(p, cfg, hours, l, &o).map(|e| (o, Some(e))),
+        }),
     };
     result(spec, hash, outcome, t0.elapsed().as_secs_f64())
 }
@@ -30,6 +35,13 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
 /// Computes runs in SIMD lanes of `width` ([`simulation::run_batch`]);
 /// each run's wall time is its share of the batch's.
 fn compute_batch(batch: &[(&RunSpec, String)], settings: &RunSettings, width: usize) -> Vec<RunResult> {
+    if batch.iter().any(|(spec, _)| spec.paths) {
+        // the path contributions run one at a time
+        return batch
+            .iter()
+            .map(|(spec, hash)| compute_hashed(spec, settings, hash.clone()))
+            .collect();
+    }
     let t0 = Instant::now();
     let params: Vec<&crate::params::Params> = batch.iter().map(|(spec, _)| &spec.params).collect();
     let outcomes = simulation::run_batch_estimated(
@@ -67,6 +79,7 @@ fn result(
                 metrics: o.metrics,
                 spectra: Some(o.spectra),
                 errors,
+                paths: o.paths,
             })),
             Err(e) => Outcome::Failed { reason: e.to_string() },
         },
@@ -85,10 +98,16 @@ fn result(
 /// ones to finish are short; the numbers do not depend on any of this.
 /// The cost estimate counts the same batches (`expand::budget::batch_shape`).
 pub fn batches(specs: &[RunSpec], todo: &[usize], width: usize) -> Vec<(Vec<usize>, usize)> {
-    let mut groups: Vec<(Option<crate::model::Structure>, f64, Vec<usize>)> = Vec::new();
+    /// A batch's key: the structure, and whether its runs decompose paths.
+    type Key = Option<(crate::model::Structure, bool)>;
+    let mut groups: Vec<(Key, f64, Vec<usize>)> = Vec::new();
     for &k in todo {
         let p = &specs[k].params;
-        let key = crate::model::Model::new(p).ok().map(|m| m.structure());
+        // the runs that decompose their paths batch apart (each is then
+        // computed on its own, see `compute_batch`)
+        let key = crate::model::Model::new(p)
+            .ok()
+            .map(|m| (m.structure(), specs[k].paths));
         match groups.iter_mut().find(|g| key.is_some() && g.0 == key) {
             Some(g) => g.2.push(k),
             None => groups.push((

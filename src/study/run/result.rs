@@ -42,6 +42,8 @@ pub struct Computed {
     pub summary: SimSummary,
     /// Discretization errors, when the study asked for them.
     pub errors: Option<ErrorBars>,
+    /// Where the vibration comes from, when the study asked (`paths: true`).
+    pub paths: Option<Vec<crate::simulation::PathContribution>>,
 }
 
 /// Everything a study keeps of one run.
@@ -133,6 +135,8 @@ struct StoredRun {
     summary: Option<SimSummary>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     errors: Option<ErrorBars>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    paths: Option<Vec<crate::simulation::PathContribution>>,
     wall_s: f64,
     #[serde(default)]
     cached: bool,
@@ -140,12 +144,19 @@ struct StoredRun {
 
 impl From<RunResult> for StoredRun {
     fn from(r: RunResult) -> Self {
-        let (status, metrics, spectra, summary, errors) = match r.outcome {
+        let (status, metrics, spectra, summary, errors, paths) = match r.outcome {
             Outcome::Computed(c) => {
                 let c = *c;
-                (StoredStatus::Ok, Some(c.metrics), c.spectra, Some(c.summary), c.errors)
+                (
+                    StoredStatus::Ok,
+                    Some(c.metrics),
+                    c.spectra,
+                    Some(c.summary),
+                    c.errors,
+                    c.paths,
+                )
             }
-            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None),
+            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None, None),
         };
         StoredRun {
             index: r.index,
@@ -160,6 +171,7 @@ impl From<RunResult> for StoredRun {
             spectra,
             summary,
             errors,
+            paths,
             wall_s: r.wall_s,
             cached: r.cached,
         }
@@ -176,6 +188,7 @@ impl TryFrom<StoredRun> for RunResult {
                     spectra: s.spectra,
                     summary,
                     errors: s.errors,
+                    paths: s.paths,
                 })),
                 _ => return Err(format!("run {} is marked ok but lacks its metrics", s.index)),
             },
@@ -215,6 +228,9 @@ pub fn run_hash(spec: &RunSpec, settings: &RunSettings) -> String {
     if let Some(levels) = settings.error_levels {
         h.update(b"error-levels");
         h.update([levels]);
+    }
+    if spec.paths {
+        h.update(b"paths");
     }
     hex(&h.finalize())
 }

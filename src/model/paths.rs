@@ -1,0 +1,391 @@
+//! Where the vibration comes from: the sensor's acceleration split into the
+//! contributions of the forces that enter the housing (operational transfer
+//! path analysis by superposition).
+//!
+//! The housing (with an isolated handle, if any) and its linear restraints
+//! — the operator's hand (the spring hand, or a person's arm), the tip's
+//! restraint, the torsional grip restraints, the handle's mount — form a
+//! linear *receiver*. Everything else that acts on it is a recorded interface
+//! force or moment, a *path* ([`PATHS`]): what the anvil's teeth put on the
+//! bearings, the motor's reaction, the cam's torque, the hammer spring's seat
+//! and floor (the mechanism's axial reaction), the floating anvil's thrust
+//! faces, the operator's push, a roll absorber's torque. The work's
+//! compressive contact acts on the floating anvil, which reaches the housing
+//! through the thrust faces: a nonlinear contact is a recorded interface
+//! force like the others, so superposition holds for any law.
+//!
+//! Each step the model records every path's generalised forces on the
+//! receiver's rows ([`super::State::path_q`]); a copy of the receiver per
+//! path, driven by that path alone and stepped with the model's own
+//! equations and scheme ([`Receivers`]), gives that path's contribution to
+//! the sensor's acceleration. The receiver is linear and starts at rest as
+//! the tool does, so the contributions sum to the sensor's acceleration
+//! (to rounding); a path whose forces are zero contributes zero. In the
+//! extended equations the mechanism's coupling through the mass matrix is
+//! the interface force −M_bo·a_o (its axial rows to the spring seat, its roll
+//! row to the cam) and the motor's torque is the one the roll feedback and
+//! the torque limit leave (`τ_mot`), so the receiver takes the plain mass
+//! matrix's body block.
+//!
+//! The method is the operational (in-situ) form of transfer path analysis:
+//! the interface forces are known in the model, so the receiver's response to
+//! each is computed instead of measured (cf. ISO 20270:2019, which describes
+//! the characterisation of a source by blocked forces and the prediction of
+//! a receiver's response by superposition of interface forces through
+//! transfer functions; van der Seijs, de Klerk & Rixen 2016, Mech. Syst.
+//! Signal Process. 68–69:217, for the family of methods).
+
+use super::extended::Extended;
+use super::inertia::{HANDLE, PITCH, ROLL, X, Y, YAW, Z};
+use super::{Model, State};
+use crate::lanes::Real;
+
+/// The paths, in the order of [`State::path_q`].
+pub const NPATHS: usize = 7;
+/// Rows of a path's generalised forces: the housing's x, y, z, roll, pitch,
+/// yaw and an isolated handle's x, y, z.
+pub const ROWS: usize = 9;
+
+/// A path: its name (in tables) and what it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathInfo {
+    pub name: &'static str,
+    pub description: &'static str,
+}
+
+/// The paths into the housing.
+pub const PATHS: [PathInfo; NPATHS] = [
+    PathInfo {
+        name: "bearings",
+        description: "the strike at the teeth: the anvil's lateral reaction on the housing's bearings and its moments (Fp_hor, Fp_ver)",
+    },
+    PathInfo {
+        name: "motor",
+        description: "the motor's reaction torque on the housing (with any roll feedback and the torque limit)",
+    },
+    PathInfo {
+        name: "cam",
+        description: "the cam's roll torque on the housing: the ramp carrying the spring and floor force (and, momentum-consistent, the hammer's lift coupled to the roll)",
+    },
+    PathInfo {
+        name: "spring-seat",
+        description: "the mechanism's axial reaction: the hammer spring's seat and the floor where they sit in the housing (published: their push; consistent: the hammer's and carrier's axial momentum change)",
+    },
+    PathInfo {
+        name: "thrust-faces",
+        description: "the floating anvil's thrust faces: the floor blow passed through the anvil into the housing",
+    },
+    PathInfo {
+        name: "push",
+        description: "the operator's push along the spindle (its force at the grip and the wrist's moment)",
+    },
+    PathInfo {
+        name: "absorber",
+        description: "a roll absorber's torque on the housing",
+    },
+];
+
+/// Index of a path by name.
+pub fn path_index(name: &str) -> Option<usize> {
+    PATHS.iter().position(|p| p.name == name)
+}
+
+const BEARINGS: usize = 0;
+const MOTOR: usize = 1;
+const CAM: usize = 2;
+const SEAT: usize = 3;
+const FACES: usize = 4;
+const PUSH: usize = 5;
+const ABSORBER: usize = 6;
+
+/// Receiver row of a mass-matrix index (x, y, z, roll, pitch, yaw, handle).
+pub(super) const RECEIVER: [usize; ROWS] = [X, Y, Z, ROLL, PITCH, YAW, HANDLE[0], HANDLE[1], HANDLE[2]];
+
+/// What the published loop puts on the housing besides its restraints.
+pub(super) struct PublishedForces<T> {
+    /// Spring + floor (+ friction) force on the housing along +z, N (`f_axial_housing`).
+    pub f_axial: T,
+    /// The cam's roll torque −m_θ·(F_spring − F_floor), N m.
+    pub f_cam: T,
+    /// The teeth's force components, N.
+    pub fp_hor: T,
+    pub fp_ver: T,
+    /// The motor's torque, N m.
+    pub tau_mot: T,
+    pub l_cg: T,
+    pub lag_h: T,
+}
+
+/// The paths' forces of a step of the published loop (the rows of its
+/// momentum rates, in their signs).
+#[inline(always)]
+pub(super) fn published_loop<T: Real>(f: &PublishedForces<T>) -> [[T; ROWS]; NPATHS] {
+    let mut q = [[T::zero(); ROWS]; NPATHS];
+    q[BEARINGS][0] = f.fp_hor;
+    q[BEARINGS][1] = -f.fp_ver;
+    q[BEARINGS][3] = -(f.l_cg * f.fp_hor);
+    q[BEARINGS][4] = f.lag_h * f.fp_ver;
+    q[BEARINGS][5] = f.lag_h * f.fp_hor;
+    q[MOTOR][3] = -f.tau_mot;
+    q[CAM][3] = f.f_cam;
+    q[SEAT][2] = f.f_axial;
+    q[SEAT][4] = f.l_cg * f.f_axial;
+    q
+}
+
+/// What the extended equations put on the housing besides its restraints.
+pub(super) struct ExtendedForces<T> {
+    pub fp_hor: T,
+    pub fp_ver: T,
+    pub tau_mot: T,
+    /// −m_θ·(the lift force the roll sees), N m.
+    pub f_cam: T,
+    /// The published form's push of spring and floor on the housing, N.
+    pub f_pub: T,
+    /// The mechanism's coupling through the mass matrix, −M_bo·a_o, on the receiver's rows.
+    pub inertial: [T; ROWS],
+    /// The floating anvil's force on the housing through the floor pair and the faces, N.
+    pub f_housing: T,
+    /// The operator's push (feed), N, and whether the hand holds an isolated handle.
+    pub push: T,
+    pub handle: bool,
+    pub tau_absorber: T,
+    pub l_cg: T,
+    pub lag_h: T,
+    pub lg_v: T,
+}
+
+/// The paths' forces of a step of the extended equations.
+#[inline(always)]
+pub(super) fn extended<T: Real>(f: &ExtendedForces<T>) -> [[T; ROWS]; NPATHS] {
+    let mut q = [[T::zero(); ROWS]; NPATHS];
+    q[BEARINGS][0] = f.fp_hor;
+    q[BEARINGS][1] = -f.fp_ver;
+    q[BEARINGS][3] = -(f.l_cg * f.fp_hor);
+    q[BEARINGS][4] = f.lag_h * f.fp_ver;
+    q[BEARINGS][5] = f.lag_h * f.fp_hor;
+    q[MOTOR][3] = -f.tau_mot;
+    q[CAM][3] = f.f_cam + f.inertial[3];
+    for r in [0, 1, 2, 4, 5, 6, 7, 8] {
+        q[SEAT][r] = f.inertial[r];
+    }
+    q[SEAT][2] += f.f_pub;
+    q[SEAT][4] += f.l_cg * f.f_pub;
+    q[FACES][2] = f.f_housing;
+    q[FACES][4] = f.l_cg * f.f_housing;
+    // the push: at the grip (or on the handle) and the wrist's moment
+    // (l_cg − l_g,v)·F that keeps the tool in line with the bolt
+    if f.handle {
+        q[PUSH][8] = -f.push;
+        q[PUSH][4] = -((f.l_cg - f.lg_v) * f.push);
+    } else {
+        q[PUSH][2] = -f.push;
+        q[PUSH][4] = -(f.lg_v * f.push) - (f.l_cg - f.lg_v) * f.push;
+    }
+    q[ABSORBER][3] = -f.tau_absorber;
+    q
+}
+
+/// A receiver per path: the housing and its restraints driven by that path
+/// alone, stepped with the model.
+#[derive(Debug, Clone)]
+pub struct Receivers<T: Real = f64> {
+    states: Vec<State<T>>,
+}
+
+impl<T: Real> Receivers<T> {
+    /// Receivers at rest (the tool's restraints start undeflected).
+    pub fn new(model: &Model<T>) -> Self {
+        Receivers {
+            states: (0..NPATHS).map(|_| model.initial_state()).collect(),
+        }
+    }
+
+    /// Steps each receiver with its path's forces of the model's last step
+    /// (in `full`); each path's contribution to the sensor's acceleration x, y, z, m/s².
+    #[inline(always)]
+    pub fn step(&mut self, model: &Model<T>, full: &State<T>) -> [[T; 3]; NPATHS] {
+        std::array::from_fn(|p| model.receive(&mut self.states[p], &full.path_q[p]))
+    }
+}
+
+impl<T: Real> Model<T> {
+    /// Records the paths' forces at every step from now on (see [`paths`](self)).
+    pub fn with_paths(mut self) -> Self {
+        self.paths = true;
+        self
+    }
+
+    /// Whether the model records the paths' forces.
+    pub fn records_paths(&self) -> bool {
+        self.paths
+    }
+
+    /// One step of a receiver `s` driven by the generalised forces `q`: the
+    /// model's body rows with its restraints and nothing else; the sensor's acceleration.
+    #[inline(always)]
+    fn receive(&self, s: &mut State<T>, q: &[T; ROWS]) -> [T; 3] {
+        match (&self.ext, self.converged) {
+            (None, false) => self.receive_published::<false>(s, q),
+            (None, true) => self.receive_published::<true>(s, q),
+            (Some(x), false) => self.receive_extended::<false>(x, s, q),
+            (Some(x), true) => self.receive_extended::<true>(x, s, q),
+        }
+    }
+
+    /// The published loop's body rows (as [`Model::step`] writes them) with
+    /// the restraints only, plus `q`.
+    #[inline(always)]
+    fn receive_published<const SEMI: bool>(&self, s: &mut State<T>, q: &[T; ROWS]) -> [T; 3] {
+        let dt = self.dt;
+        let v = self.velocities(s);
+        let grip = self.grip_point_velocity(&v);
+        let arm = self.arm.as_ref().map(|a| a.links.linear_forces(s, &s.q_grip, &grip));
+        let [f_tran, f_vert, f_long] = match &arm {
+            Some(f) => f.hand,
+            None => self.hand_forces(&s.q_grip, &grip),
+        };
+        let r = self.restraints(s, &v);
+        let [f_tran_t, f_vert_t, f_long_t] = r.f_tip;
+        let rates = [
+            q[0] - f_tran - f_tran_t,
+            q[1] - f_vert - f_vert_t,
+            q[2] - f_long - f_long_t,
+            q[3] - r.tau_grip - self.lg_v * f_tran - r.tau_long + self.l_cg * f_tran_t,
+            q[4] - self.lg_h * f_vert - self.lg_v * f_long - r.tau_tran + self.lag_h * f_vert_t - self.l_cg * f_long_t,
+            q[5] - r.tau_vert - self.lag_h * f_tran_t,
+        ];
+        let rates = match &self.arm {
+            None => rates,
+            Some(a) => a.body.rates(rates),
+        };
+        let [dpcg_y, dpcg_v, dpm_cg, dpj_cg, dpj_y, dpj_z] = rates;
+        let accel = [
+            dpcg_y * self.inv_m_cg - self.ls_v * dpj_cg * self.inv_j_roll - self.ls_h * dpj_z * self.inv_j_yaw,
+            -dpcg_v * self.inv_m_cg - self.ls_h * dpj_y * self.inv_j_pitch,
+            dpm_cg * self.inv_m_cg + self.ls_v * dpj_y * self.inv_j_pitch,
+        ];
+        s.p_x += dpcg_y * dt;
+        s.p_y += dpcg_v * dt;
+        s.p_z += dpm_cg * dt;
+        s.h_roll += dpj_cg * dt;
+        s.h_pitch += dpj_y * dt;
+        s.h_yaw += dpj_z * dt;
+        if SEMI {
+            let v1 = self.velocities(s);
+            self.move_restraints(s, &v1, &self.grip_point_velocity(&v1), &self.tip_velocity(&v1));
+        } else {
+            self.move_restraints(s, &v, &grip, &r.dq_tip);
+        }
+        if let (Some(a), Some(f)) = (&self.arm, &arm) {
+            a.links.advance::<SEMI>(s, f, dt);
+        }
+        accel
+    }
+
+    /// The extended equations' body rows (and an isolated handle's) with the
+    /// restraints only, plus `q`, solved with the body block of the mass matrix.
+    #[inline(always)]
+    fn receive_extended<const SEMI: bool>(&self, x: &Extended<T>, s: &mut State<T>, q: &[T; ROWS]) -> [T; 3] {
+        let dt = self.dt;
+        let zero = T::zero();
+        let v = self.velocities(s);
+        let grip = self.grip_point_velocity(&v);
+        let dq_hand = if x.handle.is_some() { s.handle_v } else { grip };
+        let arm = x.arm.as_ref().map(|a| a.linear_forces(s, &s.q_grip, &dq_hand));
+        let f_hand = match &arm {
+            Some(f) => f.hand,
+            None => self.hand_forces(&s.q_grip, &dq_hand),
+        };
+        let (f_body, dq_mount) = match &x.handle {
+            None => (f_hand, [zero; 3]),
+            Some(mount) => {
+                let dq_mount = [0, 1, 2].map(|k| grip[k] - s.handle_v[k]);
+                ([0, 1, 2].map(|k| mount[k].force(s.handle_q[k], dq_mount[k])), dq_mount)
+            }
+        };
+        let [fb_x, fb_y, fb_z] = f_body;
+        let r = self.restraints(s, &v);
+        let [f_tran_t, f_vert_t, mut f_long_t] = r.f_tip;
+        if x.anvil.is_some_and(|a| a.work.is_some()) {
+            f_long_t = zero;
+        }
+        let mut qb = [
+            q[0] - fb_x - f_tran_t,
+            q[1] - fb_y - f_vert_t,
+            q[2] - fb_z - f_long_t,
+            q[3] - r.tau_grip - self.lg_v * fb_x - r.tau_long + self.l_cg * f_tran_t,
+            q[4] - self.lg_h * fb_y - self.lg_v * fb_z - r.tau_tran + self.lag_h * f_vert_t - self.l_cg * f_long_t,
+            q[5] - r.tau_vert - self.lag_h * f_tran_t,
+            q[6],
+            q[7],
+            q[8],
+        ];
+        if x.handle.is_some() {
+            for k in 0..3 {
+                qb[6 + k] += f_body[k] - f_hand[k];
+            }
+        }
+        let a = x.receive(&qb);
+        let (ls_h, ls_v, lin) = match x.handle {
+            None => (self.ls_h, self.ls_v, [a[0], a[1], a[2]]),
+            Some(_) => (self.ls_h - self.lg_h, self.ls_v - self.lg_v, [a[6], a[7], a[8]]),
+        };
+        let accel = [
+            lin[0] - ls_v * a[3] - ls_h * a[5],
+            -lin[1] - ls_h * a[4],
+            lin[2] + ls_v * a[4],
+        ];
+        s.p_x += self.m_cg * a[0] * dt;
+        s.p_y += self.m_cg * a[1] * dt;
+        s.p_z += self.m_cg * a[2] * dt;
+        s.h_roll += self.j_roll * a[3] * dt;
+        s.h_pitch += self.j_pitch * a[4] * dt;
+        s.h_yaw += self.j_yaw * a[5] * dt;
+        if x.handle.is_some() {
+            for k in 0..3 {
+                s.handle_v[k] += a[6 + k] * dt;
+            }
+        }
+        if let (Some(l), Some(f)) = (&x.arm, &arm) {
+            l.advance::<SEMI>(s, f, dt);
+        }
+        let (v, hand_rate, tip_rate, mount_rate) = if SEMI {
+            let v1 = self.velocities(s);
+            let g1 = self.grip_point_velocity(&v1);
+            match x.handle {
+                None => (v1, g1, self.tip_velocity(&v1), [zero; 3]),
+                Some(_) => (
+                    v1,
+                    s.handle_v,
+                    self.tip_velocity(&v1),
+                    [0, 1, 2].map(|k| g1[k] - s.handle_v[k]),
+                ),
+            }
+        } else {
+            (v, dq_hand, r.dq_tip, dq_mount)
+        };
+        self.move_restraints(s, &v, &hand_rate, &tip_rate);
+        if x.handle.is_some() {
+            for k in 0..3 {
+                s.handle_q[k] += mount_rate[k] * dt;
+            }
+        }
+        accel
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_path_has_a_name_and_a_row_layout() {
+        assert_eq!(PATHS.len(), NPATHS);
+        for (k, p) in PATHS.iter().enumerate() {
+            assert_eq!(path_index(p.name), Some(k));
+            assert!(!p.description.is_empty());
+        }
+        assert_eq!(RECEIVER[3], ROLL);
+    }
+}
