@@ -361,7 +361,12 @@ pub struct Mitigation {
     pub axial_transmission: f64,
     /// Carrier isolator: natural frequency of the carrier (spindle, cam,
     /// return-spring seat, floor) plus hammer on its axial mount, Hz; 0 = no
-    /// isolator (carrier rigid in the housing). Needs the consistent form. Default 0.
+    /// isolator (carrier rigid in the housing). Needs a momentum-consistent
+    /// form: `Consistent` (the floor on the carrier) or `FloatingAnvil` (the
+    /// floor on the anvil, the rear thrust face on the carrier's spindle, and
+    /// the mount preloaded with what it carries at rest, the hammer spring's
+    /// preload or the operator's push where that is larger, so the carrier
+    /// sits where it is built). Default 0.
     pub isolator_hz: f64,
     /// Carrier isolator damping ratio, -. Default 0.2.
     pub isolator_zeta: f64,
@@ -387,6 +392,23 @@ pub struct Mitigation {
     pub handle_z_hz: f64,
     /// Handle mount damping ratio, -. Default 0.2.
     pub handle_zeta: f64,
+    /// Axial absorber: a mass on an axial spring-damper on the housing, on
+    /// the spindle axis (where the floor blow enters), kg; 0 = none. Added to
+    /// the tool. Default 0.
+    pub axial_absorber_mass_kg: f64,
+    /// Axial absorber natural frequency on the housing held fixed, Hz.
+    /// Default 42: the blow rate of the article's tool (`crate::arm::BLOW_RATE_HZ`).
+    pub axial_absorber_hz: f64,
+    /// Axial absorber damping ratio, -. Default 0.1.
+    pub axial_absorber_zeta: f64,
+    /// The axial stroke the tool has for the relative motion of an axial
+    /// mount or absorber inside the gear case (an isolated carrier, an axial
+    /// absorber, the floating anvil's travel on its thrust faces), m. Runs
+    /// whose travel exceeds it are flagged, not refused. Default 0.002: an
+    /// assumption (no published value was found) — half the hammer's 4 mm
+    /// lift (`anvil.height_m`), what a gear case of this size leaves without
+    /// lengthening the tool.
+    pub axial_stroke_m: f64,
 }
 
 /// A bolted joint on the anvil, with the joint rates of the ISO 5393:2017
@@ -643,6 +665,10 @@ impl Default for Mitigation {
             handle_y_hz: 200.0,
             handle_z_hz: 200.0,
             handle_zeta: 0.2,
+            axial_absorber_mass_kg: 0.0,
+            axial_absorber_hz: crate::arm::BLOW_RATE_HZ,
+            axial_absorber_zeta: 0.1,
+            axial_stroke_m: 2e-3,
         }
     }
 }
@@ -656,6 +682,9 @@ impl Default for Integration {
         }
     }
 }
+
+/// The path of the axial transmission share (the ideal cut of `RemoveAxialImpact`).
+pub const AXIAL_TRANSMISSION: &str = "mitigation.axial_transmission";
 
 /// Bound on ω·dt for the stiffest spring of the model: explicit Euler on a
 /// lightly damped oscillator loses accuracy (and then stability) beyond it.
@@ -734,6 +763,8 @@ const POSITIVE: &[&str] = &[
     "integration.window_s",
     "mitigation.carrier_mass_kg",
     "mitigation.absorber_hz",
+    "mitigation.axial_absorber_hz",
+    "mitigation.axial_stroke_m",
     "mitigation.handle_x_hz",
     "mitigation.handle_y_hz",
     "mitigation.handle_z_hz",
@@ -780,6 +811,8 @@ const NON_NEGATIVE: &[&str] = &[
     "mitigation.absorber_zeta",
     "mitigation.handle_mass_kg",
     "mitigation.handle_zeta",
+    "mitigation.axial_absorber_mass_kg",
+    "mitigation.axial_absorber_zeta",
     "joint.snug_share",
     "joint.socket_damping_ratio",
 ];
@@ -866,6 +899,7 @@ impl Params {
             || self.impact.law != ContactLaw::Published
             || m.isolator_hz > 0.0
             || m.absorber_inertia_kgm2 > 0.0
+            || m.axial_absorber_mass_kg > 0.0
             || m.handle_mass_kg > 0.0
             || self.joint.target_torque_nm.is_some()
             || self.joint.brake_torque_nm.is_some()
@@ -921,7 +955,7 @@ impl Params {
     }
 
     /// The mitigation elements within their physical range: a transmission
-    /// share at most 1; a carrier isolator only on the consistent mechanism,
+    /// share at most 1; a carrier isolator only on a consistent mechanism,
     /// with the transmission left at 1 and lighter than the tool; a handle
     /// lighter than half the tool.
     fn check_mitigation(&self) -> Result<(), ParamError> {
@@ -937,22 +971,52 @@ impl Params {
             return Err(ParamError::Invalid {
                 field: "mitigation.isolator_hz".into(),
                 value: m.isolator_hz,
-                fix: "the carrier isolator is defined on the consistent mechanism (in the published form the cam's axial reaction never reaches the carrier); add the transform Mechanism(Consistent) or use --mechanism consistent".into(),
+                fix: "the carrier isolator is defined on the momentum-consistent forms (in the published form the cam's axial reaction never reaches the carrier): in a study it is not defined in a published form, run it in a form with Mechanism(Consistent) or Mechanism(FloatingAnvil); with `simulate` add --mechanism consistent".into(),
             });
         }
-        if self.mechanism.form == MechanismForm::FloatingAnvil {
-            if m.isolator_hz > 0.0 {
-                return Err(ParamError::Invalid {
-                    field: "mitigation.isolator_hz".into(),
-                    value: m.isolator_hz,
-                    fix: "the carrier isolator is defined on Mechanism(Consistent), where the floor sits on the carrier; with FloatingAnvil the floor is on the anvil: use Mechanism(Consistent) for the isolator or set isolator_hz to 0".into(),
-                });
+        let default_anvil = Anvil::default();
+        if self.mechanism.form != MechanismForm::FloatingAnvil {
+            for (field, value, default) in [
+                (
+                    "anvil.thrust_stiffness_n_per_m",
+                    self.anvil.thrust_stiffness_n_per_m,
+                    default_anvil.thrust_stiffness_n_per_m,
+                ),
+                (
+                    "anvil.thrust_damping_ratio",
+                    self.anvil.thrust_damping_ratio,
+                    default_anvil.thrust_damping_ratio,
+                ),
+            ] {
+                if value != default {
+                    return Err(ParamError::Invalid {
+                        field: field.into(),
+                        value,
+                        fix: format!(
+                            "the thrust faces hold a floating anvil: they exist with Mechanism(FloatingAnvil) only (the published and consistent forms have the anvil fixed in the housing); add that transform first or leave the field at {default}"
+                        ),
+                    });
+                }
             }
+        }
+        if self.mechanism.form == MechanismForm::FloatingAnvil {
             if m.axial_transmission != 1.0 {
                 return Err(ParamError::Invalid {
-                    field: "mitigation.axial_transmission".into(),
+                    field: AXIAL_TRANSMISSION.into(),
                     value: m.axial_transmission,
-                    fix: "the ideal cut is defined on the published and consistent forms; with FloatingAnvil leave it at 1 (cut the path with hardware: anvil play, thrust faces)".into(),
+                    fix: "a transmission share has no physical meaning with a floating anvil (the floor blow reaches the housing through the anvil's thrust faces and the spring's seat, not through a share): leave it at 1; the axial blow's share of the vibration is its path contribution (`paths: Baseline`), its hardware AxialIsolator, ThrustFaces and AxialAbsorber".into(),
+                });
+            }
+            if m.isolator_hz > 0.0
+                && m.carrier_mass_kg + self.anvil.mass_kg + self.hammer.mass_kg >= self.total_mass_kg()
+            {
+                return Err(ParamError::Invalid {
+                    field: "mitigation.carrier_mass_kg".into(),
+                    value: m.carrier_mass_kg,
+                    fix: format!(
+                        "carrier, hammer and anvil are parts of the tool: together less than its mass ({} kg)",
+                        self.total_mass_kg()
+                    ),
                 });
             }
             if self.anvil.mass_kg + self.hammer.mass_kg >= self.total_mass_kg() {
@@ -987,6 +1051,16 @@ impl Params {
                 fix: format!(
                     "carrier and hammer must weigh less than the tool ({} kg)",
                     self.total_mass_kg()
+                ),
+            });
+        }
+        if m.axial_absorber_mass_kg > 0.0 && m.axial_absorber_mass_kg >= 0.5 * self.total_mass_kg() {
+            return Err(ParamError::Invalid {
+                field: "mitigation.axial_absorber_mass_kg".into(),
+                value: m.axial_absorber_mass_kg,
+                fix: format!(
+                    "an absorber is added to the tool the operator carries; give less than half the tool's mass ({} kg)",
+                    0.5 * self.total_mass_kg()
                 ),
             });
         }
@@ -1234,6 +1308,9 @@ impl Params {
         }
         if self.mitigation.absorber_inertia_kgm2 > 0.0 {
             cands.push((two_pi * self.mitigation.absorber_hz, "roll absorber"));
+        }
+        if self.mitigation.axial_absorber_mass_kg > 0.0 {
+            cands.push((two_pi * self.mitigation.axial_absorber_hz, "axial absorber"));
         }
         if let (Some(a), true) = (&arm, self.mitigation.handle_mass_kg > 0.0) {
             // the handle on its mount, with the skin that rides on it

@@ -1235,3 +1235,86 @@ fn sensitivity_designs_write_their_samples_and_indices() {
     let a = mitigate().arg("check").arg(&odd).assert().code(2);
     assert!(stderr_of(&a).contains("levels = 5") && stderr_of(&a).contains("even"));
 }
+
+// ------------------------------------------------- where the vibration comes from
+
+#[test]
+fn path_contributions_and_the_axial_hardware_reach_the_report() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["paths.ron", "forms-hands.ron"] {
+        fs::copy(data(f), dir.path().join(f)).unwrap();
+    }
+    let out = dir.path().join("paths");
+    run_fresh(&dir.path().join("paths.ron"), &out).success();
+    // the shares of each decomposed run sum to 100 % per axis and of a_hv
+    let (h, rows) = csv_rows(&out.join("paths.csv"));
+    let mut sums: std::collections::BTreeMap<(String, String, String), f64> = Default::default();
+    for r in &rows {
+        assert_eq!(cell(&h, r, "variant"), "baseline", "only the baselines decompose");
+        let key = (
+            cell(&h, r, "form").to_string(),
+            cell(&h, r, "hand").to_string(),
+            cell(&h, r, "axis").to_string(),
+        );
+        *sums.entry(key).or_default() += cell(&h, r, "share").parse::<f64>().unwrap();
+    }
+    // one operator in `cons`, two in `float`, each with x, y, z and a_hv
+    assert_eq!(sums.len(), (1 + 2) * 4, "{sums:?}");
+    for (k, s) in &sums {
+        assert!((s - 1.0).abs() < 1e-9, "{k:?}: shares sum to {s}");
+    }
+    let (hb, bands) = csv_rows(&out.join("path_bands.csv"));
+    assert!(!bands.is_empty() && hb.iter().any(|c| c == "band_hz"));
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("## Where the vibration comes from"), "{md}");
+    assert!(md.contains("thrust-faces") && md.contains("axial blow's share"));
+    // the ideal cut has no meaning with a floating anvil, the faces none without it
+    assert!(
+        md.contains("`cut` is not defined in `float`") && md.contains("path contribution"),
+        "{md}"
+    );
+    assert!(md.contains("`faces` is not defined in `cons`") && md.contains("Mechanism(FloatingAnvil)"));
+    // the carrier and the absorber are hardware in both forms, with their travel
+    let (h, rows) = csv_rows(&out.join("runs.csv"));
+    for r in &rows {
+        let (form, variant) = (cell(&h, r, "form"), cell(&h, r, "variant"));
+        let travel = |c: &str| cell(&h, r, c).parse::<f64>().ok();
+        match variant {
+            "carrier" => assert!(travel("isolator_travel_mm").is_some_and(|t| t > 0.0), "{form}"),
+            "absorber" => assert!(travel("axial_absorber_travel_mm").is_some_and(|t| t > 0.0), "{form}"),
+            _ => {}
+        }
+        assert_eq!(travel("anvil_travel_mm").is_some(), form == "float", "{form} {variant}");
+        assert!(["true", "false", ""].contains(&cell(&h, r, "stroke_flag")));
+    }
+    assert!(rows
+        .iter()
+        .any(|r| cell(&h, r, "variant") == "faces" && cell(&h, r, "form") == "float"));
+}
+
+#[test]
+fn simulate_splits_the_acceleration_into_its_paths() {
+    let out = mitigate()
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--mechanism",
+            "floating-anvil",
+            "--duration",
+            "0.12",
+            "--window",
+            "0.1",
+            "--paths",
+            "--json",
+        ])
+        .assert()
+        .success();
+    let v = json_of(&out.get_output().stdout);
+    let paths = v["paths"].as_array().expect("the paths in the JSON");
+    assert_eq!(paths.len(), mitigate::model::paths::NPATHS);
+    for axis in ["x", "y", "z"] {
+        let sum: f64 = paths.iter().map(|p| p["share"][axis].as_f64().unwrap()).sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{axis}: {sum}");
+    }
+}

@@ -140,7 +140,9 @@ fn carrier_isolator_needs_the_consistent_mechanism() {
     p.mitigation.isolator_hz = 30.0;
     let e = Model::new(&p).unwrap_err().to_string();
     assert!(
-        e.contains("mitigation.isolator_hz") && e.contains("Mechanism(Consistent)"),
+        e.contains("mitigation.isolator_hz")
+            && e.contains("Mechanism(Consistent)")
+            && !e.contains("--mechanism consistent or"),
         "{e}"
     );
 }
@@ -432,16 +434,39 @@ fn floating_anvil_work_carries_the_feed_and_what_the_restraints_add() {
 #[test]
 fn floating_anvil_rejects_what_is_defined_on_the_other_forms() {
     let mut p = floating(0.01);
-    p.mitigation.isolator_hz = 30.0;
-    let e = Model::new(&p).unwrap_err().to_string();
-    assert!(
-        e.contains("mitigation.isolator_hz") && e.contains("FloatingAnvil"),
-        "{e}"
-    );
-    let mut p = floating(0.01);
     p.mitigation.axial_transmission = 0.0;
     let e = Model::new(&p).unwrap_err().to_string();
-    assert!(e.contains("mitigation.axial_transmission"), "{e}");
+    assert!(
+        e.contains("mitigation.axial_transmission") && e.contains("path contribution"),
+        "{e}"
+    );
+    // the thrust faces exist with a floating anvil only
+    for form in [MechanismForm::Published, MechanismForm::Consistent] {
+        let mut p = condition(0.01);
+        p.mechanism.form = form;
+        p.anvil.thrust_stiffness_n_per_m = 2e6;
+        let e = Model::new(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("anvil.thrust_stiffness_n_per_m") && e.contains("Mechanism(FloatingAnvil)"),
+            "{form:?}: {e}"
+        );
+    }
+    for (field, value) in [
+        ("mitigation.axial_absorber_mass_kg", 2.0),
+        ("mitigation.axial_absorber_mass_kg", f64::NAN),
+        ("mitigation.axial_absorber_hz", 0.0),
+        ("mitigation.isolator_hz", f64::NAN),
+        ("mitigation.axial_stroke_m", 0.0),
+    ] {
+        let mut p = floating(0.01);
+        p.mitigation.axial_absorber_mass_kg = 0.1;
+        // refused where it is set, or where the model is built
+        let e = match p.set(field, value) {
+            Err(e) => e.to_string(),
+            Ok(()) => Model::new(&p).unwrap_err().to_string(),
+        };
+        assert!(e.contains(field), "{field} = {value}: {e}");
+    }
     let mut p = floating(0.01);
     p.anvil.thrust_stiffness_n_per_m = 0.0;
     let e = Model::new(&p).unwrap_err().to_string();
@@ -450,4 +475,146 @@ fn floating_anvil_rejects_what_is_defined_on_the_other_forms() {
     p.anvil.thrust_stiffness_n_per_m = 1e11;
     let e = Model::new(&p).unwrap_err().to_string();
     assert!(e.contains("integration.dt_s") && e.contains("floating anvil"), "{e}");
+}
+
+/// The floating anvil on an isolated carrier (`hz` on its mount).
+fn floating_on_carrier(duration_s: f64, hz: f64) -> Params {
+    let mut p = floating(duration_s);
+    p.mitigation.isolator_hz = hz;
+    p.mitigation.isolator_zeta = 0.2;
+    p
+}
+
+#[test]
+fn floating_anvil_on_an_isolated_carrier_rests_where_it_is_built() {
+    // the mount is preloaded with the hammer spring's preload: at rest the
+    // carrier does not move, the work carries the feed, and the mechanism's
+    // net force on the housing (mount and front face) is the work's push
+    for feed in [0.0, 50.0, 300.0] {
+        let mut p = floating_on_carrier(0.01, 30.0);
+        p.grip.feed_force_n = feed;
+        let (model, mut s) = at_rest(&mut p);
+        for _ in 0..1000 {
+            let rec = model.advance(&mut s);
+            assert!(
+                (rec.f_work_axial - feed).abs() < 1e-6,
+                "feed {feed}: work {}",
+                rec.f_work_axial
+            );
+            assert!(
+                (rec.f_mech_axial - feed).abs() < 1e-6,
+                "feed {feed}: mechanism {}",
+                rec.f_mech_axial
+            );
+            assert!((rec.f_floor - 200.0).abs() < 1e-6, "feed {feed}: floor {}", rec.f_floor);
+        }
+        assert!(
+            s.q_iso.abs() < 1e-12 && s.v_carrier.abs() < 1e-9,
+            "feed {feed}: carrier at {}",
+            s.q_iso
+        );
+    }
+}
+
+#[test]
+fn the_axial_hardware_keeps_the_tools_axial_momentum() {
+    // an isolated carrier under a floating anvil, an axial absorber in each
+    // momentum-consistent form: the hand, the tip and the work remain the
+    // only external axial forces
+    let mut cases = vec![("carrier", floating_on_carrier(0.1, 40.0))];
+    let mut absorber = floating(0.1);
+    absorber.mitigation.axial_absorber_mass_kg = 0.15;
+    cases.push(("axial absorber", absorber.clone()));
+    absorber.mitigation.isolator_hz = 60.0;
+    cases.push(("axial absorber and carrier", absorber));
+    let mut consistent_absorber = consistent(0.1);
+    consistent_absorber.mitigation.axial_absorber_mass_kg = 0.15;
+    cases.push(("axial absorber, consistent", consistent_absorber));
+    for (name, p) in cases {
+        for scheme in [IntegrationScheme::PublishedEuler, IntegrationScheme::Converged] {
+            let mut p = p.clone();
+            p.integration.scheme = scheme;
+            let (worst, scale, _) = axial_momentum_error(&p, 100_000);
+            assert!(scale > 0.0);
+            assert!(
+                worst <= 1e-9 * scale,
+                "{name}, {scheme:?}: momentum book-keeping off by {worst:e} (scale {scale:e})"
+            );
+        }
+    }
+}
+
+/// Wh RMS per axis and its numerical error bar (two step levels), m/s².
+fn wh_with_error(p: &Params) -> ([f64; 3], [f64; 3]) {
+    let (o, e) = mitigate::simulation::run_estimated(p, &MetricsConfig::default(), 1.0, 2).unwrap();
+    let wh = o.metrics.wh_rms.to_array();
+    let err = std::array::from_fn(|k| e.wh_rms[k].map_or(0.0, |x| x.err_pct / 100.0 * wh[k]));
+    (wh, err)
+}
+
+/// `a` within the error bars of `a` and `b` (added) of `b`, per axis, or
+/// within `floor` of it (a bar smaller than the sampling's own spread).
+fn assert_within_error_bars(a: ([f64; 3], [f64; 3]), b: ([f64; 3], [f64; 3]), floor: f64, what: &str) {
+    for k in 0..3 {
+        let bar = (a.1[k] + b.1[k]).max(floor * b.0[k]);
+        assert!(
+            (a.0[k] - b.0[k]).abs() <= bar,
+            "{what}: axis {k}: {} vs {} (bar {bar})",
+            a.0[k],
+            b.0[k]
+        );
+    }
+}
+
+#[test]
+fn the_axial_hardwares_stiff_and_light_limits_are_the_floating_anvil_baseline() {
+    // a stiff carrier mount, thrust faces five times stiffer than built (the
+    // built ones are already in their stiff limit), an absorber of a gram:
+    // each gives the floating anvil's baseline within the error bars
+    let base = floating(SPAN_S);
+    let reference = wh_with_error(&base);
+    let stiff_mount = floating_on_carrier(SPAN_S, 3000.0);
+    let mut stiff_faces = base.clone();
+    stiff_faces.anvil.thrust_stiffness_n_per_m = 1e9;
+    let mut light = base.clone();
+    light.mitigation.axial_absorber_mass_kg = 1e-3;
+    for (what, p) in [
+        ("3 kHz carrier mount", stiff_mount),
+        ("thrust faces at 1e9 N/m", stiff_faces),
+        ("1 g axial absorber", light),
+    ] {
+        assert_within_error_bars(wh_with_error(&p), reference, 0.01, what);
+    }
+}
+
+#[test]
+fn soft_axial_hardware_moves_and_reports_its_travel() {
+    // a soft carrier mount and an axial absorber travel; the summary says
+    // how far, and the anvil on soft faces travels further than on stiff ones
+    let p = floating_on_carrier(0.6, 30.0);
+    let s = simulate(&Model::new(&p).unwrap(), &mut ()).unwrap();
+    let carrier = s.isolator_travel_mm.unwrap();
+    assert!(carrier > 0.01, "carrier travel {carrier} mm");
+    assert!(s.blows_in_window > 0);
+    let mut p = floating(0.6);
+    p.mitigation.axial_absorber_mass_kg = 0.2;
+    let s = simulate(&Model::new(&p).unwrap(), &mut ()).unwrap();
+    let absorber = s.axial_absorber_travel_mm.unwrap();
+    assert!(absorber > 0.0 && absorber < 50.0, "absorber travel {absorber} mm");
+    let span = |p: &Params| {
+        let [lo, hi] = simulate(&Model::new(p).unwrap(), &mut ())
+            .unwrap()
+            .anvil_travel_mm
+            .unwrap();
+        hi - lo
+    };
+    let mut soft = floating(0.3);
+    soft.anvil.thrust_stiffness_n_per_m = 2e6;
+    // at least by the front face's static deflection under preload less push
+    let rest_mm = 1e3 * (soft.hammer.spring_preload_n - soft.grip.feed_force_n) / soft.anvil.thrust_stiffness_n_per_m;
+    let (soft, built) = (span(&soft), span(&floating(0.3)));
+    assert!(
+        soft > built + rest_mm,
+        "anvil travel {soft} mm on soft faces, {built} mm as built, static deflection {rest_mm} mm"
+    );
 }

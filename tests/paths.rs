@@ -97,6 +97,19 @@ fn the_contributions_sum_to_the_sensor_acceleration_in_every_form_and_scheme() {
     let mut isolator = condition(MechanismForm::Consistent, true);
     isolator.set("mitigation.isolator_hz", 40.0).unwrap();
     cases.push(("carrier isolator".into(), isolator));
+    // the axial hardware of the floating anvil: an isolated carrier, soft
+    // thrust faces, an axial absorber (also in the consistent form)
+    let mut carrier = condition(MechanismForm::FloatingAnvil, true);
+    carrier.set("mitigation.isolator_hz", 40.0).unwrap();
+    cases.push(("floating anvil on an isolated carrier".into(), carrier));
+    let mut faces = condition(MechanismForm::FloatingAnvil, false);
+    faces.set("anvil.thrust_stiffness_n_per_m", 2e6).unwrap();
+    cases.push(("soft thrust faces".into(), faces));
+    for form in [MechanismForm::FloatingAnvil, MechanismForm::Consistent] {
+        let mut axial = condition(form, true);
+        axial.set("mitigation.axial_absorber_mass_kg", 0.15).unwrap();
+        cases.push((format!("axial absorber, {form:?}"), axial));
+    }
     let mut control = condition(MechanismForm::Consistent, false);
     control.set("control.kp_dwcg", 0.01).unwrap();
     control.set("control.kp_wcg", 50.0).unwrap();

@@ -113,6 +113,14 @@ pub(super) struct Extended<T: Real = f64> {
     /// The mass matrix's row of the housing's z (total axial momentum).
     z_row: [T; N],
     pub(super) carrier: Option<SpringDamper<T>>,
+    /// The carrier mount's force at rest, N: with a floating anvil the hammer
+    /// spring's preload (the floor is on the anvil, the spring's seat on the
+    /// carrier), or the operator's push where it exceeds the preload (the
+    /// anvil then rests on the spindle's rear face); 0 in the consistent form
+    /// (spring and floor both on the carrier).
+    carrier_preload: T,
+    /// An axial absorber on the housing's spindle axis.
+    pub(super) axial_absorber: Option<AxialAbsorber<T>>,
     pub(super) handle: Option<[SpringDamper<T>; 3]>,
     pub(super) absorber: Option<(SpringDamper<T>, T)>,
     pub(super) joint: Option<JointLoad<T>>,
@@ -128,6 +136,23 @@ pub(super) struct Extended<T: Real = f64> {
     /// those rows to the mechanism's motor, hammer and carrier.
     receiver_inv: [[T; paths::ROWS]; paths::ROWS],
     receiver_mech: [[T; 3]; paths::ROWS],
+}
+
+/// A mass on an axial spring-damper on the housing's spindle axis.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct AxialAbsorber<T: Real = f64> {
+    mount: SpringDamper<T>,
+    mass: T,
+    inv_mass: T,
+}
+
+impl<T: Real> AxialAbsorber<T> {
+    /// Its force on the housing along +z, N, for the velocity of the
+    /// housing's spindle axis `v_axis` (on the mass the opposite).
+    #[inline(always)]
+    fn force(&self, s: &State<T>, v_axis: T) -> T {
+        self.mount.force(s.axial_absorber_q, s.axial_absorber_v - v_axis)
+    }
 }
 
 /// The floating anvil's axial body and its contacts (see the module doc).
@@ -183,12 +208,20 @@ impl AnvilAxial {
 
 impl<T: Real> AnvilAxial<T> {
     /// The compressive-only forces of the front face, the rear face and the
-    /// work, N, for the anvil's rate relative to the housing `rate`.
+    /// work, N, for the anvil's rate relative to the housing `rate`. The rear
+    /// face is the spindle's nose: on an isolated carrier it moves with the
+    /// carrier (its deflection `s.q_iso` and rate `s.v_carrier`, 0 without).
     #[inline(always)]
     fn forces<const LOCATE: bool>(&self, s: &State<T>, rate: T, dt: f64) -> [T; 3] {
         let closed = |sd: SpringDamper<T>, dq: T| move |q: T| sd.force(q, dq).max(T::zero());
         let front = contact::<T, LOCATE>(-s.anvil_z, -rate, dt, closed(self.face, -rate));
-        let rear = contact::<T, LOCATE>(s.anvil_z - self.play, rate, dt, closed(self.face, rate));
+        let rear_rate = rate - s.v_carrier;
+        let rear = contact::<T, LOCATE>(
+            s.anvil_z - s.q_iso - self.play,
+            rear_rate,
+            dt,
+            closed(self.face, rear_rate),
+        );
         let work = self.work.map_or(T::zero(), |w| {
             contact::<T, LOCATE>(s.work_q, -s.anvil_v, dt, closed(w, -s.anvil_v))
         });
@@ -367,6 +400,26 @@ impl Extended {
             carrier: inertias
                 .carrier_mass
                 .map(|mc| SpringDamper::tuned(mc + model.m_ham, mi.isolator_hz, mi.isolator_zeta)),
+            carrier_preload: if floating && inertias.carrier_mass.is_some() {
+                // the spring's preload, and what the rear face carries at rest
+                // when the push exceeds it
+                let push = if p.work.stiffness_n_per_m > 0.0 {
+                    p.grip.feed_force_n
+                } else {
+                    0.0
+                };
+                p.hammer.spring_preload_n.max(push)
+            } else {
+                0.0
+            },
+            axial_absorber: (mi.axial_absorber_mass_kg > 0.0).then(|| {
+                let m = mi.axial_absorber_mass_kg;
+                AxialAbsorber {
+                    mount: SpringDamper::tuned(m, mi.axial_absorber_hz, mi.axial_absorber_zeta),
+                    mass: m,
+                    inv_mass: 1.0 / m,
+                }
+            }),
             handle: inertias.handle_mass.map(|mh| {
                 [mi.handle_x_hz, mi.handle_y_hz, mi.handle_z_hz].map(|hz| SpringDamper::tuned(mh, hz, mi.handle_zeta))
             }),
@@ -426,7 +479,9 @@ impl<T: Real> Model<T> {
                 let u = self.generalised_velocities(s);
                 // (the sum std gives f64 iterators: from −0)
                 let housing = x.z_row.iter().zip(&u).fold(T::splat(-0.0), |acc, (m, v)| acc + *m * *v);
-                let tool = housing + x.anvil.map_or(T::zero(), |a| a.mass * s.anvil_v);
+                let tool = housing
+                    + x.anvil.map_or(T::zero(), |a| a.mass * s.anvil_v)
+                    + x.axial_absorber.map_or(T::zero(), |a| a.mass * s.axial_absorber_v);
                 // an isolated handle (with the skin on it) and a person's arm
                 let handle = x.handle.map_or(T::zero(), |_| x.handle_z_mass * s.handle_v[2]);
                 tool + handle + x.arm.as_ref().map_or(T::zero(), |arm| arm.axial_momentum(s))
@@ -465,9 +520,15 @@ impl<T: Real> Model<T> {
         let dq_ham = self.spring_rate(&v, x.consistent);
         let (anvil_rate, lift, lift_rate) = match x.anvil {
             None => (zero, s.y_ham, dq_ham),
+            // the hammer rides on the carrier: over the anvil it stands at its
+            // lift plus the carrier's deflection (0 without an isolator)
             Some(a) => {
                 let rate = s.anvil_v - (v.v_cg + self.l_cg * v.w_y);
-                (rate, s.y_ham - (s.anvil_z - a.z_rest), dq_ham - rate)
+                (
+                    rate,
+                    s.y_ham + s.q_iso - (s.anvil_z - a.z_rest),
+                    dq_ham + s.v_carrier - rate,
+                )
             }
         };
         let (f_p, dq_p) = self.strike::<SEMI>(s, &v, x.law, x.hc_factor, lift, lift_rate);
@@ -506,15 +567,16 @@ impl<T: Real> Model<T> {
         // between hammer and carrier or (floating anvil) hammer and anvil;
         // the teeth's friction opposes the hammer's sliding on the anvil
         let f_fric = self.mu * f_p_sum * sign(lift_rate);
-        let dq_floor = if x.anvil.is_some() {
-            anvil_rate - dq_ham
-        } else {
-            -dq_ham
-        };
+        let dq_floor = if x.anvil.is_some() { -lift_rate } else { -dq_ham };
         let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham, dq_floor);
         let f_spring = f_ham_spring - fp_ham_spring;
         let f_lift = f_spring + f_fric;
-        let f_mount = x.carrier.map_or(zero, |c| c.force(s.q_iso, s.v_carrier));
+        let f_mount = x
+            .carrier
+            .map_or(zero, |c| x.carrier_preload + c.force(s.q_iso, s.v_carrier));
+        // the axial absorber on the housing's spindle axis
+        let v_axis = v.v_cg + self.l_cg * v.w_y;
+        let f_axial_absorber = x.axial_absorber.map_or(zero, |a| a.force(s, v_axis));
         let tau_absorber = x.absorber.map_or(zero, |(a, inv_j)| {
             a.force(s.absorber_twist, v.w_cg - s.absorber_h * inv_j)
         });
@@ -529,17 +591,25 @@ impl<T: Real> Model<T> {
         let mut q = [zero; N];
         q[MOT] = tau_ff - tau_fric - self.g_p_m_theta * f_lift;
         q[HAM] = self.m_theta * f_lift - self.r_ham * f_p_sum;
-        q[CARRIER] = -f_mount - if x.carrier.is_some() { f_fric } else { zero };
+        // the teeth's friction acts on the carrier when the anvil sits in it
+        // (a floating anvil takes it in its pair with the hammer, below)
+        q[CARRIER] = -f_mount
+            - if x.carrier.is_some() && x.anvil.is_none() {
+                f_fric
+            } else {
+                zero
+            };
         q[X] = fp_hor - fb_x - f_tran_t;
         q[Y] = -fp_ver - fb_y - f_vert_t;
-        q[Z] = f_pub - fb_z - f_long_t;
+        q[Z] = f_pub - fb_z - f_long_t + f_axial_absorber;
         let roll_lift = if x.consistent { f_lift } else { f_spring };
         q[ROLL] = -self.m_theta * roll_lift - self.l_cg * fp_hor - tau_ff - r.tau_grip - self.lg_v * fb_x - r.tau_long
             + self.l_cg * f_tran_t
             - tau_absorber;
         q[PITCH] = -self.lg_h * fb_y - self.lg_v * fb_z + self.l_cg * f_pub + self.lag_h * fp_ver - r.tau_tran
             + self.lag_h * f_vert_t
-            - self.l_cg * f_long_t;
+            - self.l_cg * f_long_t
+            + self.l_cg * f_axial_absorber;
         q[YAW] = self.lag_h * fp_hor - r.tau_vert - self.lag_h * f_tran_t;
         if x.handle.is_some() {
             for (k, i) in HANDLE.iter().enumerate() {
@@ -551,15 +621,25 @@ impl<T: Real> Model<T> {
         // axis; the work pushes the anvil alone; the hand pushes along the
         // axis (its force at the grip, and the moment with which the wrist
         // keeps the tool in line with the bolt)
-        let (f_anvil, f_work, f_housing) = match x.anvil {
-            None => (zero, zero, zero),
+        // (with an isolated carrier the pair's push on the hammer and the rear
+        // face's on the spindle also move the carrier relative to the housing)
+        let (f_anvil, f_work, f_faces, f_hammer) = match x.anvil {
+            None => (zero, zero, zero, zero),
             Some(anv) => {
                 let [front, rear, work] = anv.forces::<SEMI>(s, anvil_rate, dt);
                 let f_pair = fp_ham_spring - f_fric;
                 let f_housing = f_pair - front + rear;
                 q[Z] += f_housing;
                 q[PITCH] += self.l_cg * f_housing - (self.l_cg - self.lg_v) * anv.feed;
-                (-f_pair + front - rear + work, work, f_housing)
+                // what acts on the housing itself (the faces), and on the
+                // mechanism carried by it (the hammer, the carrier's spindle)
+                let (f_faces, f_hammer) = if x.carrier.is_some() {
+                    q[CARRIER] += f_pair + rear;
+                    (-front, f_pair + rear)
+                } else {
+                    (rear - front, f_pair)
+                };
+                (-f_pair + front - rear + work, work, f_faces, f_hammer)
             }
         };
         let mut a = solve(&x.m_eff_inv, &q);
@@ -592,10 +672,12 @@ impl<T: Real> Model<T> {
                         + x.receiver_mech[i][1] * mech[1]
                         + x.receiver_mech[i][2] * mech[2])
                 }),
-                f_housing,
+                f_faces,
+                f_hammer,
                 push: x.anvil.map_or(zero, |a| a.feed),
                 handle: x.handle.is_some(),
                 tau_absorber,
+                f_axial_absorber,
                 l_cg: self.l_cg,
                 lag_h: self.lag_h,
                 lg_v: self.lg_v,
@@ -629,13 +711,15 @@ impl<T: Real> Model<T> {
         let body_axial = hand_ext;
         let (f_ext_axial, f_mech_axial) = match (x.consistent, x.carrier, x.anvil) {
             (false, _, _) => (hand_ext - f_long_t, f_pub),
-            (true, Some(_), _) => (hand_ext - f_long_t, f_mount + f_fric),
+            // the carrier's mount and the front face (the rear face is the carrier's)
+            (true, Some(_), Some(_)) => (hand_ext - f_long_t + f_work, f_mount + f_faces),
+            (true, Some(_), None) => (hand_ext - f_long_t, f_mount + f_fric),
             (true, None, None) => (hand_ext - f_long_t, self.m_cg * a[Z] + skin_z - q[Z]),
             // the hand, the tip and the work; what the mechanism (hammer,
             // anvil, with the work's push through it) does to the housing
             (true, None, Some(_)) => (
                 hand_ext - f_long_t + f_work,
-                self.m_cg * a[Z] + skin_z + fb_z + f_long_t,
+                self.m_cg * a[Z] + skin_z + fb_z + f_long_t - f_axial_absorber,
             ),
         };
         let rec = StepRecord {
@@ -668,6 +752,7 @@ impl<T: Real> Model<T> {
         let car_rate0 = s.v_carrier;
         let anvil_v0 = s.anvil_v;
         let abs_rate0 = x.absorber.map_or(zero, |(_, inv_j)| v.w_cg - s.absorber_h * inv_j);
+        let ax_rate0 = s.axial_absorber_v - v_axis;
         // Euler update of the momentum-like states (J·ω, m·v)
         s.h_mot += self.j_mot * a[MOT] * dt;
         s.h_ham += self.j_ham * a[HAM] * dt;
@@ -697,11 +782,14 @@ impl<T: Real> Model<T> {
         if x.absorber.is_some() {
             s.absorber_h += tau_absorber * dt;
         }
+        if let Some(ax) = x.axial_absorber {
+            s.axial_absorber_v -= f_axial_absorber * ax.inv_mass * dt;
+        }
         if let (Some(a), Some(f)) = (&x.arm, &arm) {
             a.advance::<SEMI>(s, f, dt);
         }
         // and of the displacements, with the starting velocities or (SEMI) the new ones
-        let (v, rates, dq_mount, car_rate, abs_rate, w_joint, anvil_rates) = if SEMI {
+        let (v, rates, dq_mount, car_rate, abs_rate, w_joint, anvil_rates, ax_rate) = if SEMI {
             let v1 = self.velocities(s);
             let mut r1 = self.displacement_rates(s, &v1, x.consistent);
             // the hand follows the handle when there is one
@@ -715,8 +803,18 @@ impl<T: Real> Model<T> {
             };
             let abs1 = x.absorber.map_or(zero, |(_, inv_j)| v1.w_cg - s.absorber_h * inv_j);
             let w_j1 = x.joint.map_or(zero, |j| s.joint_h * j.inv_j);
-            let anvil1 = [s.anvil_v - (v1.v_cg + self.l_cg * v1.w_y), s.anvil_v];
-            (v1, r1, mount, s.v_carrier, abs1, w_j1, anvil1)
+            let axis1 = v1.v_cg + self.l_cg * v1.w_y;
+            let anvil1 = [s.anvil_v - axis1, s.anvil_v];
+            (
+                v1,
+                r1,
+                mount,
+                s.v_carrier,
+                abs1,
+                w_j1,
+                anvil1,
+                s.axial_absorber_v - axis1,
+            )
         } else {
             let r0 = super::Rates {
                 dq_ham,
@@ -724,7 +822,16 @@ impl<T: Real> Model<T> {
                 grip: dq_hand,
                 tip: r.dq_tip,
             };
-            (v, r0, dq_mount, car_rate0, abs_rate0, w_joint, [anvil_rate, anvil_v0])
+            (
+                v,
+                r0,
+                dq_mount,
+                car_rate0,
+                abs_rate0,
+                w_joint,
+                [anvil_rate, anvil_v0],
+                ax_rate0,
+            )
         };
         self.move_displacements(s, &v, &rates);
         if x.carrier.is_some() {
@@ -742,11 +849,18 @@ impl<T: Real> Model<T> {
         if x.absorber.is_some() {
             s.absorber_twist += abs_rate * dt;
         }
+        if x.axial_absorber.is_some() {
+            s.axial_absorber_q += ax_rate * dt;
+        }
         if x.anvil.is_some() {
             // the anvil's travel in the housing also opens or closes the floor
+            // (and the carrier's, which carries the hammer)
             let [rate, v_abs] = anvil_rates;
             s.anvil_z += rate * dt;
             s.q_floor += rate * dt;
+            if x.carrier.is_some() {
+                s.q_floor -= car_rate * dt;
+            }
             s.work_q -= v_abs * dt;
         }
         s.i += 1;
@@ -760,8 +874,8 @@ impl<T: Real> Model<T> {
 pub struct ExtendedStructure {
     consistent: bool,
     law: ContactLaw,
-    /// Carrier isolator, isolated handle, roll absorber, joint, floating anvil, work contact.
-    elements: [bool; 6],
+    /// Carrier isolator, isolated handle, roll absorber, joint, floating anvil, work contact, axial absorber.
+    elements: [bool; 7],
     /// A person's hand-arm.
     arm: bool,
 }
@@ -778,6 +892,7 @@ impl Extended {
                 self.joint.is_some(),
                 self.anvil.is_some(),
                 self.anvil.is_some_and(|a| a.work.is_some()),
+                self.axial_absorber.is_some(),
             ],
             arm: self.arm.is_some(),
         }
@@ -804,6 +919,15 @@ impl<T: Real> Extended<T> {
             m_inv: matrix(&|e| &e.m_inv),
             z_row: std::array::from_fn(|j| g(&|e| e.z_row[j])),
             carrier: x.carrier.map(|_| sd(&|e| e.carrier.expect("one structure"))),
+            carrier_preload: g(&|e| e.carrier_preload),
+            axial_absorber: x.axial_absorber.map(|_| {
+                let a = |e: &Extended| e.axial_absorber.expect("one structure");
+                AxialAbsorber {
+                    mount: sd(&|e| a(e).mount),
+                    mass: g(&|e| a(e).mass),
+                    inv_mass: g(&|e| a(e).inv_mass),
+                }
+            }),
             handle: x
                 .handle
                 .map(|_| std::array::from_fn(|k| sd(&|e| e.handle.expect("one structure")[k]))),

@@ -161,6 +161,11 @@ pub struct State<T: Real = f64> {
     pub anvil_v: T,
     /// Floating anvil: compression of the work contact under the socket, m.
     pub work_q: T,
+    /// Axial absorber: its mass's displacement relative to the housing's
+    /// spindle axis, m (along +z; 0 without an axial absorber).
+    pub axial_absorber_q: T,
+    /// Axial absorber: its mass's absolute axial velocity (the code's sign of z), m/s.
+    pub axial_absorber_v: T,
     /// A person's hand-arm: the internal masses' displacements from rest, per
     /// tool axis x / y / z and mass, m (the code's sign of y, as `q_grip`; 0
     /// with spring hands).
@@ -712,6 +717,11 @@ impl<T: Real> Model<T> {
         self.ext.as_ref().is_some_and(|x| x.anvil.is_some())
     }
 
+    /// Whether the configuration has an axial absorber on the housing.
+    pub fn has_axial_absorber(&self) -> bool {
+        self.ext.as_ref().is_some_and(|x| x.axial_absorber.is_some())
+    }
+
     /// Whether the configuration has an isolated handle.
     pub fn has_handle(&self) -> bool {
         self.ext.as_ref().is_some_and(|x| x.handle.is_some())
@@ -759,6 +769,8 @@ impl<T: Real> Model<T> {
             anvil_z: anvil.map_or(z, |a| a.z_rest),
             anvil_v: z,
             work_q: anvil.map_or(z, |a| a.work_q_rest),
+            axial_absorber_q: z,
+            axial_absorber_v: z,
             arm_x: [[z; crate::arm::MAX_MASSES]; 3],
             arm_v: [[z; crate::arm::MAX_MASSES]; 3],
             path_q: [[z; paths::ROWS]; paths::NPATHS],
@@ -1307,6 +1319,10 @@ pub struct SimSummary {
     /// Isolated handle travel: largest mount deflection (length of the x/y/z vector) over the run, mm.
     #[serde(default)]
     pub handle_travel_mm: Option<f64>,
+    /// Axial absorber travel: largest |displacement| of its mass relative to
+    /// the housing over the run, mm (with an axial absorber).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_absorber_travel_mm: Option<f64>,
     /// Floating anvil: mean axial forces over the window along +z, N, of the
     /// work on the anvil, of the hand (restraint and feed) and of the tip
     /// restraint on the housing. In steady operation they sum to zero (the
@@ -1323,6 +1339,26 @@ pub struct SimSummary {
     /// (`anvil.axial_play_m`), smallest and largest, mm.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub anvil_travel_mm: Option<[f64; 2]>,
+}
+
+impl SimSummary {
+    /// The span of a floating anvil's axial travel, mm (largest less smallest position).
+    pub fn anvil_span_mm(&self) -> Option<f64> {
+        self.anvil_travel_mm.map(|[lo, hi]| hi - lo)
+    }
+
+    /// The largest travel of the axial elements that need stroke in the
+    /// gear case (carrier mount, axial absorber, the floating anvil's span), mm.
+    pub fn axial_travel_mm(&self) -> Option<f64> {
+        [
+            self.isolator_travel_mm,
+            self.axial_absorber_travel_mm,
+            self.anvil_span_mm(),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(f64::max)
+    }
 }
 
 /// What a run delivers to the bolt: strike statistics, the per-blow
@@ -1608,6 +1644,7 @@ struct LaneSums<T: Real> {
     mech_force: T,
     iso_travel: T,
     handle_travel: T,
+    absorber_travel: T,
     axial: [T; 3],
     anvil_range: [T; 2],
     output_angle_0: T,
@@ -1634,6 +1671,7 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         mech_force: z,
         iso_travel: z,
         handle_travel: z,
+        absorber_travel: z,
         axial: [z; 3],
         anvil_range: [T::splat(f64::INFINITY), T::splat(f64::NEG_INFINITY)],
         output_angle_0: z,
@@ -1701,6 +1739,7 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         }
         if extended {
             sums.iso_travel = sums.iso_travel.max(s.q_iso.abs());
+            sums.absorber_travel = sums.absorber_travel.max(s.axial_absorber_q.abs());
             let [a, b, c] = s.handle_q;
             sums.handle_travel = sums.handle_travel.max((a * a + b * b + c * c).sqrt());
         }
@@ -1792,6 +1831,7 @@ fn summary<T: Real>(model: &Model<T>, l: usize, t: LaneTally, sums: &LaneSums<T>
         housing_axial_force_mean_n: sums.mech_force.lane(l) / n_win,
         isolator_travel_mm: model.has_isolator().then_some(sums.iso_travel.lane(l) * 1e3),
         handle_travel_mm: model.has_handle().then_some(sums.handle_travel.lane(l) * 1e3),
+        axial_absorber_travel_mm: model.has_axial_absorber().then_some(sums.absorber_travel.lane(l) * 1e3),
         work_axial_force_mean_n: floating.then(|| sums.axial[0].lane(l) / n_win),
         hand_axial_force_mean_n: floating.then(|| sums.axial[1].lane(l) / n_win),
         tip_axial_force_mean_n: floating.then(|| sums.axial[2].lane(l) / n_win),

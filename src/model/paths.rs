@@ -69,11 +69,11 @@ pub const PATHS: [PathInfo; NPATHS] = [
     },
     PathInfo {
         name: "spring-seat",
-        description: "the mechanism's axial reaction: the hammer spring's seat and the floor where they sit in the housing (published: their push; consistent: the hammer's and carrier's axial momentum change)",
+        description: "the mechanism's axial reaction: the hammer spring's seat and the floor where they sit in the housing (published: their push; consistent: the hammer's and carrier's axial momentum change; floating anvil: the spring's seat and the cam, i.e. the floor pair's push on the hammer less its momentum change; with an isolated carrier, the carrier's mount)",
     },
     PathInfo {
         name: "thrust-faces",
-        description: "the floating anvil's thrust faces: the floor blow passed through the anvil into the housing",
+        description: "the floating anvil's thrust faces on the housing (the front face, the nose bushing; the rear face, the spindle's nose, unless the carrier is isolated, where it loads the carrier): the floor blow passed through the anvil into the housing",
     },
     PathInfo {
         name: "push",
@@ -81,7 +81,7 @@ pub const PATHS: [PathInfo; NPATHS] = [
     },
     PathInfo {
         name: "absorber",
-        description: "a roll absorber's torque on the housing",
+        description: "the absorbers' reactions on the housing: a roll absorber's torque, an axial absorber's force on the spindle axis",
     },
 ];
 
@@ -144,12 +144,19 @@ pub(super) struct ExtendedForces<T> {
     pub f_pub: T,
     /// The mechanism's coupling through the mass matrix, −M_bo·a_o, on the receiver's rows.
     pub inertial: [T; ROWS],
-    /// The floating anvil's force on the housing through the floor pair and the faces, N.
-    pub f_housing: T,
+    /// The floating anvil's thrust faces on the housing, N (the rear face's
+    /// on an isolated carrier is the mechanism's).
+    pub f_faces: T,
+    /// The floating anvil's push on the mechanism carried by the housing
+    /// (the floor pair on the hammer; the rear face on an isolated carrier's
+    /// spindle), N, along the axis.
+    pub f_hammer: T,
     /// The operator's push (feed), N, and whether the hand holds an isolated handle.
     pub push: T,
     pub handle: bool,
     pub tau_absorber: T,
+    /// The axial absorber's force on the housing's spindle axis, N.
+    pub f_axial_absorber: T,
     pub l_cg: T,
     pub lag_h: T,
     pub lg_v: T,
@@ -169,10 +176,15 @@ pub(super) fn extended<T: Real>(f: &ExtendedForces<T>) -> [[T; ROWS]; NPATHS] {
     for r in [0, 1, 2, 4, 5, 6, 7, 8] {
         q[SEAT][r] = f.inertial[r];
     }
-    q[SEAT][2] += f.f_pub;
-    q[SEAT][4] += f.l_cg * f.f_pub;
-    q[FACES][2] = f.f_housing;
-    q[FACES][4] = f.l_cg * f.f_housing;
+    // the mechanism's axial reaction: its coupling, the published push, and
+    // what a floating anvil pushes the mechanism with (on the housing's rows
+    // the hammer's and carrier's share of the axis, their relative motion
+    // being the coupling's)
+    let seat = f.f_pub + f.f_hammer;
+    q[SEAT][2] += seat;
+    q[SEAT][4] += f.l_cg * seat;
+    q[FACES][2] = f.f_faces;
+    q[FACES][4] = f.l_cg * f.f_faces;
     // the push: at the grip (or on the handle) and the wrist's moment
     // (l_cg − l_g,v)·F that keeps the tool in line with the bolt
     if f.handle {
@@ -183,6 +195,8 @@ pub(super) fn extended<T: Real>(f: &ExtendedForces<T>) -> [[T; ROWS]; NPATHS] {
         q[PUSH][4] = -(f.lg_v * f.push) - (f.l_cg - f.lg_v) * f.push;
     }
     q[ABSORBER][3] = -f.tau_absorber;
+    q[ABSORBER][2] = f.f_axial_absorber;
+    q[ABSORBER][4] = f.l_cg * f.f_axial_absorber;
     q
 }
 

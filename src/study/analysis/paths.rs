@@ -123,6 +123,14 @@ fn mean_shares(results: &[RunResult], form: &str, variant: &str) -> (Vec<[f64; 4
     (sum.into_iter().map(|s| s.map(|v| v / n)).collect(), runs.len())
 }
 
+/// The axial blow's share of the baseline's Wh mean square per axis and of
+/// a_hv² in `form` (x, y, z, a_hv), mean over its operators, when the runs
+/// decomposed their paths.
+pub fn baseline_axial_share(results: &[RunResult], form: &str) -> Option<[f64; 4]> {
+    let (s, n) = mean_shares(results, form, BASELINE);
+    (n > 0).then(|| axial_share(&s))
+}
+
 /// The axial blow's share (the sum of [`AXIAL_PATHS`]) per axis and of a_hv.
 pub fn axial_share(shares: &[[f64; 4]]) -> [f64; 4] {
     let mut out = [0.0; 4];

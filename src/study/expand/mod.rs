@@ -2074,14 +2074,14 @@ mod tests {
         assert_eq!(count("pub"), 3 * 2);
         // cons: all four × its one hand
         assert_eq!(count("cons"), 4);
-        // float: baseline, soft (the ideal cut and the isolator are refused) × 2 hands
-        assert_eq!(count("float"), 2 * 2);
+        // float: baseline, iso, soft (the ideal cut is refused) × 2 hands
+        assert_eq!(count("float"), 3 * 2);
         let undefined: Vec<(&str, &str)> = p
             .undefined
             .iter()
             .map(|u| (u.variant.as_str(), u.form.as_str()))
             .collect();
-        assert_eq!(undefined, [("iso", "pub"), ("cut", "float"), ("iso", "float")]);
+        assert_eq!(undefined, [("iso", "pub"), ("cut", "float")]);
         // the form's overrides reach every run, after the baseline and before the hand
         for r in &p.runs {
             let want = match r.form.as_str() {
@@ -2095,10 +2095,10 @@ mod tests {
         assert!(p.runs.iter().enumerate().all(|(k, r)| r.index == k));
         // a form's part keeps its runs and the variants defined there
         let part = p.for_form(&p.forms[2]);
-        assert_eq!(part.runs.len(), 4);
+        assert_eq!(part.runs.len(), 6);
         assert_eq!(
             part.variants.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
-            ["baseline", "soft"]
+            ["baseline", "iso", "soft"]
         );
     }
 

@@ -413,6 +413,11 @@ checked_numbers! {
     isolator_zeta: f64 = "AxialIsolator.zeta" in DAMPING_RATIO;
     carrier_mass_kg: Option<f64> = "AxialIsolator.carrier_mass_kg" in POSITIVE;
     absorber_inertia_kgm2: f64 = "RollAbsorber.inertia_kgm2" in POSITIVE;
+    thrust_stiffness: f64 = "ThrustFaces.stiffness_n_per_m" in POSITIVE;
+    thrust_damping_ratio: Option<f64> = "ThrustFaces.damping_ratio" in DAMPING_RATIO;
+    axial_absorber_mass_kg: f64 = "AxialAbsorber.mass_kg" in POSITIVE;
+    axial_absorber_hz: f64 = "AxialAbsorber.hz" in POSITIVE;
+    axial_absorber_zeta: f64 = "AxialAbsorber.zeta" in DAMPING_RATIO;
     absorber_hz: f64 = "RollAbsorber.hz" in POSITIVE;
     absorber_zeta: f64 = "RollAbsorber.zeta" in DAMPING_RATIO;
     contact_damping_ratio: Option<f64> = "ContactModel.damping_ratio" in DAMPING_RATIO;
@@ -732,12 +737,20 @@ pub enum Transform {
     /// Cuts the mechanism's axial force path into the housing
     /// (`mitigation.axial_transmission = 0`): the article's main
     /// recommendation, since the z impact does not tighten the bolt. The
-    /// ideal; `AxialIsolator` is the hardware.
+    /// ideal; `AxialIsolator` is the hardware. Published form: the spring's
+    /// and floor's push on the housing removed; consistent form: the
+    /// mechanism on a free carrier of unbounded mass. With a floating anvil
+    /// it has no physical meaning (the blow reaches the housing through
+    /// hardware, the faces and the seat) and is not defined: the path
+    /// contributions (`paths`) give the axial blow's share instead.
     RemoveAxialImpact,
     /// Mounts the carrier (spindle, cam, return-spring seat and floor, mass
     /// `carrier_mass_kg`, default 0.25 kg) with the hammer on an axial
     /// spring-damper in the housing: natural frequency `hz` of carrier plus
-    /// hammer on the mount, damping ratio `zeta`. Needs `Mechanism(Consistent)`.
+    /// hammer on the mount, damping ratio `zeta`. Needs a momentum-consistent
+    /// form, `Mechanism(Consistent)` or `Mechanism(FloatingAnvil)` (there the
+    /// floor is on the anvil, the spindle's rear thrust face on the carrier,
+    /// and the mount is preloaded with the hammer spring's preload).
     AxialIsolator {
         #[serde(deserialize_with = "isolator_hz")]
         hz: f64,
@@ -745,6 +758,29 @@ pub enum Transform {
         zeta: f64,
         #[serde(default, deserialize_with = "carrier_mass_kg")]
         carrier_mass_kg: Option<f64>,
+    },
+    /// Compliant thrust faces for the floating anvil: the housing's front
+    /// face (nose bushing) and the spindle's rear face as axial
+    /// spring-dampers of `stiffness_n_per_m` (N/m, compressive only; built
+    /// 2e8) with damping ratio `damping_ratio` on the anvil's mass (built
+    /// 0.5). Needs `Mechanism(FloatingAnvil)`; elsewhere the anvil is fixed
+    /// in the housing and the concept is not defined.
+    ThrustFaces {
+        #[serde(deserialize_with = "thrust_stiffness")]
+        stiffness_n_per_m: f64,
+        #[serde(default, deserialize_with = "thrust_damping_ratio")]
+        damping_ratio: Option<f64>,
+    },
+    /// A tuned axial absorber: a mass (`mass_kg`, added to the tool) on an
+    /// axial spring-damper on the housing's spindle axis, natural frequency
+    /// `hz` with the housing held, damping ratio `zeta`. Defined in every form.
+    AxialAbsorber {
+        #[serde(deserialize_with = "axial_absorber_mass_kg")]
+        mass_kg: f64,
+        #[serde(deserialize_with = "axial_absorber_hz")]
+        hz: f64,
+        #[serde(deserialize_with = "axial_absorber_zeta")]
+        zeta: f64,
     },
     /// A tuned roll absorber: an inertia (`inertia_kgm2`, kg m²) on a
     /// torsional spring-damper (`hz` with the housing held, damping ratio
@@ -1250,6 +1286,20 @@ impl Transform {
                     p.mitigation.carrier_mass_kg = *m;
                 }
             }
+            Transform::ThrustFaces {
+                stiffness_n_per_m,
+                damping_ratio,
+            } => {
+                p.anvil.thrust_stiffness_n_per_m = *stiffness_n_per_m;
+                if let Some(z) = damping_ratio {
+                    p.anvil.thrust_damping_ratio = *z;
+                }
+            }
+            Transform::AxialAbsorber { mass_kg, hz, zeta } => {
+                p.mitigation.axial_absorber_mass_kg = *mass_kg;
+                p.mitigation.axial_absorber_hz = *hz;
+                p.mitigation.axial_absorber_zeta = *zeta;
+            }
             Transform::RollAbsorber { inertia_kgm2, hz, zeta } => {
                 p.mitigation.absorber_inertia_kgm2 = *inertia_kgm2;
                 p.mitigation.absorber_hz = *hz;
@@ -1296,6 +1346,8 @@ impl Transform {
             Transform::RemoveAxialImpact => "RemoveAxialImpact",
             Transform::AxialIsolator { .. } => "AxialIsolator",
             Transform::RollAbsorber { .. } => "RollAbsorber",
+            Transform::ThrustFaces { .. } => "ThrustFaces",
+            Transform::AxialAbsorber { .. } => "AxialAbsorber",
             Transform::ContactModel { .. } => "ContactModel",
             Transform::MotorTorqueControl { .. } => "MotorTorqueControl",
             Transform::IsolatedHandle { .. } => "IsolatedHandle",

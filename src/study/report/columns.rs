@@ -99,6 +99,17 @@ pub mod runs {
     pub const ISOLATOR_TRAVEL_MM: &str = "isolator_travel_mm";
     /// Isolated handle travel (largest mount deflection), mm; empty without handle.
     pub const HANDLE_TRAVEL_MM: &str = "handle_travel_mm";
+    /// Axial absorber travel (largest |displacement| relative to the housing), mm; empty without one.
+    pub const AXIAL_ABSORBER_TRAVEL_MM: &str = "axial_absorber_travel_mm";
+    /// Floating anvil: the span of its axial travel in the housing over the
+    /// window (largest less smallest position, the faces' penetration
+    /// included), mm; empty in the other forms.
+    pub const ANVIL_TRAVEL_MM: &str = "anvil_travel_mm";
+    /// The axial stroke the tool has (`mitigation.axial_stroke_m`), mm.
+    pub const AXIAL_STROKE_MM: &str = "axial_stroke_mm";
+    /// Whether an axial element (carrier mount, axial absorber, the anvil on
+    /// its faces) travels further than the axial stroke.
+    pub const STROKE_FLAG: &str = "stroke_flag";
     pub const HASH: &str = "hash";
 }
 

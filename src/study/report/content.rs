@@ -529,54 +529,97 @@ fn headline_section(plan: &Plan, rows: &[RankRow]) -> Section {
     s
 }
 
-/// Per variant: the mechanism's form, its mean axial force on the housing
-/// and the travel of the isolating elements (largest over the hands).
+/// Per form and variant: the mechanism's form, its mean axial force on the
+/// housing, the travel of the isolating elements (largest over the hands)
+/// and whether the axial ones fit the tool's axial stroke.
 fn hardware_section(plan: &Plan, results: &[RunResult]) -> Section {
     let mut sec = Section::new("Mechanism and hardware");
-    sec.push(Block::Paragraph(Text::from(
-        "Mean net axial force of the striking mechanism on the housing (mean over the hands; in the published form the hand carries it, in the consistent form it is the mechanism's momentum exchange and ≈ 0), and the largest travel of the carrier isolator and of the isolated handle over the hands: the stroke a designer has to provide.",
-    )));
-    let mut t = Table::new(
-        &[
-            "variant",
-            "mechanism",
-            "axial force on housing (N)",
-            "isolator travel (mm)",
-            "handle travel (mm)",
-        ],
-        &Align::columns("llrrr"),
-    );
+    let stroke_mm = plan.runs.first().map(|r| r.params.mitigation.axial_stroke_m * 1e3);
+    sec.push(Block::Paragraph(Text::from(format!(
+        "Mean net axial force of the striking mechanism on the housing (mean over the hands; in the published form the hand carries it, in the consistent form it is the mechanism's momentum exchange and ≈ 0), and the largest travel over the hands of the carrier's mount, the axial absorber, the floating anvil in its thrust faces (the span of its positions) and the isolated handle: the stroke a designer has to provide. An axial element that travels further than the axial stroke the tool has ({} mm, `mitigation.axial_stroke_m`: an assumption, half the hammer's lift) is flagged: the concept needs a longer gear case.",
+        fmt::num(stroke_mm, 1)
+    ))));
+    // a form column when the table spans forms
+    let with_forms = results.iter().any(|r| r.form != results[0].form);
+    let mut header = vec![
+        "variant",
+        "mechanism",
+        "axial force on housing (N)",
+        "isolator travel (mm)",
+        "absorber travel (mm)",
+        "anvil travel (mm)",
+        "handle travel (mm)",
+        "stroke",
+    ];
+    if with_forms {
+        header.insert(0, "form");
+    }
+    let align = if with_forms { "lllrrrrrl" } else { "llrrrrrl" };
+    let mut t = Table::new(&header, &Align::columns(align));
     let max = |v: &mut dyn Iterator<Item = f64>| v.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
-    // one pass over the results and the plan, not one per variant
-    let mut summaries: std::collections::HashMap<&str, Vec<crate::model::SimSummary>> = Default::default();
+    // one pass over the results and the plan, not one per variant; the
+    // rows in the order the runs come (form, then variant)
+    let mut order: Vec<(&str, &str)> = Vec::new();
+    let mut summaries: std::collections::HashMap<(&str, &str), Vec<crate::model::SimSummary>> = Default::default();
+    let mut strokes: std::collections::HashMap<(&str, &str), f64> = Default::default();
+    let mechanism: std::collections::HashMap<usize, String> = plan
+        .runs
+        .iter()
+        .map(|r| (r.index, format!("{:?}", r.params.mechanism.form)))
+        .collect();
+    let stroke_of: std::collections::HashMap<usize, f64> = plan
+        .runs
+        .iter()
+        .map(|r| (r.index, r.params.mitigation.axial_stroke_m * 1e3))
+        .collect();
+    let mut forms: std::collections::HashMap<(&str, &str), String> = Default::default();
     for r in results {
+        let key = (r.form.as_str(), r.variant.as_str());
+        if !order.contains(&key) {
+            order.push(key);
+        }
+        if let Some(m) = mechanism.get(&r.index) {
+            forms.entry(key).or_insert_with(|| m.clone());
+        }
+        if let Some(st) = stroke_of.get(&r.index) {
+            strokes.insert(key, *st);
+        }
         if let Some(c) = r.computed() {
-            summaries.entry(r.variant.as_str()).or_default().push(c.summary);
+            summaries.entry(key).or_default().push(c.summary);
         }
     }
-    let by_form = plan.mechanism_forms();
-    let forms: std::collections::HashMap<&str, String> = by_form
-        .iter()
-        .flat_map(|(f, vs)| vs.iter().map(move |v| (v.as_str(), format!("{f:?}"))))
-        .collect();
-    if plan.variants.len() > MAX_TABLE_ROWS {
+    if order.len() > MAX_TABLE_ROWS {
         sec.push(Block::Paragraph(Text::from(format!(
-            "The first {MAX_TABLE_ROWS} of {} variants (every run's values in runs.csv).",
-            plan.variants.len()
+            "The first {MAX_TABLE_ROWS} of {} rows (every run's values in runs.csv).",
+            order.len()
         ))));
     }
-    for v in plan.variants.iter().take(MAX_TABLE_ROWS) {
-        let sums = summaries.get(v.name.as_str()).map_or(&[][..], Vec::as_slice);
-        let form = forms.get(v.name.as_str()).cloned().unwrap_or_default();
+    for key in order.into_iter().take(MAX_TABLE_ROWS) {
+        let sums = summaries.get(&key).map_or(&[][..], Vec::as_slice);
         let force = (!sums.is_empty())
             .then(|| sums.iter().map(|s| s.housing_axial_force_mean_n).sum::<f64>() / sums.len() as f64);
-        t.row(vec![
-            v.name.clone(),
-            form,
+        let axial = max(&mut sums.iter().filter_map(|s| s.axial_travel_mm()));
+        let stroke = match (axial, strokes.get(&key)) {
+            (Some(a), Some(st)) if a > *st => {
+                format!("needs {} mm > {} mm", fmt::num(Some(a), 2), fmt::num(Some(*st), 1))
+            }
+            (Some(_), Some(_)) => "fits".into(),
+            _ => String::new(),
+        };
+        let mut row = vec![
+            key.1.to_string(),
+            forms.get(&key).cloned().unwrap_or_default(),
             fmt::num(force, 1),
             fmt::num(max(&mut sums.iter().filter_map(|s| s.isolator_travel_mm)), 2),
+            fmt::num(max(&mut sums.iter().filter_map(|s| s.axial_absorber_travel_mm)), 2),
+            fmt::num(max(&mut sums.iter().filter_map(|s| s.anvil_span_mm())), 2),
             fmt::num(max(&mut sums.iter().filter_map(|s| s.handle_travel_mm)), 2),
-        ]);
+            stroke,
+        ];
+        if with_forms {
+            row.insert(0, key.0.to_string());
+        }
+        t.row(row);
     }
     sec.push(Block::Table(t));
     sec

@@ -567,9 +567,48 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
                     .plain(format!(": {why}. The measurement that would settle it: {settle}.")),
             ),
         };
+        // the ideal cut where it has no physical meaning: the path contribution answers instead
+        let cut_undefined: Vec<&str> = admissible
+            .iter()
+            .filter(|a| {
+                plan.undefined.iter().any(|u| {
+                    u.variant == v.name && u.form == a.form.name && u.reason.contains(crate::params::AXIAL_TRANSMISSION)
+                })
+            })
+            .map(|a| a.form.name.as_str())
+            .collect();
+        let long = if cut_undefined.is_empty() {
+            long
+        } else {
+            Text::new().strong(v.name.as_str()).plain(format!(
+                ": an ideal cut, with no physical meaning in {} (the blow reaches the housing through hardware there); \
+                 its path contribution answers instead (the axial blow's share, below), its hardware the axial concepts.",
+                cut_undefined.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", ")
+            ))
+        };
         cells.push(short);
         table.row(cells);
         items.push(long);
+    }
+    // the article's claim: the axial blow's share of the vibration in each admissible form
+    let mut claim = vec![];
+    for a in &admissible {
+        if let Some(sh) = crate::study::analysis::paths::baseline_axial_share(&a.results, &a.form.name) {
+            claim.push(format!(
+                "in `{}` the axial blow (spring seat and thrust faces together, from the path contributions) carries {} of the baseline's a_hv² ({} of x, {} of y, {} of z, each axis' Wh mean square)",
+                a.form.name,
+                share_pct(sh[3]),
+                share_pct(sh[0]),
+                share_pct(sh[1]),
+                share_pct(sh[2])
+            ));
+        }
+    }
+    if !claim.is_empty() {
+        items.push(Text::from(format!(
+            "Where the vibration comes from (section \"Where the vibration comes from\"): {}.",
+            claim.join("; ")
+        )));
     }
     if items.is_empty() {
         items.push(Text::from("The study has no variants: only the forms' baselines."));
@@ -625,6 +664,11 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
         sec.push(Block::List(undefined));
     }
     sec
+}
+
+/// A share (fraction) as a percentage with one decimal.
+fn share_pct(v: f64) -> String {
+    format!("{} %", fmt::num(Some(100.0 * v), 1))
 }
 
 /// The V&V 20 comparison of every form's baseline with the measurements,

@@ -269,7 +269,9 @@ fn reference_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
 }
 
 /// The striking mechanism's form, the mean axial force it puts on the
-/// housing, and the travels of the carrier isolator and the isolated handle.
+/// housing, the travels of the carrier isolator, the isolated handle, the
+/// axial absorber and the floating anvil, and whether an axial element
+/// needs more stroke than the tool has.
 fn mechanism_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
     let summary = |f: &dyn Fn(&crate::model::SimSummary) -> Option<f64>| -> Vec<Option<f64>> {
         results
@@ -293,6 +295,25 @@ fn mechanism_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
         ),
         f64_col(R::ISOLATOR_TRAVEL_MM, summary(&|s| s.isolator_travel_mm)),
         f64_col(R::HANDLE_TRAVEL_MM, summary(&|s| s.handle_travel_mm)),
+        f64_col(R::AXIAL_ABSORBER_TRAVEL_MM, summary(&|s| s.axial_absorber_travel_mm)),
+        f64_col(R::ANVIL_TRAVEL_MM, summary(&|s| s.anvil_span_mm())),
+        f64_col(
+            R::AXIAL_STROKE_MM,
+            results
+                .iter()
+                .map(|r| spec.get(&r.index).map(|s| s.params.mitigation.axial_stroke_m * 1e3))
+                .collect(),
+        ),
+        Column::new(
+            R::STROKE_FLAG.into(),
+            results
+                .iter()
+                .map(|r| {
+                    let stroke = spec.get(&r.index)?.params.mitigation.axial_stroke_m * 1e3;
+                    Some(r.computed()?.summary.axial_travel_mm()? > stroke)
+                })
+                .collect::<Vec<Option<bool>>>(),
+        ),
     ]
 }
 
