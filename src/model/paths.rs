@@ -116,17 +116,25 @@ pub(super) struct PublishedForces<T> {
     pub lag_h: T,
 }
 
+/// The rows both equations share: the teeth's force on the bearings (with
+/// its moments about the CG) and the motor's reaction torque.
+#[inline(always)]
+fn strike_and_motor<T: Real>(fp_hor: T, fp_ver: T, tau_mot: T, l_cg: T, lag_h: T) -> [[T; ROWS]; NPATHS] {
+    let mut q = [[T::zero(); ROWS]; NPATHS];
+    q[BEARINGS][0] = fp_hor;
+    q[BEARINGS][1] = -fp_ver;
+    q[BEARINGS][3] = -(l_cg * fp_hor);
+    q[BEARINGS][4] = lag_h * fp_ver;
+    q[BEARINGS][5] = lag_h * fp_hor;
+    q[MOTOR][3] = -tau_mot;
+    q
+}
+
 /// The paths' forces of a step of the published loop (the rows of its
 /// momentum rates, in their signs).
 #[inline(always)]
 pub(super) fn published_loop<T: Real>(f: &PublishedForces<T>) -> [[T; ROWS]; NPATHS] {
-    let mut q = [[T::zero(); ROWS]; NPATHS];
-    q[BEARINGS][0] = f.fp_hor;
-    q[BEARINGS][1] = -f.fp_ver;
-    q[BEARINGS][3] = -(f.l_cg * f.fp_hor);
-    q[BEARINGS][4] = f.lag_h * f.fp_ver;
-    q[BEARINGS][5] = f.lag_h * f.fp_hor;
-    q[MOTOR][3] = -f.tau_mot;
+    let mut q = strike_and_motor(f.fp_hor, f.fp_ver, f.tau_mot, f.l_cg, f.lag_h);
     q[CAM][3] = f.f_cam;
     q[SEAT][2] = f.f_axial;
     q[SEAT][4] = f.l_cg * f.f_axial;
@@ -165,13 +173,7 @@ pub(super) struct ExtendedForces<T> {
 /// The paths' forces of a step of the extended equations.
 #[inline(always)]
 pub(super) fn extended<T: Real>(f: &ExtendedForces<T>) -> [[T; ROWS]; NPATHS] {
-    let mut q = [[T::zero(); ROWS]; NPATHS];
-    q[BEARINGS][0] = f.fp_hor;
-    q[BEARINGS][1] = -f.fp_ver;
-    q[BEARINGS][3] = -(f.l_cg * f.fp_hor);
-    q[BEARINGS][4] = f.lag_h * f.fp_ver;
-    q[BEARINGS][5] = f.lag_h * f.fp_hor;
-    q[MOTOR][3] = -f.tau_mot;
+    let mut q = strike_and_motor(f.fp_hor, f.fp_ver, f.tau_mot, f.l_cg, f.lag_h);
     q[CAM][3] = f.f_cam + f.inertial[3];
     for r in [0, 1, 2, 4, 5, 6, 7, 8] {
         q[SEAT][r] = f.inertial[r];
