@@ -57,6 +57,16 @@ pub struct Hammer {
     pub floor_damping_ratio: f64,
     /// Hammer/anvil friction coefficient, - [`mu`]. Default 0 (as published).
     pub friction_coefficient: f64,
+    /// How far the hammer can run down its cam past its rest position before
+    /// the balls reach the bottom of their grooves (the cam's stop, a contact
+    /// of the floor's law between hammer and carrier), m. Acts in
+    /// `FloatingAnvil` only, where the floor is on the anvil and the hammer
+    /// would otherwise follow an anvil or a carrier that gives way without
+    /// end (in the other forms the floor on the carrier stops it). Default
+    /// 0.2e-3: an assumption (no published value), the anvil's axial play;
+    /// the floating anvil's baseline never reaches it (its hammer runs at
+    /// most 0.04 mm past rest), an isolated carrier does.
+    pub cam_clearance_m: f64,
     /// Initial hammer angle, degrees [`phi_ham(1)`]. Default 1.
     pub initial_angle_deg: f64,
 }
@@ -364,9 +374,8 @@ pub struct Mitigation {
     /// isolator (carrier rigid in the housing). Needs a momentum-consistent
     /// form: `Consistent` (the floor on the carrier) or `FloatingAnvil` (the
     /// floor on the anvil, the rear thrust face on the carrier's spindle, and
-    /// the mount preloaded with what it carries at rest, the hammer spring's
-    /// preload or the operator's push where that is larger, so the carrier
-    /// sits where it is built). Default 0.
+    /// the mount preloaded with the operator's push, the mean load it carries
+    /// in operation, so the carrier runs centred in its mount). Default 0.
     pub isolator_hz: f64,
     /// Carrier isolator damping ratio, -. Default 0.2.
     pub isolator_zeta: f64,
@@ -394,7 +403,8 @@ pub struct Mitigation {
     pub handle_zeta: f64,
     /// Axial absorber: a mass on an axial spring-damper on the housing, on
     /// the spindle axis (where the floor blow enters), kg; 0 = none. Added to
-    /// the tool. Default 0.
+    /// the tool along the axis; across it and in rotation it is taken as
+    /// part of the housing's inertia (neglected: 0.2 kg is 6 % of the tool). Default 0.
     pub axial_absorber_mass_kg: f64,
     /// Axial absorber natural frequency on the housing held fixed, Hz.
     /// Default 42: the blow rate of the article's tool (`crate::arm::BLOW_RATE_HZ`).
@@ -558,6 +568,7 @@ impl Default for Hammer {
             floor_penetration_m: 0.001 / 1000.0,
             floor_damping_ratio: 0.5,
             friction_coefficient: 0.0,
+            cam_clearance_m: 0.2e-3,
             initial_angle_deg: 1.0,
         }
     }
@@ -783,6 +794,7 @@ const NON_NEGATIVE: &[&str] = &[
     "hammer.spring_preload_n",
     "hammer.floor_damping_ratio",
     "hammer.friction_coefficient",
+    "hammer.cam_clearance_m",
     "body.battery_mass_kg",
     "grip.x_hz",
     "grip.y_hz",
@@ -971,7 +983,7 @@ impl Params {
             return Err(ParamError::Invalid {
                 field: "mitigation.isolator_hz".into(),
                 value: m.isolator_hz,
-                fix: "the carrier isolator is defined on the momentum-consistent forms (in the published form the cam's axial reaction never reaches the carrier): in a study it is not defined in a published form, run it in a form with Mechanism(Consistent) or Mechanism(FloatingAnvil); with `simulate` add --mechanism consistent".into(),
+                fix: "the carrier isolator is defined on the momentum-consistent forms (in the published form the cam's axial reaction never reaches the carrier): in a study it is not defined in a published form, run it in a form with Mechanism(Consistent) or Mechanism(FloatingAnvil); with `simulate` add --mechanism consistent or --mechanism floating-anvil".into(),
             });
         }
         let default_anvil = Anvil::default();

@@ -140,9 +140,7 @@ fn carrier_isolator_needs_the_consistent_mechanism() {
     p.mitigation.isolator_hz = 30.0;
     let e = Model::new(&p).unwrap_err().to_string();
     assert!(
-        e.contains("mitigation.isolator_hz")
-            && e.contains("Mechanism(Consistent)")
-            && !e.contains("--mechanism consistent or"),
+        e.contains("mitigation.isolator_hz") && e.contains("Mechanism(Consistent)"),
         "{e}"
     );
 }
@@ -486,31 +484,47 @@ fn floating_on_carrier(duration_s: f64, hz: f64) -> Params {
 }
 
 #[test]
-fn floating_anvil_on_an_isolated_carrier_rests_where_it_is_built() {
-    // the mount is preloaded with the hammer spring's preload: at rest the
-    // carrier does not move, the work carries the feed, and the mechanism's
-    // net force on the housing (mount and front face) is the work's push
-    for feed in [0.0, 50.0, 300.0] {
-        let mut p = floating_on_carrier(0.01, 30.0);
+fn floating_anvil_on_an_isolated_carrier_runs_centred_and_rests_on_its_statics() {
+    // the mount is preloaded with the push, the mean load it carries in
+    // operation: running, the carrier's mean deflection is a small part of
+    // its travel; at rest (motor stopped) it settles where the mount's
+    // preload and stiffness balance the spring's, (P − F)/(k + k_spring) behind,
+    // unless the hammer reaches its cam stop first (the carrier then rests
+    // with the stop's clearance)
+    let p = floating_on_carrier(0.8, 40.0);
+    let model = Model::new(&p).unwrap();
+    let mut s = model.initial_state();
+    let (mut sum, mut n, mut lo, mut hi) = (0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..p.steps() {
+        model.advance(&mut s);
+        if i >= p.steps() / 2 {
+            sum += s.q_iso;
+            n += 1.0;
+            lo = lo.min(s.q_iso);
+            hi = hi.max(s.q_iso);
+        }
+    }
+    let mean = sum / n;
+    assert!(
+        hi > lo && mean.abs() < 0.25 * (hi - lo),
+        "mean {mean} m in {lo}..{hi} m"
+    );
+    // (P − F)/k, or where the hammer reaches its cam stop, whichever is nearer
+    for (hz, feed) in [(400.0, 20.0), (400.0, 150.0), (40.0, 50.0)] {
+        let mut p = floating_on_carrier(0.01, hz);
         p.grip.feed_force_n = feed;
         let (model, mut s) = at_rest(&mut p);
-        for _ in 0..1000 {
-            let rec = model.advance(&mut s);
-            assert!(
-                (rec.f_work_axial - feed).abs() < 1e-6,
-                "feed {feed}: work {}",
-                rec.f_work_axial
-            );
-            assert!(
-                (rec.f_mech_axial - feed).abs() < 1e-6,
-                "feed {feed}: mechanism {}",
-                rec.f_mech_axial
-            );
-            assert!((rec.f_floor - 200.0).abs() < 1e-6, "feed {feed}: floor {}", rec.f_floor);
+        for _ in 0..600_000 {
+            model.advance(&mut s);
         }
+        let k = (p.mitigation.carrier_mass_kg + p.hammer.mass_kg) * (2.0 * std::f64::consts::PI * hz).powi(2);
+        // the carrier takes the spring's seat back with it: the spring eases
+        let want = ((p.hammer.spring_preload_n - feed) / (k + p.hammer.spring_stiffness_n_per_m))
+            .min(p.hammer.cam_clearance_m);
         assert!(
-            s.q_iso.abs() < 1e-12 && s.v_carrier.abs() < 1e-9,
-            "feed {feed}: carrier at {}",
+            // (to the contacts' penetrations, a few floor penetrations)
+            (s.q_iso - want).abs() < (0.01 * want.abs()).max(5.0 * p.hammer.floor_penetration_m),
+            "{hz} Hz, feed {feed}: carrier at {} m, statics {want} m",
             s.q_iso
         );
     }
@@ -617,4 +631,32 @@ fn soft_axial_hardware_moves_and_reports_its_travel() {
         soft > built + rest_mm,
         "anvil travel {soft} mm on soft faces, {built} mm as built, static deflection {rest_mm} mm"
     );
+}
+
+#[test]
+fn the_cam_stop_holds_a_giving_carrier_and_leaves_the_floating_baseline_alone() {
+    // the floating anvil's baseline never runs the hammer down to its cam
+    // stop: the same numbers with the stop out of reach; an isolated carrier
+    // does reach it, and without it the hammer runs on down its cam
+    let far = |mut p: Params| {
+        p.hammer.cam_clearance_m = 1.0;
+        p
+    };
+    let base = floating(SPAN_S);
+    assert_eq!(wh(&base), wh(&far(base.clone())));
+    let lowest = |p: &Params| {
+        let model = Model::new(p).unwrap();
+        let mut s = model.initial_state();
+        let mut low = f64::INFINITY;
+        for _ in 0..p.steps() {
+            low = low.min(model.advance(&mut s).y_ham);
+        }
+        low
+    };
+    let carrier = floating_on_carrier(SPAN_S, 40.0);
+    let clearance = carrier.hammer.cam_clearance_m;
+    let (held, free) = (lowest(&carrier), lowest(&far(carrier)));
+    // (the stop is as stiff as the floor: a blow presses it some 10 µm)
+    assert!(held > -1.25 * clearance, "held at {held} m (clearance {clearance} m)");
+    assert!(free < -1.25 * clearance, "without the stop {free} m");
 }

@@ -22,9 +22,10 @@
 //!   spring-dampers, each F = max(0, k·δ + b·δ̇) while δ > 0:
 //!
 //!   ```text
-//!   floor  (hammer on anvil)    δ = δ₀ − y_ham + (s − s₀)    on the hammer +F, on the anvil −F (the article's law)
+//!   floor  (hammer on anvil)    δ = δ₀ − y_ham − q_c + (s − s₀) on the hammer +F, on the anvil −F (the article's law)
+//!   cam stop (groove bottom)    δ = −y_ham − clearance       on the hammer +F, on the carrier −F (the floor's law)
 //!   front thrust face (nose)    δ = −s                       on the anvil +F, on the housing −F
-//!   rear thrust face (spindle)  δ = s − play                 on the anvil −F, on the housing +F
+//!   rear thrust face (spindle)  δ = s − q_c − play           on the anvil −F, on the carrier +F
 //!   work (socket on the bolt)   δ = δ_w0 − ∫ v_anv dt        on the anvil +F (external)
 //!   feed (hand on the grip)     F_feed, constant             on the housing −F (external), along the axis
 //!   ```
@@ -43,9 +44,15 @@
 //!   friction), and the housing side enters the mass-matrix equations along
 //!   the axis (z, pitch arm l_cg). The work replaces the tip restraint's z
 //!   part (a socket pushes on a bolt and cannot pull it); without a work
-//!   (`work.stiffness_n_per_m = 0`) the tip acts as published. The hammer's
-//!   height over the anvil (strike window, lift-over) is its lift less the
-//!   anvil's travel from rest. At rest the spring's preload P is carried by
+//!   (`work.stiffness_n_per_m = 0`) the tip acts as published. The carrier
+//!   is the housing (q_c = 0) unless it is isolated (q_c its deflection
+//!   `q_iso`, its mount preloaded with the push, the mean load it carries in
+//!   operation). The cam stop (`hammer.cam_clearance_m` past the hammer's
+//!   rest): with the floor on the anvil, it keeps the hammer from running
+//!   down its cam past the grooves' bottom when the anvil or the carrier
+//!   gives way. The
+//!   hammer's height over the anvil (strike window, lift-over) is its lift
+//!   plus q_c less the anvil's travel from rest. At rest the spring's preload P is carried by
 //!   floor and front face, inside the tool; the feed F by the work (P > F:
 //!   the front face carries P − F). The hand and the work are the only
 //!   external axial forces, so the tool's axial momentum changes by
@@ -113,11 +120,12 @@ pub(super) struct Extended<T: Real = f64> {
     /// The mass matrix's row of the housing's z (total axial momentum).
     z_row: [T; N],
     pub(super) carrier: Option<SpringDamper<T>>,
-    /// The carrier mount's force at rest, N: with a floating anvil the hammer
-    /// spring's preload (the floor is on the anvil, the spring's seat on the
-    /// carrier), or the operator's push where it exceeds the preload (the
-    /// anvil then rests on the spindle's rear face); 0 in the consistent form
-    /// (spring and floor both on the carrier).
+    /// The carrier mount's preload, N: with a floating anvil and a work the
+    /// operator's push, the mean load the mount carries in operation (the
+    /// floor is on the anvil, the spring's seat on the carrier, and the cam
+    /// carries the spring's mean force as torque), so that the carrier runs
+    /// centred in its mount; 0 in the consistent form (spring and floor both
+    /// on the carrier: nothing to carry).
     carrier_preload: T,
     /// An axial absorber on the housing's spindle axis.
     pub(super) axial_absorber: Option<AxialAbsorber<T>>,
@@ -170,6 +178,8 @@ pub(super) struct AnvilAxial<T: Real = f64> {
     feed: T,
     /// Position relative to the housing at rest, m (front face at no force = 0).
     pub(super) z_rest: T,
+    /// How far the hammer runs down its cam past rest before its stop, m.
+    cam_clearance: T,
     /// Work contact compression at rest (the feed on it), m.
     pub(super) work_q_rest: T,
 }
@@ -202,6 +212,7 @@ impl AnvilAxial {
             feed,
             z_rest,
             work_q_rest: work.map_or(0.0, |w| feed / w.k),
+            cam_clearance: p.hammer.cam_clearance_m,
         }
     }
 }
@@ -400,15 +411,11 @@ impl Extended {
             carrier: inertias
                 .carrier_mass
                 .map(|mc| SpringDamper::tuned(mc + model.m_ham, mi.isolator_hz, mi.isolator_zeta)),
-            carrier_preload: if floating && inertias.carrier_mass.is_some() {
-                // the spring's preload, and what the rear face carries at rest
-                // when the push exceeds it
-                let push = if p.work.stiffness_n_per_m > 0.0 {
-                    p.grip.feed_force_n
-                } else {
-                    0.0
-                };
-                p.hammer.spring_preload_n.max(push)
+            carrier_preload: if floating && inertias.carrier_mass.is_some() && p.work.stiffness_n_per_m > 0.0 {
+                // the mean load it carries in operation: the push, which the
+                // work returns through anvil and carrier (the spring's mean
+                // force the cam carries as torque)
+                p.grip.feed_force_n
             } else {
                 0.0
             },
@@ -569,7 +576,18 @@ impl<T: Real> Model<T> {
         let f_fric = self.mu * f_p_sum * sign(lift_rate);
         let dq_floor = if x.anvil.is_some() { -lift_rate } else { -dq_ham };
         let (f_ham_spring, fp_ham_spring) = self.hammer_springs::<SEMI>(s, dq_ham, dq_floor);
-        let f_spring = f_ham_spring - fp_ham_spring;
+        // with a floating anvil the floor is not on the carrier: the bottom of
+        // the cam's grooves stops the hammer's forward travel on its carrier
+        // (`hammer.cam_clearance_m` past rest), a compressive-only contact of
+        // the floor's law between hammer and carrier (on the lift alone)
+        let f_stop = match x.anvil {
+            Some(a) => {
+                let stop = |q: T| (self.kp_ham * q - self.bp_ham * dq_ham).max(zero);
+                contact::<T, SEMI>(-s.y_ham - a.cam_clearance, -dq_ham, dt, stop)
+            }
+            None => zero,
+        };
+        let f_spring = f_ham_spring - fp_ham_spring - f_stop;
         let f_lift = f_spring + f_fric;
         let f_mount = x
             .carrier
@@ -966,6 +984,7 @@ impl<T: Real> Extended<T> {
                     feed: g(&|e| a(e).feed),
                     z_rest: g(&|e| a(e).z_rest),
                     work_q_rest: g(&|e| a(e).work_q_rest),
+                    cam_clearance: g(&|e| a(e).cam_clearance),
                 }
             }),
         }

@@ -212,7 +212,9 @@ pub struct StepRecord<T: Real = f64> {
     /// Net axial force of the striking mechanism on the housing, N: the
     /// spring + floor force in the published form; minus the rate of change
     /// of the mechanism's relative axial momentum in the consistent form
-    /// (the mount force with a carrier isolator).
+    /// (the mount force with a carrier isolator; with a floating anvil what
+    /// the anvil's front face and the carrier's mount, or the rigid
+    /// carrier's mechanism, put on the housing).
     pub f_mech_axial: T,
     /// External axial force on the tool, N, along +z: hand and tip restraints
     /// on the housing, and (floating anvil) the work on the anvil; the sum of
@@ -1313,14 +1315,15 @@ pub struct SimSummary {
     /// window, N (see [`StepRecord::f_mech_axial`]).
     #[serde(default)]
     pub housing_axial_force_mean_n: f64,
-    /// Carrier isolator travel: largest |deflection| over the run, mm (with an isolator).
+    /// Carrier isolator travel: the span of its deflection over the window
+    /// (largest less smallest), mm (with an isolator).
     #[serde(default)]
     pub isolator_travel_mm: Option<f64>,
     /// Isolated handle travel: largest mount deflection (length of the x/y/z vector) over the run, mm.
     #[serde(default)]
     pub handle_travel_mm: Option<f64>,
-    /// Axial absorber travel: largest |displacement| of its mass relative to
-    /// the housing over the run, mm (with an axial absorber).
+    /// Axial absorber travel: the span of its mass's displacement relative to
+    /// the housing over the window (largest less smallest), mm (with an axial absorber).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axial_absorber_travel_mm: Option<f64>,
     /// Floating anvil: mean axial forces over the window along +z, N, of the
@@ -1642,9 +1645,9 @@ struct LaneSums<T: Real> {
     max_impact: T,
     max_lift: T,
     mech_force: T,
-    iso_travel: T,
+    iso_range: [T; 2],
     handle_travel: T,
-    absorber_travel: T,
+    absorber_range: [T; 2],
     axial: [T; 3],
     anvil_range: [T; 2],
     output_angle_0: T,
@@ -1669,9 +1672,9 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         max_impact: z,
         max_lift: z,
         mech_force: z,
-        iso_travel: z,
+        iso_range: [T::splat(f64::INFINITY), T::splat(f64::NEG_INFINITY)],
         handle_travel: z,
-        absorber_travel: z,
+        absorber_range: [T::splat(f64::INFINITY), T::splat(f64::NEG_INFINITY)],
         axial: [z; 3],
         anvil_range: [T::splat(f64::INFINITY), T::splat(f64::NEG_INFINITY)],
         output_angle_0: z,
@@ -1738,8 +1741,13 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
             ];
         }
         if extended {
-            sums.iso_travel = sums.iso_travel.max(s.q_iso.abs());
-            sums.absorber_travel = sums.absorber_travel.max(s.axial_absorber_q.abs());
+            if in_window {
+                sums.iso_range = [sums.iso_range[0].min(s.q_iso), sums.iso_range[1].max(s.q_iso)];
+                sums.absorber_range = [
+                    sums.absorber_range[0].min(s.axial_absorber_q),
+                    sums.absorber_range[1].max(s.axial_absorber_q),
+                ];
+            }
             let [a, b, c] = s.handle_q;
             sums.handle_travel = sums.handle_travel.max((a * a + b * b + c * c).sqrt());
         }
@@ -1829,9 +1837,13 @@ fn summary<T: Real>(model: &Model<T>, l: usize, t: LaneTally, sums: &LaneSums<T>
         max_hammer_lift_m: sums.max_lift.lane(l),
         mean_motor_rpm: sums.speed.lane(l) / n_win * 60.0 / (2.0 * PI),
         housing_axial_force_mean_n: sums.mech_force.lane(l) / n_win,
-        isolator_travel_mm: model.has_isolator().then_some(sums.iso_travel.lane(l) * 1e3),
+        isolator_travel_mm: model
+            .has_isolator()
+            .then(|| (sums.iso_range[1].lane(l) - sums.iso_range[0].lane(l)) * 1e3),
         handle_travel_mm: model.has_handle().then_some(sums.handle_travel.lane(l) * 1e3),
-        axial_absorber_travel_mm: model.has_axial_absorber().then_some(sums.absorber_travel.lane(l) * 1e3),
+        axial_absorber_travel_mm: model
+            .has_axial_absorber()
+            .then(|| (sums.absorber_range[1].lane(l) - sums.absorber_range[0].lane(l)) * 1e3),
         work_axial_force_mean_n: floating.then(|| sums.axial[0].lane(l) / n_win),
         hand_axial_force_mean_n: floating.then(|| sums.axial[1].lane(l) / n_win),
         tip_axial_force_mean_n: floating.then(|| sums.axial[2].lane(l) / n_win),
