@@ -1245,7 +1245,7 @@ fn path_contributions_and_the_axial_hardware_reach_the_report() {
         fs::copy(data(f), dir.path().join(f)).unwrap();
     }
     let out = dir.path().join("paths");
-    run_fresh(&dir.path().join("paths.ron"), &out).success();
+    run_fresh(dir.path().join("paths.ron"), &out).success();
     // the shares of each decomposed run sum to 100 % per axis and of a_hv
     let (h, rows) = csv_rows(&out.join("paths.csv"));
     let mut sums: std::collections::BTreeMap<(String, String, String), f64> = Default::default();
