@@ -30,7 +30,7 @@ pub struct RunArgs {
     /// Recompute every run.
     #[arg(long)]
     no_cache: bool,
-    /// Cache folder (default reports/.cache).
+    /// Cache folder (default `.cache` beside the study file, found by every rerun whatever its --out).
     #[arg(long, conflicts_with = "no_cache")]
     cache: Option<PathBuf>,
     /// Run only slice I of N, e.g. 2/4, and write a partial report.
@@ -114,6 +114,13 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
         o.wall_s,
         o.report_dir.display()
     );
+    if let Some(c) = &o.cache {
+        println!(
+            "cache: {} ({} of these runs served from it; --cache DIR elsewhere, --no-cache to recompute)",
+            c.display(),
+            o.stats.cached
+        );
+    }
     if verbose && !o.top.is_empty() {
         println!(
             "  {:>4}  {:<40} {:>11}  {:<40} tightening",

@@ -45,9 +45,10 @@ pub fn default_report_dir(study: &Path) -> PathBuf {
     PathBuf::from("reports").join(stem)
 }
 
-/// The cache folder used when none is given.
-pub fn default_cache_dir(report_dir: &Path) -> PathBuf {
-    report_dir
+/// The cache folder used when none is given: `.cache` beside the study
+/// file, so that every rerun of the study finds it, whatever its `--out`.
+pub fn default_cache_dir(study: &Path) -> PathBuf {
+    study
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default()

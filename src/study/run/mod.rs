@@ -24,7 +24,8 @@ use std::time::Instant;
 /// Where the run cache lives.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CacheMode {
-    /// `<report dir parent>/.cache/` (shared by the studies of a reports folder).
+    /// `.cache/` beside the study file (shared by the studies of its folder,
+    /// found by every rerun whatever its `--out`).
     Default,
     Dir(PathBuf),
     Off,
@@ -87,6 +88,8 @@ pub struct StudyOutcome {
     pub wall_s: f64,
     /// The ranking's rows, best first.
     pub top: Vec<TopRow>,
+    /// The run cache the study used (`None`: without a cache, or a merge).
+    pub cache: Option<PathBuf>,
 }
 
 /// Runs a planned study and writes its report.
@@ -129,13 +132,13 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
     // refuse a target we may not replace before anything runs: one that
     // holds an input of the study or the cache, or that is not ours
     check_outside(&out, &study_inputs(&plan), "an input of the study")?;
-    let cache_dir = cache_dir(&opts.cache, &out);
+    let cache_dir = cache_dir(&opts.cache, &plan.file.path);
     if let Some(d) = &cache_dir {
         check_outside(&out, std::slice::from_ref(d), "the run cache")?;
         check_cache_dir(d)?;
     }
     let target = output::claim(&out, hands_file(&plan))?;
-    let cache = open_cache(cache_dir)?;
+    let cache = open_cache(cache_dir.clone())?;
     let settings = settings_of(&plan);
     let exec_opts = ExecOptions {
         threads: Some(threads),
@@ -164,7 +167,11 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
         }
     };
     let wall_s = t0.elapsed().as_secs_f64();
-    finish(&plan, &results, &measured, &target, opts.shard, threads, stats, wall_s)
+    let outcome = finish(&plan, &results, &measured, &target, opts.shard, threads, stats, wall_s)?;
+    Ok(StudyOutcome {
+        cache: cache_dir,
+        ..outcome
+    })
 }
 
 /// Everything `mitigate check` verifies beyond the plan: the measurements
@@ -203,10 +210,10 @@ pub fn check_shard(i: usize, n: usize) -> Result<(), StudyError> {
 
 /// The cache of a run, or none.
 /// The cache directory of a run, or none.
-fn cache_dir(mode: &CacheMode, out: &Path) -> Option<PathBuf> {
+fn cache_dir(mode: &CacheMode, study: &Path) -> Option<PathBuf> {
     match mode {
         CacheMode::Off => None,
-        CacheMode::Default => Some(default_cache_dir(out)),
+        CacheMode::Default => Some(default_cache_dir(study)),
         CacheMode::Dir(d) => Some(d.clone()),
     }
 }
@@ -338,6 +345,7 @@ fn finish(
         stats,
         wall_s,
         top: written.top,
+        cache: None,
     })
 }
 
