@@ -295,7 +295,7 @@ fn the_summary_names_each_variants_reference() {
         .assert()
         .success();
     let stdout = String::from_utf8_lossy(&a.get_output().stdout).to_string();
-    assert!(stdout.contains("a_hv change vs reference"), "{stdout}");
+    assert!(stdout.contains("a_hv change ± error vs reference"), "{stdout}");
     assert!(stdout.contains("vs consistent"), "{stdout}");
     assert!(stdout.contains("vs baseline"), "{stdout}");
     // a `|` in a name does not break the Markdown tables: every row of a

@@ -5,8 +5,9 @@ use mitigate::presets::{self, PRESETS};
 
 pub fn list_presets(paths: bool) {
     println!("presets:");
+    let width = PRESETS.iter().map(|p| p.name.len()).max().unwrap_or(0);
     for p in PRESETS {
-        println!("  {:<12} {}", p.name, p.description);
+        println!("  {:<width$} {}", p.name, p.description);
     }
     println!("hand models (the article's spring hands: grip x/y/z Hz, Table 3):");
     for (n, x, y, z) in presets::TABLE3 {
@@ -25,7 +26,7 @@ pub fn list_presets(paths: bool) {
                 .get(&path)
                 .ok()
                 .flatten()
-                .map(|v| v.to_string())
+                .map(mitigate::study::format::shortest)
                 .unwrap_or_else(|| "none".into());
             println!("  {path} = {v}");
         }

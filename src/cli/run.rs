@@ -122,39 +122,100 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
         );
     }
     if verbose && !o.top.is_empty() {
+        print_top(&o.top);
+    }
+}
+
+/// Width of the variant column of the summary; longer names are cut with an
+/// ellipsis (the report and `ranking.csv` carry them whole).
+const NAME_WIDTH: usize = 40;
+
+/// A name in at most `width` characters.
+fn clipped(name: &str, width: usize) -> String {
+    if name.chars().count() <= width {
+        name.to_string()
+    } else {
+        let head: String = name.chars().take(width - 1).collect();
+        format!("{head}…")
+    }
+}
+
+/// The best ten of each form (of the study, when it lists no forms), under a
+/// header naming the form and whether the measurements support it.
+fn print_top(top: &[mitigate::study::report::TopRow]) {
+    let declared = top.iter().any(|r| r.declared.is_some());
+    let mut forms: Vec<&str> = vec![];
+    for r in top {
+        if !forms.contains(&r.form.as_str()) {
+            forms.push(&r.form);
+        }
+    }
+    for form in forms {
+        let rows: Vec<_> = top.iter().filter(|r| r.form == form).take(10).collect();
+        if !form.is_empty() {
+            let status = match rows.first().and_then(|r| r.form_supported) {
+                Some(true) => "supported by the measurements",
+                Some(false) => "rejected by the measurements: shown, not counted",
+                None => "not compared with measurements",
+            };
+            println!("form `{form}` ({status}):");
+        }
         println!(
-            "  {:>4}  {:<40} {:>11}  {:<40} tightening",
-            "rank", "variant", "a_hv (m/s²)", "a_hv change vs reference"
+            "  {:>4}  {:<w$} {:>11}  {:<34} {}{}",
+            "rank",
+            "variant",
+            "a_hv (m/s²)",
+            "a_hv change ± error vs reference",
+            if declared { "a_hd ± K (m/s²)   " } else { "" },
+            "tightening",
+            w = NAME_WIDTH
         );
-        // the best ten of each form (of the study, when it lists no forms)
-        let mut shown: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
-        for row in &o.top {
-            let n = shown.entry(row.form.as_str()).or_default();
-            *n += 1;
-            if *n > 10 {
-                continue;
-            }
-            let variant = if row.form.is_empty() {
-                row.variant.clone()
+        for row in rows {
+            let reference = row.variant == BASELINE;
+            let change = if reference {
+                "reference".to_string()
             } else {
-                format!("{} [{}]", row.variant, row.form)
+                let err = row.reduction_err_pct.map(|e| format!(" ± {e:.1}")).unwrap_or_default();
+                format!("{}{err} vs {}", fmt::change_of_reduction(row.reduction_pct), row.reference)
+            };
+            let decl = if declared {
+                let d = row
+                    .declared
+                    .map(|(a, k)| format!("{a:.2} ± {k:.2}"))
+                    .unwrap_or_else(|| "–".into());
+                format!("{d:<18}")
+            } else {
+                String::new()
+            };
+            let tightening = if reference {
+                "reference".to_string()
+            } else if row.tightening_flag {
+                format!("⚠ {} below tolerance", row.tightening_criterion)
+            } else {
+                "ok".into()
             };
             println!(
-                "  {:>4}  {:<40} {:>11}  {:<40} {}",
+                "  {:>4}  {:<w$} {:>11}  {:<34} {decl}{tightening}",
                 row.rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
-                variant,
+                clipped(&row.variant, NAME_WIDTH),
                 fmt::num(row.a_hv_mean, 3),
-                if row.variant == BASELINE {
-                    "reference".to_string()
-                } else {
-                    format!("{} vs {}", fmt::change_of_reduction(row.reduction_pct), row.reference)
-                },
-                if row.tightening_flag {
-                    format!("⚠ {} below tolerance", row.tightening_criterion)
-                } else {
-                    "ok".into()
-                }
+                change,
+                w = NAME_WIDTH
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_names_are_cut_to_the_column() {
+        assert_eq!(clipped("short", 10), "short");
+        let long = "carrier-isolator[isolator_hz=40,zeta=0.2]";
+        let c = clipped(long, 20);
+        assert_eq!(c.chars().count(), 20);
+        assert!(c.ends_with('…') && long.starts_with(c.trim_end_matches('…')));
     }
 }

@@ -51,7 +51,10 @@ impl From<SchemeArg> for IntegrationScheme {
 
 #[derive(Args)]
 pub struct SimulateArgs {
-    /// Preset (see `mitigate presets`).
+    /// Preset (see `mitigate presets`). The default, `appendix`, is Appendix
+    /// A exactly as published: its loaded anvil turns freely and the tool
+    /// does not hammer (blow rate 0); the article's measured test condition is
+    /// `fixed-anvil`.
     #[arg(long, default_value = "appendix")]
     preset: String,
     /// Hand model sample-1 … sample-5 (Table 3: the article's spring hands).
@@ -318,6 +321,16 @@ fn print_summary(
         s.steps,
         wall_s / s.steps as f64 * 1e9
     );
+    if s.tightening.blow_rate_hz == 0.0 {
+        println!(
+            "  the tool does not hammer here (no blow): {}",
+            if a.preset == "appendix" {
+                "the appendix preset (the default) is Appendix A as published, whose loaded anvil turns without striking; the measured test condition is --preset fixed-anvil"
+            } else {
+                "the load never exceeds the cam's breakaway; see `mitigate presets`"
+            }
+        );
+    }
     print_blows(s);
     println!(
         "  mechanism {:?}: mean axial force on the housing {:.1} N{}{}",
@@ -325,7 +338,10 @@ fn print_summary(
         s.housing_axial_force_mean_n,
         s.isolator_travel_mm
             .map(|t| format!(", carrier isolator travel {t:.2} mm"))
-            .unwrap_or_default(),
+            .unwrap_or_default()
+            + &s.axial_absorber_travel_mm
+                .map(|t| format!(", axial absorber travel {t:.2} mm"))
+                .unwrap_or_default(),
         s.handle_travel_mm
             .map(|t| format!(", handle travel {t:.2} mm"))
             .unwrap_or_default()

@@ -28,6 +28,19 @@ pub fn round_trip(x: f64) -> String {
     }
 }
 
+/// A parameter value as an engineer writes it: the shortest text of at most
+/// 12 significant digits that reads back within that precision (`0.0743`
+/// for the code's `74.3/1000`, whose exact double prints as
+/// 0.07429999999999999); `round_trip` gives the exact one.
+pub fn shortest(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return round_trip(x);
+    }
+    let text = format!("{x:.11e}");
+    let v: f64 = text.parse().unwrap_or(x);
+    round_trip(v)
+}
+
 /// A value with at most `digits` decimals, trailing zeros dropped (`12.5`, `0.7`).
 pub fn trimmed(v: f64, digits: usize) -> String {
     let s = format!("{v:.digits$}");
@@ -94,6 +107,22 @@ pub fn shell_quote(s: &str) -> String {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn parameter_values_print_as_written() {
+        assert_eq!(shortest(74.3 / 1000.0), "0.0743");
+        for v in [0.0133 / 2.359, 1.0 / 3.0, 13_500.0 * std::f64::consts::PI / 30.0] {
+            let back: f64 = shortest(v).parse().unwrap();
+            assert!((back - v).abs() <= 1e-11 * v.abs(), "{v} → {}", shortest(v));
+            let digits = shortest(v).chars().filter(|c| c.is_ascii_digit()).count();
+            assert!(digits <= 13, "{}", shortest(v));
+        }
+        assert_eq!(shortest(2e8), "200000000");
+        assert_eq!(shortest(1.5 * 10.5e-6), "0.00001575");
+        assert_eq!(shortest(0.0), "0");
+        assert_eq!(shortest(-0.2), "-0.2");
+    }
+
     use super::*;
 
     #[test]

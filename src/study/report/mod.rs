@@ -49,6 +49,13 @@ pub struct TopRow {
     pub tightening_criterion: String,
     /// The model form of the row (empty when the study lists no forms).
     pub form: String,
+    /// Error bar of the a_hv change, percentage points (with `error_estimate`).
+    pub reduction_err_pct: Option<f64>,
+    /// Whether the measurements support the row's form (`None`: nothing to
+    /// tell the forms apart with, or no forms).
+    pub form_supported: Option<bool>,
+    /// A type test's declared a_hd and its uncertainty K, m/s².
+    pub declared: Option<(f64, f64)>,
 }
 
 /// Writes the report of `results` (all runs, or one shard's) into the
@@ -242,7 +249,7 @@ fn ranking_report(
     if let Some(mut samples) = crate::study::analysis::sensitivity::samples_frame(plan)? {
         tables::write_csv(&mut samples, &dir.join(names::SAMPLES))?;
     }
-    let top = top_rows(&ranking)?;
+    let top = with_declared(top_rows(&ranking)?, plan, results);
     let section = validation
         .as_ref()
         .map(crate::study::analysis::calibrate::validation_section)
@@ -366,12 +373,14 @@ fn forms_report(
     write_documents(&doc, dir)?;
     let mut top = vec![];
     for p in &parts {
+        let supported = p.validation.as_ref().map(forms::FormValidation::admissible);
         top.extend(top_rows(&p.ranking)?.into_iter().map(|t| TopRow {
             form: p.form.name.clone(),
+            form_supported: supported,
             ..t
         }));
     }
-    Ok(top)
+    Ok(with_declared(top, plan, results))
 }
 
 /// The sensitivity figure: the rank index (μ* or ST) of every parameter for
@@ -524,8 +533,27 @@ fn top_rows(ranking: &DataFrame) -> Result<Vec<TopRow>, StudyError> {
             tightening_flag: r.flag,
             tightening_criterion: r.criterion,
             form: String::new(),
+            reduction_err_pct: r.red_err,
+            form_supported: None,
+            declared: None,
         })
         .collect())
+}
+
+/// The rows with their type test's a_hd ± K, when the study declares one.
+fn with_declared(mut top: Vec<TopRow>, plan: &Plan, results: &[RunResult]) -> Vec<TopRow> {
+    if plan.file.study.type_test.is_none() {
+        return top;
+    }
+    let rows = declaration::rows(plan, results);
+    for t in &mut top {
+        t.declared = rows
+            .iter()
+            .find(|r| r.form == t.form && r.variant == t.variant)
+            .and_then(|r| r.declaration.as_ref())
+            .map(|d| (d.a_hd_ms2, d.k_ms2));
+    }
+    top
 }
 
 /// Hand-averaged amplitude spectrum of a variant's successful runs.
