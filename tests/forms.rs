@@ -129,5 +129,14 @@ fn check_lists_the_forms_and_what_they_do_not_define() {
         out.contains("3 variants × 2 forms (pub: 2 hands, float: 2 hands) with their hands = 10 runs"),
         "{out}"
     );
-    assert!(out.contains("not defined: `cut` in form `float`"), "{out}");
+    // valid, but not "ok": the concept the floating anvil does not define is a note
+    assert!(out.contains("valid, 1 note below") && !out.contains(": ok;"), "{out}");
+    assert!(
+        out.contains("notes:\n  - `cut` is not defined in form `float` and is not run there"),
+        "{out}"
+    );
+    // a study with nothing to note is ok
+    let a = mitigate().arg("check").arg(data("small.ron")).assert().success();
+    let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    assert!(out.contains(": ok;") && !out.contains("notes:"), "{out}");
 }

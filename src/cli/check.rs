@@ -12,10 +12,16 @@ pub fn check(study: PathBuf) -> Result<u8> {
         eprintln!("warning: {}: {w}", study.display());
     }
     mitigate::study::run::check_inputs(plan)?;
+    let notes = notes(plan);
+    let verdict = if notes.is_empty() {
+        "ok".to_string()
+    } else {
+        format!("valid, {} note{} below", notes.len(), if notes.len() == 1 { "" } else { "s" })
+    };
     if let Some(cal) = &plan.file.study.calibration {
         let n = plan.file.study.measurements.len();
         println!(
-            "{}: ok; calibration of {n} measured samples, at most {} runs ({} per sample), {} s each",
+            "{}: {verdict}; calibration of {n} measured samples, at most {} runs ({} per sample), {} s each",
             study.display(),
             n * cal.budget_runs,
             cal.budget_runs,
@@ -27,7 +33,7 @@ pub fn check(study: PathBuf) -> Result<u8> {
             None => format!("{hands} hands"),
         };
         println!(
-            "{}: ok; {} variants × {} forms ({}) with their hands = {} runs",
+            "{}: {verdict}; {} variants × {} forms ({}) with their hands = {} runs",
             study.display(),
             checked.variants,
             plan.forms.len(),
@@ -38,16 +44,13 @@ pub fn check(study: PathBuf) -> Result<u8> {
                 .join(", "),
             checked.runs,
         );
-        for u in &plan.undefined {
-            println!("not defined: `{}` in form `{}`: {}", u.variant, u.form, u.reason);
-        }
     } else {
         let population = match &plan.file.study.type_test {
             Some(tt) => format!("{} of the type test", tt.population()),
             None => format!("{} hands", plan.hands.len()),
         };
         println!(
-            "{}: ok; {} variants × {population} = {} runs",
+            "{}: {verdict}; {} variants × {population} = {} runs",
             study.display(),
             checked.variants,
             checked.runs,
@@ -63,8 +66,44 @@ pub fn check(study: PathBuf) -> Result<u8> {
         ),
     }
     println!("estimate: {}", plan.estimate.describe());
-    if let Some(why) = plan.estimate.needs_confirmation() {
-        println!("note: `mitigate run` needs --yes for this study ({why})");
+    if !notes.is_empty() {
+        println!("notes:");
+        for n in &notes {
+            println!("  - {n}");
+        }
     }
     Ok(0)
+}
+
+/// What needs the user's attention though the study is valid: a concept not
+/// defined in a form (one line per concept and form, a sweep's points
+/// counted), and a study that needs `--yes`.
+fn notes(plan: &mitigate::study::expand::Plan) -> Vec<String> {
+    let mut out: Vec<String> = vec![];
+    let mut seen: Vec<(&str, &str)> = vec![];
+    for u in &plan.undefined {
+        let concept = plan
+            .variants
+            .iter()
+            .find(|v| v.name == u.variant)
+            .map_or(u.variant.as_str(), |v| v.concept.as_str());
+        if seen.contains(&(concept, u.form.as_str())) {
+            continue;
+        }
+        seen.push((concept, u.form.as_str()));
+        let points = plan
+            .undefined
+            .iter()
+            .filter(|o| o.form == u.form && plan.variants.iter().any(|v| v.name == o.variant && v.concept == concept))
+            .count();
+        let what = if points > 1 { format!(" ({points} points)") } else { String::new() };
+        out.push(format!(
+            "`{concept}`{what} is not defined in form `{}` and is not run there: {}",
+            u.form, u.reason
+        ));
+    }
+    if let Some(why) = plan.estimate.needs_confirmation() {
+        out.push(format!("`mitigate run` needs --yes for this study ({why})"));
+    }
+    out
 }
