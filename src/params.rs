@@ -1005,7 +1005,7 @@ impl Params {
                         field: field.into(),
                         value,
                         fix: format!(
-                            "the thrust faces hold a floating anvil: they exist with Mechanism(FloatingAnvil) only (the published and consistent forms have the anvil fixed in the housing); add that transform first or leave the field at {default}"
+                            "the thrust faces hold a floating anvil: they exist with Mechanism(FloatingAnvil) only (the published and consistent forms have the anvil fixed in the housing): in a study with forms the concept is not defined outside a FloatingAnvil form; in one without, put Mechanism(FloatingAnvil) before it; with `simulate` add --mechanism floating-anvil; or leave the field at {default}"
                         ),
                     });
                 }
@@ -1369,7 +1369,7 @@ fn bound_text(v: f64) -> String {
 
 fn not_numeric(path: &str) -> ParamError {
     let fix = match path {
-        "mechanism.form" => "use the transform Mechanism(Consistent) or `--mechanism consistent`",
+        "mechanism.form" => "give the form as a study's `forms: [Form(name: …, overrides: [Mechanism(Consistent)])]` (or the transform Mechanism(Consistent) in a study without forms), or `simulate --mechanism consistent`",
         "impact.law" => "use the transform ContactModel(law: ClampedLinear) (or HuntCrossley)",
         "integration.scheme" => "use the study field `scheme: Converged` or `--scheme converged`",
         "operator.hand_arm" => "give the operator as a person in the study's hands (`Person(name: …, grip_force_n: …, push_force_n: …)`) or `simulate --operator GRIP,PUSH[,FACTOR]`",
