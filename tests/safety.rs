@@ -480,7 +480,10 @@ fn the_report_reads_at_a_glance() {
         .assert()
         .success();
     let cli = stdout_of(&a);
-    assert!(cli.contains("a_hv change ± error vs reference") && cli.contains("×"), "{cli}");
+    assert!(
+        cli.contains("a_hv change ± error vs reference") && cli.contains("×"),
+        "{cli}"
+    );
     let md = read(&out.join("report.md"));
     assert!(
         md.contains("## Headline") && md.contains("exposure action value"),

@@ -16,7 +16,11 @@ pub fn check(study: PathBuf) -> Result<u8> {
     let verdict = if notes.is_empty() {
         "ok".to_string()
     } else {
-        format!("valid, {} note{} below", notes.len(), if notes.len() == 1 { "" } else { "s" })
+        format!(
+            "valid, {} note{} below",
+            notes.len(),
+            if notes.len() == 1 { "" } else { "s" }
+        )
     };
     if let Some(cal) = &plan.file.study.calibration {
         let n = plan.file.study.measurements.len();
@@ -94,9 +98,19 @@ fn notes(plan: &mitigate::study::expand::Plan) -> Vec<String> {
         let points = plan
             .undefined
             .iter()
-            .filter(|o| o.form == u.form && plan.variants.iter().any(|v| v.name == o.variant && v.concept == concept))
+            .filter(|o| {
+                o.form == u.form
+                    && plan
+                        .variants
+                        .iter()
+                        .any(|v| v.name == o.variant && v.concept == concept)
+            })
             .count();
-        let what = if points > 1 { format!(" ({points} points)") } else { String::new() };
+        let what = if points > 1 {
+            format!(" ({points} points)")
+        } else {
+            String::new()
+        };
         out.push(format!(
             "`{concept}`{what} is not defined in form `{}` and is not run there: {}",
             u.form, u.reason

@@ -176,7 +176,11 @@ fn print_top(top: &[mitigate::study::report::TopRow]) {
                 "reference".to_string()
             } else {
                 let err = row.reduction_err_pct.map(|e| format!(" ± {e:.1}")).unwrap_or_default();
-                format!("{}{err} vs {}", fmt::change_of_reduction(row.reduction_pct), row.reference)
+                format!(
+                    "{}{err} vs {}",
+                    fmt::change_of_reduction(row.reduction_pct),
+                    row.reference
+                )
             };
             let decl = if declared {
                 let d = row
