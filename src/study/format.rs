@@ -114,11 +114,19 @@ mod tests {
         for v in [0.0133 / 2.359, 1.0 / 3.0, 13_500.0 * std::f64::consts::PI / 30.0] {
             let back: f64 = shortest(v).parse().unwrap();
             assert!((back - v).abs() <= 1e-11 * v.abs(), "{v} → {}", shortest(v));
-            let digits = shortest(v).chars().filter(|c| c.is_ascii_digit()).count();
-            assert!(digits <= 13, "{}", shortest(v));
+            // significant digits: the mantissa's, without leading zeros
+            let text = shortest(v);
+            let mantissa: String = text
+                .split('e')
+                .next()
+                .unwrap()
+                .chars()
+                .filter(|c| c.is_ascii_digit())
+                .collect();
+            assert!(mantissa.trim_start_matches('0').len() <= 12, "{text}");
         }
         assert_eq!(shortest(2e8), "200000000");
-        assert_eq!(shortest(1.5 * 10.5e-6), "0.00001575");
+        assert_eq!(shortest(1.5 * 10.5e-6), "1.575e-5");
         assert_eq!(shortest(0.0), "0");
         assert_eq!(shortest(-0.2), "-0.2");
     }
