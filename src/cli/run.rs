@@ -161,7 +161,7 @@ fn print_top(top: &[mitigate::study::report::TopRow]) {
             println!("form `{form}` ({status}):");
         }
         println!(
-            "  {:>4}  {:<w$} {:>11}  {:<34} {}{}",
+            "  {:>4}  {:<w$} {:>11}  {:<38} {}{}",
             "rank",
             "variant",
             "a_hv (m/s²)",
@@ -199,7 +199,7 @@ fn print_top(top: &[mitigate::study::report::TopRow]) {
                 "ok".into()
             };
             println!(
-                "  {:>4}  {:<w$} {:>11}  {:<34} {decl}{tightening}",
+                "  {:>4}  {:<w$} {:>11}  {:<38} {decl}{tightening}",
                 row.rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
                 clipped(&row.variant, NAME_WIDTH),
                 fmt::num(row.a_hv_mean, 3),
