@@ -161,13 +161,12 @@ fn print_top(top: &[mitigate::study::report::TopRow]) {
             println!("form `{form}` ({status}):");
         }
         println!(
-            "  {:>4}  {:<w$} {:>11}  {:<38} {}{}",
+            "  {:>4}  {:<w$} {:>11}  {:<38} {}tightening",
             "rank",
             "variant",
             "a_hv (m/s²)",
             "a_hv change ± error vs reference",
             if declared { "a_hd ± K (m/s²)   " } else { "" },
-            "tightening",
             w = NAME_WIDTH
         );
         for row in rows {
