@@ -1120,7 +1120,7 @@ fn error_estimates_give_error_bars_and_ties() {
     assert!(md.contains("`same` and `baseline`") && md.contains("formal order 1"));
     // a study without the estimate leaves the columns empty and says how to get them
     let plain = dir.path().join("plain");
-    run_small(&plain, &[]).success();
+    run_small(&plain, &["--no-cache"]).success();
     let md = read(&plain.join("report.md"));
     assert!(md.contains("scheme: Converged") && md.contains("error_estimate: true"));
 }
