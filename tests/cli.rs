@@ -1318,3 +1318,32 @@ fn simulate_splits_the_acceleration_into_its_paths() {
         assert!((sum - 1.0).abs() < 1e-9, "{axis}: {sum}");
     }
 }
+
+#[test]
+fn a_rerun_to_another_out_finds_the_default_cache_beside_the_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("studies").join("small.ron");
+    fs::create_dir_all(study.parent().unwrap()).unwrap();
+    fs::copy(data("small.ron"), &study).unwrap();
+    let run = |out: &Path| {
+        mitigate()
+            .arg("run")
+            .arg(&study)
+            .arg("--out")
+            .arg(out)
+            .arg("--quiet")
+            .assert()
+            .success()
+    };
+    let first = run(&dir.path().join("a"));
+    let (computed, cached) = computed_cached(&first);
+    assert!(computed > 0 && cached == 0);
+    let cache = dir.path().join("studies").join(".mitigate-cache");
+    assert!(cache.is_dir(), "the cache beside the study");
+    let stdout = String::from_utf8_lossy(&first.get_output().stdout).to_string();
+    assert!(stdout.contains(&format!("cache: {}", cache.display())), "{stdout}");
+    // another --out, elsewhere: every run from the cache
+    let second = run(&dir.path().join("elsewhere").join("b"));
+    assert_eq!(computed_cached(&second), (0, computed));
+    assert!(!dir.path().join(".cache").exists() && !dir.path().join("elsewhere/.cache").exists());
+}

@@ -30,7 +30,7 @@ pub struct RunArgs {
     /// Recompute every run.
     #[arg(long)]
     no_cache: bool,
-    /// Cache folder (default `.cache` beside the study file, found by every rerun whatever its --out).
+    /// Cache folder (default `.mitigate-cache` beside the study file, found by every rerun whatever its --out).
     #[arg(long, conflicts_with = "no_cache")]
     cache: Option<PathBuf>,
     /// Run only slice I of N, e.g. 2/4, and write a partial report.

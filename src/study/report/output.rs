@@ -45,10 +45,14 @@ pub fn default_report_dir(study: &Path) -> PathBuf {
     PathBuf::from("reports").join(stem)
 }
 
-/// The cache folder used when none is given: `.cache` beside the study
+/// The cache folder used when none is given: `.mitigate-cache` beside the study
 /// file, so that every rerun of the study finds it, whatever its `--out`.
 pub fn default_cache_dir(study: &Path) -> PathBuf {
-    study.parent().map(Path::to_path_buf).unwrap_or_default().join(".cache")
+    study
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
+        .join(".mitigate-cache")
 }
 
 /// The files a report of the first version (whose manifest has no file

@@ -24,7 +24,8 @@ use std::time::Instant;
 /// Where the run cache lives.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CacheMode {
-    /// `.cache/` beside the study file (shared by the studies of its folder,
+    /// `.mitigate-cache/` beside the study file (named so as not to take a
+    /// folder of another tool; shared by the studies of its folder,
     /// found by every rerun whatever its `--out`).
     Default,
     Dir(PathBuf),
