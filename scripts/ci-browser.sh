@@ -28,8 +28,10 @@ f.onload = () => {
   const broken = imgs.filter(i => !(i.complete && i.naturalWidth > 0)).length;
   const h2 = Array.from(d.querySelectorAll('h2')).map(h => h.textContent).join('|');
   const tables = d.querySelectorAll('table').length;
+  const ticks = (d.body.innerText.match(/`/g) || []).length;
+  const contents = d.querySelectorAll('nav a').length;
   document.getElementById('out').textContent =
-    'CHECK' + `RESULT images=${imgs.length} broken=${broken} tables=${tables} sections=${h2}`;
+    'CHECK' + `RESULT images=${imgs.length} broken=${broken} tables=${tables} backticks=${ticks} contents=${contents} sections=${h2}`;
 };
 </script></body></html>
 HTML
@@ -41,6 +43,12 @@ case "$result" in
     *"broken=0"*) ;;
     *) echo "FAIL: figures did not load or the page did not render: ${result:-no result}"; exit 1 ;;
 esac
+case "$result" in
+    *"backticks=0 "*) ;;
+    *) echo "FAIL: literal backticks in the rendered text: $result"; exit 1 ;;
+esac
+contents=$(printf '%s' "$result" | sed -n 's/.*contents=\([0-9]*\).*/\1/p')
+[ "${contents:-0}" -ge 3 ] || { echo "FAIL: no table of contents (${contents:-0} entries)"; exit 1; }
 images=$(printf '%s' "$result" | sed -n 's/.*images=\([0-9]*\).*/\1/p')
 [ "${images:-0}" -ge 5 ] || { echo "FAIL: only ${images:-0} figures in the report"; exit 1; }
 for s in Headline Ranking "Per hand" Figures "How to rerun"; do

@@ -85,7 +85,14 @@ impl Renderer for Markdown {
         // the title is one line of text: no line breaks, no raw HTML
         let title = doc.title.replace(['\n', '\r'], " ").replace('<', "&lt;");
         let _ = writeln!(out, "# {title}\n");
-        for s in &doc.sections {
+        for (k, s) in doc.sections.iter().enumerate() {
+            if k == 1 && doc.sections.len() > 2 {
+                let _ = writeln!(out, "## {CONTENTS}\n");
+                for s in &doc.sections[1..] {
+                    let _ = writeln!(out, "- {}", s.heading.replace(['\n', '\r'], " "));
+                }
+                out.push('\n');
+            }
             let _ = writeln!(out, "## {}\n", s.heading);
             for b in &s.blocks {
                 match b {
@@ -119,10 +126,41 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// Plain text as HTML: escaped, and a `code` span that the text writes as
+/// Markdown does (between backticks) set as code, so that no literal
+/// backtick reaches the reader; an unpaired backtick stays as it is.
+fn html_plain(p: &str) -> String {
+    let parts: Vec<&str> = p.split('`').collect();
+    if parts.len() < 3 {
+        return esc(p);
+    }
+    let mut out = String::new();
+    let paired = parts.len() - if parts.len() % 2 == 0 { 2 } else { 1 };
+    for (k, part) in parts.iter().enumerate() {
+        if k > paired {
+            out.push('`');
+            out.push_str(&esc(part));
+        } else if k % 2 == 1 {
+            out.push_str(&format!("<code>{}</code>", esc(part)));
+        } else {
+            out.push_str(&esc(part));
+        }
+    }
+    out
+}
+
+/// A section's anchor in the HTML page.
+fn anchor(k: usize) -> String {
+    format!("s{}", k + 1)
+}
+
+/// The contents: every section after the first, linked (HTML) or listed.
+const CONTENTS: &str = "Contents";
+
 fn html_text(t: &Text) -> String {
     t.0.iter()
         .map(|s| match s {
-            Span::Plain(p) => esc(p),
+            Span::Plain(p) => html_plain(p),
             Span::Code(c) => format!("<code>{}</code>", esc(c)),
             Span::Strong(b) => format!("<strong>{}</strong>", esc(b)),
         })
@@ -138,8 +176,20 @@ impl Renderer for Html {
     fn render(&self, doc: &Document) -> String {
         let mut body = String::new();
         let _ = writeln!(body, "<h1>{}</h1>", esc(&doc.title));
-        for s in &doc.sections {
-            let _ = writeln!(body, "<h2>{}</h2>", esc(&s.heading));
+        for (k, s) in doc.sections.iter().enumerate() {
+            if k == 1 && doc.sections.len() > 2 {
+                let _ = writeln!(body, "<nav><h2>{CONTENTS}</h2>\n<ul>");
+                for (j, s) in doc.sections.iter().enumerate().skip(1) {
+                    let _ = writeln!(
+                        body,
+                        "<li><a href=\"#{}\">{}</a></li>",
+                        anchor(j),
+                        html_plain(&s.heading)
+                    );
+                }
+                body.push_str("</ul></nav>\n");
+            }
+            let _ = writeln!(body, "<h2 id=\"{}\">{}</h2>", anchor(k), html_plain(&s.heading));
             for b in &s.blocks {
                 match b {
                     Block::Paragraph(t) => {
@@ -235,5 +285,32 @@ mod tests {
         assert!(html.contains("<strong>x</strong>: y"));
         assert!(html.contains("src=\"data:image/png;base64,AQID\""));
         assert_eq!(html.matches("<tr>").count(), 2);
+    }
+
+    #[test]
+    fn backticks_become_code_and_the_contents_follow_the_first_section() {
+        assert_eq!(
+            html_plain("form `a` and `b<c`"),
+            "form <code>a</code> and <code>b&lt;c</code>"
+        );
+        assert_eq!(html_plain("one ` alone"), "one ` alone");
+        assert_eq!(html_plain("`a` then `"), "<code>a</code> then `");
+        let mut d = doc();
+        d.sections.insert(0, Section::new("Answer"));
+        d.sections.push(Section::new("Headline — form `x`"));
+        let html = Html {
+            images: Default::default(),
+        }
+        .render(&d);
+        assert!(!html.contains('`'), "{html}");
+        let (answer, contents, ranking) = (
+            html.find("id=\"s1\">Answer").unwrap(),
+            html.find("<h2>Contents</h2>").unwrap(),
+            html.find("id=\"s2\">Ranking").unwrap(),
+        );
+        assert!(answer < contents && contents < ranking);
+        assert!(html.contains("<a href=\"#s3\">Headline — form <code>x</code></a>"));
+        let md = Markdown.render(&d);
+        assert!(md.contains("## Contents\n\n- Ranking\n- Headline — form `x`\n"), "{md}");
     }
 }
