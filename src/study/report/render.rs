@@ -231,8 +231,9 @@ impl Renderer for Html {
                         };
                         let _ = writeln!(
                             body,
-                            "<figure><img alt=\"{c}\" src=\"{src}\"><figcaption>{c}</figcaption></figure>",
-                            c = esc(caption)
+                            "<figure><img alt=\"{alt}\" src=\"{src}\"><figcaption>{c}</figcaption></figure>",
+                            alt = esc(&caption.replace('`', "")),
+                            c = html_plain(caption)
                         );
                     }
                     Block::Code(c) => {
