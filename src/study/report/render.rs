@@ -135,7 +135,7 @@ fn html_plain(p: &str) -> String {
         return esc(p);
     }
     let mut out = String::new();
-    let paired = parts.len() - if parts.len() % 2 == 0 { 2 } else { 1 };
+    let paired = parts.len() - if parts.len().is_multiple_of(2) { 2 } else { 1 };
     for (k, part) in parts.iter().enumerate() {
         if k > paired {
             out.push('`');
