@@ -83,39 +83,21 @@ pub fn check(study: PathBuf) -> Result<u8> {
 /// defined in a form (one line per concept and form, a sweep's points
 /// counted), and a study that needs `--yes`.
 fn notes(plan: &mitigate::study::expand::Plan) -> Vec<String> {
-    let mut out: Vec<String> = vec![];
-    let mut seen: Vec<(&str, &str)> = vec![];
-    for u in &plan.undefined {
-        let concept = plan
-            .variants
-            .iter()
-            .find(|v| v.name == u.variant)
-            .map_or(u.variant.as_str(), |v| v.concept.as_str());
-        if seen.contains(&(concept, u.form.as_str())) {
-            continue;
-        }
-        seen.push((concept, u.form.as_str()));
-        let points = plan
-            .undefined
-            .iter()
-            .filter(|o| {
-                o.form == u.form
-                    && plan
-                        .variants
-                        .iter()
-                        .any(|v| v.name == o.variant && v.concept == concept)
-            })
-            .count();
-        let what = if points > 1 {
-            format!(" ({points} points)")
-        } else {
-            String::new()
-        };
-        out.push(format!(
-            "`{concept}`{what} is not defined in form `{}` and is not run there: {}",
-            u.form, u.reason
-        ));
-    }
+    let mut out: Vec<String> = plan
+        .undefined_concepts()
+        .into_iter()
+        .map(|u| {
+            let what = if u.points > 1 {
+                format!(" ({} points)", u.points)
+            } else {
+                String::new()
+            };
+            format!(
+                "`{}`{what} is not defined in form `{}` and is not run there: {}",
+                u.concept, u.form, u.reason
+            )
+        })
+        .collect();
     if let Some(why) = plan.estimate.needs_confirmation() {
         out.push(format!("`mitigate run` needs --yes for this study ({why})"));
     }

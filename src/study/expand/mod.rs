@@ -141,7 +141,47 @@ impl Design {
     }
 }
 
+/// A concept not defined in a form: its first undefined variant's reason
+/// and how many of its points (a sweep's) are not defined there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UndefinedConcept<'a> {
+    pub concept: &'a str,
+    pub form: &'a str,
+    pub points: usize,
+    pub reason: &'a str,
+}
+
 impl Plan {
+    /// The variants not defined in a form, one entry per concept and form
+    /// (a sweep's points share their reason but for the value), in the
+    /// order they were found.
+    pub fn undefined_concepts(&self) -> Vec<UndefinedConcept<'_>> {
+        let concept_of = |variant: &'_ str| -> &str {
+            self.variants
+                .iter()
+                .find(|v| v.name == variant)
+                .map_or("", |v| v.concept.as_str())
+        };
+        let mut out: Vec<UndefinedConcept> = vec![];
+        for u in &self.undefined {
+            // a variant outside the plan's list names itself
+            let concept = match concept_of(&u.variant) {
+                "" => u.variant.as_str(),
+                c => c,
+            };
+            match out.iter_mut().find(|c| c.concept == concept && c.form == u.form) {
+                Some(c) => c.points += 1,
+                None => out.push(UndefinedConcept {
+                    concept,
+                    form: &u.form,
+                    points: 1,
+                    reason: &u.reason,
+                }),
+            }
+        }
+        out
+    }
+
     /// The variants per mechanism form, forms in first-seen order (the
     /// baseline's first), variants in plan order.
     pub fn mechanism_forms(&self) -> Vec<(crate::params::MechanismForm, Vec<String>)> {

@@ -624,36 +624,15 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
     }
     // one line per concept and form (a sweep's points share their reason but for the value)
     let mut undefined: Vec<Text> = vec![];
-    let mut seen: Vec<(&str, &str)> = vec![];
-    for u in &plan.undefined {
-        let concept = plan
-            .variants
-            .iter()
-            .find(|v| v.name == u.variant)
-            .map_or(u.variant.as_str(), |v| v.concept.as_str());
-        if seen.contains(&(concept, u.form.as_str())) {
-            continue;
-        }
-        seen.push((concept, u.form.as_str()));
-        let points = plan
-            .undefined
-            .iter()
-            .filter(|o| {
-                o.form == u.form
-                    && plan
-                        .variants
-                        .iter()
-                        .any(|v| v.name == o.variant && v.concept == concept)
-            })
-            .count();
-        let what = if points > 1 {
-            format!(" ({points} points; the first:)")
+    for u in plan.undefined_concepts() {
+        let what = if u.points > 1 {
+            format!(" ({} points; the first:)", u.points)
         } else {
             String::new()
         };
         undefined.push(
             Text::new()
-                .code(concept)
+                .code(u.concept)
                 .plain(format!(" is not defined in `{}`{what}: {}", u.form, u.reason)),
         );
     }
