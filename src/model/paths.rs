@@ -35,7 +35,6 @@
 //! transfer functions; van der Seijs, de Klerk & Rixen 2016, Mech. Syst.
 //! Signal Process. 68–69:217, for the family of methods).
 
-use super::extended::Extended;
 use super::inertia::{HANDLE, PITCH, ROLL, X, Y, YAW, Z};
 use super::{Model, State};
 use crate::lanes::Real;
@@ -295,97 +294,6 @@ impl<T: Real> Model<T> {
         }
         if let (Some(a), Some(f)) = (&self.arm, &arm) {
             a.links.advance::<SEMI>(s, f, dt);
-        }
-        accel
-    }
-
-    /// The extended equations' body rows (and an isolated handle's) with the
-    /// restraints only, plus `q`, solved with the body block of the mass matrix.
-    #[inline(always)]
-    fn receive_extended<const SEMI: bool>(&self, x: &Extended<T>, s: &mut State<T>, q: &[T; ROWS]) -> [T; 3] {
-        let dt = self.dt;
-        let zero = T::zero();
-        let v = self.velocities(s);
-        let grip = self.grip_point_velocity(&v);
-        let dq_hand = if x.handle.is_some() { s.handle_v } else { grip };
-        let arm = x.arm.as_ref().map(|a| a.linear_forces(s, &s.q_grip, &dq_hand));
-        let f_hand = match &arm {
-            Some(f) => f.hand,
-            None => self.hand_forces(&s.q_grip, &dq_hand),
-        };
-        let (f_body, dq_mount) = match &x.handle {
-            None => (f_hand, [zero; 3]),
-            Some(mount) => {
-                let dq_mount = [0, 1, 2].map(|k| grip[k] - s.handle_v[k]);
-                ([0, 1, 2].map(|k| mount[k].force(s.handle_q[k], dq_mount[k])), dq_mount)
-            }
-        };
-        let [fb_x, fb_y, fb_z] = f_body;
-        let r = self.restraints(s, &v);
-        let [f_tran_t, f_vert_t, mut f_long_t] = r.f_tip;
-        if x.anvil.is_some_and(|a| a.work.is_some()) {
-            f_long_t = zero;
-        }
-        let mut qb = [
-            q[0] - fb_x - f_tran_t,
-            q[1] - fb_y - f_vert_t,
-            q[2] - fb_z - f_long_t,
-            q[3] - r.tau_grip - self.lg_v * fb_x - r.tau_long + self.l_cg * f_tran_t,
-            q[4] - self.lg_h * fb_y - self.lg_v * fb_z - r.tau_tran + self.lag_h * f_vert_t - self.l_cg * f_long_t,
-            q[5] - r.tau_vert - self.lag_h * f_tran_t,
-            q[6],
-            q[7],
-            q[8],
-        ];
-        if x.handle.is_some() {
-            for k in 0..3 {
-                qb[6 + k] += f_body[k] - f_hand[k];
-            }
-        }
-        let a = x.receive(&qb);
-        let (ls_h, ls_v, lin) = match x.handle {
-            None => (self.ls_h, self.ls_v, [a[0], a[1], a[2]]),
-            Some(_) => (self.ls_h - self.lg_h, self.ls_v - self.lg_v, [a[6], a[7], a[8]]),
-        };
-        let accel = [
-            lin[0] - ls_v * a[3] - ls_h * a[5],
-            -lin[1] - ls_h * a[4],
-            lin[2] + ls_v * a[4],
-        ];
-        s.p_x += self.m_cg * a[0] * dt;
-        s.p_y += self.m_cg * a[1] * dt;
-        s.p_z += self.m_cg * a[2] * dt;
-        s.h_roll += self.j_roll * a[3] * dt;
-        s.h_pitch += self.j_pitch * a[4] * dt;
-        s.h_yaw += self.j_yaw * a[5] * dt;
-        if x.handle.is_some() {
-            for k in 0..3 {
-                s.handle_v[k] += a[6 + k] * dt;
-            }
-        }
-        if let (Some(l), Some(f)) = (&x.arm, &arm) {
-            l.advance::<SEMI>(s, f, dt);
-        }
-        let (v, hand_rate, tip_rate, mount_rate) = if SEMI {
-            let v1 = self.velocities(s);
-            let g1 = self.grip_point_velocity(&v1);
-            match x.handle {
-                None => (v1, g1, self.tip_velocity(&v1), [zero; 3]),
-                Some(_) => (
-                    v1,
-                    s.handle_v,
-                    self.tip_velocity(&v1),
-                    [0, 1, 2].map(|k| g1[k] - s.handle_v[k]),
-                ),
-            }
-        } else {
-            (v, dq_hand, r.dq_tip, dq_mount)
-        };
-        self.move_restraints(s, &v, &hand_rate, &tip_rate);
-        if x.handle.is_some() {
-            for k in 0..3 {
-                s.handle_q[k] += mount_rate[k] * dt;
-            }
         }
         accel
     }
