@@ -226,10 +226,11 @@ pub struct PathContribution {
     pub bands: Vec<crate::metrics::Band>,
 }
 
-/// The path contributions of a run, streamed: the total's weighted signal
-/// and each path's, with the projections accumulated as they come.
+/// The path contributions of a run, streamed: the run's own metrics (whose
+/// weighted signal is the total) and each path's, with the projections
+/// accumulated as they come.
 struct PathsObserver {
-    total: MetricsStream,
+    total: MetricsObserver,
     paths: Vec<MetricsStream>,
     dot: [[f64; 3]; crate::model::paths::NPATHS],
     total_sq: [f64; 3],
@@ -239,7 +240,7 @@ struct PathsObserver {
 impl Observer for PathsObserver {
     #[inline(always)]
     fn observe(&mut self, i: u64, rec: &StepRecord) {
-        self.total.push(i, rec.accel);
+        self.total.observe(i, rec);
     }
 
     #[inline(always)]
@@ -247,10 +248,10 @@ impl Observer for PathsObserver {
         for (s, a) in self.paths.iter_mut().zip(c) {
             s.push(i, *a);
         }
-        let n = self.total.window_samples_processed();
+        let n = self.total.stream.window_samples_processed();
         if n != self.seen {
             self.seen = n;
-            let w = self.total.last_weighted();
+            let w = self.total.stream.last_weighted();
             for k in 0..3 {
                 self.total_sq[k] += w[k] * w[k];
             }
@@ -265,10 +266,15 @@ impl Observer for PathsObserver {
 }
 
 impl PathsObserver {
-    fn finish(self, daily_hours: f64) -> Result<Vec<PathContribution>, MetricsError> {
+    /// Each path's contribution (the run's own metrics are `self.total`'s).
+    fn contributions(
+        &self,
+        paths: Vec<MetricsStream>,
+        daily_hours: f64,
+    ) -> Result<Vec<PathContribution>, MetricsError> {
         let all_sq: f64 = self.total_sq.iter().sum();
         let ratio = |d: f64, t: f64| if t > 0.0 { d / t } else { 0.0 };
-        self.paths
+        paths
             .into_iter()
             .zip(self.dot)
             .zip(crate::model::paths::PATHS)
@@ -291,8 +297,8 @@ impl PathsObserver {
 /// with the paths; such runs are analyses, not sweeps).
 pub fn run_paths(params: &Params, cfg: &MetricsConfig, daily_hours: f64) -> Result<Outcome, SimError> {
     let model = Model::new(params)?.with_paths();
-    let total = stream_for(params, &model, cfg)?;
-    if !total.at_most_one_per_sample() {
+    let total = MetricsObserver::new(stream_for(params, &model, cfg)?);
+    if !total.stream.at_most_one_per_sample() {
         return Err(window_error(
             params,
             "the path contributions need a record at least as fast as the weighting runs (integration.dt_s at most 1e-4 s)",
@@ -301,19 +307,19 @@ pub fn run_paths(params: &Params, cfg: &MetricsConfig, daily_hours: f64) -> Resu
     let paths = (0..crate::model::paths::NPATHS)
         .map(|_| stream_for(params, &model, cfg))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut obs = (
-        MetricsObserver::new(stream_for(params, &model, cfg)?),
-        PathsObserver {
-            total,
-            paths,
-            dot: [[0.0; 3]; crate::model::paths::NPATHS],
-            total_sq: [0.0; 3],
-            seen: 0,
-        },
-    );
+    let mut obs = PathsObserver {
+        total,
+        paths,
+        dot: [[0.0; 3]; crate::model::paths::NPATHS],
+        total_sq: [0.0; 3],
+        seen: 0,
+    };
     let summary = simulate(&model, &mut obs)?;
-    let mut outcome = finish(params, summary, obs.0.stream.finish(daily_hours))?;
-    outcome.paths = Some(obs.1.finish(daily_hours).map_err(|e| window_error(params, e))?);
+    let paths = std::mem::take(&mut obs.paths);
+    // the run's own metrics first, as before: their error is the one to report
+    let contributions = obs.contributions(paths, daily_hours);
+    let mut outcome = finish(params, summary, obs.total.stream.finish(daily_hours))?;
+    outcome.paths = Some(contributions.map_err(|e| window_error(params, e))?);
     Ok(outcome)
 }
 
