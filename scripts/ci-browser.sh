@@ -14,12 +14,15 @@ BIN=target/release/mitigate
 [ -x "$BIN" ] || cargo build --release --quiet
 work=$(mktemp -d)
 trap '[ -n "${KEEP_SHOT:-}" ] && cp "$work/shot.png" "$KEEP_SHOT"; rm -rf "$work"' EXIT
+# a study without forms, and one with two forms (a type test: every form counts)
 "$BIN" run tests/data/small.ron --out "$work/report" --quiet --no-cache >/dev/null
+"$BIN" run tests/data/type-test.ron --out "$work/forms" --quiet --no-cache >/dev/null 2>&1
 page="$work/report/report.html"
 # a checker page beside the report: loads it in a frame and reports what it finds
-cat > "$work/check.html" <<'HTML'
+for name in report forms; do
+sed "s/REPORT/$name/" > "$work/check-$name.html" <<'HTML'
 <!DOCTYPE html><html><body><div id="out">pending</div>
-<iframe id="f" src="report/report.html" style="width:1200px;height:3000px"></iframe>
+<iframe id="f" src="REPORT/report.html" style="width:1200px;height:3000px"></iframe>
 <script>
 const f = document.getElementById('f');
 f.onload = () => {
@@ -30,15 +33,25 @@ f.onload = () => {
   const tables = d.querySelectorAll('table').length;
   const ticks = (d.body.innerText.match(/`/g) || []).length;
   const contents = d.querySelectorAll('nav a').length;
+  // the first screen (1200 x 900 px): the answer's heading first, its table's bottom edge on it
+  const first = d.querySelector('h2');
+  let answer = 'no';
+  if (first && first.textContent === 'Answer') {
+    let n = first.nextElementSibling;
+    while (n && n.tagName !== 'TABLE' && n.tagName !== 'H2') n = n.nextElementSibling;
+    if (n && n.tagName === 'TABLE' && n.getBoundingClientRect().bottom <= 900) answer = 'yes';
+  }
   document.getElementById('out').textContent =
-    'CHECK' + `RESULT images=${imgs.length} broken=${broken} tables=${tables} backticks=${ticks} contents=${contents} sections=${h2}`;
+    'CHECK' + `RESULT images=${imgs.length} broken=${broken} tables=${tables} backticks=${ticks} contents=${contents} answer=${answer} sections=${h2}`;
 };
 </script></body></html>
 HTML
+done
 flags=(--headless --no-sandbox --disable-gpu --allow-file-access-from-files --hide-scrollbars)
-dom=$(chromium "${flags[@]}" --virtual-time-budget=15000 --dump-dom "file://$work/check.html" 2>/dev/null)
+for name in report forms; do
+dom=$(chromium "${flags[@]}" --virtual-time-budget=15000 --dump-dom "file://$work/check-$name.html" 2>/dev/null)
 result=$(printf '%s' "$dom" | grep -o 'CHECKRESULT[^<]*' || true)
-echo "browser: $result"
+echo "browser ($name): $result"
 case "$result" in
     *"broken=0"*) ;;
     *) echo "FAIL: figures did not load or the page did not render: ${result:-no result}"; exit 1 ;;
@@ -51,8 +64,13 @@ contents=$(printf '%s' "$result" | sed -n 's/.*contents=\([0-9]*\).*/\1/p')
 [ "${contents:-0}" -ge 3 ] || { echo "FAIL: no table of contents (${contents:-0} entries)"; exit 1; }
 images=$(printf '%s' "$result" | sed -n 's/.*images=\([0-9]*\).*/\1/p')
 [ "${images:-0}" -ge 5 ] || { echo "FAIL: only ${images:-0} figures in the report"; exit 1; }
-for s in Headline Ranking "Per hand" Figures "How to rerun"; do
+case "$result" in
+    *"answer=yes "*) ;;
+    *) echo "FAIL: the first screen does not hold the answer table: $result"; exit 1 ;;
+esac
+for s in Answer Headline Ranking "Per hand" Figures "How to rerun"; do
     printf '%s' "$result" | grep -q "$s" || { echo "FAIL: section '$s' missing"; exit 1; }
+done
 done
 # console errors of the report itself
 chromium "${flags[@]}" --enable-logging=stderr --v=0 --virtual-time-budget=5000 \

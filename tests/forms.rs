@@ -1,6 +1,6 @@
 //! A study with model forms end to end: the run matrix per form, each
 //! form's ranking against its own baseline, the V&V 20 comparison per form
-//! and the answer in every admissible form; deterministic over thread
+//! and the answer in every supported form (first); deterministic over thread
 //! counts, and `diff` tells the forms' runs apart.
 
 mod common;
@@ -102,15 +102,32 @@ fn a_study_with_forms_answers_in_every_form() {
 
     let md = read(&a.join("report.md"));
     for s in [
-        "## The answer in every admissible form",
+        "## Every variant in the supported forms",
         "## Which forms the measurements support",
-        "## Ranking — form `pub`",
-        "## Ranking — form `float`",
+        "## Forms the measurements reject",
         "## The hammer in each form",
         "`cut` is not defined in `float`",
     ] {
         assert!(md.contains(s), "{s} missing from the report");
     }
+    // the answer first; the measurements reject both forms (spring hands): no answer, and the
+    // rejected forms' rankings only in their own section
+    let first = md.find("\n## ").map(|i| &md[i + 1..]).unwrap();
+    assert!(
+        first.starts_with("## Answer\n\nNo form of the model is supported"),
+        "{first}"
+    );
+    assert!(
+        !md.contains("## Ranking — form"),
+        "a rejected form has ranking sections of its own"
+    );
+    let rejected = &md[md.find("## Forms the measurements reject").unwrap()..];
+    let rejected = &rejected[..rejected[3..].find("\n## ").unwrap()];
+    assert!(
+        rejected.contains("Form `pub`") && rejected.contains("Form `float`"),
+        "{rejected}"
+    );
+    assert!(rejected.contains("| soft-grip |"), "{rejected}");
     assert!(a.join("forms.png").is_file() && a.join("validation_errors.svg").is_file());
 
     // the same numbers on one thread, and diff sees no change

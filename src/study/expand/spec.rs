@@ -44,7 +44,8 @@ pub struct Study {
     /// Signal processing settings (checked when read).
     #[serde(default, deserialize_with = "metrics_config")]
     pub metrics: MetricsConfig,
-    /// How many of the best variants are overlaid on the baseline's spectra. Default 3.
+    /// How many of the best concepts (each at its best-ranked point) are
+    /// overlaid on the baseline's spectra and bands. Default 3.
     #[serde(default = "default_top")]
     pub top_spectra: usize,
     /// Time stepping of every run: `PublishedEuler` (default, the article's)

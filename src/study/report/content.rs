@@ -75,10 +75,11 @@ fn framed(plan: &Plan, results: &[RunResult], body: Vec<Section>, figures: &Figu
     }
 }
 
-/// The document of a study with `forms`: the answer in every admissible
-/// form and the forms' validation first, then each form's ranking and
-/// hardware (headings naming the form), the hammer per form, the figures
-/// and the runs.
+/// The document of a study with `forms`: the answer first (the supported
+/// forms only), then the question, the baseline, every variant in the
+/// supported forms and the forms' validation, each supported form's ranking
+/// and hardware (headings naming the form), the rejected forms in a section
+/// of their own, the hammer per form, the figures and the runs.
 pub(crate) fn forms_document(
     plan: &Plan,
     results: &[RunResult],
@@ -87,10 +88,11 @@ pub(crate) fn forms_document(
     out: &Path,
 ) -> Result<Document, StudyError> {
     use crate::study::report::forms;
+    let supported = forms::admissible(parts);
     let mut sections = vec![forms::answer_section(plan, parts)];
     sections.extend(forms::validation_section(plan, parts));
     // a form with only its baseline has nothing to rank: the validation and hammer sections say what it does
-    for p in parts.iter().filter(|p| p.plan.variants.len() > 1) {
+    for p in supported.iter().filter(|p| p.plan.variants.len() > 1) {
         let mut own = ranking_sections(&p.plan, &p.ranking, &p.results)?;
         own.push(hardware_section(&p.plan, &p.results));
         for s in &mut own {
@@ -98,9 +100,67 @@ pub(crate) fn forms_document(
         }
         sections.extend(own);
     }
+    sections.extend(rejected_section(parts, &supported));
     sections.push(forms::hammer_section(parts));
-    Ok(framed(plan, results, sections, figures, out))
+    let mut doc = framed(plan, results, sections, figures, out);
+    doc.sections
+        .insert(0, crate::study::report::answer::first_screen(plan, parts));
+    Ok(doc)
 }
+
+/// The forms the measurements reject, each with its ranking for comparison
+/// (`None` when every form is supported).
+fn rejected_section(
+    parts: &[crate::study::report::forms::Part],
+    supported: &[&crate::study::report::forms::Part],
+) -> Option<Section> {
+    let rejected: Vec<&crate::study::report::forms::Part> = parts
+        .iter()
+        .filter(|p| !supported.iter().any(|s| s.form.name == p.form.name))
+        .collect();
+    if rejected.is_empty() {
+        return None;
+    }
+    let mut sec = Section::new(REJECTED_HEADING);
+    sec.push(Block::Paragraph(Text::from(
+        "The measurements reject these forms (section \"Which forms the measurements support\"): their answers are \
+         not counted anywhere above. Each one's ranking against its own baseline, for comparison; every column is in \
+         `ranking.csv`, every run in `runs.csv`, its transfer paths (a study with `paths`) in `paths.csv`.",
+    )));
+    for p in rejected {
+        let worst = p
+            .validation
+            .as_ref()
+            .and_then(|v| v.worst_pct())
+            .map(|w| {
+                format!(
+                    " (its largest comparison error: {} of the measured value)",
+                    fmt::num(Some(w), 0) + " %"
+                )
+            })
+            .unwrap_or_default();
+        sec.push(Block::Paragraph(
+            Text::new()
+                .plain("Form ")
+                .code(p.form.name.as_str())
+                .plain(format!("{worst}:")),
+        ));
+        if p.plan.variants.len() > 1 {
+            sec.blocks.extend(
+                ranking_section(&p.plan, &p.rows)
+                    .blocks
+                    .into_iter()
+                    .filter(|b| matches!(b, Block::Table(_))),
+            );
+        } else {
+            sec.push(Block::Paragraph(Text::from("Only its baseline was run.")));
+        }
+    }
+    Some(sec)
+}
+
+/// The heading of the rejected forms' section.
+pub(crate) const REJECTED_HEADING: &str = "Forms the measurements reject";
 
 /// The study's purpose as written (cut at 2 000 characters), if it has one.
 fn question_section(plan: &Plan) -> Option<Section> {

@@ -311,8 +311,10 @@ pub fn validation_series(parts: &[Part]) -> (Vec<String>, Vec<crate::study::repo
 }
 
 /// The a_hv change (%) of every concept variant in every form, with its
-/// error bar, for the figure: (variant labels, one series per form).
+/// error bar, for the figure: (variant labels, one series per form that has
+/// a bar, a rejected form's name marked so).
 pub fn change_series(plan: &Plan, parts: &[Part]) -> (Vec<String>, Vec<crate::study::report::plots::IndexSeries>) {
+    let supported = admissible(parts);
     let variants: Vec<&str> = plan
         .variants
         .iter()
@@ -337,8 +339,15 @@ pub fn change_series(plan: &Plan, parts: &[Part]) -> (Vec<String>, Vec<crate::st
                     }
                 })
                 .collect();
-            (p.form.name.clone(), vals)
+            let rejected = !supported.iter().any(|a| a.form.name == p.form.name);
+            let name = if rejected {
+                format!("{} (rejected)", p.form.name)
+            } else {
+                p.form.name.clone()
+            };
+            (name, vals)
         })
+        .filter(|(_, vals): &crate::study::report::plots::IndexSeries| vals.iter().any(|v| v.0.is_finite()))
         .collect();
     (variants.iter().map(|v| v.to_string()).collect(), series)
 }
@@ -351,6 +360,9 @@ pub enum Verdict {
     /// Every admissible form agrees in sign and within the numerical error:
     /// the a_hv change's range (%), low to high.
     Agree { low: f64, high: f64 },
+    /// The change lies within its own error bar in some form: not even its
+    /// sign is resolved; why, and what would settle it.
+    Unresolved { why: String, settle: String },
     /// The forms disagree (or the variant is not defined in one, or a number
     /// is missing): why, and the measurement that would settle it.
     Depends { why: String, settle: String },
@@ -407,7 +419,7 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
     let same_sign = changes.iter().all(|c| c.1 < 0.0) || changes.iter().all(|c| c.1 > 0.0);
     let errors: Option<Vec<f64>> = changes.iter().map(|c| c.2).collect();
     let Some(errors) = errors else {
-        return Verdict::Depends {
+        return Verdict::Unresolved {
             why: format!(
                 "{listed}: without an error estimate (`error_estimate: true`) the change cannot be told from the numerical error"
             ),
@@ -422,7 +434,7 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
         .map(|(c, _)| c.0)
         .collect();
     if !unresolved.is_empty() {
-        return Verdict::Depends {
+        return Verdict::Unresolved {
             why: format!(
                 "{listed}: within its numerical error in {}, so not even its sign is resolved",
                 unresolved.join(", ")
@@ -483,11 +495,8 @@ fn settling_measurement(changes: &[FormChange]) -> String {
     }
 }
 
-/// The study's answer in every admissible form: which forms count, and per
-/// variant the range of its a_hv change over them, or why there is none.
-pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
-    let admissible = admissible(parts);
-    let mut sec = Section::new("The answer in every admissible form");
+/// Which forms count and how a conclusion is drawn.
+fn answer_intro(parts: &[Part], admissible: &[&Part]) -> Text {
     let has_measurements = parts.iter().any(|p| p.validation.is_some());
     let names = |ps: &[&Part]| {
         ps.iter()
@@ -499,7 +508,7 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
         .iter()
         .filter(|p| !admissible.iter().any(|a| a.form.name == p.form.name))
         .collect();
-    sec.push(Block::Paragraph(Text::from(if has_measurements {
+    Text::from(if has_measurements {
         format!(
             "Forms the measurements support (every operator within 2·u_val on every axis, every operator a person; \
              section \"Which forms the measurements support\"): {}.{} Each concept is measured against its reference in the \
@@ -508,12 +517,15 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
             if admissible.is_empty() {
                 "none".to_string()
             } else {
-                names(&admissible)
+                names(admissible)
             },
             if rejected.is_empty() {
                 String::new()
             } else {
-                format!(" Not supported, shown but not counted: {}.", names(&rejected))
+                format!(
+                    " Rejected, not counted (their numbers in section \"Forms the measurements reject\"): {}.",
+                    names(&rejected)
+                )
             }
         )
     } else {
@@ -522,19 +534,91 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
          measured against its reference in the same form; a conclusion is stated only where all forms agree in sign and \
          their spread lies within the numerical error (the sum of the error bars of the two extreme forms)."
             .to_string()
-    })));
+    })
+}
+
+/// A variant's answer over the admissible forms: the table's cell and the sentence.
+fn variant_answer(
+    plan: &Plan,
+    v: &crate::study::expand::VariantInfo,
+    verdict: &Verdict,
+    admissible: &[&Part],
+) -> (String, Text) {
+    let names = |ps: &[&Part]| {
+        ps.iter()
+            .map(|p| format!("`{}`", p.form.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let (short, long) = match verdict {
+        Verdict::NoForm => (
+            "no conclusion: no admissible form".to_string(),
+            Text::new()
+                .strong(v.name.as_str())
+                .plain(": no conclusion, no form is supported by the measurements."),
+        ),
+        Verdict::Agree { low, high } => (
+            format!("{} … {}", fmt::signed_pct(*low), fmt::signed_pct(*high)),
+            Text::new().strong(v.name.as_str()).plain(format!(
+                ": a_hv {} … {} in every admissible form ({}).",
+                fmt::signed_pct(*low),
+                fmt::signed_pct(*high),
+                names(admissible)
+            )),
+        ),
+        Verdict::Unresolved { why, settle } => (
+            "not resolved: within its error bar".to_string(),
+            Text::new()
+                .strong(v.name.as_str())
+                .plain(format!(": {why}. What would settle it: {settle}.")),
+        ),
+        Verdict::Depends { why, settle } => (
+            "depends on the form".to_string(),
+            Text::new()
+                .strong(v.name.as_str())
+                .plain(format!(": {why}. The measurement that would settle it: {settle}.")),
+        ),
+    };
+    // the ideal cut where it has no physical meaning: the path contribution answers instead
+    let cut_undefined: Vec<&str> = admissible
+        .iter()
+        .filter(|a| {
+            plan.undefined.iter().any(|u| {
+                u.variant == v.name && u.form == a.form.name && u.reason.contains(crate::params::AXIAL_TRANSMISSION)
+            })
+        })
+        .map(|a| a.form.name.as_str())
+        .collect();
+    let long = if cut_undefined.is_empty() {
+        long
+    } else {
+        Text::new().strong(v.name.as_str()).plain(format!(
+                ": an ideal cut, with no physical meaning in {} (the blow reaches the housing through hardware there); \
+                 its path contribution answers instead (the axial blow's share, below), its hardware the axial concepts.",
+                cut_undefined.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", ")
+            ))
+    };
+    (short, long)
+}
+
+/// The study's answer in every admissible form: which forms count, and per
+/// variant the range of its a_hv change over them, or why there is none.
+pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
+    let admissible = admissible(parts);
+    let mut sec = Section::new("Every variant in the supported forms");
+    sec.push(Block::Paragraph(answer_intro(parts, &admissible)));
     let mut items = vec![];
     let mut table = Table::new(
         &std::iter::once("variant")
-            .chain(parts.iter().map(|p| p.form.name.as_str()))
+            .chain(admissible.iter().map(|p| p.form.name.as_str()))
             .chain(["answer"])
             .collect::<Vec<_>>(),
-        &Align::columns(&format!("l{}l", "r".repeat(parts.len()))),
+        &Align::columns(&format!("l{}l", "r".repeat(admissible.len()))),
     );
     for v in plan.variants.iter().filter(|v| v.name != BASELINE) {
         let verdict = verdict(&v.name, &admissible);
         let mut cells = vec![v.name.clone()];
-        for p in parts {
+        for p in &admissible {
             cells.push(match p.rows.iter().find(|r| r.variant == v.name) {
                 None => "not defined".into(),
                 Some(r) => match (r.red, r.red_err) {
@@ -544,48 +628,7 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
                 },
             });
         }
-        let (short, long) = match &verdict {
-            Verdict::NoForm => (
-                "no conclusion: no admissible form".to_string(),
-                Text::new()
-                    .strong(v.name.as_str())
-                    .plain(": no conclusion, no form is supported by the measurements."),
-            ),
-            Verdict::Agree { low, high } => (
-                format!("{} … {}", fmt::signed_pct(*low), fmt::signed_pct(*high)),
-                Text::new().strong(v.name.as_str()).plain(format!(
-                    ": a_hv {} … {} in every admissible form ({}).",
-                    fmt::signed_pct(*low),
-                    fmt::signed_pct(*high),
-                    names(&admissible)
-                )),
-            ),
-            Verdict::Depends { why, settle } => (
-                "depends on the form".to_string(),
-                Text::new()
-                    .strong(v.name.as_str())
-                    .plain(format!(": {why}. The measurement that would settle it: {settle}.")),
-            ),
-        };
-        // the ideal cut where it has no physical meaning: the path contribution answers instead
-        let cut_undefined: Vec<&str> = admissible
-            .iter()
-            .filter(|a| {
-                plan.undefined.iter().any(|u| {
-                    u.variant == v.name && u.form == a.form.name && u.reason.contains(crate::params::AXIAL_TRANSMISSION)
-                })
-            })
-            .map(|a| a.form.name.as_str())
-            .collect();
-        let long = if cut_undefined.is_empty() {
-            long
-        } else {
-            Text::new().strong(v.name.as_str()).plain(format!(
-                ": an ideal cut, with no physical meaning in {} (the blow reaches the housing through hardware there); \
-                 its path contribution answers instead (the axial blow's share, below), its hardware the axial concepts.",
-                cut_undefined.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", ")
-            ))
-        };
+        let (short, long) = variant_answer(plan, v, &verdict, &admissible);
         cells.push(short);
         table.row(cells);
         items.push(long);
@@ -912,7 +955,7 @@ mod tests {
         assert!(matches!(verdict("iso", &[&a, &c]), Verdict::Depends { why, .. } if why.contains("not defined in c")));
         // no error estimate: no conclusion
         let d = part("d", vec![("cut", -50.0, None)]);
-        assert!(matches!(verdict("cut", &[&a, &d]), Verdict::Depends { .. }));
+        assert!(matches!(verdict("cut", &[&a, &d]), Verdict::Unresolved { .. }));
         // one form: its own answer
         assert_eq!(
             verdict("cut", &[&a]),
@@ -926,7 +969,7 @@ mod tests {
         let e = part("e", vec![("cut", -1.0, Some(5.0))]);
         let f = part("f", vec![("cut", -2.0, Some(5.0))]);
         match verdict("cut", &[&e, &f]) {
-            Verdict::Depends { why, .. } => assert!(why.contains("within its numerical error in e, f"), "{why}"),
+            Verdict::Unresolved { why, .. } => assert!(why.contains("within its numerical error in e, f"), "{why}"),
             v => panic!("{v:?}"),
         }
     }

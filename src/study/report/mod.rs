@@ -5,6 +5,7 @@
 //! claimed target and swaps it into place, so a failure never leaves a half
 //! report and never destroys the previous one. It runs nothing.
 
+pub mod answer;
 pub mod columns;
 pub mod content;
 pub mod declaration;
@@ -206,7 +207,7 @@ fn calibration_report(
                 .map(|r| (format!("model cal-{}", b.name), r))
         })
         .collect();
-    draw_axis_spectra(plan, dir, &mut figures, |k| {
+    draw_axis_spectra(plan, dir, None, &mut figures, |k| {
         let mut v: Vec<(String, Spectrum)> = labelled
             .iter()
             .filter_map(|(l, r)| r.spectra().map(|s| (l.clone(), s.axis(k).clone())))
@@ -237,7 +238,7 @@ fn ranking_report(
         let mut v = v.clone();
         tables::write_csv(&mut v, &dir.join(names::VALIDATION))?;
     }
-    let mut figures = draw_figures(plan, results, measured, &ranking, dir)?;
+    let mut figures = draw_figures(plan, results, measured, &ranking, dir, None)?;
     let analysis = crate::study::analysis::sensitivity::analyze(plan, results);
     if let Some(a) = &analysis {
         tables::write_csv(
@@ -267,6 +268,25 @@ fn ranking_report(
     )?;
     insert_declaration(&mut doc, declared);
     insert_paths(&mut doc, plan, results);
+    // the answer first, for a study that compares concepts (a sensitivity study's design points are not concepts)
+    if plan.design.is_none() && plan.variants.len() > 1 {
+        let model = forms::Part {
+            form: crate::study::expand::FormInfo {
+                name: String::new(),
+                description: String::new(),
+                hands: plan.hands.clone(),
+                hand_models: vec![],
+                trials: vec![],
+            },
+            plan: plan.clone(),
+            results: results.to_vec(),
+            rows: rows::rank_rows(&ranking)?,
+            ranking,
+            validation: None,
+        };
+        doc.sections
+            .insert(0, answer::first_screen(plan, std::slice::from_ref(&model)));
+    }
     write_documents(&doc, dir)?;
     Ok(top)
 }
@@ -321,20 +341,23 @@ fn forms_report(
     if let Some(mut v) = forms::validation_table(&parts)? {
         tables::write_csv(&mut v, &dir.join(names::VALIDATION))?;
     }
-    // the one-form figures for the first admissible form that ranks a variant (else any that
-    // ranks one, else the first admissible, else the first)
+    // the one-form figures of every admissible form that ranks a variant (else of the first form that ranks one)
     let admissible = forms::admissible(&parts);
     let ranks = |p: &&forms::Part| p.plan.variants.len() > 1;
-    let shown = admissible
-        .iter()
-        .copied()
-        .find(ranks)
-        .or_else(|| parts.iter().find(ranks))
-        .or(admissible.first().copied())
-        .unwrap_or(&parts[0]);
-    let mut figures = draw_figures(&shown.plan, &shown.results, measured, &shown.ranking, dir)?;
-    for (_, caption) in &mut figures.items {
-        *caption = format!("Form `{}`: {caption}", shown.form.name);
+    let mut shown: Vec<&forms::Part> = admissible.iter().copied().filter(ranks).collect();
+    if shown.is_empty() {
+        shown.extend(
+            parts
+                .iter()
+                .find(ranks)
+                .or(admissible.first().copied())
+                .or(parts.first()),
+        );
+    }
+    let mut figures = Figures { items: vec![] };
+    for p in shown {
+        let f = draw_figures(&p.plan, &p.results, measured, &p.ranking, dir, Some(&p.form.name))?;
+        figures.items.extend(f.items);
     }
     let (labels, series) = forms::change_series(plan, &parts);
     if !labels.is_empty() {
@@ -369,7 +392,13 @@ fn forms_report(
     let declared = declaration_part(plan, results, dir)?;
     let mut doc = content::forms_document(plan, results, &parts, &figures, out)?;
     insert_declaration(&mut doc, declared);
-    insert_paths(&mut doc, plan, results);
+    // where the vibration comes from, in the supported forms (the rejected ones' paths are in paths.csv)
+    let supported: Vec<RunResult> = results
+        .iter()
+        .filter(|r| admissible.iter().any(|a| a.form.name == r.form))
+        .cloned()
+        .collect();
+    insert_paths(&mut doc, plan, &supported);
     write_documents(&doc, dir)?;
     let mut top = vec![];
     for p in &parts {
@@ -609,24 +638,38 @@ fn wh_weighted(s: &Spectrum) -> Spectrum {
     }
 }
 
+/// The figures of one ranking: spectra per axis, per-axis changes, vibration
+/// against tightening and the band spectra. `form` names the model form the
+/// ranking belongs to (its figures' stems end in `.<form>`, their captions
+/// begin with it); `None` for a study without forms.
 fn draw_figures(
     plan: &Plan,
     results: &[RunResult],
     measured: &[Measured],
     ranking: &DataFrame,
     dir: &Path,
+    form: Option<&str>,
 ) -> Result<Figures, StudyError> {
     let study = &plan.file.study;
     let names = str_column(ranking, K::VARIANT)?;
+    let concepts = str_column(ranking, K::CONCEPT)?;
     let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
-    let ranked: Vec<&String> = names
-        .iter()
-        .zip(&ranks)
-        .filter(|(n, r)| r.is_some() && n.as_str() != BASELINE)
-        .map(|(n, _)| n)
+    // each concept at its best-ranked point, best concept first
+    let mut seen: Vec<&str> = vec![];
+    let ranked: Vec<&String> = (0..names.len())
+        .filter(|&i| ranks[i].is_some() && names[i] != BASELINE)
+        .filter(|&i| {
+            let new = !seen.contains(&concepts[i].as_str());
+            if new {
+                seen.push(&concepts[i]);
+            }
+            new
+        })
+        .map(|i| &names[i])
         .collect();
+    let stem = |base: &str| form.map_or(base.to_string(), |f| names::form_figure(base, f));
     let mut figures = Figures { items: vec![] };
-    draw_axis_spectra(plan, dir, &mut figures, |k| {
+    draw_axis_spectra(plan, dir, form, &mut figures, |k| {
         let mut owned: Vec<(String, Spectrum)> = Vec::new();
         if let Some(s) = mean_spectrum(results, BASELINE, k) {
             owned.push((BASELINE.to_string(), s));
@@ -657,12 +700,12 @@ fn draw_figures(
     if !reductions.is_empty() {
         let changes: Vec<(String, [f64; 3])> = reductions.into_iter().map(|(n, r)| (n, r.map(|v| -v))).collect();
         plots::changes(
-            &dir.join("reductions"),
+            &dir.join(stem("reductions")),
             "Per-axis Wh RMS change by variant (best first)",
             &changes,
         )?;
         figures.items.push((
-            "reductions".into(),
+            stem("reductions"),
             "Per-axis change of the Wh-weighted RMS against each variant's reference (the baseline unless named), mean over hands (below zero = less vibration)"
                 .into(),
         ));
@@ -671,25 +714,33 @@ fn draw_figures(
     let red = f64_column(ranking, K::A_HV_REDUCTION_PCT)?;
     let tr = f64_column(ranking, K::TIGHTENING_RATIO)?;
     let front = bool_column(ranking, K::PARETO)?;
+    let red_err = f64_column(ranking, K::A_HV_REDUCTION_ERR_PCT)?;
     let trade: Vec<plots::TradeOff> = (0..names.len())
         .filter_map(|i| {
             Some(plots::TradeOff {
                 label: names[i].clone(),
                 reduction_pct: red[i]?,
                 tightening_ratio: tr[i]?,
-                front: front[i],
+                // marked only where it differs from its reference beyond its error bar
+                front: front[i] && beyond_error(red[i], red_err[i]),
             })
         })
         .take(30)
         .collect();
     if trade.len() > 1 {
         let metric = crate::study::report::columns::runs::metric_column(plan.tightening_metric);
-        plots::pareto(&dir.join("pareto"), "Vibration against tightening", metric, &trade)?;
+        plots::pareto(
+            &dir.join(stem("pareto")),
+            "Vibration against tightening",
+            metric,
+            &trade,
+        )?;
         figures.items.push((
-            "pareto".into(),
+            stem("pareto"),
             format!(
                 "a_hv reduction against tightening ratio ({metric}, against the reference), mean over hands; \
-                 the reference at (0, 1), the Pareto front joined"
+                 the reference at (0, 1), the Pareto front joined (its points marked only where the reduction \
+                 lies beyond its error bar)"
             ),
         ));
     }
@@ -702,24 +753,39 @@ fn draw_figures(
     }
     if !band_series.is_empty() {
         plots::bands(
-            &dir.join("bands"),
+            &dir.join(stem("bands")),
             "One-third-octave band spectrum at the sensor",
             &band_series,
         )?;
         figures.items.push((
-            "bands".into(),
+            stem("bands"),
             "One-third-octave band RMS (ISO 5349-1 bands 6.3-1250 Hz), Wh-weighted (solid) and unweighted (dashed), \
-             power mean over hands"
+             power mean over hands; the baseline (grey) beneath the variants; bands more than three decades below \
+             the strongest are left out"
                 .into(),
         ));
     }
+    if let Some(f) = form {
+        for (_, caption) in &mut figures.items {
+            *caption = format!("Form `{f}`: {caption}");
+        }
+    }
     Ok(figures)
+}
+
+/// Whether a reduction lies beyond its error bar (or no error bar is known).
+fn beyond_error(red: Option<f64>, err: Option<f64>) -> bool {
+    match (red, err) {
+        (Some(r), Some(e)) => r.abs() > e,
+        _ => true,
+    }
 }
 
 /// Draws one spectra figure per axis from the series `series(k)` gives.
 fn draw_axis_spectra(
     plan: &Plan,
     dir: &Path,
+    form: Option<&str>,
     figures: &mut Figures,
     series: impl Fn(usize) -> Result<Vec<(String, Spectrum)>, StudyError>,
 ) -> Result<(), StudyError> {
@@ -739,9 +805,10 @@ fn draw_axis_spectra(
                 spectrum: s,
             })
             .collect();
-        let stem = format!("spectra_{axis}");
+        let base = format!("spectra_{axis}");
+        let stem = form.map_or(base.clone(), |f| names::form_figure(&base, f));
         let caption = format!(
-            "Wh-weighted amplitude spectrum (the weighting the ranking uses), {} axis, {} Hz low-pass, mean over hands, up to {max_hz} Hz",
+            "Wh-weighted amplitude spectrum (the weighting the ranking uses) on a logarithmic axis, {} axis, {} Hz low-pass, mean over hands, up to {max_hz} Hz; the baseline (grey, wide) beneath the variants",
             axis_names[k], study.metrics.lowpass_hz
         );
         plots::spectra(

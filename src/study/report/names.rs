@@ -72,13 +72,33 @@ pub const FIGURE_STEMS: [&str; 9] = [
 /// The extensions of a figure's files.
 pub const FIGURE_EXTENSIONS: [&str; 2] = ["png", "svg"];
 
+/// The stem of a figure drawn for one model form: `<stem>.<form>` (a form
+/// name has no dot, so the two parts stay apart).
+pub fn form_figure(stem: &str, form: &str) -> String {
+    format!("{stem}.{form}")
+}
+
+/// Whether `s` is a figure stem, alone or for one form (`<stem>.<form>`,
+/// the form's name of letters, digits, `-` and `_`).
+fn is_figure_stem(s: &str) -> bool {
+    match s.split_once('.') {
+        None => FIGURE_STEMS.contains(&s),
+        Some((stem, form)) => {
+            FIGURE_STEMS.contains(&stem)
+                && !form.is_empty()
+                && form.len() <= 64
+                && form.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        }
+    }
+}
+
 /// Whether `name` is one of the files a report writes itself (a fixed file
 /// or a figure); the calibration's hands file, which the study names, is not.
 pub fn is_report_file(name: &str) -> bool {
     FILES.contains(&name)
         || name
             .rsplit_once('.')
-            .is_some_and(|(stem, ext)| FIGURE_STEMS.contains(&stem) && FIGURE_EXTENSIONS.contains(&ext))
+            .is_some_and(|(stem, ext)| is_figure_stem(stem) && FIGURE_EXTENSIONS.contains(&ext))
 }
 
 #[cfg(test)]
@@ -93,5 +113,13 @@ mod tests {
         assert!(is_report_file("spectra_y.svg") && is_report_file("pareto.png"));
         assert!(!is_report_file("pareto.pdf") && !is_report_file("spectra_w.png"));
         assert!(!is_report_file(CALIBRATED_HANDS) && !is_report_file("hands.ron"));
+        // a form's figures, and nothing that only looks like one
+        assert!(is_report_file(&format!(
+            "{}.png",
+            form_figure("bands", "floating-anvil")
+        )));
+        assert!(is_report_file("spectra_z.published.svg"));
+        assert!(!is_report_file("spectra_z..svg") && !is_report_file("spectra_z.a b.svg"));
+        assert!(!is_report_file("notes.published.svg") && !is_report_file("bands.x.y.png"));
     }
 }

@@ -6,7 +6,7 @@
 
 use crate::metrics::{Spectrum, AXIS_NAMES};
 use crate::study::StudyError;
-use plotters::coord::{CoordTranslate, Shift};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
@@ -44,18 +44,93 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> StudyError {
     }
 }
 
-/// The legend box of a chart, upper right.
-fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-) -> Result<(), String> {
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())
+/// How a legend entry shows its series.
+#[derive(Clone, Copy)]
+enum Mark {
+    /// A line of the given width.
+    Line(u32),
+    /// A thin dashed line.
+    Dashed,
+    /// A filled box (bars, shaded bands).
+    Box,
+    /// A filled dot (scatter points).
+    Dot,
+}
+
+/// One legend entry.
+struct Key {
+    label: String,
+    color: RGBColor,
+    mark: Mark,
+}
+
+impl Key {
+    fn new(label: impl Into<String>, color: RGBColor, mark: Mark) -> Self {
+        Key {
+            label: label.into(),
+            color,
+            mark,
+        }
+    }
+}
+
+/// Legend text size, px, and the width one of its characters takes at most
+/// on average (DejaVu Sans at 13 px), px.
+const KEY_FONT: u32 = 13;
+const KEY_CHAR_PX: u32 = 7;
+/// Longest legend label, characters (the full names are in the report).
+const KEY_MAX_CHARS: usize = 44;
+
+/// A label cut to `max` characters with an ellipsis.
+fn clipped(label: &str, max: usize) -> String {
+    if label.chars().count() <= max {
+        label.to_string()
+    } else {
+        format!("{}…", label.chars().take(max.saturating_sub(1)).collect::<String>())
+    }
+}
+
+/// Splits `root` into the chart's area (left) and a strip on the right that
+/// holds the legend, so that a legend never covers data; returns the chart's
+/// area. Without keys the whole area is the chart's.
+fn with_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    keys: &[Key],
+) -> Result<DrawingArea<DB, Shift>, String> {
+    if keys.is_empty() {
+        return Ok(root.clone());
+    }
+    let (w, _) = root.dim_in_pixel();
+    let longest = keys
+        .iter()
+        .map(|k| k.label.chars().count())
+        .max()
+        .unwrap_or(0)
+        .min(KEY_MAX_CHARS) as u32;
+    let strip = (longest * KEY_CHAR_PX + 44).min(w * 7 / 20);
+    let chars = ((strip.saturating_sub(44)) / KEY_CHAR_PX) as usize;
+    let (chart, legend) = root.split_horizontally(w - strip);
+    let font = ("sans-serif", KEY_FONT)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for (i, k) in keys.iter().enumerate() {
+        let (x, y) = (6, 56 + 20 * i as i32);
+        let c = k.color;
+        match k.mark {
+            Mark::Line(width) => legend.draw(&PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(width))),
+            Mark::Dashed => legend
+                .draw(&PathElement::new(vec![(x, y), (x + 8, y)], c.stroke_width(1)))
+                .and_then(|_| legend.draw(&PathElement::new(vec![(x + 14, y), (x + 24, y)], c.stroke_width(1)))),
+            Mark::Box => legend.draw(&Rectangle::new([(x + 4, y - 6), (x + 20, y + 6)], c.filled())),
+            Mark::Dot => legend.draw(&Circle::new((x + 12, y), 5, c.filled())),
+        }
+        .map_err(|e| e.to_string())?;
+        legend
+            .draw(&Text::new(clipped(&k.label, chars), (x + 32, y), font.clone()))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(chart)
 }
 
 /// A polyline as separate two-point segments. A thick polyline joins its
@@ -66,11 +141,22 @@ fn segments(pts: &[(f64, f64)], style: ShapeStyle) -> impl Iterator<Item = PathE
     pts.windows(2).map(move |w| PathElement::new(vec![w[0], w[1]], style))
 }
 
-/// A white canvas with a titled linear x/y chart and its labelled mesh.
+/// A white canvas titled `title`, with the legend strip of `keys` on the
+/// right: returns the area the chart goes in.
+fn frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    keys: &[Key],
+) -> Result<DrawingArea<DB, Shift>, String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let titled = root.titled(title, ("sans-serif", 22)).map_err(|e| e.to_string())?;
+    with_legend(&titled, keys)
+}
+
+/// A linear x/y chart on `area` with its labelled mesh.
 #[allow(clippy::type_complexity)]
 fn xy_chart<'a, DB: DrawingBackend + 'a>(
-    root: &'a DrawingArea<DB, Shift>,
-    title: &str,
+    area: &'a DrawingArea<DB, Shift>,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
     x_desc: &str,
@@ -79,11 +165,9 @@ fn xy_chart<'a, DB: DrawingBackend + 'a>(
     ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
     String,
 > {
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 22))
+    let mut chart = ChartBuilder::on(area)
         .margin(12)
-        .margin_right(40)
+        .margin_right(24)
         .x_label_area_size(45)
         .y_label_area_size(75)
         .build_cartesian_2d(x, y)
@@ -99,13 +183,29 @@ fn xy_chart<'a, DB: DrawingBackend + 'a>(
     Ok(chart)
 }
 
+/// The points of `pts` that lie inside `lo..=hi` joined where two in a row
+/// do: a value outside the axis is left out, never drawn at its edge.
+fn inside(pts: &[(f64, f64)], lo: f64, hi: f64) -> Vec<[(f64, f64); 2]> {
+    let ok = |p: &(f64, f64)| p.1.is_finite() && p.1 >= lo && p.1 <= hi;
+    pts.windows(2)
+        .filter(|w| ok(&w[0]) && ok(&w[1]))
+        .map(|w| [w[0], w[1]])
+        .collect()
+}
+
+/// Decades a logarithmic amplitude axis shows below its largest value.
+const LOG_DECADES: f64 = 3.0;
+
 /// A spectrum to overlay, with its legend label.
 pub struct Series<'a> {
     pub label: String,
     pub spectrum: &'a Spectrum,
 }
 
-/// Amplitude spectra up to `max_hz` overlaid, for one axis.
+/// Amplitude spectra up to `max_hz` overlaid, for one axis, on a
+/// logarithmic amplitude axis ([`LOG_DECADES`] decades below the largest
+/// line): the reference (first) drawn first, beneath the variants, so no
+/// variant hides under it; values below the axis are left out.
 pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Result<(), StudyError> {
     let y_max = series
         .iter()
@@ -117,27 +217,48 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
                 .filter(|(k, _)| s.spectrum.frequency(*k) <= max_hz)
                 .map(|(_, a)| *a)
         })
+        .filter(|a| a.is_finite())
         .fold(0.0f64, f64::max)
-        .max(1e-12)
-        * 1.08;
+        .max(1e-12);
+    let y = (y_max * 10f64.powf(-LOG_DECADES), y_max * 1.6);
+    let color = |i: usize| {
+        if i == 0 {
+            RGBColor(90, 90, 90)
+        } else {
+            PALETTE[i % PALETTE.len()]
+        }
+    };
+    let keys: Vec<Key> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| Key::new(s.label.clone(), color(i), Mark::Line(if i == 0 { 3 } else { 2 })))
+        .collect();
     struct Draw<'a> {
         title: &'a str,
         series: &'a [Series<'a>],
+        keys: Vec<Key>,
         max_hz: f64,
-        y_max: f64,
+        y: (f64, f64),
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-            let mut chart = xy_chart(
-                root,
-                self.title,
-                0.0..self.max_hz,
-                0.0..self.y_max,
-                "Frequency (Hz)",
-                "Wh-weighted amplitude (m/s²)",
-            )?;
-            for (i, s) in self.series.iter().enumerate().rev() {
-                let color = PALETTE[i % PALETTE.len()];
+            let area = frame(root, self.title, &self.keys)?;
+            let mut chart = ChartBuilder::on(&area)
+                .margin(12)
+                .margin_right(24)
+                .x_label_area_size(45)
+                .y_label_area_size(75)
+                .build_cartesian_2d(0.0..self.max_hz, (self.y.0..self.y.1).log_scale())
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc("Frequency (Hz)")
+                .y_desc("Wh-weighted amplitude (m/s², log)")
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 17))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (i, (s, key)) in self.series.iter().zip(&self.keys).enumerate() {
                 let pts: Vec<(f64, f64)> = s
                     .spectrum
                     .amplitude
@@ -146,28 +267,29 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
                     .map(|(k, a)| (s.spectrum.frequency(k), *a))
                     .filter(|(f, _)| *f <= self.max_hz)
                     .collect();
-                // drawn last first: the variants wide and translucent, the
-                // reference (first) on top, narrow and opaque, so that a line
-                // hidden under another still shows at its edges
+                // the reference wide and grey beneath, the variants narrow above it
                 let style = if i == 0 {
-                    color.stroke_width(2)
+                    key.color.stroke_width(3)
                 } else {
-                    color.mix(0.65).stroke_width(4)
+                    key.color.mix(0.85).stroke_width(1)
                 };
                 chart
-                    .draw_series(segments(&pts, style))
-                    .map_err(|e| e.to_string())?
-                    .label(s.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+                    .draw_series(
+                        inside(&pts, self.y.0, self.y.1)
+                            .into_iter()
+                            .map(|w| PathElement::new(w.to_vec(), style)),
+                    )
+                    .map_err(|e| e.to_string())?;
             }
-            draw_legend(&mut chart)
+            Ok(())
         }
     }
     let d = Draw {
         title,
         series,
+        keys,
         max_hz,
-        y_max,
+        y,
     };
     both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
 }
@@ -191,13 +313,19 @@ fn both_sized(
     svg: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
 ) -> Result<(), StudyError> {
     register_font();
-    let png_path = stem.with_extension("png");
+    // the extension appended (a form's stem `bands.<form>` has a dot of its own)
+    let with = |ext: &str| {
+        let mut p = stem.as_os_str().to_owned();
+        p.push(format!(".{ext}"));
+        std::path::PathBuf::from(p)
+    };
+    let png_path = with("png");
     {
         let root = BitMapBackend::new(&png_path, size).into_drawing_area();
         png(&root).map_err(|e| plot_err(&png_path, e))?;
         root.present().map_err(|e| plot_err(&png_path, e))?;
     }
-    let svg_path = stem.with_extension("svg");
+    let svg_path = with("svg");
     {
         let root = SVGBackend::new(&svg_path, size).into_drawing_area();
         svg(&root).map_err(|e| plot_err(&svg_path, e))?;
@@ -285,18 +413,24 @@ fn grouped_bars(
     let hi = all().fold(0.0f64, f64::max);
     let span = (hi - lo).max(1e-9);
     let pad = 0.08 * span;
-    // headroom for the legend above the tallest bar
-    let (lo, hi) = (lo - pad, hi + 0.25 * span + pad);
+    let (lo, hi) = (lo - pad, hi + pad);
     // room for the longest name, drawn in full
     let longest = labels.iter().map(|r| r.chars().count()).max().unwrap_or(0);
     let label_font = if longest > 40 { 10 } else { 12 };
     let label_area = (longest as f64 * label_font as f64 * 0.5) as u32 + 20;
     let size = (SIZE.0, SIZE.1 + label_area.saturating_sub(200));
+    let bar_color = |s: usize| PALETTE[(s + 1) % PALETTE.len()];
+    let keys: Vec<Key> = series
+        .iter()
+        .enumerate()
+        .map(|(s, (name, _))| Key::new(name.clone(), bar_color(s), Mark::Box))
+        .collect();
     struct Draw<'a> {
         title: &'a str,
         y_desc: &'a str,
         labels: &'a [String],
         series: &'a [IndexSeries],
+        keys: Vec<Key>,
         lo: f64,
         hi: f64,
         label_area: u32,
@@ -304,10 +438,9 @@ fn grouped_bars(
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            let area = frame(root, self.title, &self.keys)?;
             let n = self.labels.len().max(1);
-            let mut chart = ChartBuilder::on(root)
-                .caption(self.title, ("sans-serif", 22))
+            let mut chart = ChartBuilder::on(&area)
                 .margin(12)
                 .x_label_area_size(self.label_area)
                 .y_label_area_size(70)
@@ -323,8 +456,8 @@ fn grouped_bars(
                 .draw()
                 .map_err(|e| e.to_string())?;
             let w = 0.8 / self.series.len().max(1) as f64;
-            for (s, (name, vals)) in self.series.iter().enumerate() {
-                let color = PALETTE[(s + 1) % PALETTE.len()];
+            for (s, ((_, vals), key)) in self.series.iter().zip(&self.keys).enumerate() {
+                let color = key.color;
                 let x0 = |i: usize| i as f64 + 0.1 + s as f64 * w;
                 chart
                     .draw_series(
@@ -338,9 +471,7 @@ fn grouped_bars(
                                 )
                             }),
                     )
-                    .map_err(|e| e.to_string())?
-                    .label(name.clone())
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
+                    .map_err(|e| e.to_string())?;
                 chart
                     .draw_series(vals.iter().enumerate().filter_map(|(i, (_, ci))| {
                         let xc = x0(i) + w * 0.475;
@@ -362,7 +493,7 @@ fn grouped_bars(
                 root.draw(&Text::new(r.clone(), (px, py + 6), label_style.clone()))
                     .map_err(|e| e.to_string())?;
             }
-            draw_legend(&mut chart)
+            Ok(())
         }
     }
     let d = Draw {
@@ -370,6 +501,7 @@ fn grouped_bars(
         y_desc,
         labels,
         series,
+        keys,
         lo,
         hi,
         label_area,
@@ -399,6 +531,8 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
         (lo - pad, hi + pad)
     };
     let x = span(&mut points.iter().map(|p| p.reduction_pct), (0.0, 0.0));
+    // room on the right for the labels written beside the points
+    let x = (x.0, x.1 + 0.3 * (x.1 - x.0));
     let y = span(&mut points.iter().map(|p| p.tightening_ratio), (1.0, 1.0));
     let mut front: Vec<(f64, f64)> = points
         .iter()
@@ -406,19 +540,24 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
         .map(|p| (p.reduction_pct, p.tightening_ratio))
         .collect();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let keys = vec![
+        Key::new("Pareto front (beyond the error bar)", PALETTE[1], Mark::Dot),
+        Key::new("other variants", PALETTE[2], Mark::Dot),
+    ];
     struct Draw<'a> {
         title: &'a str,
         metric: &'a str,
         points: &'a [TradeOff],
         front: Vec<(f64, f64)>,
+        keys: Vec<Key>,
         x: (f64, f64),
         y: (f64, f64),
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            let area = frame(root, self.title, &self.keys)?;
             let mut chart = xy_chart(
-                root,
-                self.title,
+                &area,
                 self.x.0..self.x.1,
                 self.y.0..self.y.1,
                 "a_hv reduction against the reference (%)",
@@ -433,9 +572,7 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
                 .map_err(|e| e.to_string())?;
             chart
                 .draw_series(segments(&self.front, PALETTE[1].stroke_width(2)))
-                .map_err(|e| e.to_string())?
-                .label("Pareto front")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[1].stroke_width(3)));
+                .map_err(|e| e.to_string())?;
             for p in self.points {
                 let color = if p.front { PALETTE[1] } else { PALETTE[2] };
                 let at = (p.reduction_pct, p.tightening_ratio);
@@ -444,7 +581,7 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
                     .map_err(|e| e.to_string())?;
                 chart
                     .draw_series([plotters::element::Text::new(
-                        p.label.clone(),
+                        clipped(&p.label, 28),
                         at,
                         ("sans-serif", 12)
                             .into_font()
@@ -453,7 +590,7 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
                     )])
                     .map_err(|e| e.to_string())?;
             }
-            draw_legend(&mut chart)
+            Ok(())
         }
     }
     let d = Draw {
@@ -461,6 +598,7 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
         metric,
         points,
         front,
+        keys,
         x,
         y,
     };
@@ -494,10 +632,28 @@ pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), Stud
         lo = 1e-3;
         hi = 1.0;
     }
-    // three decades below the strongest band are enough to read
-    let y_lo = lo.max(hi * 1e-3) * 0.7;
-    // headroom above the strongest band for the legend
-    let y_hi = hi * 20.0;
+    // three decades below the strongest band are enough to read; a band below is left out
+    let y_lo = lo.max(hi * 10f64.powf(-LOG_DECADES)) * 0.7;
+    let y_hi = hi * 1.6;
+    let color = |i: usize| {
+        if i == 0 {
+            RGBColor(90, 90, 90)
+        } else {
+            PALETTE[i % PALETTE.len()]
+        }
+    };
+    let mut keys: Vec<Key> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            Key::new(
+                format!("{} (Wh)", s.label),
+                color(i),
+                Mark::Line(if i == 0 { 4 } else { 2 }),
+            )
+        })
+        .collect();
+    keys.push(Key::new("dashed: unweighted", BLACK, Mark::Dashed));
     let n_bands = series.iter().map(|s| s.centres.len()).max().unwrap_or(0);
     let centres: Vec<f64> = series
         .iter()
@@ -507,15 +663,15 @@ pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), Stud
     struct Draw<'a> {
         title: &'a str,
         series: &'a [BandSeries],
+        keys: Vec<Key>,
         y: (f64, f64),
         n: usize,
         centres: &'a [f64],
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
-            let root = root.titled(self.title, ("sans-serif", 22)).map_err(|e| e.to_string())?;
-            let panels = root.split_evenly((3, 1));
+            let area = frame(root, self.title, &self.keys)?;
+            let panels = area.split_evenly((3, 1));
             for (axis, area) in panels.iter().enumerate() {
                 let mut chart = ChartBuilder::on(area)
                     .caption(AXIS_NAMES[axis], ("sans-serif", 15))
@@ -551,42 +707,34 @@ pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), Stud
                     .axis_desc_style(("sans-serif", 13))
                     .draw()
                     .map_err(|e| e.to_string())?;
-                for (i, s) in self.series.iter().enumerate() {
-                    let color = PALETTE[i % PALETTE.len()];
-                    let clip = |v: f64| v.max(self.y.0);
-                    let w: Vec<(f64, f64)> = s.weighted[axis]
-                        .iter()
-                        .enumerate()
-                        .map(|(k, v)| (k as f64, clip(*v)))
-                        .collect();
-                    let u: Vec<(f64, f64)> = s.unweighted[axis]
-                        .iter()
-                        .enumerate()
-                        .map(|(k, v)| (k as f64, clip(*v)))
-                        .collect();
-                    let width = if i == 0 { 3 } else { 2 };
-                    let series = chart
-                        .draw_series(segments(&w, color.stroke_width(width)))
-                        .map_err(|e| e.to_string())?;
-                    if axis == 0 {
-                        series
-                            .label(format!("{} (Wh)", s.label))
-                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
-                    }
+                // the reference first, beneath the variants
+                for (s, key) in self.series.iter().zip(&self.keys) {
+                    let color = key.color;
+                    let width = if let Mark::Line(w) = key.mark { w } else { 2 };
+                    let at =
+                        |v: &[f64]| -> Vec<(f64, f64)> { v.iter().enumerate().map(|(k, v)| (k as f64, *v)).collect() };
+                    let (w, u) = (at(&s.weighted[axis]), at(&s.unweighted[axis]));
+                    let shown = |p: &(f64, f64)| p.1.is_finite() && p.1 >= self.y.0 && p.1 <= self.y.1;
                     chart
-                        .draw_series(w.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                        .draw_series(
+                            inside(&w, self.y.0, self.y.1)
+                                .into_iter()
+                                .map(|seg| PathElement::new(seg.to_vec(), color.stroke_width(width))),
+                        )
                         .map_err(|e| e.to_string())?;
-                    let dashed = chart
-                        .draw_series(DashedLineSeries::new(u, 6, 4, color.mix(0.7).stroke_width(1)))
+                    chart
+                        .draw_series(
+                            w.iter()
+                                .filter(|p| shown(p))
+                                .map(|p| Circle::new(*p, 3, color.filled())),
+                        )
                         .map_err(|e| e.to_string())?;
-                    if axis == 0 && i == 0 {
-                        dashed
-                            .label("dashed: unweighted")
-                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
+                    // dashes joined only where both ends are on the axis
+                    for seg in inside(&u, self.y.0, self.y.1) {
+                        chart
+                            .draw_series(DashedLineSeries::new(seg, 6, 4, color.mix(0.7).stroke_width(1)))
+                            .map_err(|e| e.to_string())?;
                     }
-                }
-                if axis == 0 {
-                    draw_legend(&mut chart)?;
                 }
             }
             Ok(())
@@ -595,6 +743,7 @@ pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), Stud
     let d = Draw {
         title,
         series,
+        keys,
         y: (y_lo, y_hi),
         n: n_bands,
         centres: &centres,
@@ -638,10 +787,21 @@ pub fn step_convergence(
         return Err(plot_err(stem, "no points to draw"));
     }
     let pad = 0.15 * (y_hi - y_lo).max(1e-9 * y_hi.abs().max(1.0));
+    let mut keys: Vec<Key> = vec![];
+    if let Some((_, _, label)) = &band {
+        keys.push(Key::new(label.clone(), RGBColor(200, 200, 200), Mark::Box));
+    }
+    for (i, s) in series.iter().enumerate() {
+        keys.push(Key::new(
+            s.label.clone(),
+            PALETTE[(i + 1) % PALETTE.len()],
+            Mark::Line(3),
+        ));
+    }
     struct Draw<'a> {
         title: &'a str,
         y_desc: &'a str,
-        labels: Vec<&'a str>,
+        keys: Vec<Key>,
         pts: Vec<Vec<(f64, f64)>>,
         band: &'a Option<(f64, f64, String)>,
         x: (f64, f64),
@@ -649,43 +809,39 @@ pub fn step_convergence(
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            let area = frame(root, self.title, &self.keys)?;
             let mut chart = xy_chart(
-                root,
-                self.title,
+                &area,
                 self.x.0..self.x.1,
                 self.y.0..self.y.1,
                 "log₂(dt / 1 µs): 0 = the published 1 µs, −5 = 0.03 µs",
                 self.y_desc,
             )?;
-            if let Some((lo, hi, label)) = self.band {
+            if let Some((lo, hi, _)) = self.band {
                 let grey = RGBColor(120, 120, 120);
                 chart
                     .draw_series([Rectangle::new(
                         [(self.x.0, *lo), (self.x.1, *hi)],
                         grey.mix(0.2).filled(),
                     )])
-                    .map_err(|e| e.to_string())?
-                    .label(label.clone())
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], grey.mix(0.3).filled()));
+                    .map_err(|e| e.to_string())?;
             }
-            for (i, (label, pts)) in self.labels.iter().zip(&self.pts).enumerate() {
+            for (i, pts) in self.pts.iter().enumerate() {
                 let color = PALETTE[(i + 1) % PALETTE.len()];
                 chart
                     .draw_series(segments(pts, color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?
-                    .label(label.to_string())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+                    .map_err(|e| e.to_string())?;
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
                     .map_err(|e| e.to_string())?;
             }
-            draw_legend(&mut chart)
+            Ok(())
         }
     }
     let d = Draw {
         title,
         y_desc,
-        labels: series.iter().map(|s| s.label.as_str()).collect(),
+        keys,
         pts: pts
             .into_iter()
             .map(|mut p| {
@@ -698,4 +854,70 @@ pub fn step_convergence(
         y: (y_lo - pad, y_hi + pad),
     };
     both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_value_outside_the_axis_is_left_out_not_drawn_at_its_edge() {
+        let pts = [
+            (0.0, 1.0),
+            (1.0, 2.0),
+            (2.0, 1e-9),
+            (3.0, 3.0),
+            (4.0, 4.0),
+            (5.0, f64::NAN),
+            (6.0, 50.0),
+        ];
+        let segs = inside(&pts, 0.5, 10.0);
+        // only the pairs with both ends on the axis: 0-1 and 3-4
+        assert_eq!(segs, vec![[(0.0, 1.0), (1.0, 2.0)], [(3.0, 3.0), (4.0, 4.0)]]);
+    }
+
+    #[test]
+    fn a_legend_label_is_cut_with_an_ellipsis() {
+        assert_eq!(clipped("short", 10), "short");
+        assert_eq!(clipped("carrier-isolator[isolator_hz=40]", 10), "carrier-i…");
+        assert_eq!(clipped("carrier-isolator[isolator_hz=40]", 10).chars().count(), 10);
+    }
+
+    #[test]
+    fn legends_sit_beside_the_data_and_every_figure_is_written() {
+        let dir = std::env::temp_dir().join(format!("mitigate-plots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let spectrum = Spectrum {
+            df: 1.0,
+            amplitude: (0..300).map(|k| 1.0 / (1.0 + k as f64)).collect(),
+        };
+        let series = [
+            Series {
+                label: "baseline".into(),
+                spectrum: &spectrum,
+            },
+            Series {
+                label: "a-concept-with-a-long-name[parameter=1]".into(),
+                spectrum: &spectrum,
+            },
+        ];
+        let stem = dir.join("spectra_z.form-a");
+        spectra(&stem, "t", &series, 250.0).unwrap();
+        for ext in ["png", "svg"] {
+            let f = dir.join(format!("spectra_z.form-a.{ext}"));
+            assert!(std::fs::metadata(&f).unwrap().len() > 1000, "{f:?}");
+        }
+        // the legend's text lies right of the plot area: every legend label's x beyond the last tick label's
+        let svg = std::fs::read_to_string(dir.join("spectra_z.form-a.svg")).unwrap();
+        let x_of = |label: &str| -> f64 {
+            let needle = format!(">\n{label}\n");
+            let at = svg.find(&needle).unwrap_or_else(|| panic!("{label} not in the svg"));
+            let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+            let x = tag.split("x=\"").nth(1).unwrap();
+            x[..x.find('"').unwrap()].parse().unwrap()
+        };
+        // the rightmost tick label sits at the plot area's right edge
+        assert!(x_of("baseline") > x_of("250.0"), "{svg}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

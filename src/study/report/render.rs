@@ -169,7 +169,7 @@ fn html_text(t: &Text) -> String {
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
 table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 7px}\
-th{background:#eee}td.r,th.r{text-align:right}td.l,th.l{text-align:left}img{max-width:100%}figure{margin:1.5em 0}\
+th{background:#eee}td.r,th.r{text-align:right}td.r,td:first-child{white-space:nowrap}td.l,th.l{text-align:left}img{max-width:100%}figure{margin:1.5em 0}\
 figcaption{font-style:italic;color:#555}pre{background:#f4f4f4;padding:0.6em}code{background:#f4f4f4}";
 
 impl Renderer for Html {

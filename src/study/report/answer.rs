@@ -1,0 +1,544 @@
+//! The report's first screen: one short paragraph and one table that answer
+//! the study's question per concept — a sweep summarised by its best point
+//! and its range — in every form the measurements support, with each
+//! change's error bar, the tightening verdict and the answer. Rejected
+//! forms are not shown here (they have their own section); the measurement
+//! that would decide between the supported forms is named once.
+
+use crate::study::expand::{Plan, VariantInfo, BASELINE};
+use crate::study::format as fmt;
+use crate::study::report::document::{Align, Block, Section, Table, Text};
+use crate::study::report::forms::{admissible, verdict, Part, Verdict};
+use crate::study::report::rows::RankRow;
+
+/// The heading of the first screen.
+pub const HEADING: &str = "Answer";
+
+/// A concept in one form: its best point's row, and the range of the
+/// change (%) over its points with a result.
+type InForm<'a> = (Option<&'a RankRow>, Option<(f64, f64)>);
+
+/// One concept's summary over the supported forms.
+struct ConceptAnswer<'a> {
+    concept: &'a str,
+    /// The sweep point the answer is given for (the best mean change over
+    /// the supported forms); its swept values, empty for a single variant.
+    best: &'a VariantInfo,
+    /// The number of points of the concept.
+    points: usize,
+    /// Per supported form: the best point's row, and the range of the
+    /// change (%) over the concept's points with a result.
+    forms: Vec<InForm<'a>>,
+    verdict: Verdict,
+}
+
+impl ConceptAnswer<'_> {
+    /// The best point's mean change over the forms that have it (%).
+    fn mean_change(&self) -> Option<f64> {
+        let v: Vec<f64> = self.forms.iter().filter_map(|(r, _)| r.and_then(|r| r.red)).collect();
+        (!v.is_empty()).then(|| -v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    fn flagged(&self) -> bool {
+        self.forms.iter().any(|(r, _)| r.is_some_and(|r| r.flag))
+    }
+}
+
+/// A signed change without its unit, `−38.4`.
+fn signed(change_pct: f64) -> String {
+    fmt::signed_pct(change_pct).trim_end_matches(" %").to_string()
+}
+
+/// The a_hv change of `r` against its reference with its error bar, `−38.4 ± 16.8 %`.
+fn change_cell(r: Option<&RankRow>) -> String {
+    match r.map(|r| (r.red, r.red_err)) {
+        None => "not defined".into(),
+        Some((Some(red), Some(e))) => format!("{} ± {e:.1} %", signed(-red)),
+        Some((Some(red), None)) => format!("{} (no error estimate)", fmt::signed_pct(-red)),
+        Some((None, _)) => "no result".into(),
+    }
+}
+
+/// What the tightening metric is, in words.
+fn metric_words(m: crate::simulation::TighteningMetric) -> &'static str {
+    use crate::simulation::TighteningMetric as T;
+    match m {
+        T::EnergyPerBlow => "energy per blow",
+        T::PeakTorque => "peak torque",
+        T::TimeToTarget => "time to the target torque, inverted",
+    }
+}
+
+/// A swept value: plain up to 1e5, else in powers of ten (`2e7`).
+fn value(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        fmt::shortest(x)
+    }
+}
+
+/// The swept values of a sweep point, `isolator_hz = 40`.
+fn point_label(v: &VariantInfo) -> String {
+    v.swept
+        .iter()
+        .map(|(p, x)| {
+            let leaf = p.as_str().rsplit('.').next().unwrap_or(p.as_str());
+            format!("{leaf} = {}", value(*x))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Every concept of the plan (in plan order) summarised over `forms`.
+fn concepts<'a>(plan: &'a Plan, forms: &[&'a Part]) -> Vec<ConceptAnswer<'a>> {
+    let mut names: Vec<&str> = vec![];
+    for v in plan.variants.iter().filter(|v| v.name != BASELINE) {
+        if !names.contains(&v.concept.as_str()) {
+            names.push(&v.concept);
+        }
+    }
+    let row = |p: &'a Part, variant: &str| p.rows.iter().find(|r| r.variant == variant);
+    names
+        .into_iter()
+        .map(|concept| {
+            let points: Vec<&VariantInfo> = plan.variants.iter().filter(|v| v.concept == concept).collect();
+            // the best point: the lowest mean change over the forms where it has a result
+            let mean = |v: &VariantInfo| {
+                let c: Vec<f64> = forms
+                    .iter()
+                    .filter_map(|p| row(p, &v.name).and_then(|r| r.red))
+                    .collect();
+                (!c.is_empty()).then(|| -c.iter().sum::<f64>() / c.len() as f64)
+            };
+            let best = points
+                .iter()
+                .copied()
+                .filter_map(|v| mean(v).map(|m| (v, m)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or(points[0], |(v, _)| v);
+            let per_form = forms
+                .iter()
+                .map(|p| {
+                    let changes: Vec<f64> = points
+                        .iter()
+                        .filter_map(|v| row(p, &v.name).and_then(|r| r.red).map(|r| -r))
+                        .collect();
+                    let range = (!changes.is_empty()).then(|| {
+                        (
+                            changes.iter().copied().fold(f64::INFINITY, f64::min),
+                            changes.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                        )
+                    });
+                    (row(p, &best.name), range)
+                })
+                .collect();
+            ConceptAnswer {
+                concept,
+                best,
+                points: points.len(),
+                forms: per_form,
+                verdict: verdict(&best.name, forms),
+            }
+        })
+        .collect()
+}
+
+/// The tightening verdict of a concept's best point over the forms: the
+/// mean ratio, and for a flagged point what fell below the tolerance and
+/// the worst operator's ratio.
+fn tightening_cell(plan: &Plan, a: &ConceptAnswer) -> String {
+    let rows: Vec<&RankRow> = a.forms.iter().filter_map(|(r, _)| *r).collect();
+    let min = |v: &mut dyn Iterator<Item = f64>| v.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))));
+    let Some(mean) = min(&mut rows.iter().filter_map(|r| r.tightening_ratio)) else {
+        return "–".into();
+    };
+    let flagged: Vec<&&RankRow> = rows.iter().filter(|r| r.flag).collect();
+    if flagged.is_empty() {
+        return format!("ok (×{mean:.2})");
+    }
+    let metric = crate::study::report::columns::runs::metric_column(plan.tightening_metric);
+    let words = metric_words(plan.tightening_metric);
+    let what = flagged[0].criterion.replace(metric, words);
+    let worst = min(&mut flagged.iter().filter_map(|r| r.tightening_ratio_min));
+    match worst {
+        // the metric itself fell: its mean and worst operator's ratio
+        Some(w) if flagged[0].criterion.contains(metric) => format!("⚠ {what}: ×{mean:.2}, worst operator ×{w:.2}"),
+        // only the blow rate fell (its ratio is in ranking.csv)
+        _ => format!("⚠ {what} fell ({words} ×{mean:.2})"),
+    }
+}
+
+/// The answer for a concept in words.
+fn answer_cell(plan: &Plan, a: &ConceptAnswer, forms: &[&Part]) -> String {
+    if a.forms.iter().all(|(r, _)| r.is_none()) && !forms.is_empty() {
+        // an ideal cut of the axial path has no hardware where the blow reaches the housing through hardware
+        let cut = plan
+            .undefined
+            .iter()
+            .any(|u| u.variant == a.best.name && u.reason.contains(crate::params::AXIAL_TRANSMISSION));
+        let shares: Vec<String> = forms
+            .iter()
+            .filter_map(|p| {
+                crate::study::analysis::paths::baseline_axial_share(&p.results, &p.form.name)
+                    .map(|sh| format!("{:.1} %", 100.0 * sh[3]))
+            })
+            .collect();
+        return if cut && !shares.is_empty() {
+            format!(
+                "an ideal cut, no hardware here: the axial blow carries {} of a_hv² (section \"Where the vibration comes from\")",
+                shares.join(" / ")
+            )
+        } else {
+            "not defined in the supported forms".into()
+        };
+    }
+    match &a.verdict {
+        Verdict::NoForm => "no conclusion: no supported form".into(),
+        Verdict::Agree { low, high } => {
+            let what = if *high < 0.0 {
+                "less vibration"
+            } else {
+                "more vibration"
+            };
+            let range = if forms.len() > 1 {
+                format!(
+                    " ({} … {} over the forms)",
+                    fmt::signed_pct(*low),
+                    fmt::signed_pct(*high)
+                )
+            } else {
+                String::new()
+            };
+            let cost = if a.flagged() { ", but a weaker blow" } else { "" };
+            format!("{what}{range}{cost}")
+        }
+        Verdict::Unresolved { .. } if a.forms.iter().any(|(r, _)| r.is_some_and(|r| r.red_err.is_none())) => {
+            "not resolved: no error estimate (`error_estimate: true`)".into()
+        }
+        Verdict::Unresolved { .. } => "not resolved: within its error bar".into(),
+        Verdict::Depends { .. } => "depends on the form".into(),
+    }
+}
+
+/// The first screen of a study with forms: the paragraph, the answer table.
+pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
+    let supported = admissible(parts);
+    let has_measurements = parts.iter().any(|p| p.validation.is_some());
+    let mut answers = concepts(plan, &supported);
+    // the concepts that reduce most first; those without a result keep their order at the end
+    answers.sort_by(|a, b| match (a.mean_change(), b.mean_change()) {
+        (Some(x), Some(y)) => x.total_cmp(&y),
+        (Some(_), None) => std::cmp::Ordering::Less,
+        (None, Some(_)) => std::cmp::Ordering::Greater,
+        (None, None) => std::cmp::Ordering::Equal,
+    });
+    let code = |ps: &[&Part]| {
+        ps.iter()
+            .map(|p| format!("`{}`", p.form.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let rejected: Vec<&Part> = parts
+        .iter()
+        .filter(|p| !supported.iter().any(|s| s.form.name == p.form.name))
+        .collect();
+    let n_hands = supported.first().map_or(0, |p| p.plan.hands.len());
+    let mut sec = Section::new(HEADING);
+    let mut para = String::new();
+    let mut text = Text::new();
+    if supported.is_empty() {
+        para.push_str(
+            "No form of the model is supported by the measurements (section \"Which forms the measurements \
+             support\"), so the study gives no answer; the forms' numbers are in section \"Forms the measurements \
+             reject\".",
+        );
+    } else {
+        // a study without forms has one unnamed part: the model
+        let unnamed = supported.len() == 1 && supported[0].form.name.is_empty();
+        para.push_str(&format!(
+            "Change of the vibration total value a_hv at the handle (ISO 5349-1) of each concept against the baseline, \
+             mean over the {n_hands} operators, ± its error bar (percentage points: the numerical error of the concept's \
+             and the baseline's runs), in {}{}{}. A change counts only beyond its error bar{}. ",
+            if unnamed {
+                "the model"
+            } else if supported.len() == 1 {
+                "the form"
+            } else {
+                "each form"
+            },
+            if unnamed {
+                String::new()
+            } else {
+                format!(" {}", code(&supported))
+            },
+            if unnamed {
+                String::new()
+            } else if !has_measurements {
+                " (the study has no measurements to choose a form with: every form counts)".to_string()
+            } else if rejected.is_empty() {
+                ", which the measurements support".to_string()
+            } else {
+                format!(
+                    ", which the measurements support; they reject {} (section \"Forms the measurements reject\")",
+                    code(&rejected)
+                )
+            },
+            if supported.len() > 1 {
+                ", and a conclusion only where the forms agree"
+            } else {
+                ""
+            }
+        ));
+        if let Some(best) = answers
+            .iter()
+            .find(|a| matches!(a.verdict, Verdict::Agree { high, .. } if high < 0.0))
+        {
+            let at = if best.points > 1 {
+                format!(" at {}", point_label(best.best))
+            } else {
+                String::new()
+            };
+            text = text
+                .plain(para.clone())
+                .plain("Most effective: ")
+                .strong(best.concept)
+                .plain(format!(
+                    "{at}{}.",
+                    if best.flagged() {
+                        ", at the cost of a weaker blow (tightening column)"
+                    } else {
+                        ", without weakening the blow"
+                    }
+                ));
+            para.clear();
+        } else {
+            para.push_str(if unnamed {
+                "No concept reduces a_hv beyond its error bar."
+            } else {
+                "No concept reduces a_hv beyond its error bar in every supported form."
+            });
+        }
+        // the forms disagree only where there are two
+        let defined = |a: &ConceptAnswer| supported.len() > 1 && a.forms.iter().all(|(r, _)| r.is_some());
+        if let Some(settle) = answers.iter().filter(|a| defined(a)).find_map(|a| match &a.verdict {
+            Verdict::Depends { settle, .. } => Some(settle.as_str()),
+            _ => None,
+        }) {
+            para.push_str(&format!(
+                " Where the answer depends on the form, the measurement that decides: {settle}."
+            ));
+        }
+    }
+    sec.push(Block::Paragraph(text.plain(para)));
+    if supported.is_empty() || answers.is_empty() {
+        return sec;
+    }
+    let swept = answers.iter().any(|a| a.points > 1);
+    let mut header: Vec<String> = vec!["concept".into()];
+    if swept {
+        header.push("best point".into());
+    }
+    let of = |p: &Part| {
+        if p.form.name.is_empty() {
+            String::new()
+        } else {
+            format!(", {}", p.form.name)
+        }
+    };
+    for p in &supported {
+        header.push(format!("a_hv change ± error{}", of(p)));
+        if swept {
+            header.push(format!("range over the sweep{}", of(p)));
+        }
+    }
+    header.push(format!(
+        "tightening ({} vs baseline)",
+        metric_words(plan.tightening_metric)
+    ));
+    header.push("answer".into());
+    let mut align = String::from("l");
+    if swept {
+        align.push('l');
+    }
+    align.push_str(&if swept { "rr" } else { "r" }.repeat(supported.len()));
+    align.push_str("ll");
+    let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut table = Table::new(&header_refs, &Align::columns(&align));
+    for a in &answers {
+        let mut cells = vec![a.concept.to_string()];
+        if swept {
+            cells.push(if a.points > 1 {
+                format!("{} ({} points)", point_label(a.best), a.points)
+            } else {
+                "–".into()
+            });
+        }
+        for (r, range) in &a.forms {
+            cells.push(change_cell(*r));
+            if swept {
+                cells.push(match range {
+                    Some((lo, hi)) if a.points > 1 => format!("{} … {} %", signed(*lo), signed(*hi)),
+                    _ => "–".into(),
+                });
+            }
+        }
+        cells.push(tightening_cell(plan, a));
+        cells.push(answer_cell(plan, a, &supported));
+        table.row(cells);
+    }
+    sec.push(Block::Table(table));
+    sec
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_reads_as_its_swept_leaves() {
+        let path = crate::params::ParamPath::new("mitigation.isolator_hz").unwrap();
+        let v = VariantInfo {
+            name: "iso[isolator_hz=40]".into(),
+            concept: "iso".into(),
+            description: String::new(),
+            swept: vec![(path, 40.0)],
+            reference: BASELINE.into(),
+        };
+        assert_eq!(point_label(&v), "isolator_hz = 40");
+    }
+}
+
+#[cfg(test)]
+mod screen_tests {
+    use super::*;
+    use crate::study::expand::FormInfo;
+    use crate::study::report::forms::FormValidation;
+    use crate::study::report::render::{Markdown, Renderer};
+    use polars::prelude::DataFrame;
+
+    /// A plan with a two-point sweep `iso` and a single variant `cut`.
+    fn plan() -> Plan {
+        let file = crate::study::expand::parse_study(
+            std::path::Path::new("t.ron"),
+            "Study(title: \"t\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01, \
+             variants: [Variant(name: \"iso\", transforms: [], sweep: Some(Values(path: \"grip.z_hz\", values: [20, 40]))), \
+             Variant(name: \"cut\", transforms: [RemoveAxialImpact])])"
+                .into(),
+        )
+        .unwrap();
+        crate::study::expand::plan(file).unwrap()
+    }
+
+    /// A form with the given (variant, change %, error pp) rows; `supported`
+    /// decides its validation (none of its operators outside or missing).
+    fn part(plan: &Plan, name: &str, supported: bool, rows: &[(&str, f64, f64)]) -> Part {
+        let concept = |v: &str| plan.variants.iter().find(|x| x.name == v).unwrap().concept.clone();
+        Part {
+            form: FormInfo {
+                name: name.into(),
+                description: String::new(),
+                hands: vec!["h".into()],
+                hand_models: vec![],
+                trials: vec![],
+            },
+            plan: plan.clone(),
+            results: vec![],
+            ranking: DataFrame::default(),
+            rows: rows
+                .iter()
+                .map(|&(v, change, err)| RankRow {
+                    variant: v.into(),
+                    concept: concept(v),
+                    red: Some(-change),
+                    red_err: Some(err),
+                    red_axes: [Some(-change); 3],
+                    tightening_ratio: Some(1.0),
+                    ..RankRow::default()
+                })
+                .collect(),
+            validation: Some(FormValidation {
+                samples: vec![],
+                outside: if supported {
+                    vec![]
+                } else {
+                    vec![("op".into(), vec!["x"])]
+                },
+                on_bound: vec![],
+                u_num_estimated: true,
+                missing: vec![],
+            }),
+        }
+    }
+
+    #[test]
+    fn the_first_screen_answers_in_the_supported_forms_only() {
+        let plan = plan();
+        let iso = |hz: &str| plan.variants.iter().find(|v| v.name.contains(hz)).unwrap().name.clone();
+        let (i20, i40) = (iso("=20"), iso("=40"));
+        let good = part(
+            &plan,
+            "good",
+            true,
+            &[(&i20, -10.0, 2.0), (&i40, -30.0, 5.0), ("cut", -1.0, 4.0)],
+        );
+        let bad = part(
+            &plan,
+            "bad",
+            false,
+            &[(&i20, -90.0, 1.0), (&i40, -80.0, 1.0), ("cut", -70.0, 1.0)],
+        );
+        let sec = first_screen(&plan, &[bad, good]);
+        let md = Markdown.render(&crate::study::report::document::Document {
+            title: "t".into(),
+            sections: vec![sec],
+        });
+        // the rejected form is named once, its numbers nowhere
+        assert!(md.contains("they reject `bad`"), "{md}");
+        assert!(
+            !md.contains("−90.0") && !md.contains("−80.0") && !md.contains("−70.0"),
+            "{md}"
+        );
+        // the sweep by its best point and range, the best concept first, each change with its error bar
+        let table: Vec<&str> = md.lines().filter(|l| l.starts_with("| ")).collect();
+        assert_eq!(table.len(), 3, "{md}");
+        assert!(
+            table[0].contains("a_hv change ± error, good") && !table[0].contains("bad"),
+            "{md}"
+        );
+        assert!(
+            table[1].starts_with(
+                "| iso | z_hz = 40 (2 points) | −30.0 ± 5.0 % | −30.0 … −10.0 % | ok (×1.00) | less vibration |"
+            ),
+            "{md}"
+        );
+        assert!(
+            table[2].contains("| cut | – | −1.0 ± 4.0 % |") && table[2].contains("within its error bar"),
+            "{md}"
+        );
+        assert!(
+            md.contains("Most effective: **iso** at z_hz = 40, without weakening the blow."),
+            "{md}"
+        );
+    }
+
+    #[test]
+    fn forms_that_disagree_name_the_deciding_measurement_once() {
+        let plan = plan();
+        let names: Vec<String> = plan.variants.iter().skip(1).map(|v| v.name.clone()).collect();
+        let rows_a: Vec<(&str, f64, f64)> = names.iter().map(|n| (n.as_str(), -30.0, 2.0)).collect();
+        let rows_b: Vec<(&str, f64, f64)> = names.iter().map(|n| (n.as_str(), 20.0, 2.0)).collect();
+        let a = part(&plan, "a", true, &rows_a);
+        let b = part(&plan, "b", true, &rows_b);
+        let md = Markdown.render(&crate::study::report::document::Document {
+            title: "t".into(),
+            sections: vec![first_screen(&plan, &[a, b])],
+        });
+        assert_eq!(md.matches("the measurement that decides").count(), 1, "{md}");
+        assert_eq!(md.matches("| depends on the form |").count(), 2, "{md}");
+        assert!(
+            md.contains("No concept reduces a_hv beyond its error bar in every supported form."),
+            "{md}"
+        );
+    }
+}
