@@ -11,7 +11,7 @@
 mod common;
 
 use common::{run_fresh, study, HEAD};
-use mitigate::study::report::stored::verify_report;
+use mitigate::study::store::stored::verify_report;
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -9,14 +9,14 @@ use std::path::PathBuf;
 struct DiffJson<'a> {
     changed: bool,
     rel_tol: f64,
-    changes: &'a [mitigate::study::report::diff::Change],
+    changes: &'a [mitigate::study::store::diff::Change],
 }
 
 pub fn diff(report: PathBuf, baseline: PathBuf, rel_tol: f64, json: bool) -> Result<u8> {
     if !(rel_tol >= 0.0 && rel_tol.is_finite()) {
         return Err(InputError(format!("--rel-tol {rel_tol}: give a non-negative number")).into());
     }
-    let changes = mitigate::study::report::diff::diff(&report, &baseline, rel_tol)?;
+    let changes = mitigate::study::store::diff::diff(&report, &baseline, rel_tol)?;
     if json {
         println!(
             "{}",

@@ -7,9 +7,10 @@
 //!   orchestrator ([`run::run_study`], [`run::merge`]).
 //! - [`analysis`]: measuring it — measurements, validation and calibration,
 //!   sensitivity, the Pareto front.
-//! - [`report`]: writing the report — columns, tables, figures, content,
-//!   document and renderers, the output directory, reading a report back,
-//!   comparing two.
+//! - [`report`]: writing the report — tables, figures, content, document
+//!   and renderers.
+//! - [`store`]: a report on disk — its file names and columns, the output
+//!   directory, reading a report back, comparing two.
 //!
 //! [`digest`] and [`format`] serve every stage. This layer does the I/O and
 //! the threading; the physics and metrics it calls are pure.
@@ -20,6 +21,7 @@ pub mod expand;
 pub mod format;
 pub mod report;
 pub mod run;
+pub mod store;
 
 use thiserror::Error;
 

@@ -7,8 +7,8 @@
 use crate::sensitivity as sa;
 use crate::study::expand::spec::Sweep;
 use crate::study::expand::Plan;
-use crate::study::report::columns::runs as R;
 use crate::study::run::result::RunResult;
+use crate::study::store::columns::runs as R;
 use crate::study::StudyError;
 use polars::prelude::*;
 use std::collections::HashMap;

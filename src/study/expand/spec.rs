@@ -605,7 +605,7 @@ pub fn hands_file_problem(name: &str) -> Option<String> {
             "has {} bytes; the file system takes at most 255 and mitigate keeps it to {MAX_HANDS_FILE_BYTES}",
             name.len()
         ))
-    } else if crate::study::report::names::is_report_file(name) {
+    } else if crate::study::store::names::is_report_file(name) {
         Some("is a file the report writes itself".into())
     } else {
         None
@@ -618,7 +618,7 @@ fn hands_file_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::
         None => Ok(name),
         Some(why) => Err(serde::de::Error::custom(format!(
             "write_hands = {name:?} {why}: the hands file is written inside the report, for example `{}`",
-            crate::study::report::names::CALIBRATED_HANDS
+            crate::study::store::names::CALIBRATED_HANDS
         ))),
     }
 }
@@ -1266,7 +1266,7 @@ fn default_start_factor() -> Vec<f64> {
     vec![0.55, 1.0, 1.8]
 }
 fn default_hands_file() -> String {
-    crate::study::report::names::CALIBRATED_HANDS.into()
+    crate::study::store::names::CALIBRATED_HANDS.into()
 }
 
 impl Transform {

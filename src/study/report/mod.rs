@@ -5,32 +5,28 @@
 //! claimed target and swaps it into place, so a failure never leaves a half
 //! report and never destroys the previous one. It runs nothing.
 
-pub mod columns;
 pub mod content;
 pub mod declaration;
-pub mod diff;
 pub mod document;
 pub mod forms;
-pub mod names;
-pub mod output;
 pub mod plots;
 pub mod render;
 pub mod rows;
-pub mod stored;
 pub mod tables;
 
 use crate::metrics::{Spectrum, AXES, AXIS_NAMES};
 use crate::study::analysis::measure::{self, Measured};
 use crate::study::expand::{Plan, BASELINE};
-use crate::study::report::columns::ranking as K;
 use crate::study::report::content::{document, rank_rows, Figures};
 use crate::study::report::document::{Document, Section};
-use crate::study::report::output::{Staging, Target};
 use crate::study::report::plots::Series;
 use crate::study::report::render::{Html, Markdown, Renderer};
-use crate::study::report::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
 use crate::study::report::tables::{bool_column, f64_column, str_column};
 use crate::study::run::result::{ExecStats, RunResult, MODEL_VERSION};
+use crate::study::store::columns::ranking as K;
+use crate::study::store::output::{Staging, Target};
+use crate::study::store::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
+use crate::study::store::{names, stored};
 use crate::study::StudyError;
 use polars::prelude::DataFrame;
 use std::path::{Path, PathBuf};
@@ -482,7 +478,7 @@ fn write_manifest(
     let files = staging.files()?;
     let digests = stored::file_digests(dir, &files).map_err(|e| werr(dir, e))?;
     let manifest = Manifest {
-        tool: crate::study::report::output::TOOL.into(),
+        tool: crate::study::store::output::TOOL.into(),
         tool_version: env!("CARGO_PKG_VERSION").into(),
         model_version: MODEL_VERSION.into(),
         study_file: plan.file.path.display().to_string(),
@@ -683,7 +679,7 @@ fn draw_figures(
         .take(30)
         .collect();
     if trade.len() > 1 {
-        let metric = crate::study::report::columns::runs::metric_column(plan.tightening_metric);
+        let metric = crate::study::store::columns::runs::metric_column(plan.tightening_metric);
         plots::pareto(&dir.join("pareto"), "Vibration against tightening", metric, &trade)?;
         figures.items.push((
             "pareto".into(),

@@ -2,8 +2,8 @@
 //! `ranking.csv`'s frame): one place for the column-to-field mapping, below
 //! the writers of one-form and many-form reports alike.
 
-use crate::study::report::columns::ranking as K;
 use crate::study::report::tables::{bool_column, f64_column, str_column};
+use crate::study::store::columns::ranking as K;
 use crate::study::StudyError;
 use polars::prelude::DataFrame;
 

@@ -5,10 +5,10 @@
 //! (`verify_report`). One schema, one reader.
 
 use crate::metrics::AXES;
-use crate::study::report::columns::runs as R;
-use crate::study::report::output::{MANIFEST, TOOL};
-use crate::study::report::tables::{self, TableReadError};
 use crate::study::run::result::{ExecStats, RunResult};
+use crate::study::store::columns::runs as R;
+use crate::study::store::frames::{self, TableReadError};
+use crate::study::store::output::{MANIFEST, TOOL};
 use crate::study::StudyError;
 use polars::prelude::{DataFrame, DataType};
 use serde::{Deserialize, Serialize};
@@ -79,14 +79,14 @@ pub struct StoredResults {
 }
 
 /// File of a report holding every run's numbers but the spectra.
-pub const RESULTS_FILE: &str = crate::study::report::names::RESULTS;
+pub const RESULTS_FILE: &str = crate::study::store::names::RESULTS;
 /// File of a report holding every run's spectra.
-pub const SPECTRA_FILE: &str = crate::study::report::names::SPECTRA;
+pub const SPECTRA_FILE: &str = crate::study::store::names::SPECTRA;
 /// The per-run table, as CSV and as Parquet.
-pub const RUNS_CSV: &str = crate::study::report::names::RUNS_CSV;
-pub const RUNS_PARQUET: &str = crate::study::report::names::RUNS_PARQUET;
+pub const RUNS_CSV: &str = crate::study::store::names::RUNS_CSV;
+pub const RUNS_PARQUET: &str = crate::study::store::names::RUNS_PARQUET;
 /// The ranking of a full report.
-pub const RANKING_CSV: &str = crate::study::report::names::RANKING;
+pub const RANKING_CSV: &str = crate::study::store::names::RANKING;
 
 /// The files every report holds beside its manifest.
 const CORE_FILES: [&str; 4] = [RESULTS_FILE, RUNS_CSV, RUNS_PARQUET, SPECTRA_FILE];
@@ -212,7 +212,7 @@ pub fn verify_report(dir: &Path) -> Result<VerifiedReport, StudyError> {
     }
     check_runs_tables_agree(dir, &results)?;
     let spectra_path = dir.join(SPECTRA_FILE);
-    let mut spectra = tables::read_spectra(&spectra_path).map_err(|e| table_damaged(&spectra_path, e))?;
+    let mut spectra = frames::read_spectra(&spectra_path).map_err(|e| table_damaged(&spectra_path, e))?;
     check_spectra(&spectra_path, &manifest, &spectra)?;
     for run in &results.runs {
         match (run.is_ok(), spectra.get(&run.index)) {
@@ -327,8 +327,8 @@ fn check_study_hash(dir: &Path, manifest: &Manifest) -> Result<(), StudyError> {
 /// `results.json` (an edited number in either is found, digests or not).
 fn check_runs_tables_agree(dir: &Path, results: &StoredResults) -> Result<(), StudyError> {
     let (csv_path, pq_path) = (dir.join(RUNS_CSV), dir.join(RUNS_PARQUET));
-    let csv = tables::read_csv(&csv_path).map_err(|e| table_damaged(&csv_path, e))?;
-    let pq = tables::read_parquet(&pq_path).map_err(|e| table_damaged(&pq_path, e))?;
+    let csv = frames::read_csv(&csv_path).map_err(|e| table_damaged(&csv_path, e))?;
+    let pq = frames::read_parquet(&pq_path).map_err(|e| table_damaged(&pq_path, e))?;
     let bad = |e: polars::error::PolarsError| damaged(&pq_path, format!("is not the runs table ({e})"));
     let csv_names: Vec<String> = csv.get_column_names().iter().map(|n| n.to_string()).collect();
     let pq_names: Vec<String> = pq.get_column_names().iter().map(|n| n.to_string()).collect();
@@ -607,9 +607,9 @@ fn run_and_hash(df: &DataFrame) -> Result<RunCells, TableReadError> {
 /// and hash (the last column, so a cut row shows).
 fn check_runs_table(path: &Path, results: &StoredResults) -> Result<(), StudyError> {
     let read = if path.extension().is_some_and(|e| e == "csv") {
-        tables::read_csv(path)
+        frames::read_csv(path)
     } else {
-        tables::read_parquet(path)
+        frames::read_parquet(path)
     };
     let df = read.map_err(|e| table_damaged(path, e))?;
     let (runs, hashes) = run_and_hash(&df).map_err(|e| table_damaged(path, e))?;
@@ -693,7 +693,7 @@ fn check_file_content(path: &Path, name: &str, results: &StoredResults) -> Resul
         return Ok(());
     }
     if name == RANKING_CSV {
-        let df = tables::read_csv(path).map_err(|e| table_damaged(path, e))?;
+        let df = frames::read_csv(path).map_err(|e| table_damaged(path, e))?;
         // one row per variant of each form (a study without forms has one, unnamed)
         let variants: BTreeSet<(&str, &str)> = results
             .runs
@@ -711,7 +711,7 @@ fn check_file_content(path: &Path, name: &str, results: &StoredResults) -> Resul
             ));
         }
     } else if name.ends_with(".csv") {
-        tables::read_csv(path).map_err(|e| table_damaged(path, e))?;
+        frames::read_csv(path).map_err(|e| table_damaged(path, e))?;
     } else if name.ends_with(".png") {
         if !bytes()?.starts_with(PNG_SIGNATURE) {
             return Err(damaged(path, "is not a PNG image"));

@@ -7,8 +7,8 @@
 //! report is bad input, never "no change".
 
 use crate::metrics::AXES;
-use crate::study::report::output::MANIFEST;
-use crate::study::report::stored::{verify_report, VerifiedReport, RESULTS_FILE};
+use crate::study::store::output::MANIFEST;
+use crate::study::store::stored::{verify_report, VerifiedReport, RESULTS_FILE};
 use crate::study::StudyError;
 use serde::Serialize;
 use serde_json::Value;

@@ -21,7 +21,7 @@
 //! without the marker is the user's file: the target is refused and the file
 //! left alone.
 
-use crate::study::report::names;
+use crate::study::store::names;
 use crate::study::StudyError;
 use std::fs::File;
 use std::path::{Path, PathBuf};

@@ -116,7 +116,7 @@ pub mod runs {
 /// Columns of `ranking.csv`, in file order (the rank metric's column,
 /// `<metric>_mean_rank`, follows `n_failed`).
 pub mod ranking {
-    use crate::study::report::columns::ColumnDoc;
+    use crate::study::store::columns::ColumnDoc;
 
     pub const RANK: &str = "rank";
     pub const VARIANT: &str = "variant";
