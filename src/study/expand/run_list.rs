@@ -1,0 +1,227 @@
+//! What a study will run: the [`Plan`] (its variants, hands, runs, forms,
+//! design, trials, warnings and cost estimate), one [`RunSpec`] per run, and
+//! the plan's views (the concepts a form does not define, the variants per
+//! mechanism form, the runs a search evaluated, one form's part).
+
+use crate::params::{ParamPath, Params};
+use crate::presets::Hand;
+use crate::study::expand::budget::Estimate;
+use crate::study::expand::read::StudyFile;
+use crate::study::expand::spec::{LhsDim, Sweep, TighteningMetric, BASELINE};
+use crate::study::expand::trials;
+use serde::{Deserialize, Serialize};
+
+/// The swept values of a sweep point, by parameter path.
+pub type Point = Vec<(ParamPath, f64)>;
+
+/// One expanded variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantInfo {
+    /// Unique name (with the swept values for a sweep point).
+    pub name: String,
+    /// Name of the variant in the study file.
+    pub concept: String,
+    pub description: String,
+    /// Swept parameter values of this point.
+    pub swept: Point,
+    /// The variant its changes are measured against.
+    #[serde(default = "baseline_name")]
+    pub reference: String,
+}
+
+pub(super) fn baseline_name() -> String {
+    BASELINE.to_string()
+}
+
+/// One run: a variant with a hand, fully resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// Position in the study's deterministic run order.
+    pub index: usize,
+    pub variant: String,
+    pub concept: String,
+    pub hand: String,
+    /// The model form of the run (empty when the study lists no forms).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub form: String,
+    pub swept: Point,
+    pub params: Params,
+    /// Whether the run decomposes its vibration into its transfer paths
+    /// (the study's `paths`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub paths: bool,
+}
+
+/// One model form of a study with `forms`, as expanded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormInfo {
+    pub name: String,
+    pub description: String,
+    /// The form's hand population, by name.
+    pub hands: Vec<String>,
+    /// The form's hand models (`None`: the preset's grip), parallel to `hands`.
+    pub hand_models: Vec<Option<Hand>>,
+    /// A type test's run of each of `hands` (empty without `type_test`).
+    pub trials: Vec<trials::Trial>,
+}
+
+/// A variant that is not defined in a form (its transforms do not apply
+/// there, e.g. the carrier isolator in the published form), and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Undefined {
+    pub variant: String,
+    pub form: String,
+    pub reason: String,
+}
+
+/// Everything a study will run.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub file: StudyFile,
+    pub hands: Vec<String>,
+    pub variants: Vec<VariantInfo>,
+    pub runs: Vec<RunSpec>,
+    /// Paths of all swept parameters, in first-seen order.
+    pub swept_paths: Vec<ParamPath>,
+    /// What the study will cost (made before any expansion).
+    pub estimate: Estimate,
+    /// The tightening guard (the study's, or its default for the baseline).
+    pub tightening_metric: TighteningMetric,
+    /// The study's sensitivity design (Morris or Sobol), if it has one.
+    pub design: Option<Design>,
+    /// What the study may want to change, though it can run as it is.
+    pub warnings: Vec<String>,
+    /// The model forms of a study with `forms` (empty otherwise).
+    pub forms: Vec<FormInfo>,
+    /// The variants not defined in a form, and why.
+    pub undefined: Vec<Undefined>,
+    /// A type test's runs, every form's (empty without `type_test`).
+    pub trials: Vec<trials::Trial>,
+}
+
+/// A Morris or Sobol design: its sweep, the unit-cube rows in run order and
+/// the variant of each row.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// Name of the variant in the study file.
+    pub concept: String,
+    pub sweep: Sweep,
+    pub unit: Vec<Vec<f64>>,
+    pub variants: Vec<String>,
+}
+
+impl Design {
+    /// The design's dimensions.
+    pub fn dims(&self) -> &[LhsDim] {
+        self.sweep.dims()
+    }
+}
+
+/// A concept not defined in a form: its first undefined variant's reason
+/// and how many of its points (a sweep's) are not defined there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UndefinedConcept<'a> {
+    pub concept: &'a str,
+    pub form: &'a str,
+    pub points: usize,
+    pub reason: &'a str,
+}
+
+impl Plan {
+    /// The variants not defined in a form, one entry per concept and form
+    /// (a sweep's points share their reason but for the value), in the
+    /// order they were found.
+    pub fn undefined_concepts(&self) -> Vec<UndefinedConcept<'_>> {
+        let concept_of = |variant: &'_ str| -> &str {
+            self.variants
+                .iter()
+                .find(|v| v.name == variant)
+                .map_or("", |v| v.concept.as_str())
+        };
+        let mut out: Vec<UndefinedConcept> = vec![];
+        for u in &self.undefined {
+            // a variant outside the plan's list names itself
+            let concept = match concept_of(&u.variant) {
+                "" => u.variant.as_str(),
+                c => c,
+            };
+            match out.iter_mut().find(|c| c.concept == concept && c.form == u.form) {
+                Some(c) => c.points += 1,
+                None => out.push(UndefinedConcept {
+                    concept,
+                    form: &u.form,
+                    points: 1,
+                    reason: &u.reason,
+                }),
+            }
+        }
+        out
+    }
+
+    /// The variants per mechanism form, forms in first-seen order (the
+    /// baseline's first), variants in plan order.
+    pub fn mechanism_forms(&self) -> Vec<(crate::params::MechanismForm, Vec<String>)> {
+        let mut out: Vec<(crate::params::MechanismForm, Vec<String>)> = vec![];
+        let mut seen = std::collections::HashSet::new();
+        for r in &self.runs {
+            if !seen.insert(r.variant.as_str()) {
+                continue;
+            }
+            let form = r.params.mechanism.form;
+            let k = match out.iter().position(|(f, _)| *f == form) {
+                Some(k) => k,
+                None => {
+                    out.push((form, vec![]));
+                    out.len() - 1
+                }
+            };
+            out[k].1.push(r.variant.clone());
+        }
+        out
+    }
+
+    /// The same study with the runs a search evaluated instead of the
+    /// planned ones (a calibration decides its runs as it goes).
+    pub fn with_runs(
+        &self,
+        variants: Vec<VariantInfo>,
+        runs: Vec<RunSpec>,
+        hands: Vec<String>,
+        swept_paths: Vec<ParamPath>,
+    ) -> Plan {
+        Plan {
+            file: self.file.clone(),
+            hands,
+            variants,
+            runs,
+            swept_paths,
+            estimate: self.estimate,
+            tightening_metric: self.tightening_metric,
+            design: None,
+            warnings: self.warnings.clone(),
+            forms: vec![],
+            undefined: vec![],
+            trials: vec![],
+        }
+    }
+
+    /// The part of a study with `forms` that runs in `form`: its hands, the
+    /// variants defined there and their runs (indices kept).
+    pub fn for_form(&self, form: &FormInfo) -> Plan {
+        let defined = |v: &str| !self.undefined.iter().any(|u| u.variant == v && u.form == form.name);
+        Plan {
+            file: self.file.clone(),
+            hands: form.hands.clone(),
+            variants: self.variants.iter().filter(|v| defined(&v.name)).cloned().collect(),
+            runs: self.runs.iter().filter(|r| r.form == form.name).cloned().collect(),
+            swept_paths: self.swept_paths.clone(),
+            estimate: self.estimate,
+            tightening_metric: self.tightening_metric,
+            design: None,
+            warnings: vec![],
+            forms: vec![],
+            undefined: vec![],
+            trials: form.trials.clone(),
+        }
+    }
+}
