@@ -278,11 +278,33 @@ fn sentence(tt: &TypeTest, r: &Row, form_label: &str) -> String {
     s
 }
 
-/// The report's "Declaration" section.
+/// The report's "Declaration" section: how the test runs, the table of
+/// every variant's declaration, a sentence per row and, with measured
+/// operators, their declaration against the virtual test's.
 pub fn section(plan: &Plan, rows: &[Row], measured: Option<&Declaration>) -> Option<Section> {
     let tt = plan.file.study.type_test.as_ref()?;
+    let many = !plan.forms.is_empty();
     let mut sec = Section::new("Declaration");
-    sec.push(Block::Paragraph(Text::from(format!(
+    sec.push(Block::Paragraph(method_text(plan, tt)));
+    sec.push(Block::Table(table(tt, rows, many)));
+    for r in rows {
+        let label = if many {
+            format!(" in form `{}`", r.form)
+        } else {
+            String::new()
+        };
+        sec.push(Block::Paragraph(Text::from(sentence(tt, r, &label))));
+    }
+    if let Some(m) = measured {
+        sec.push(Block::Paragraph(measured_text(plan, tt, rows, many, m)));
+    }
+    Some(sec)
+}
+
+/// How the virtual test runs and declares: operators, runs, draws, the
+/// validity rule, a_hd and K.
+fn method_text(plan: &Plan, tt: &TypeTest) -> Text {
+    Text::from(format!(
         "A virtual vibration type test after ISO 28927-2 (not ISO 28927-13, which the article cites: that part is for \
          fastener-driving tools): {} operators (the first of each form's hand population), {} runs each of the {} s \
          window, every run with its own start angle (± {}°), motor speed (± {} %), feed force (± {} %) and grip (± {} %). \
@@ -307,8 +329,12 @@ pub fn section(plan: &Plan, rows: &[Row], measured: Option<&Declaration>) -> Opt
         } else {
             String::new()
         },
-    ))));
-    let many = !plan.forms.is_empty();
+    ))
+}
+
+/// The table of every row's declaration (`many`: a study with forms, which
+/// names each row's form).
+fn table(tt: &TypeTest, rows: &[Row], many: bool) -> Table {
     let mut head = vec![];
     if many {
         head.push("form");
@@ -333,84 +359,83 @@ pub fn section(plan: &Plan, rows: &[Row], measured: Option<&Declaration>) -> Opt
     ));
     let mut table = Table::new(&head, &align);
     for r in rows {
-        let d = r.declaration.as_ref();
-        let mut cells = vec![];
-        if many {
-            cells.push(r.form.clone());
-        }
-        cells.extend([
-            format!("`{}`", r.variant),
-            fmt::num(d.map(|d| d.a_hd_ms2), 2),
-            fmt::num(d.map(|d| d.k_ms2), 2),
-            match d.and_then(Declaration::valid) {
-                Some(true) => "yes".into(),
-                Some(false) => format!(
-                    "no ({})",
-                    d.map(|d| d.invalid_operators().join(", ")).unwrap_or_default()
-                ),
-                None => "–".into(),
-            },
-            r.change_pct.map_or("–".into(), |p| fmt::change_of_reduction(Some(-p))),
-            r.beyond_k.map_or("–".into(), |b| if b { "yes" } else { "no" }.into()),
-            fmt::num(r.trigger_hours().map(|t| t.0), 2),
-            fmt::num(r.trigger_hours().map(|t| t.1), 1),
-        ]);
-        if tt.declare_at_most_ms2.is_some() {
-            cells.push(
-                r.meets(tt)
-                    .map_or("–".into(), |m| if m { "met" } else { "missed" }.into()),
-            );
-        }
-        table.row(cells);
+        table.row(table_cells(tt, r, many));
     }
-    sec.push(Block::Table(table));
-    for r in rows {
-        let label = if many {
-            format!(" in form `{}`", r.form)
-        } else {
-            String::new()
-        };
-        sec.push(Block::Paragraph(Text::from(sentence(tt, r, &label))));
+    table
+}
+
+/// One row of the declaration table.
+fn table_cells(tt: &TypeTest, r: &Row, many: bool) -> Vec<String> {
+    let d = r.declaration.as_ref();
+    let mut cells = vec![];
+    if many {
+        cells.push(r.form.clone());
     }
-    if let Some(m) = measured {
-        let base: Vec<String> = rows
-            .iter()
-            .filter(|r| r.variant == BASELINE)
-            .filter_map(|r| {
-                let d = r.declaration.as_ref()?;
-                let form = if many {
-                    format!(" (form `{}`)", r.form)
-                } else {
-                    String::new()
-                };
-                Some(format!(
-                    "{}{form}, {} from the measurement",
-                    decl_text(d),
-                    fmt::change_of_reduction(Some(-100.0 * (d.a_hd_ms2 / m.a_hd_ms2 - 1.0)))
-                ))
-            })
-            .collect();
-        sec.push(Block::Paragraph(Text::from(format!(
-            "The measured operators ({}, one value each, so their run-to-run validity cannot be checked) declare \
-             a_hd = {} (s_R = {} m/s²); the virtual test declares the baseline at {}. {}",
-            tt.measured
-                .iter()
-                .map(|m| m.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-            decl_text(m),
-            fmt::num(Some(m.s_r_ms2), 2),
-            if base.is_empty() { "–".into() } else { base.join("; ") },
-            if plan.file.study.baseline.preset == HELD_ANVIL_PRESET && plan.file.study.baseline.overrides.is_empty() {
-                "Both on the article's test condition (the anvil held). Where a form's hands were calibrated to these \
-                 measurements, the agreement shows how well the calibration and the run-to-run draws reproduce the \
-                 operators and their spread, not an independent test of the model."
+    cells.extend([
+        format!("`{}`", r.variant),
+        fmt::num(d.map(|d| d.a_hd_ms2), 2),
+        fmt::num(d.map(|d| d.k_ms2), 2),
+        match d.and_then(Declaration::valid) {
+            Some(true) => "yes".into(),
+            Some(false) => format!(
+                "no ({})",
+                d.map(|d| d.invalid_operators().join(", ")).unwrap_or_default()
+            ),
+            None => "–".into(),
+        },
+        r.change_pct.map_or("–".into(), |p| fmt::change_of_reduction(Some(-p))),
+        r.beyond_k.map_or("–".into(), |b| if b { "yes" } else { "no" }.into()),
+        fmt::num(r.trigger_hours().map(|t| t.0), 2),
+        fmt::num(r.trigger_hours().map(|t| t.1), 1),
+    ]);
+    if tt.declare_at_most_ms2.is_some() {
+        cells.push(
+            r.meets(tt)
+                .map_or("–".into(), |m| if m { "met" } else { "missed" }.into()),
+        );
+    }
+    cells
+}
+
+/// What the measured operators declare (`m`) against the virtual test's
+/// baseline, and on which load each was found.
+fn measured_text(plan: &Plan, tt: &TypeTest, rows: &[Row], many: bool, m: &Declaration) -> Text {
+    let base: Vec<String> = rows
+        .iter()
+        .filter(|r| r.variant == BASELINE)
+        .filter_map(|r| {
+            let d = r.declaration.as_ref()?;
+            let form = if many {
+                format!(" (form `{}`)", r.form)
             } else {
-                "The measurements were taken on the article's test condition (the anvil held), this test runs on \
-                 another load: the difference holds the load's effect too (`studies/declaration-held-anvil.ron` runs \
-                 the virtual test on the measurements' load)."
-            }
-        ))));
-    }
-    Some(sec)
+                String::new()
+            };
+            Some(format!(
+                "{}{form}, {} from the measurement",
+                decl_text(d),
+                fmt::change_of_reduction(Some(-100.0 * (d.a_hd_ms2 / m.a_hd_ms2 - 1.0)))
+            ))
+        })
+        .collect();
+    Text::from(format!(
+        "The measured operators ({}, one value each, so their run-to-run validity cannot be checked) declare \
+         a_hd = {} (s_R = {} m/s²); the virtual test declares the baseline at {}. {}",
+        tt.measured
+            .iter()
+            .map(|m| m.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        decl_text(m),
+        fmt::num(Some(m.s_r_ms2), 2),
+        if base.is_empty() { "–".into() } else { base.join("; ") },
+        if plan.file.study.baseline.preset == HELD_ANVIL_PRESET && plan.file.study.baseline.overrides.is_empty() {
+            "Both on the article's test condition (the anvil held). Where a form's hands were calibrated to these \
+             measurements, the agreement shows how well the calibration and the run-to-run draws reproduce the \
+             operators and their spread, not an independent test of the model."
+        } else {
+            "The measurements were taken on the article's test condition (the anvil held), this test runs on \
+             another load: the difference holds the load's effect too (`studies/declaration-held-anvil.ron` runs \
+             the virtual test on the measurements' load)."
+        }
+    ))
 }
