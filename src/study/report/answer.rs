@@ -157,7 +157,7 @@ fn tightening_cell(plan: &Plan, a: &ConceptAnswer) -> String {
     if flagged.is_empty() {
         return format!("ok (×{mean:.2})");
     }
-    let metric = crate::study::report::columns::runs::metric_column(plan.tightening_metric);
+    let metric = crate::study::store::columns::runs::metric_column(plan.tightening_metric);
     let words = metric_words(plan.tightening_metric);
     let what = flagged[0].criterion.replace(metric, words);
     let worst = min(&mut flagged.iter().filter_map(|r| r.tightening_ratio_min));
@@ -224,7 +224,6 @@ fn answer_cell(plan: &Plan, a: &ConceptAnswer, forms: &[&Part]) -> String {
 /// The first screen of a study with forms: the paragraph, the answer table.
 pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
     let supported = admissible(parts);
-    let has_measurements = parts.iter().any(|p| p.validation.is_some());
     let mut answers = concepts(plan, &supported);
     // the concepts that reduce most first; those without a result keep their order at the end
     answers.sort_by(|a, b| match (a.mean_change(), b.mean_change()) {
@@ -233,6 +232,19 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
         (None, Some(_)) => std::cmp::Ordering::Greater,
         (None, None) => std::cmp::Ordering::Equal,
     });
+    let mut sec = Section::new(HEADING);
+    sec.push(Block::Paragraph(intro(parts, &supported, &answers)));
+    if supported.is_empty() || answers.is_empty() {
+        return sec;
+    }
+    sec.push(Block::Table(table(plan, &answers, &supported)));
+    sec
+}
+
+/// The first screen's paragraph: what is compared in which forms, the most
+/// effective concept, and the measurement that decides where the forms disagree.
+fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text {
+    let has_measurements = parts.iter().any(|p| p.validation.is_some());
     let code = |ps: &[&Part]| {
         ps.iter()
             .map(|p| format!("`{}`", p.form.name))
@@ -244,7 +256,6 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
         .filter(|p| !supported.iter().any(|s| s.form.name == p.form.name))
         .collect();
     let n_hands = supported.first().map_or(0, |p| p.plan.hands.len());
-    let mut sec = Section::new(HEADING);
     let mut para = String::new();
     let mut text = Text::new();
     if supported.is_empty() {
@@ -270,7 +281,7 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
             if unnamed {
                 String::new()
             } else {
-                format!(" {}", code(&supported))
+                format!(" {}", code(supported))
             },
             if unnamed {
                 String::new()
@@ -330,10 +341,12 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
             ));
         }
     }
-    sec.push(Block::Paragraph(text.plain(para)));
-    if supported.is_empty() || answers.is_empty() {
-        return sec;
-    }
+    text.plain(para)
+}
+
+/// The answer table: per concept its best point, the change ± error and the
+/// sweep's range in each supported form, the tightening verdict, the answer.
+fn table(plan: &Plan, answers: &[ConceptAnswer], supported: &[&Part]) -> Table {
     let swept = answers.iter().any(|a| a.points > 1);
     let mut header: Vec<String> = vec!["concept".into()];
     if swept {
@@ -346,7 +359,7 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
             format!(", {}", p.form.name)
         }
     };
-    for p in &supported {
+    for p in supported {
         header.push(format!("a_hv change ± error{}", of(p)));
         if swept {
             header.push(format!("range over the sweep{}", of(p)));
@@ -365,7 +378,7 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
     align.push_str("ll");
     let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut table = Table::new(&header_refs, &Align::columns(&align));
-    for a in &answers {
+    for a in answers {
         let mut cells = vec![a.concept.to_string()];
         if swept {
             cells.push(if a.points > 1 {
@@ -384,11 +397,10 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
             }
         }
         cells.push(tightening_cell(plan, a));
-        cells.push(answer_cell(plan, a, &supported));
+        cells.push(answer_cell(plan, a, supported));
         table.row(cells);
     }
-    sec.push(Block::Table(table));
-    sec
+    table
 }
 
 #[cfg(test)]

@@ -6,32 +6,28 @@
 //! report and never destroys the previous one. It runs nothing.
 
 pub mod answer;
-pub mod columns;
 pub mod content;
 pub mod declaration;
-pub mod diff;
 pub mod document;
 pub mod forms;
-pub mod names;
-pub mod output;
 pub mod plots;
 pub mod render;
 pub mod rows;
-pub mod stored;
 pub mod tables;
 
 use crate::metrics::{Spectrum, AXES, AXIS_NAMES};
 use crate::study::analysis::measure::{self, Measured};
 use crate::study::expand::{Plan, BASELINE};
-use crate::study::report::columns::ranking as K;
 use crate::study::report::content::{document, rank_rows, Figures};
 use crate::study::report::document::{Document, Section};
-use crate::study::report::output::{Staging, Target};
 use crate::study::report::plots::Series;
 use crate::study::report::render::{Html, Markdown, Renderer};
-use crate::study::report::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
 use crate::study::report::tables::{bool_column, f64_column, str_column};
 use crate::study::run::result::{ExecStats, RunResult, MODEL_VERSION};
+use crate::study::store::columns::ranking as K;
+use crate::study::store::output::{Staging, Target};
+use crate::study::store::stored::{Manifest, ManifestRun, StoredResults, SPECTRA_FILE};
+use crate::study::store::{names, stored};
 use crate::study::StudyError;
 use polars::prelude::DataFrame;
 use std::path::{Path, PathBuf};
@@ -511,7 +507,7 @@ fn write_manifest(
     let files = staging.files()?;
     let digests = stored::file_digests(dir, &files).map_err(|e| werr(dir, e))?;
     let manifest = Manifest {
-        tool: crate::study::report::output::TOOL.into(),
+        tool: crate::study::store::output::TOOL.into(),
         tool_version: env!("CARGO_PKG_VERSION").into(),
         model_version: MODEL_VERSION.into(),
         study_file: plan.file.path.display().to_string(),
@@ -652,21 +648,8 @@ fn draw_figures(
 ) -> Result<Figures, StudyError> {
     let study = &plan.file.study;
     let names = str_column(ranking, K::VARIANT)?;
-    let concepts = str_column(ranking, K::CONCEPT)?;
     let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
-    // each concept at its best-ranked point, best concept first
-    let mut seen: Vec<&str> = vec![];
-    let ranked: Vec<&String> = (0..names.len())
-        .filter(|&i| ranks[i].is_some() && names[i] != BASELINE)
-        .filter(|&i| {
-            let new = !seen.contains(&concepts[i].as_str());
-            if new {
-                seen.push(&concepts[i]);
-            }
-            new
-        })
-        .map(|i| &names[i])
-        .collect();
+    let ranked = best_per_concept(ranking)?;
     let stem = |base: &str| form.map_or(base.to_string(), |f| names::form_figure(base, f));
     let mut figures = Figures { items: vec![] };
     draw_axis_spectra(plan, dir, form, &mut figures, |k| {
@@ -728,7 +711,7 @@ fn draw_figures(
         .take(30)
         .collect();
     if trade.len() > 1 {
-        let metric = crate::study::report::columns::runs::metric_column(plan.tightening_metric);
+        let metric = crate::study::store::columns::runs::metric_column(plan.tightening_metric);
         plots::pareto(
             &dir.join(stem("pareto")),
             "Vibration against tightening",
@@ -746,7 +729,7 @@ fn draw_figures(
     }
     // one-third-octave bands of the baseline and the best variants
     let mut band_series = vec![];
-    for v in std::iter::once(&BASELINE.to_string()).chain(ranked.iter().take(study.top_spectra).copied()) {
+    for v in std::iter::once(&BASELINE.to_string()).chain(ranked.iter().take(study.top_spectra)) {
         if let Some(b) = mean_bands(results, v) {
             band_series.push(b);
         }
@@ -771,6 +754,22 @@ fn draw_figures(
         }
     }
     Ok(figures)
+}
+
+/// Each concept at its best-ranked point, best concept first.
+fn best_per_concept(ranking: &DataFrame) -> Result<Vec<String>, StudyError> {
+    let names = str_column(ranking, K::VARIANT)?;
+    let concepts = str_column(ranking, K::CONCEPT)?;
+    let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
+    let mut seen: Vec<&str> = vec![];
+    let mut out = vec![];
+    for i in 0..names.len() {
+        if ranks[i].is_some() && names[i] != BASELINE && !seen.contains(&concepts[i].as_str()) {
+            seen.push(&concepts[i]);
+            out.push(names[i].clone());
+        }
+    }
+    Ok(out)
 }
 
 /// Whether a reduction lies beyond its error bar (or no error bar is known).

@@ -660,87 +660,7 @@ pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), Stud
         .max_by_key(|s| s.centres.len())
         .map(|s| s.centres.clone())
         .unwrap_or_default();
-    struct Draw<'a> {
-        title: &'a str,
-        series: &'a [BandSeries],
-        keys: Vec<Key>,
-        y: (f64, f64),
-        n: usize,
-        centres: &'a [f64],
-    }
-    impl Draw<'_> {
-        fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-            let area = frame(root, self.title, &self.keys)?;
-            let panels = area.split_evenly((3, 1));
-            for (axis, area) in panels.iter().enumerate() {
-                let mut chart = ChartBuilder::on(area)
-                    .caption(AXIS_NAMES[axis], ("sans-serif", 15))
-                    .margin(6)
-                    .margin_right(30)
-                    .x_label_area_size(if axis == 2 { 42 } else { 22 })
-                    .y_label_area_size(70)
-                    .build_cartesian_2d(-0.5..self.n as f64 - 0.5, (self.y.0..self.y.1).log_scale())
-                    .map_err(|e| e.to_string())?;
-                let centres = self.centres;
-                chart
-                    .configure_mesh()
-                    .x_labels(self.n)
-                    .x_label_formatter(&|v| {
-                        let i = v.round();
-                        if (v - i).abs() < 1e-6
-                            && i >= 0.0
-                            && (i as usize) < centres.len()
-                            && (i as usize).is_multiple_of(2)
-                        {
-                            format!("{}", centres[i as usize])
-                        } else {
-                            String::new()
-                        }
-                    })
-                    .y_desc("band RMS (m/s²)")
-                    .x_desc(if axis == 2 {
-                        "one-third-octave band, nominal centre (Hz)"
-                    } else {
-                        ""
-                    })
-                    .label_style(("sans-serif", 12))
-                    .axis_desc_style(("sans-serif", 13))
-                    .draw()
-                    .map_err(|e| e.to_string())?;
-                // the reference first, beneath the variants
-                for (s, key) in self.series.iter().zip(&self.keys) {
-                    let color = key.color;
-                    let width = if let Mark::Line(w) = key.mark { w } else { 2 };
-                    let at =
-                        |v: &[f64]| -> Vec<(f64, f64)> { v.iter().enumerate().map(|(k, v)| (k as f64, *v)).collect() };
-                    let (w, u) = (at(&s.weighted[axis]), at(&s.unweighted[axis]));
-                    let shown = |p: &(f64, f64)| p.1.is_finite() && p.1 >= self.y.0 && p.1 <= self.y.1;
-                    chart
-                        .draw_series(
-                            inside(&w, self.y.0, self.y.1)
-                                .into_iter()
-                                .map(|seg| PathElement::new(seg.to_vec(), color.stroke_width(width))),
-                        )
-                        .map_err(|e| e.to_string())?;
-                    chart
-                        .draw_series(
-                            w.iter()
-                                .filter(|p| shown(p))
-                                .map(|p| Circle::new(*p, 3, color.filled())),
-                        )
-                        .map_err(|e| e.to_string())?;
-                    // dashes joined only where both ends are on the axis
-                    for seg in inside(&u, self.y.0, self.y.1) {
-                        chart
-                            .draw_series(DashedLineSeries::new(seg, 6, 4, color.mix(0.7).stroke_width(1)))
-                            .map_err(|e| e.to_string())?;
-                    }
-                }
-            }
-            Ok(())
-        }
-    }
-    let d = Draw {
+    let d = BandsDraw {
         title,
         series,
         keys,
@@ -749,6 +669,91 @@ pub fn bands(stem: &Path, title: &str, series: &[BandSeries]) -> Result<(), Stud
         centres: &centres,
     };
     both_sized(stem, (SIZE.0, 900), &|r| d.go(r), &|r| d.go(r))
+}
+
+/// What the band figure draws.
+struct BandsDraw<'a> {
+    title: &'a str,
+    series: &'a [BandSeries],
+    keys: Vec<Key>,
+    y: (f64, f64),
+    n: usize,
+    centres: &'a [f64],
+}
+
+impl BandsDraw<'_> {
+    fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let area = frame(root, self.title, &self.keys)?;
+        let panels = area.split_evenly((3, 1));
+        for (axis, area) in panels.iter().enumerate() {
+            band_panel(self, axis, area)?;
+        }
+        Ok(())
+    }
+}
+
+/// One axis' panel of the band figure: the reference first, beneath the
+/// variants; a band off the level axis is left out.
+fn band_panel<DB: DrawingBackend>(d: &BandsDraw, axis: usize, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(AXIS_NAMES[axis], ("sans-serif", 15))
+        .margin(6)
+        .margin_right(30)
+        .x_label_area_size(if axis == 2 { 42 } else { 22 })
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.5..d.n as f64 - 0.5, (d.y.0..d.y.1).log_scale())
+        .map_err(|e| e.to_string())?;
+    let centres = d.centres;
+    chart
+        .configure_mesh()
+        .x_labels(d.n)
+        .x_label_formatter(&|v| {
+            let i = v.round();
+            if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < centres.len() && (i as usize).is_multiple_of(2) {
+                format!("{}", centres[i as usize])
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("band RMS (m/s²)")
+        .x_desc(if axis == 2 {
+            "one-third-octave band, nominal centre (Hz)"
+        } else {
+            ""
+        })
+        .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 13))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    // the reference first, beneath the variants
+    for (s, key) in d.series.iter().zip(&d.keys) {
+        let color = key.color;
+        let width = if let Mark::Line(w) = key.mark { w } else { 2 };
+        let at = |v: &[f64]| -> Vec<(f64, f64)> { v.iter().enumerate().map(|(k, v)| (k as f64, *v)).collect() };
+        let (w, u) = (at(&s.weighted[axis]), at(&s.unweighted[axis]));
+        let shown = |p: &(f64, f64)| p.1.is_finite() && p.1 >= d.y.0 && p.1 <= d.y.1;
+        chart
+            .draw_series(
+                inside(&w, d.y.0, d.y.1)
+                    .into_iter()
+                    .map(|seg| PathElement::new(seg.to_vec(), color.stroke_width(width))),
+            )
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                w.iter()
+                    .filter(|p| shown(p))
+                    .map(|p| Circle::new(*p, 3, color.filled())),
+            )
+            .map_err(|e| e.to_string())?;
+        // dashes joined only where both ends are on the axis
+        for seg in inside(&u, d.y.0, d.y.1) {
+            chart
+                .draw_series(DashedLineSeries::new(seg, 6, 4, color.mix(0.7).stroke_width(1)))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
 }
 
 /// One line of a quantity against the time step: its legend label and
