@@ -16,6 +16,12 @@
 //! to the report, reruns the optimum with its error estimate and reports
 //! the designs within the optimum's error bar as ties.
 
+use crate::params::{ParamPath, Params};
+use crate::study::analysis::calibrate::{Executor, Searched};
+use crate::study::expand::optimize::{Constraint, Metric, Optimize, Over};
+use crate::study::expand::{Plan, Point, RunSpec, VariantInfo, BASELINE};
+use crate::study::run::result::{ExecStats, RunResult};
+use crate::study::StudyError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::cell::RefCell;
@@ -231,6 +237,258 @@ fn finite(v: f64) -> f64 {
 /// A failed constraint (NaN) reads as violated.
 fn finite_margin(v: f64) -> f64 {
     if v.is_finite() { v } else { -1.0 }
+}
+
+/// One evaluated design as the study and its report read it back from the
+/// runs: its variant, its variables, the objective (m/s²) with its error
+/// bar, and each constraint's value and margin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    pub variant: String,
+    pub x: Vec<f64>,
+    pub value: Value,
+    /// Each constraint's value (ratio, Hz, mm, kg), worst over the runs.
+    pub constraint_values: Vec<f64>,
+}
+
+/// The variant name of the `k`-th design of `concept`.
+pub fn design_name(concept: &str, k: usize) -> String {
+    format!("{concept}#{k}")
+}
+
+/// The objective's metric of one run, m/s².
+fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
+    let c = r.computed()?;
+    let (v, err_pct) = match m {
+        Metric::AHv => (c.metrics.a_hv, c.errors.as_ref().and_then(|e| e.a_hv.map(|x| x.err_pct))),
+        Metric::WhRmsX | Metric::WhRmsY | Metric::WhRmsZ => {
+            let k = match m {
+                Metric::WhRmsX => 0,
+                Metric::WhRmsY => 1,
+                _ => 2,
+            };
+            (
+                c.metrics.wh_rms.to_array()[k],
+                c.errors.as_ref().and_then(|e| e.wh_rms[k].map(|x| x.err_pct)),
+            )
+        }
+    };
+    Some((v, err_pct.map(|p| (p / 100.0 * v).abs())))
+}
+
+/// Mass a design adds to the tool: the isolated handle and the axial absorber, kg.
+fn added_mass_kg(p: &Params) -> f64 {
+    p.mitigation.handle_mass_kg + p.mitigation.axial_absorber_mass_kg
+}
+
+/// A design's objective and constraint margins from its runs and the
+/// baseline's (matched by form and hand). A failed run makes the design's
+/// objective NaN (the search reads it as the worst).
+pub fn design_value(opt: &Optimize, runs: &[(&RunSpec, &RunResult)], base: &[(&RunSpec, &RunResult)]) -> (Value, Vec<f64>) {
+    let base_of = |s: &RunSpec| base.iter().find(|(b, _)| b.form == s.form && b.hand == s.hand);
+    // the objective: over each form's operators, then the worst form
+    let mut forms: Vec<&str> = vec![];
+    for (s, _) in runs {
+        if !forms.contains(&s.form.as_str()) {
+            forms.push(&s.form);
+        }
+    }
+    let mut objective = f64::NEG_INFINITY;
+    let mut error: Option<f64> = None;
+    let mut failed = runs.is_empty();
+    for f in &forms {
+        let vals: Vec<Option<(f64, Option<f64>)>> = runs
+            .iter()
+            .filter(|(s, _)| s.form == *f)
+            .map(|(_, r)| metric_of(opt.objective.metric, r))
+            .collect();
+        if vals.iter().any(Option::is_none) {
+            failed = true;
+            continue;
+        }
+        let vals: Vec<(f64, Option<f64>)> = vals.into_iter().flatten().collect();
+        let (v, e) = match opt.objective.over {
+            Over::Mean => {
+                let n = vals.len() as f64;
+                let errs: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
+                (vals.iter().map(|x| x.0).sum::<f64>() / n, errs.map(|e| e.iter().sum::<f64>() / n))
+            }
+            Over::Worst => vals
+                .iter()
+                .copied()
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .unwrap_or((f64::NAN, None)),
+        };
+        if v > objective {
+            objective = v;
+            error = e;
+        }
+    }
+    if failed {
+        objective = f64::NAN;
+    }
+    let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) if b > 0.0 => a / b,
+        _ => 0.0,
+    };
+    let mut values = vec![];
+    let mut margins = vec![];
+    for c in &opt.constraints {
+        let fold_min = |it: &mut dyn Iterator<Item = f64>| it.fold(f64::INFINITY, f64::min);
+        let (value, margin) = match *c {
+            Constraint::TighteningRatio(lim) | Constraint::PeakTorqueRatio(lim) => {
+                let energy = matches!(c, Constraint::TighteningRatio(_));
+                let v = fold_min(&mut runs.iter().map(|(s, r)| {
+                    let pick = |r: &RunResult| {
+                        r.tightening()
+                            .and_then(|t| if energy { t.energy_per_blow_j } else { t.peak_torque_nm })
+                    };
+                    ratio(pick(r), base_of(s).and_then(|(_, b)| pick(b)))
+                }));
+                (v, v - lim)
+            }
+            Constraint::BlowRateHz(lim) => {
+                let v = fold_min(&mut runs.iter().map(|(_, r)| r.tightening().map_or(0.0, |t| t.blow_rate_hz)));
+                (v, v - lim)
+            }
+            Constraint::IsolatorTravelMm(lim) => {
+                let v = runs
+                    .iter()
+                    .map(|(_, r)| {
+                        r.computed()
+                            .map_or(f64::INFINITY, |c| c.summary.isolator_travel_mm.unwrap_or(0.0))
+                    })
+                    .fold(0.0f64, f64::max);
+                (v, lim - v)
+            }
+            Constraint::AddedMassKg(lim) => {
+                let v = runs
+                    .iter()
+                    .map(|(s, _)| added_mass_kg(&s.params) - base_of(s).map_or(0.0, |(b, _)| added_mass_kg(&b.params)))
+                    .fold(0.0f64, f64::max);
+                (v, lim - v)
+            }
+        };
+        values.push(value);
+        margins.push(margin);
+    }
+    (
+        Value {
+            objective,
+            error,
+            margins,
+        },
+        values,
+    )
+}
+
+/// Every evaluated design of an optimisation's runs, in the order the
+/// search made them (the trace, read back from the runs).
+pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design> {
+    let paired: Vec<(&RunSpec, &RunResult)> = plan
+        .runs
+        .iter()
+        .filter_map(|s| results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
+        .collect();
+    let base: Vec<(&RunSpec, &RunResult)> = paired.iter().copied().filter(|(s, _)| s.variant == BASELINE).collect();
+    plan.variants
+        .iter()
+        .filter(|v| v.name != BASELINE && v.concept == opt.concept)
+        .map(|v| {
+            let runs: Vec<(&RunSpec, &RunResult)> = paired.iter().copied().filter(|(s, _)| s.variant == v.name).collect();
+            let (value, constraint_values) = design_value(opt, &runs, &base);
+            Design {
+                variant: v.name.clone(),
+                x: v.swept.iter().map(|(_, x)| *x).collect(),
+                value,
+                constraint_values,
+            }
+        })
+        .collect()
+}
+
+/// The search of a study's optimisation: the baseline's runs, then
+/// COBYLA over the concept's variables, each design run for every operator
+/// of every form through `execute` (in parallel, with the cache). Returns
+/// the runs made, for the report.
+pub fn search(plan: &Plan, opt: &Optimize, execute: &mut Executor) -> Result<Searched, StudyError> {
+    let per_design = crate::study::expand::optimize::check(plan, opt)?;
+    let mut stats = ExecStats::default();
+    let mut runs: Vec<RunSpec> = plan.runs.iter().filter(|r| r.variant == BASELINE).cloned().collect();
+    for (k, r) in runs.iter_mut().enumerate() {
+        r.index = k;
+    }
+    let (mut results, st) = execute(&runs);
+    stats += st;
+    let first = plan
+        .runs
+        .iter()
+        .find(|r| r.concept == opt.concept)
+        .map(|r| r.variant.clone())
+        .unwrap_or_default();
+    let template: Vec<RunSpec> = plan.runs.iter().filter(|r| r.variant == first).cloned().collect();
+    let mut variants: Vec<VariantInfo> = plan.variants.iter().filter(|v| v.name == BASELINE).cloned().collect();
+    let paths: Vec<ParamPath> = opt.variables.iter().map(|v| v.path.clone()).collect();
+    let mut failure: Option<StudyError> = None;
+    let problem = Problem {
+        bounds: opt.variables.iter().map(|v| (v.low, v.high)).collect(),
+        constraints: opt.constraints.len(),
+        budget: opt.budget_runs / per_design,
+        seed: opt.seed,
+        starts: opt.starts,
+    };
+    let mut evaluate = |x: &[f64]| -> Value {
+        let k = variants.len();
+        let name = design_name(&opt.concept, k);
+        let swept: Point = paths.iter().cloned().zip(x.iter().copied()).collect();
+        let mut specs = vec![];
+        for t in &template {
+            let mut p = t.params.clone();
+            for (path, v) in &swept {
+                if let Err(e) = p.set(path.as_str(), *v).and_then(|_| p.validate()) {
+                    failure.get_or_insert(StudyError::Usage(format!("optimize: design {name}: {e}")));
+                }
+            }
+            specs.push(RunSpec {
+                index: runs.len() + specs.len(),
+                variant: name.clone(),
+                concept: opt.concept.clone(),
+                swept: swept.clone(),
+                params: p,
+                paths: false,
+                ..t.clone()
+            });
+        }
+        let (res, st) = execute(&specs);
+        stats += st;
+        variants.push(VariantInfo {
+            name: name.clone(),
+            concept: opt.concept.clone(),
+            description: format!("design {k} of the optimisation"),
+            swept,
+            reference: BASELINE.into(),
+        });
+        let base: Vec<(&RunSpec, &RunResult)> = runs
+            .iter()
+            .filter(|s| s.variant == BASELINE)
+            .filter_map(|s| results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
+            .collect();
+        let mine: Vec<(&RunSpec, &RunResult)> = specs.iter().zip(&res).collect();
+        let (value, _) = design_value(opt, &mine, &base);
+        runs.extend(specs);
+        results.extend(res);
+        value
+    };
+    minimize(&problem, &mut evaluate);
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    Ok(Searched {
+        variants,
+        runs,
+        results,
+        stats,
+    })
 }
 
 #[cfg(test)]

@@ -20,6 +20,7 @@
 //!   type test's runs).
 
 pub mod budget;
+pub mod optimize;
 mod checks;
 mod cost;
 mod designs;
