@@ -200,6 +200,8 @@ binsum=$(sha256sum "$bin" | cut -c1-64)
 start_all=$(date +%s)
 for stem in $studies; do
     [ -f "studies/$stem.ron" ] || { echo "docs.sh: a marker names study '$stem', but studies/$stem.ron does not exist" >&2; exit 1; }
+done
+for stem in $studies; do
     echo "docs.sh: run studies/$stem.ron" >&2
     code=0
     "$bin" run "studies/$stem.ron" --out "$reports/$stem" --cache "$cache" --quiet --yes \
