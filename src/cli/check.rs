@@ -69,7 +69,22 @@ pub fn check(study: PathBuf) -> Result<u8> {
             checked.runs
         ),
     }
-    println!("estimate: {}", plan.estimate.describe());
+    match &plan.file.study.optimize {
+        Some(opt) => {
+            let per_design = mitigate::study::expand::optimize::check(plan, opt)?;
+            println!(
+                "optimize: `{}` over {} variables, at most {} designs × {per_design} runs (the budget's {} runs) \
+                 after the baseline's; the variants as written are not run",
+                opt.concept,
+                opt.variables.len(),
+                opt.budget_runs / per_design,
+                opt.budget_runs
+            );
+            let e = mitigate::study::expand::optimize::estimate(plan, opt, per_design);
+            println!("estimate: {}", e.describe());
+        }
+        None => println!("estimate: {}", plan.estimate.describe()),
+    }
     if !notes.is_empty() {
         println!("notes:");
         for n in &notes {

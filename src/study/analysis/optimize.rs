@@ -82,7 +82,10 @@ impl Trace {
     /// The best feasible evaluation (the lowest objective; ties go to the
     /// first found), else the least infeasible one.
     pub fn best(&self) -> Option<&Evaluation> {
-        let feasible = self.evaluations.iter().filter(|e| e.feasible() && e.objective.is_finite());
+        let feasible = self
+            .evaluations
+            .iter()
+            .filter(|e| e.feasible() && e.objective.is_finite());
         feasible.min_by(|a, b| a.objective.total_cmp(&b.objective)).or_else(|| {
             self.evaluations.iter().min_by(|a, b| {
                 let worst = |e: &Evaluation| e.margins.iter().fold(0.0f64, |m, v| m.min(*v));
@@ -98,7 +101,7 @@ impl Trace {
         self.evaluations
             .iter()
             .map(|e| {
-                if e.feasible() && e.objective.is_finite() && !(e.objective >= best) {
+                if e.feasible() && e.objective.is_finite() && (best.is_nan() || e.objective < best) {
                     best = e.objective;
                 }
                 best
@@ -155,6 +158,9 @@ pub fn starts(bounds: &[(f64, f64)], n: usize, seed: u64) -> Vec<Vec<f64>> {
     out
 }
 
+/// A constraint's margin as COBYLA calls it.
+type Margin<'a> = dyn Fn(&[f64], &mut ()) -> f64 + 'a;
+
 /// Minimises `f` over the problem's box subject to its margins ≥ 0, with
 /// COBYLA from each start in turn, within the budget of evaluations. A
 /// point evaluated before (to the bit) is served from the trace and not
@@ -201,14 +207,14 @@ pub fn minimize(problem: &Problem, f: &mut dyn FnMut(&[f64]) -> Value) -> Trace 
         };
         // beyond the budget the search sees a flat, infeasible landscape and stops on its evaluation limit
         let objective = |x: &[f64], _: &mut ()| value(x).map_or(f64::INFINITY, |v| finite(v.objective));
-        let margins: Vec<Box<dyn Fn(&[f64], &mut ()) -> f64 + '_>> = (0..problem.constraints)
+        let margins: Vec<Box<Margin<'_>>> = (0..problem.constraints)
             .map(|k| {
                 let value = &value;
                 Box::new(move |x: &[f64], _: &mut ()| value(x).map_or(-1.0, |v| finite_margin(v.margins[k])))
-                    as Box<dyn Fn(&[f64], &mut ()) -> f64 + '_>
+                    as Box<Margin<'_>>
             })
             .collect();
-        let cons: Vec<&dyn Fn(&[f64], &mut ()) -> f64> = margins.iter().map(|c| c.as_ref()).collect();
+        let cons: Vec<&Margin<'_>> = margins.iter().map(|c| c.as_ref()).collect();
         let rho: Vec<f64> = problem.bounds.iter().map(|(lo, hi)| 0.25 * (hi - lo)).collect();
         let tols = cobyla::StopTols {
             xtol_abs: problem.bounds.iter().map(|(lo, hi)| 1e-3 * (hi - lo)).collect(),
@@ -231,12 +237,20 @@ pub fn minimize(problem: &Problem, f: &mut dyn FnMut(&[f64]) -> Value) -> Trace 
 
 /// A failed evaluation (NaN) reads as the worst objective.
 fn finite(v: f64) -> f64 {
-    if v.is_finite() { v } else { f64::MAX }
+    if v.is_finite() {
+        v
+    } else {
+        f64::MAX
+    }
 }
 
 /// A failed constraint (NaN) reads as violated.
 fn finite_margin(v: f64) -> f64 {
-    if v.is_finite() { v } else { -1.0 }
+    if v.is_finite() {
+        v
+    } else {
+        -1.0
+    }
 }
 
 /// One evaluated design as the study and its report read it back from the
@@ -260,7 +274,10 @@ pub fn design_name(concept: &str, k: usize) -> String {
 fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
     let c = r.computed()?;
     let (v, err_pct) = match m {
-        Metric::AHv => (c.metrics.a_hv, c.errors.as_ref().and_then(|e| e.a_hv.map(|x| x.err_pct))),
+        Metric::AHv => (
+            c.metrics.a_hv,
+            c.errors.as_ref().and_then(|e| e.a_hv.map(|x| x.err_pct)),
+        ),
         Metric::WhRmsX | Metric::WhRmsY | Metric::WhRmsZ => {
             let k = match m {
                 Metric::WhRmsX => 0,
@@ -284,7 +301,11 @@ fn added_mass_kg(p: &Params) -> f64 {
 /// A design's objective and constraint margins from its runs and the
 /// baseline's (matched by form and hand). A failed run makes the design's
 /// objective NaN (the search reads it as the worst).
-pub fn design_value(opt: &Optimize, runs: &[(&RunSpec, &RunResult)], base: &[(&RunSpec, &RunResult)]) -> (Value, Vec<f64>) {
+pub fn design_value(
+    opt: &Optimize,
+    runs: &[(&RunSpec, &RunResult)],
+    base: &[(&RunSpec, &RunResult)],
+) -> (Value, Vec<f64>) {
     let base_of = |s: &RunSpec| base.iter().find(|(b, _)| b.form == s.form && b.hand == s.hand);
     // the objective: over each form's operators, then the worst form
     let mut forms: Vec<&str> = vec![];
@@ -311,7 +332,10 @@ pub fn design_value(opt: &Optimize, runs: &[(&RunSpec, &RunResult)], base: &[(&R
             Over::Mean => {
                 let n = vals.len() as f64;
                 let errs: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
-                (vals.iter().map(|x| x.0).sum::<f64>() / n, errs.map(|e| e.iter().sum::<f64>() / n))
+                (
+                    vals.iter().map(|x| x.0).sum::<f64>() / n,
+                    errs.map(|e| e.iter().sum::<f64>() / n),
+                )
             }
             Over::Worst => vals
                 .iter()
@@ -395,7 +419,8 @@ pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design
         .iter()
         .filter(|v| v.name != BASELINE && v.concept == opt.concept)
         .map(|v| {
-            let runs: Vec<(&RunSpec, &RunResult)> = paired.iter().copied().filter(|(s, _)| s.variant == v.name).collect();
+            let runs: Vec<(&RunSpec, &RunResult)> =
+                paired.iter().copied().filter(|(s, _)| s.variant == v.name).collect();
             let (value, constraint_values) = design_value(opt, &runs, &base);
             Design {
                 variant: v.name.clone(),
@@ -498,7 +523,11 @@ mod tests {
     /// Branin-Hoo on x1 ∈ [−5, 10], x2 ∈ [0, 15]: global minimum
     /// 0.397887 at (−π, 12.275), (π, 2.275) and (9.42478, 2.475).
     fn branin(x: &[f64]) -> f64 {
-        let (a, b, c) = (1.0, 5.1 / (4.0 * std::f64::consts::PI.powi(2)), 5.0 / std::f64::consts::PI);
+        let (a, b, c) = (
+            1.0,
+            5.1 / (4.0 * std::f64::consts::PI.powi(2)),
+            5.0 / std::f64::consts::PI,
+        );
         let (r, s, t) = (6.0, 10.0, 1.0 / (8.0 * std::f64::consts::PI));
         a * (x[1] - b * x[0] * x[0] + c * x[0] - r).powi(2) + s * (1.0 - t) * x[0].cos() + s
     }
@@ -524,9 +553,15 @@ mod tests {
         let best = trace.best().unwrap();
         assert!(trace.evaluations.len() <= 150 && n == trace.evaluations.len());
         assert!((best.objective - 0.397887).abs() < 1e-3, "{best:?}");
-        let minima = [(-std::f64::consts::PI, 12.275), (std::f64::consts::PI, 2.275), (9.42478, 2.475)];
+        let minima = [
+            (-std::f64::consts::PI, 12.275),
+            (std::f64::consts::PI, 2.275),
+            (9.42478, 2.475),
+        ];
         assert!(
-            minima.iter().any(|m| (best.x[0] - m.0).abs() < 0.02 && (best.x[1] - m.1).abs() < 0.05),
+            minima
+                .iter()
+                .any(|m| (best.x[0] - m.0).abs() < 0.02 && (best.x[1] - m.1).abs() < 0.05),
             "{best:?}"
         );
         // the convergence curve never rises
@@ -552,7 +587,10 @@ mod tests {
         });
         let best = trace.best().unwrap();
         assert!(best.feasible());
-        assert!((best.x[0] - 1.5).abs() < 1e-2 && (best.x[1] - 0.5).abs() < 1e-2, "{best:?}");
+        assert!(
+            (best.x[0] - 1.5).abs() < 1e-2 && (best.x[1] - 0.5).abs() < 1e-2,
+            "{best:?}"
+        );
         assert!((best.objective - 0.5).abs() < 1e-2, "{best:?}");
         assert!(best.margins[0].abs() < 1e-2 && best.margins[1] > 1.0, "{best:?}");
     }
@@ -621,7 +659,10 @@ mod tests {
         assert_eq!(s[0], vec![0.5, 15.0]);
         for d in 0..2 {
             let (lo, hi) = [(0.0, 1.0), (10.0, 20.0)][d];
-            let mut strata: Vec<usize> = s[1..].iter().map(|p| ((p[d] - lo) / (hi - lo) * 5.0) as usize).collect();
+            let mut strata: Vec<usize> = s[1..]
+                .iter()
+                .map(|p| ((p[d] - lo) / (hi - lo) * 5.0) as usize)
+                .collect();
             strata.sort();
             assert_eq!(strata, vec![0, 1, 2, 3, 4]);
         }

@@ -20,13 +20,13 @@
 //!   type test's runs).
 
 pub mod budget;
-pub mod optimize;
 mod checks;
 mod cost;
 mod designs;
 mod forms;
 mod hands;
 mod matrix;
+pub mod optimize;
 mod read;
 mod run_list;
 pub mod spec;

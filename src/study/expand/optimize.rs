@@ -203,21 +203,22 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
             ));
         }
         if opt.variables[..i].iter().any(|w| w.path == v.path) {
-            return Err(err("variables", format!("variable `{}` is listed twice; list it once", v.path)));
+            return Err(err(
+                "variables",
+                format!("variable `{}` is listed twice; list it once", v.path),
+            ));
         }
         // both bounds must be valid hardware for every run of the concept
         for x in [v.low, v.high] {
             for r in &template {
                 let mut p = r.params.clone();
-                p.set(v.path.as_str(), x)
-                    .and_then(|_| p.validate())
-                    .map_err(|e| {
-                        plan.file.error_at(
-                            "Variable(",
-                            i,
-                            format!("optimize: variable `{}` at its bound {x}: {e}", v.path),
-                        )
-                    })?;
+                p.set(v.path.as_str(), x).and_then(|_| p.validate()).map_err(|e| {
+                    plan.file.error_at(
+                        "Variable(",
+                        i,
+                        format!("optimize: variable `{}` at its bound {x}: {e}", v.path),
+                    )
+                })?;
             }
         }
     }
@@ -238,7 +239,10 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
         }
     }
     if opt.starts == 0 || opt.starts > MAX_STARTS {
-        return Err(err("starts", format!("starts = {}; give 1 to {MAX_STARTS}", opt.starts)));
+        return Err(err(
+            "starts",
+            format!("starts = {}; give 1 to {MAX_STARTS}", opt.starts),
+        ));
     }
     let per_design = template.len();
     let least = per_design * (opt.variables.len() + 2);
@@ -254,4 +258,21 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
         ));
     }
     Ok(per_design)
+}
+
+/// The cost of an optimisation: the plan's estimate scaled from its runs as
+/// written to the baseline's runs and the budget's.
+pub fn estimate(plan: &Plan, opt: &Optimize, per_design: usize) -> crate::study::expand::budget::Estimate {
+    let base = plan.runs.iter().filter(|r| r.variant == BASELINE).count();
+    let designs = opt.budget_runs / per_design.max(1);
+    let runs = (base + designs * per_design) as f64;
+    let scale = runs / plan.runs.len().max(1) as f64;
+    let e = plan.estimate;
+    crate::study::expand::budget::Estimate {
+        runs: runs as u128,
+        steps: (e.steps as f64 * scale) as u128,
+        cpu_s: e.cpu_s * scale,
+        wall_s: e.wall_s * scale,
+        ..e
+    }
 }

@@ -60,7 +60,13 @@ pub fn document(
 
 /// A document of `body`: the question and the baseline before it, the
 /// figures, failed runs, per-run results and how to rerun after it.
-fn framed(plan: &Plan, results: &[RunResult], body: Vec<Section>, figures: &Figures, out: &Path) -> Document {
+pub(crate) fn framed(
+    plan: &Plan,
+    results: &[RunResult],
+    body: Vec<Section>,
+    figures: &Figures,
+    out: &Path,
+) -> Document {
     let mut sections = vec![];
     sections.extend(question_section(plan));
     sections.push(baseline_section(plan));

@@ -557,6 +557,15 @@ fn variant_answer(
                 .strong(v.name.as_str())
                 .plain(": no conclusion, no form is supported by the measurements."),
         ),
+        // one form: its change (the error bar is in the table), else the range over the forms
+        Verdict::Agree { low, high } if low == high => (
+            fmt::signed_pct(*low),
+            Text::new().strong(v.name.as_str()).plain(format!(
+                ": a_hv {} in {}, beyond its error bar.",
+                fmt::signed_pct(*low),
+                names(admissible)
+            )),
+        ),
         Verdict::Agree { low, high } => (
             format!("{} … {}", fmt::signed_pct(*low), fmt::signed_pct(*high)),
             Text::new().strong(v.name.as_str()).plain(format!(
@@ -567,7 +576,11 @@ fn variant_answer(
             )),
         ),
         Verdict::Unresolved { why, settle } => (
-            "not resolved: within its error bar".to_string(),
+            if why.contains("without an error estimate") {
+                "not resolved: no error estimate".to_string()
+            } else {
+                "not resolved: within its error bar".to_string()
+            },
             Text::new()
                 .strong(v.name.as_str())
                 .plain(format!(": {why}. What would settle it: {settle}.")),
@@ -589,14 +602,17 @@ fn variant_answer(
         })
         .map(|a| a.form.name.as_str())
         .collect();
-    let long = if cut_undefined.is_empty() {
-        long
+    let (short, long) = if cut_undefined.is_empty() {
+        (short, long)
     } else {
+        (
+            "an ideal cut, not hardware here: its path contribution answers".to_string(),
         Text::new().strong(v.name.as_str()).plain(format!(
                 ": an ideal cut, with no physical meaning in {} (the blow reaches the housing through hardware there); \
                  its path contribution answers instead (the axial blow's share, below), its hardware the axial concepts.",
                 cut_undefined.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(", ")
-            ))
+            )),
+        )
     };
     (short, long)
 }
@@ -669,7 +685,7 @@ pub fn answer_section(plan: &Plan, parts: &[Part]) -> Section {
     let mut undefined: Vec<Text> = vec![];
     for u in plan.undefined_concepts() {
         let what = if u.points > 1 {
-            format!(" ({} points; the first:)", u.points)
+            format!(" ({} points; the reason of the first)", u.points)
         } else {
             String::new()
         };

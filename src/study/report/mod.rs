@@ -10,6 +10,7 @@ pub mod content;
 pub mod declaration;
 pub mod document;
 pub mod forms;
+pub mod optimization;
 pub mod plots;
 pub mod render;
 pub mod rows;
@@ -103,6 +104,8 @@ enum Kind<'a> {
     Partial,
     /// A calibration search: calibrated hands, the calibration table and section.
     Calibration(&'a crate::study::expand::spec::Calibration),
+    /// An optimisation: the best design, the search, its figures.
+    Optimization(&'a crate::study::expand::optimize::Optimize),
     /// A study: the ranking, and the validation against measurements when it has them.
     Ranking,
 }
@@ -115,16 +118,21 @@ fn fill_report(
     out: &Path,
     shard: Option<(usize, usize)>,
 ) -> Result<Vec<TopRow>, StudyError> {
-    let kind = match (shard, &plan.file.study.calibration) {
-        (Some(_), _) => Kind::Partial,
-        (None, Some(cal)) => Kind::Calibration(cal),
-        (None, None) => Kind::Ranking,
+    let kind = match (shard, &plan.file.study.calibration, &plan.file.study.optimize) {
+        (Some(_), _, _) => Kind::Partial,
+        (None, Some(cal), _) => Kind::Calibration(cal),
+        (None, None, Some(opt)) => Kind::Optimization(opt),
+        (None, None, None) => Kind::Ranking,
     };
     let runs = write_run_tables(plan, results, dir, shard)?;
     match kind {
         Kind::Partial => Ok(vec![]),
         Kind::Calibration(cal) => {
             calibration_report(plan, results, measured, cal, dir, out)?;
+            Ok(vec![])
+        }
+        Kind::Optimization(opt) => {
+            optimization_report(plan, opt, results, dir, out)?;
             Ok(vec![])
         }
         Kind::Ranking if !plan.forms.is_empty() => forms_report(plan, results, measured, &runs, dir, out),
@@ -213,6 +221,28 @@ fn calibration_report(
     })?;
     let section = crate::study::analysis::calibrate::calibration_section(plan, &best, results.len(), &cal.write_hands);
     let doc = document(plan, results, None, None, Some(section), None, &figures, out)?;
+    write_documents(&doc, dir)
+}
+
+/// `optimization.csv`, the figures and the document of an optimisation.
+fn optimization_report(
+    plan: &Plan,
+    opt: &crate::study::expand::optimize::Optimize,
+    results: &[RunResult],
+    dir: &Path,
+    out: &Path,
+) -> Result<(), StudyError> {
+    let found = optimization::searched(plan, opt, results);
+    tables::write_csv(&mut optimization::frame(opt, &found)?, &dir.join(names::OPTIMIZATION))?;
+    let figures = optimization::figures(opt, &found, dir)?;
+    let mut doc = content::framed(
+        plan,
+        results,
+        vec![optimization::search_section(opt, &found)],
+        &figures,
+        out,
+    );
+    doc.sections.insert(0, optimization::best_section(plan, opt, &found));
     write_documents(&doc, dir)
 }
 

@@ -861,6 +861,96 @@ pub fn step_convergence(
     both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
 }
 
+/// Points of one x/y figure: each point, and whether it is marked (drawn
+/// filled in the first colour) or not (in the second).
+pub struct Marked {
+    pub x: f64,
+    pub y: f64,
+    pub marked: bool,
+}
+
+/// An x/y figure: the points (joined in order when `joined`), a vertical
+/// line at `limit` (a constraint's limit) when given, a legend beside it.
+#[allow(clippy::too_many_arguments)]
+pub fn xy_points(
+    stem: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    points: &[Marked],
+    joined: bool,
+    limit: Option<f64>,
+    keys: (&str, &str),
+) -> Result<(), StudyError> {
+    let finite: Vec<&Marked> = points.iter().filter(|p| p.x.is_finite() && p.y.is_finite()).collect();
+    if finite.is_empty() {
+        return Err(plot_err(stem, "no points to draw"));
+    }
+    let span = |v: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        let pad = 0.08 * (hi - lo).max(1e-9 * hi.abs().max(1.0));
+        (lo - pad, hi + pad)
+    };
+    let x = span(&mut finite.iter().map(|p| p.x).chain(limit));
+    let y = span(&mut finite.iter().map(|p| p.y));
+    let legend = vec![
+        Key::new(keys.0, PALETTE[1], Mark::Dot),
+        Key::new(keys.1, PALETTE[2], Mark::Dot),
+    ];
+    let pts: Vec<(f64, f64, bool)> = finite.iter().map(|p| (p.x, p.y, p.marked)).collect();
+    struct Draw<'a> {
+        title: &'a str,
+        x_desc: &'a str,
+        y_desc: &'a str,
+        pts: Vec<(f64, f64, bool)>,
+        joined: bool,
+        limit: Option<f64>,
+        keys: Vec<Key>,
+        x: (f64, f64),
+        y: (f64, f64),
+    }
+    impl Draw<'_> {
+        fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+            let area = frame(root, self.title, &self.keys)?;
+            let mut chart = xy_chart(&area, self.x.0..self.x.1, self.y.0..self.y.1, self.x_desc, self.y_desc)?;
+            if let Some(l) = self.limit {
+                chart
+                    .draw_series([PathElement::new(
+                        vec![(l, self.y.0), (l, self.y.1)],
+                        BLACK.stroke_width(1),
+                    )])
+                    .map_err(|e| e.to_string())?;
+            }
+            if self.joined {
+                let line: Vec<(f64, f64)> = self.pts.iter().map(|p| (p.0, p.1)).collect();
+                chart
+                    .draw_series(segments(&line, PALETTE[1].stroke_width(2)))
+                    .map_err(|e| e.to_string())?;
+            }
+            chart
+                .draw_series(
+                    self.pts
+                        .iter()
+                        .map(|&(x, y, m)| Circle::new((x, y), 4, if m { PALETTE[1] } else { PALETTE[2] }.filled())),
+                )
+                .map_err(|e| e.to_string())?;
+            Ok(())
+        }
+    }
+    let d = Draw {
+        title,
+        x_desc,
+        y_desc,
+        pts,
+        joined,
+        limit,
+        keys: legend,
+        x,
+        y,
+    };
+    both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -120,8 +120,22 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
             )));
         }
     }
-    plan.estimate
-        .check_confirmed(opts.confirm_large || plan.file.study.confirm_large)?;
+    let confirmed = opts.confirm_large || plan.file.study.confirm_large;
+    match &plan.file.study.optimize {
+        // an optimisation's runs are its budget (and the baseline's), not the variants as written
+        Some(opt) => {
+            if opts.shard.is_some() {
+                return Err(plan.file.error_at(
+                    "optimize",
+                    0,
+                    "an optimisation runs design after design and cannot be sharded; run it whole".into(),
+                ));
+            }
+            let per_design = crate::study::expand::optimize::check(&plan, opt)?;
+            crate::study::expand::optimize::estimate(&plan, opt, per_design).check_confirmed(confirmed)?;
+        }
+        None => plan.estimate.check_confirmed(confirmed)?,
+    }
     // measurements (records read and analysed once) and calibration settings
     // are checked before anything runs
     let measured = measure::load(&plan)?;
@@ -149,8 +163,19 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
         lane_width: opts.lanes,
     };
     let t0 = Instant::now();
-    let (plan, results, stats) = match &plan.file.study.calibration {
-        Some(cal) => {
+    let (plan, results, stats) = match (&plan.file.study.calibration, &plan.file.study.optimize) {
+        (None, Some(opt)) => {
+            let mut run = |specs: &[RunSpec]| execute(specs, &settings, &exec_opts);
+            let searched = crate::study::analysis::optimize::search(&plan, opt, &mut run)?;
+            let hands = plan.hands.clone();
+            let paths = opt.variables.iter().map(|v| v.path.clone()).collect();
+            let evaluated = Plan {
+                forms: plan.forms.clone(),
+                ..plan.with_runs(searched.variants, searched.runs, hands, paths)
+            };
+            (evaluated, searched.results, searched.stats)
+        }
+        (Some(cal), _) => {
             let mut run = |specs: &[RunSpec]| execute(specs, &settings, &exec_opts);
             let searched = calibrate::search(&plan, cal, &measured, &mut run)?;
             let hands = vec![calibrate::CALIBRATED_HAND.to_string()];
@@ -158,7 +183,7 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
             let evaluated = plan.with_runs(searched.variants, searched.runs, hands, paths);
             (evaluated, searched.results, searched.stats)
         }
-        None => {
+        (None, None) => {
             let selected: Vec<RunSpec> = shard_indices(plan.runs.len(), opts.shard)
                 .into_iter()
                 .map(|k| plan.runs[k].clone())
@@ -178,6 +203,9 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
 /// Everything `mitigate check` verifies beyond the plan: the measurements
 /// (records read and analysed) and the calibration settings.
 pub fn check_inputs(plan: &Plan) -> Result<(), StudyError> {
+    if let Some(opt) = &plan.file.study.optimize {
+        crate::study::expand::optimize::check(plan, opt)?;
+    }
     let measured = measure::load(plan)?;
     if let Some(cal) = &plan.file.study.calibration {
         calibrate::check_calibration(plan, cal, &measured)?;

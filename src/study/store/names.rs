@@ -21,6 +21,8 @@ pub const DECLARATION: &str = "declaration.csv";
 /// path and axis, and the paths' one-third-octave bands.
 pub const PATHS_CSV: &str = "paths.csv";
 pub const PATH_BANDS_CSV: &str = "path_bands.csv";
+/// Every evaluated design of an optimisation.
+pub const OPTIMIZATION: &str = "optimization.csv";
 /// Sensitivity indices and the design's samples (sensitivity studies).
 pub const SENSITIVITY: &str = "sensitivity.csv";
 pub const SAMPLES: &str = "samples.csv";
@@ -33,8 +35,9 @@ pub const MANIFEST: &str = "manifest.json";
 pub const CALIBRATED_HANDS: &str = "calibrated-hands.ron";
 
 /// The fixed data and document files of a report.
-pub const FILES: [&str; 15] = [
+pub const FILES: [&str; 16] = [
     RESULTS,
+    OPTIMIZATION,
     SPECTRA,
     RUNS_CSV,
     RUNS_PARQUET,
@@ -56,8 +59,15 @@ pub const FORMS_FIGURE: &str = "forms";
 /// The figure of E ± 2·u_val per form, operator and axis.
 pub const VALIDATION_FIGURE: &str = "validation_errors";
 
+/// An optimisation's best objective against the runs spent.
+pub const CONVERGENCE_FIGURE: &str = "convergence";
+/// An optimisation's objective against one constraint (`objective_vs.<margin column>`).
+pub const TRADE_FIGURE: &str = "objective_vs";
+
 /// The stems of the figures; each is written as `<stem>.png` and `<stem>.svg`.
-pub const FIGURE_STEMS: [&str; 9] = [
+pub const FIGURE_STEMS: [&str; 11] = [
+    CONVERGENCE_FIGURE,
+    TRADE_FIGURE,
     FORMS_FIGURE,
     VALIDATION_FIGURE,
     "spectra_x",

@@ -1,0 +1,351 @@
+//! The report of an optimisation: the best design first (its variables,
+//! objective with its error bar, each constraint's value and whether it is
+//! active, the designs tied with it), then the search (method, budget, runs
+//! spent, every evaluated design), `optimization.csv` and the figures (the
+//! best objective against the runs spent; the objective against each
+//! constraint for every design).
+
+use crate::study::analysis::optimize::{designs, Design};
+use crate::study::expand::optimize::{Constraint, Optimize, Over};
+use crate::study::expand::Plan;
+use crate::study::format as fmt;
+use crate::study::report::content::Figures;
+use crate::study::report::document::{Align, Block, Section, Table, Text};
+use crate::study::report::plots;
+use crate::study::run::result::RunResult;
+use crate::study::store::names;
+use crate::study::StudyError;
+use polars::prelude::*;
+use std::path::Path;
+
+/// A constraint counts as active when its margin is within this share of its limit.
+const ACTIVE_SHARE: f64 = 0.02;
+
+/// The designs read back from the runs, with the best and its ties marked.
+pub struct Found {
+    pub designs: Vec<Design>,
+    /// Index of the best design (feasible, lowest objective).
+    pub best: Option<usize>,
+    /// Indices of the designs within the best one's error bar (the best included).
+    pub ties: Vec<usize>,
+    /// The best feasible objective after each design.
+    pub convergence: Vec<f64>,
+}
+
+/// Reads the search back from the runs (the same function the search ran).
+pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
+    let designs = designs(plan, opt, results);
+    let trace = crate::study::analysis::optimize::Trace {
+        evaluations: designs
+            .iter()
+            .map(|d| crate::study::analysis::optimize::Evaluation {
+                x: d.x.clone(),
+                objective: d.value.objective,
+                error: d.value.error,
+                margins: d.value.margins.clone(),
+                start: 0,
+            })
+            .collect(),
+    };
+    let index =
+        |e: &crate::study::analysis::optimize::Evaluation| trace.evaluations.iter().position(|x| std::ptr::eq(x, e));
+    let best = trace.best().filter(|b| b.feasible()).and_then(index);
+    let ties = trace.ties().into_iter().filter_map(index).collect();
+    Found {
+        convergence: trace.convergence(),
+        designs,
+        best,
+        ties,
+    }
+}
+
+/// `optimization.csv`: one row per design.
+pub fn frame(opt: &Optimize, s: &Found) -> Result<DataFrame, StudyError> {
+    let n = s.designs.len();
+    let mut cols: Vec<Column> = vec![Column::new(
+        "design".into(),
+        s.designs.iter().map(|d| d.variant.clone()).collect::<Vec<_>>(),
+    )];
+    for (k, v) in opt.variables.iter().enumerate() {
+        cols.push(Column::new(
+            v.path.as_str().into(),
+            s.designs.iter().map(|d| d.x.get(k).copied()).collect::<Vec<_>>(),
+        ));
+    }
+    cols.push(Column::new(
+        format!("objective_{}_m_s2", opt.objective.metric.label()).into(),
+        s.designs.iter().map(|d| d.value.objective).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "objective_err_m_s2".into(),
+        s.designs.iter().map(|d| d.value.error).collect::<Vec<_>>(),
+    ));
+    for (k, c) in opt.constraints.iter().enumerate() {
+        cols.push(Column::new(
+            c.column().trim_start_matches("margin_").into(),
+            s.designs.iter().map(|d| d.constraint_values[k]).collect::<Vec<_>>(),
+        ));
+        cols.push(Column::new(
+            c.column().into(),
+            s.designs.iter().map(|d| d.value.margins[k]).collect::<Vec<_>>(),
+        ));
+    }
+    cols.push(Column::new(
+        "feasible".into(),
+        s.designs
+            .iter()
+            .map(|d| d.value.margins.iter().all(|m| *m >= 0.0))
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "best".into(),
+        (0..n).map(|i| s.best == Some(i)).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "tie".into(),
+        (0..n).map(|i| s.ties.contains(&i)).collect::<Vec<_>>(),
+    ));
+    Ok(DataFrame::new(n, cols)?)
+}
+
+/// Whether a constraint is active at a design: its margin within
+/// [`ACTIVE_SHARE`] of its limit.
+fn active(c: &Constraint, margin: f64) -> bool {
+    let limit = match *c {
+        Constraint::TighteningRatio(v)
+        | Constraint::PeakTorqueRatio(v)
+        | Constraint::BlowRateHz(v)
+        | Constraint::IsolatorTravelMm(v)
+        | Constraint::AddedMassKg(v) => v,
+    };
+    margin.abs() <= ACTIVE_SHARE * limit.abs().max(1e-9)
+}
+
+/// A design's variables, `mitigation.isolator_hz = 41.2`.
+fn variables(opt: &Optimize, d: &Design) -> String {
+    opt.variables
+        .iter()
+        .zip(&d.x)
+        .map(|(v, x)| format!("{} = {}", v.path, fmt::num(Some(*x), 4)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The objective with its error bar, m/s².
+fn objective(d: &Design) -> String {
+    match d.value.error {
+        Some(e) => format!(
+            "{} ± {} m/s²",
+            fmt::num(Some(d.value.objective), 3),
+            fmt::num(Some(e), 3)
+        ),
+        None => format!("{} m/s² (no error estimate)", fmt::num(Some(d.value.objective), 3)),
+    }
+}
+
+/// The first section: the best design and its constraints, the ties.
+pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
+    let mut sec = Section::new(crate::study::report::answer::HEADING);
+    let over = match opt.objective.over {
+        Over::Mean => "the mean over the operators",
+        Over::Worst => "the worst operator",
+    };
+    let forms: Vec<String> = plan.forms.iter().map(|f| format!("`{}`", f.name)).collect();
+    let Some(b) = s.best.map(|i| &s.designs[i]) else {
+        // the design that violates its worst constraint least
+        let least = s.designs.iter().max_by(|a, b| {
+            let worst = |d: &Design| d.value.margins.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+            worst(a).total_cmp(&worst(b))
+        });
+        let closest = least.map_or(String::new(), |d| {
+            let violated: Vec<String> = opt
+                .constraints
+                .iter()
+                .zip(&d.constraint_values)
+                .zip(&d.value.margins)
+                .filter(|(_, m)| **m < 0.0)
+                .map(|((c, v), _)| format!("{} ({})", c.describe(), fmt::num(Some(*v), 3)))
+                .collect();
+            format!(
+                " The closest, {} ({}), still violates: {}.",
+                d.variant,
+                variables(opt, d),
+                violated.join(", ")
+            )
+        });
+        sec.push(Block::Paragraph(Text::from(format!(
+            "No evaluated design of `{}` satisfies every constraint ({} designs, {} runs): within these bounds the \
+             constraints cannot all be met.{closest} The margins of every design are in the table below.",
+            opt.concept,
+            s.designs.len(),
+            plan.runs.len()
+        ))));
+        return sec;
+    };
+    sec.push(Block::Paragraph(Text::from(format!(
+        "Best design of `{}` ({} of {} designs, {} runs): {}. Objective {} of {} ({}){}: {}. The designs within its error \
+         bar are ties (below): the numerical error cannot tell them from the best.",
+        opt.concept,
+        b.variant,
+        s.designs.len(),
+        plan.runs.len(),
+        variables(opt, b),
+        opt.objective.metric.label(),
+        over,
+        if forms.is_empty() {
+            "the model".to_string()
+        } else {
+            format!("the worst of the forms {}", forms.join(", "))
+        },
+        "",
+        objective(b)
+    ))));
+    let mut t = Table::new(
+        &["constraint", "value at the best design", "margin", "active"],
+        &Align::columns("lrrl"),
+    );
+    for (k, c) in opt.constraints.iter().enumerate() {
+        t.row(vec![
+            c.describe(),
+            fmt::num(Some(b.constraint_values[k]), 3),
+            fmt::num(Some(b.value.margins[k]), 3),
+            if active(c, b.value.margins[k]) { "yes" } else { "no" }.into(),
+        ]);
+    }
+    if !opt.constraints.is_empty() {
+        sec.push(Block::Table(t));
+    }
+    let ties: Vec<String> = s
+        .ties
+        .iter()
+        .filter(|i| Some(**i) != s.best)
+        .map(|i| {
+            format!(
+                "{} ({}: {})",
+                s.designs[*i].variant,
+                variables(opt, &s.designs[*i]),
+                objective(&s.designs[*i])
+            )
+        })
+        .collect();
+    sec.push(Block::Paragraph(Text::from(if ties.is_empty() {
+        "No other design lies within the best one's error bar.".to_string()
+    } else {
+        format!("Tied with the best: {}.", ties.join("; "))
+    })));
+    sec
+}
+
+/// The search: method, budget, every design.
+pub fn search_section(opt: &Optimize, s: &Found) -> Section {
+    let mut sec = Section::new("The search");
+    sec.push(Block::Paragraph(Text::from(format!(
+        "COBYLA (Powell's constrained optimisation by linear approximation, the `cobyla` crate) from {} starts (the \
+         box's centre, then a Latin hypercube drawn with seed {}), budget {} runs; each design runs every operator of \
+         every form. The optimiser reads the objective and the constraint margins; the error bars go to the report and \
+         decide the ties. Every design is in `optimization.csv`.",
+        opt.starts, opt.seed, opt.budget_runs
+    ))));
+    let mut header: Vec<String> = vec!["design".into()];
+    header.extend(opt.variables.iter().map(|v| v.path.to_string()));
+    header.push(format!("{} (m/s²)", opt.objective.metric.label()));
+    header.extend(opt.constraints.iter().map(|c| c.describe()));
+    header.push("feasible".into());
+    let refs: Vec<&str> = header.iter().map(String::as_str).collect();
+    let align = format!(
+        "l{}r{}l",
+        "r".repeat(opt.variables.len()),
+        "r".repeat(opt.constraints.len())
+    );
+    let mut t = Table::new(&refs, &Align::columns(&align));
+    for d in &s.designs {
+        let mut row = vec![d.variant.clone()];
+        row.extend(d.x.iter().map(|x| fmt::num(Some(*x), 4)));
+        row.push(objective(d).replace(" m/s²", ""));
+        row.extend(d.constraint_values.iter().map(|v| fmt::num(Some(*v), 3)));
+        row.push(
+            if d.value.margins.iter().all(|m| *m >= 0.0) {
+                "yes"
+            } else {
+                "no"
+            }
+            .into(),
+        );
+        t.row(row);
+    }
+    sec.push(Block::Table(t));
+    sec
+}
+
+/// The figures: convergence, and the objective against each constraint.
+pub fn figures(opt: &Optimize, s: &Found, dir: &Path) -> Result<Figures, StudyError> {
+    let mut figures = Figures { items: vec![] };
+    let label = opt.objective.metric.label();
+    let conv: Vec<plots::Marked> = s
+        .convergence
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .map(|(k, v)| plots::Marked {
+            x: (k + 1) as f64,
+            y: *v,
+            marked: true,
+        })
+        .collect();
+    if !conv.is_empty() {
+        plots::xy_points(
+            &dir.join(names::CONVERGENCE_FIGURE),
+            "Best feasible objective against the designs evaluated",
+            "designs evaluated",
+            &format!("best {label} (m/s²)"),
+            &conv,
+            true,
+            None,
+            ("best feasible so far", "–"),
+        )?;
+        figures.items.push((
+            names::CONVERGENCE_FIGURE.into(),
+            format!("The best feasible {label} after each design the search evaluated"),
+        ));
+    }
+    for (k, c) in opt.constraints.iter().enumerate() {
+        let pts: Vec<plots::Marked> = s
+            .designs
+            .iter()
+            .map(|d| plots::Marked {
+                x: d.constraint_values[k],
+                y: d.value.objective,
+                marked: d.value.margins.iter().all(|m| *m >= 0.0),
+            })
+            .collect();
+        if pts.iter().all(|p| !p.x.is_finite() || !p.y.is_finite()) {
+            continue;
+        }
+        let limit = match *c {
+            Constraint::TighteningRatio(v)
+            | Constraint::PeakTorqueRatio(v)
+            | Constraint::BlowRateHz(v)
+            | Constraint::IsolatorTravelMm(v)
+            | Constraint::AddedMassKg(v) => v,
+        };
+        let stem = names::form_figure(names::TRADE_FIGURE, c.column());
+        plots::xy_points(
+            &dir.join(&stem),
+            &format!("{label} against {}", c.describe()),
+            c.column().trim_start_matches("margin_"),
+            &format!("{label} (m/s²)"),
+            &pts,
+            false,
+            Some(limit),
+            ("feasible design", "infeasible design"),
+        )?;
+        figures.items.push((
+            stem,
+            format!(
+                "The objective against the constraint {} for every evaluated design; the vertical line is the limit",
+                c.describe()
+            ),
+        ));
+    }
+    Ok(figures)
+}
