@@ -150,6 +150,17 @@ fn bad_optimisations_are_refused_before_any_run() {
             "path: \"mitigation.nothing\"",
             "mitigation.nothing",
         ),
+        ("path: \"mitigation.isolator_hz\"", "path: \"grip.z_hz\"", "belongs to the operator"),
+        (
+            "    error_levels: 2,",
+            "    error_levels: 2, measurements: [Measurement(name: \"sample-1\", x_g: Some(0.5), y_g: Some(0.5), z_g: Some(0.5))],",
+            "does not validate its forms against `measurements`",
+        ),
+        (
+            "transforms: [AxialIsolator(hz: 40, zeta: 0.2)])",
+            "transforms: [AxialIsolator(hz: 40, zeta: 0.2)], sweep: Some(Values(path: \"mitigation.isolator_zeta\", values: [0.1, 0.2])))",
+            "has a sweep (2 points)",
+        ),
     ];
     for (from, to, says) in cases {
         assert!(base.contains(from), "{from}");

@@ -293,9 +293,11 @@ fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
     Some((v, err_pct.map(|p| (p / 100.0 * v).abs())))
 }
 
-/// Mass a design adds to the tool: the isolated handle and the axial absorber, kg.
+/// Mass a design adds to the tool, kg: the axial absorber (an isolated
+/// handle's mass is taken out of the tool's, `mitigation.handle_mass_kg`,
+/// so it adds none).
 fn added_mass_kg(p: &Params) -> f64 {
-    p.mitigation.handle_mass_kg + p.mitigation.axial_absorber_mass_kg
+    p.mitigation.axial_absorber_mass_kg
 }
 
 /// A design's objective and constraint margins from its runs and the
@@ -406,6 +408,18 @@ pub fn design_value(
     )
 }
 
+/// The baseline's objective (and constraint values) as a design's are
+/// computed: the reference a designer compares the best design with.
+pub fn baseline_value(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> (Value, Vec<f64>) {
+    let base: Vec<(&RunSpec, &RunResult)> = plan
+        .runs
+        .iter()
+        .filter(|s| s.variant == BASELINE)
+        .filter_map(|s| results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
+        .collect();
+    design_value(opt, &base, &base)
+}
+
 /// Every evaluated design of an optimisation's runs, in the order the
 /// search made them (the trace, read back from the runs).
 pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design> {
@@ -451,6 +465,7 @@ pub fn search(plan: &Plan, opt: &Optimize, execute: &mut Executor) -> Result<Sea
         .find(|r| r.concept == opt.concept)
         .map(|r| r.variant.clone())
         .unwrap_or_default();
+    // (the check has refused a concept with a sweep: its one variant's runs are one design's)
     let template: Vec<RunSpec> = plan.runs.iter().filter(|r| r.variant == first).cloned().collect();
     let mut variants: Vec<VariantInfo> = plan.variants.iter().filter(|v| v.name == BASELINE).cloned().collect();
     let paths: Vec<ParamPath> = opt.variables.iter().map(|v| v.path.clone()).collect();
@@ -467,12 +482,13 @@ pub fn search(plan: &Plan, opt: &Optimize, execute: &mut Executor) -> Result<Sea
         let name = design_name(&opt.concept, k);
         let swept: Point = paths.iter().cloned().zip(x.iter().copied()).collect();
         let mut specs = vec![];
+        let mut invalid = false;
         for t in &template {
             let mut p = t.params.clone();
-            for (path, v) in &swept {
-                if let Err(e) = p.set(path.as_str(), *v).and_then(|_| p.validate()) {
-                    failure.get_or_insert(StudyError::Usage(format!("optimize: design {name}: {e}")));
-                }
+            let set: Result<(), _> = swept.iter().try_for_each(|(path, v)| p.set(path.as_str(), *v));
+            if let Err(e) = set.and_then(|_| p.validate()) {
+                failure.get_or_insert(StudyError::Usage(format!("optimize: design {name}: {e}")));
+                invalid = true;
             }
             specs.push(RunSpec {
                 index: runs.len() + specs.len(),
@@ -483,6 +499,14 @@ pub fn search(plan: &Plan, opt: &Optimize, execute: &mut Executor) -> Result<Sea
                 paths: false,
                 ..t.clone()
             });
+        }
+        // hardware the parameters forbid is not run: the search sees it as infeasible and the study fails after
+        if invalid {
+            return Value {
+                objective: f64::NAN,
+                error: None,
+                margins: vec![-1.0; opt.constraints.len()],
+            };
         }
         let (res, st) = execute(&specs);
         stats += st;

@@ -27,6 +27,7 @@ mod forms;
 mod hands;
 mod matrix;
 pub mod optimize;
+pub mod optimize_spec;
 mod read;
 mod run_list;
 pub mod spec;

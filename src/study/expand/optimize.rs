@@ -1,151 +1,11 @@
-//! A study's design optimisation (`optimize:`): the concept whose hardware
-//! is designed, its variables with their bounds, the objective over the
-//! operators and the forms, the constraints, the method and the budget —
-//! and the checks made before any run.
+//! A study's design optimisation (`optimize:`, its fields in
+//! `optimize_spec`): the checks made before any run, and its cost.
 
-use crate::params::ParamPath;
-use crate::study::expand::{Plan, BASELINE};
+use crate::study::expand::run_list::{Plan, RunSpec};
+use crate::study::expand::spec::BASELINE;
 use crate::study::StudyError;
-use serde::{Deserialize, Serialize};
 
-/// Largest budget of runs an optimisation may ask for.
-pub const MAX_BUDGET_RUNS: usize = 1_000_000;
-/// Most variables (COBYLA's simplex has one more vertex than variables).
-pub const MAX_VARIABLES: usize = 8;
-/// Most starts of the search.
-pub const MAX_STARTS: usize = 50;
-
-/// The design of one concept optimised over its parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Optimize {
-    /// The variant (of `variants`) whose hardware is designed: its
-    /// transforms fit the hardware, the variables then set its parameters.
-    pub concept: String,
-    /// The parameters optimised, each with its bounds (continuous).
-    pub variables: Vec<Variable>,
-    /// What is minimised. Default: a_hv, the worst operator, the worst form.
-    #[serde(default)]
-    pub objective: Objective,
-    /// What every design must satisfy (all operators, all forms). Default none.
-    #[serde(default)]
-    pub constraints: Vec<Constraint>,
-    /// The optimiser. Default (and only) `Cobyla`.
-    #[serde(default)]
-    pub method: Method,
-    /// Most simulation runs the search may spend (each design runs every
-    /// operator of every form; the baseline's runs are not counted).
-    pub budget_runs: usize,
-    /// Seed of the search's starts after the first (the box's centre). Default 0.
-    #[serde(default)]
-    pub seed: u64,
-    /// Number of starts the budget is shared among. Default 2.
-    #[serde(default = "default_starts")]
-    pub starts: usize,
-}
-
-fn default_starts() -> usize {
-    2
-}
-
-/// One optimised parameter: its dotted path and bounds (in its own unit).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Variable {
-    pub path: ParamPath,
-    pub low: f64,
-    pub high: f64,
-}
-
-/// The objective: a vibration metric over the operators (mean or worst),
-/// then the worst over the study's forms.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Objective {
-    #[serde(default)]
-    pub metric: Metric,
-    #[serde(default)]
-    pub over: Over,
-}
-
-/// The vibration metric minimised, m/s².
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum Metric {
-    /// The vibration total value a_hv.
-    #[default]
-    AHv,
-    /// One axis' Wh-weighted RMS.
-    WhRmsX,
-    WhRmsY,
-    WhRmsZ,
-}
-
-impl Metric {
-    pub fn label(self) -> &'static str {
-        match self {
-            Metric::AHv => "a_hv",
-            Metric::WhRmsX => "wh_rms_x",
-            Metric::WhRmsY => "wh_rms_y",
-            Metric::WhRmsZ => "wh_rms_z",
-        }
-    }
-}
-
-/// How the operators' values combine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum Over {
-    Mean,
-    #[default]
-    Worst,
-}
-
-/// A constraint every design must satisfy, for every operator in every form.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Constraint {
-    /// Energy per blow against the baseline's of the same operator and
-    /// form at least this ratio, -.
-    TighteningRatio(f64),
-    /// Peak torque per blow against the baseline's at least this ratio, -.
-    PeakTorqueRatio(f64),
-    /// Blow rate at least this, Hz.
-    BlowRateHz(f64),
-    /// The carrier isolator's travel at most this, mm.
-    IsolatorTravelMm(f64),
-    /// Mass added to the tool (isolated handle and axial absorber) at most this, kg.
-    AddedMassKg(f64),
-}
-
-impl Constraint {
-    /// The constraint's name and limit as the report writes them.
-    pub fn describe(&self) -> String {
-        match self {
-            Constraint::TighteningRatio(r) => format!("energy per blow ≥ {r} × the baseline's"),
-            Constraint::PeakTorqueRatio(r) => format!("peak torque ≥ {r} × the baseline's"),
-            Constraint::BlowRateHz(b) => format!("blow rate ≥ {b} Hz"),
-            Constraint::IsolatorTravelMm(t) => format!("isolator travel ≤ {t} mm"),
-            Constraint::AddedMassKg(m) => format!("added mass ≤ {m} kg"),
-        }
-    }
-
-    /// A column name for the constraint's margin.
-    pub fn column(&self) -> &'static str {
-        match self {
-            Constraint::TighteningRatio(_) => "margin_energy_ratio",
-            Constraint::PeakTorqueRatio(_) => "margin_peak_torque_ratio",
-            Constraint::BlowRateHz(_) => "margin_blow_rate_hz",
-            Constraint::IsolatorTravelMm(_) => "margin_isolator_travel_mm",
-            Constraint::AddedMassKg(_) => "margin_added_mass_kg",
-        }
-    }
-}
-
-/// The optimiser.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum Method {
-    /// Powell's COBYLA (the `cobyla` crate), restarted from seeded starts.
-    #[default]
-    Cobyla,
-}
+pub use crate::study::expand::optimize_spec::*;
 
 /// Checks an optimisation against its plan before anything runs: the
 /// concept, the variables and bounds, the constraints' limits, the budget.
@@ -161,7 +21,37 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
                 .into(),
         ));
     }
-    let template: Vec<_> = plan.runs.iter().filter(|r| r.concept == opt.concept).collect();
+    if !s.measurements.is_empty() {
+        return Err(err(
+            "optimize",
+            "an optimisation does not validate its forms against `measurements`: decide the supported forms in a \
+             ranking study first (e.g. studies/z-decoupling.ron), then list only those forms here and remove \
+             `measurements`"
+                .into(),
+        ));
+    }
+    // the concept's first variant: its runs are one design's
+    let first = plan
+        .runs
+        .iter()
+        .find(|r| r.concept == opt.concept)
+        .map(|r| r.variant.clone());
+    let template: Vec<_> = plan
+        .runs
+        .iter()
+        .filter(|r| Some(&r.variant) == first.as_ref())
+        .collect();
+    let points = plan.variants.iter().filter(|v| v.concept == opt.concept).count();
+    if points > 1 {
+        return Err(err(
+            "concept",
+            format!(
+                "concept `{}` has a sweep ({points} points); the optimisation sets its parameters itself: remove the \
+                 variant's `sweep`",
+                opt.concept
+            ),
+        ));
+    }
     if opt.concept == BASELINE || template.is_empty() {
         let names: Vec<&str> = plan
             .variants
@@ -182,62 +72,9 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
             ),
         ));
     }
-    if opt.variables.is_empty() || opt.variables.len() > MAX_VARIABLES {
-        return Err(err(
-            "variables",
-            format!(
-                "{} variables; give 1 to {MAX_VARIABLES} (e.g. Variable(path: \"mitigation.isolator_hz\", low: 20, high: 120))",
-                opt.variables.len()
-            ),
-        ));
-    }
-    for (i, v) in opt.variables.iter().enumerate() {
-        if !(v.low.is_finite() && v.high.is_finite() && v.low < v.high) {
-            return Err(plan.file.error_at(
-                "Variable(",
-                i,
-                format!(
-                    "optimize: variable `{}`: bounds low = {}, high = {}: give finite bounds with low < high",
-                    v.path, v.low, v.high
-                ),
-            ));
-        }
-        if opt.variables[..i].iter().any(|w| w.path == v.path) {
-            return Err(err(
-                "variables",
-                format!("variable `{}` is listed twice; list it once", v.path),
-            ));
-        }
-        // both bounds must be valid hardware for every run of the concept
-        for x in [v.low, v.high] {
-            for r in &template {
-                let mut p = r.params.clone();
-                p.set(v.path.as_str(), x).and_then(|_| p.validate()).map_err(|e| {
-                    plan.file.error_at(
-                        "Variable(",
-                        i,
-                        format!("optimize: variable `{}` at its bound {x}: {e}", v.path),
-                    )
-                })?;
-            }
-        }
-    }
-    for c in &opt.constraints {
-        let (v, ok) = match *c {
-            Constraint::TighteningRatio(r) | Constraint::PeakTorqueRatio(r) => (r, r > 0.0 && r <= 2.0),
-            Constraint::BlowRateHz(b) => (b, b > 0.0 && b < 1000.0),
-            Constraint::IsolatorTravelMm(t) => (t, t > 0.0 && t < 1000.0),
-            Constraint::AddedMassKg(m) => (m, (0.0..100.0).contains(&m)),
-        };
-        if !(v.is_finite() && ok) {
-            return Err(err(
-                "constraints",
-                format!(
-                    "constraint {c:?}: limit {v} is out of range; give a ratio in (0, 2], a blow rate in Hz, a travel in mm or a mass in kg"
-                ),
-            ));
-        }
-    }
+    check_variables(plan, opt, &template)?;
+    check_corners(plan, opt, &template)?;
+    check_constraints(plan, opt, &template)?;
     if opt.starts == 0 || opt.starts > MAX_STARTS {
         return Err(err(
             "starts",
@@ -258,6 +95,151 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
         ));
     }
     Ok(per_design)
+}
+
+/// The error of an optimisation's field, located at `needle`.
+fn field_error(plan: &Plan, needle: &str, message: String) -> StudyError {
+    plan.file.error_at(needle, 0, format!("optimize: {message}"))
+}
+
+/// Each variable: bounds, an operator's parameter refused, listed once, both bounds valid hardware.
+fn check_variables(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(), StudyError> {
+    let err = |needle: &str, message: String| field_error(plan, needle, message);
+    if opt.variables.is_empty() || opt.variables.len() > MAX_VARIABLES {
+        return Err(err(
+            "variables",
+            format!(
+                "{} variables; give 1 to {MAX_VARIABLES} (e.g. Variable(path: \"mitigation.isolator_hz\", low: 20, high: 120))",
+                opt.variables.len()
+            ),
+        ));
+    }
+    for (i, v) in opt.variables.iter().enumerate() {
+        if !(v.low.is_finite() && v.high.is_finite() && v.low < v.high) {
+            return Err(plan.file.error_at(
+                "Variable(",
+                i,
+                format!(
+                    "optimize: variable `{}`: bounds low = {}, high = {}: give finite bounds with low < high",
+                    v.path, v.low, v.high
+                ),
+            ));
+        }
+        if ["grip.", "operator.", "tip."]
+            .iter()
+            .any(|p| v.path.as_str().starts_with(p))
+        {
+            return Err(plan.file.error_at(
+                "Variable(",
+                i,
+                format!(
+                    "optimize: variable `{}` belongs to the operator or the work, not the tool's hardware; optimise a \
+                     parameter the designer chooses (e.g. `mitigation.*`, `hammer.*`)",
+                    v.path
+                ),
+            ));
+        }
+        if opt.variables[..i].iter().any(|w| w.path == v.path) {
+            return Err(err(
+                "variables",
+                format!("variable `{}` is listed twice; list it once", v.path),
+            ));
+        }
+        // both bounds must be valid hardware for every run of the concept
+        for x in [v.low, v.high] {
+            for r in template {
+                let mut p = r.params.clone();
+                p.set(v.path.as_str(), x).and_then(|_| p.validate()).map_err(|e| {
+                    plan.file.error_at(
+                        "Variable(",
+                        i,
+                        format!("optimize: variable `{}` at its bound {x}: {e}", v.path),
+                    )
+                })?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every corner of the box valid hardware (rules that link two parameters).
+fn check_corners(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(), StudyError> {
+    let err = |needle: &str, message: String| field_error(plan, needle, message);
+    // every corner of the box must be valid hardware too (rules that link two parameters)
+    let n = opt.variables.len();
+    for corner in 0..(1usize << n) {
+        let x: Vec<f64> = (0..n)
+            .map(|k| {
+                let v = &opt.variables[k];
+                if corner >> k & 1 == 0 {
+                    v.low
+                } else {
+                    v.high
+                }
+            })
+            .collect();
+        for r in template {
+            let mut p = r.params.clone();
+            let set: Result<(), _> = opt
+                .variables
+                .iter()
+                .zip(&x)
+                .try_for_each(|(v, x)| p.set(v.path.as_str(), *x));
+            set.and_then(|_| p.validate()).map_err(|e| {
+                err(
+                    "variables",
+                    format!(
+                        "the corner {} of the box is not valid hardware: {e}; narrow the bounds",
+                        opt.variables
+                            .iter()
+                            .zip(&x)
+                            .map(|(v, x)| format!("{} = {x}", v.path))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Each constraint's limit in range, and defined for the concept.
+fn check_constraints(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(), StudyError> {
+    let err = |needle: &str, message: String| field_error(plan, needle, message);
+    for c in &opt.constraints {
+        if matches!(c, Constraint::IsolatorTravelMm(_))
+            && template.iter().all(|r| r.params.mitigation.isolator_hz == 0.0)
+            && !opt
+                .variables
+                .iter()
+                .any(|v| v.path.as_str() == "mitigation.isolator_hz")
+        {
+            return Err(err(
+                "constraints",
+                format!(
+                    "constraint {c:?}: concept `{}` has no carrier isolator, so its travel is not defined; remove the \
+                     constraint or add AxialIsolator to the concept",
+                    opt.concept
+                ),
+            ));
+        }
+        let (v, ok) = match *c {
+            Constraint::TighteningRatio(r) | Constraint::PeakTorqueRatio(r) => (r, r > 0.0 && r <= 2.0),
+            Constraint::BlowRateHz(b) => (b, b > 0.0 && b < 1000.0),
+            Constraint::IsolatorTravelMm(t) => (t, t > 0.0 && t < 1000.0),
+            Constraint::AddedMassKg(m) => (m, (0.0..100.0).contains(&m)),
+        };
+        if !(v.is_finite() && ok) {
+            return Err(err(
+                "constraints",
+                format!(
+                    "constraint {c:?}: limit {v} is out of range; give a ratio in (0, 2], a blow rate in Hz, a travel in mm or a mass in kg"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The cost of an optimisation: the plan's estimate scaled from its runs as

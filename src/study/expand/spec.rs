@@ -91,7 +91,7 @@ pub struct Study {
     /// A design optimisation of one concept's parameters, instead of a
     /// ranking of the variants as written. Default: none.
     #[serde(default)]
-    pub optimize: Option<crate::study::expand::optimize::Optimize>,
+    pub optimize: Option<crate::study::expand::optimize_spec::Optimize>,
     /// A virtual vibration type test (ISO 28927-2): every variant runs with
     /// `operators` operators of the hand population, `runs` runs each, and
     /// is declared as a_hd ± K (`declaration.csv`, the report's

@@ -301,6 +301,12 @@ fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text
                 ""
             }
         ));
+        if unnamed && !supported[0].plan.file.study.measurements.is_empty() {
+            para.push_str(
+                "The study lists no model forms, so its measurements do not choose one: how far the model lies from \
+                 them is in its validation section, and the answer holds only as far as they agree. ",
+            );
+        }
         if let Some(best) = answers
             .iter()
             .find(|a| matches!(a.verdict, Verdict::Agree { high, .. } if high < 0.0))

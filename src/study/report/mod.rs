@@ -382,7 +382,18 @@ fn forms_report(
     }
     let mut figures = Figures { items: vec![] };
     for p in shown {
-        let f = draw_figures(&p.plan, &p.results, measured, &p.ranking, dir, Some(&p.form.name))?;
+        let mut f = draw_figures(&p.plan, &p.results, measured, &p.ranking, dir, Some(&p.form.name))?;
+        // a rejected form's figures (no form is supported) say so
+        if !admissible.iter().any(|a| a.form.name == p.form.name) {
+            let from = format!("Form `{}`:", p.form.name);
+            let to = format!(
+                "Form `{}` (rejected by the measurements, for orientation only):",
+                p.form.name
+            );
+            for (_, caption) in &mut f.items {
+                *caption = caption.replacen(&from, &to, 1);
+            }
+        }
         figures.items.extend(f.items);
     }
     let (labels, series) = forms::change_series(plan, &parts);

@@ -30,6 +30,8 @@ pub struct Found {
     pub ties: Vec<usize>,
     /// The best feasible objective after each design.
     pub convergence: Vec<f64>,
+    /// The baseline's objective, computed as a design's.
+    pub baseline: crate::study::analysis::optimize::Value,
 }
 
 /// Reads the search back from the runs (the same function the search ran).
@@ -52,6 +54,7 @@ pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
     let best = trace.best().filter(|b| b.feasible()).and_then(index);
     let ties = trace.ties().into_iter().filter_map(index).collect();
     Found {
+        baseline: crate::study::analysis::optimize::baseline_value(plan, opt, results).0,
         convergence: trace.convergence(),
         designs,
         best,
@@ -150,41 +153,34 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
         Over::Mean => "the mean over the operators",
         Over::Worst => "the worst operator",
     };
-    let forms: Vec<String> = plan.forms.iter().map(|f| format!("`{}`", f.name)).collect();
+    // the forms the concept runs in (a form that does not define it has no design runs)
+    let mut forms: Vec<String> = vec![];
+    for r in plan
+        .runs
+        .iter()
+        .filter(|r| r.concept == opt.concept && !r.form.is_empty())
+    {
+        let f = format!("`{}`", r.form);
+        if !forms.contains(&f) {
+            forms.push(f);
+        }
+    }
     let Some(b) = s.best.map(|i| &s.designs[i]) else {
-        // the design that violates its worst constraint least
-        let least = s.designs.iter().max_by(|a, b| {
-            let worst = |d: &Design| d.value.margins.iter().fold(f64::INFINITY, |m, v| m.min(*v));
-            worst(a).total_cmp(&worst(b))
-        });
-        let closest = least.map_or(String::new(), |d| {
-            let violated: Vec<String> = opt
-                .constraints
-                .iter()
-                .zip(&d.constraint_values)
-                .zip(&d.value.margins)
-                .filter(|(_, m)| **m < 0.0)
-                .map(|((c, v), _)| format!("{} ({})", c.describe(), fmt::num(Some(*v), 3)))
-                .collect();
-            format!(
-                " The closest, {} ({}), still violates: {}.",
-                d.variant,
-                variables(opt, d),
-                violated.join(", ")
-            )
-        });
-        sec.push(Block::Paragraph(Text::from(format!(
-            "No evaluated design of `{}` satisfies every constraint ({} designs, {} runs): within these bounds the \
-             constraints cannot all be met.{closest} The margins of every design are in the table below.",
-            opt.concept,
-            s.designs.len(),
-            plan.runs.len()
-        ))));
+        sec.push(Block::Paragraph(no_feasible(plan, opt, s)));
         return sec;
     };
+    let on_bound: Vec<&str> = opt
+        .variables
+        .iter()
+        .zip(&b.x)
+        .filter(|(v, x)| {
+            let tol = 1e-3 * (v.high - v.low);
+            (**x - v.low).abs() <= tol || (v.high - **x).abs() <= tol
+        })
+        .map(|(v, _)| v.path.as_str())
+        .collect();
     sec.push(Block::Paragraph(Text::from(format!(
-        "Best design of `{}` ({} of {} designs, {} runs): {}. Objective {} of {} ({}){}: {}. The designs within its error \
-         bar are ties (below): the numerical error cannot tell them from the best.",
+        "Best design of `{}` ({} of {} designs, {} runs): {}. Objective {} of {} ({}): {}, against the baseline's {}.{}",
         opt.concept,
         b.variant,
         s.designs.len(),
@@ -197,8 +193,19 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
         } else {
             format!("the worst of the forms {}", forms.join(", "))
         },
-        "",
-        objective(b)
+        objective(b),
+        match s.baseline.error {
+            Some(e) => format!("{} ± {} m/s²", fmt::num(Some(s.baseline.objective), 3), fmt::num(Some(e), 3)),
+            None => format!("{} m/s²", fmt::num(Some(s.baseline.objective), 3)),
+        },
+        if on_bound.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " On a bound: {}; the optimum may lie beyond it (widen the bound if the hardware allows).",
+                on_bound.join(", ")
+            )
+        }
     ))));
     let mut t = Table::new(
         &["constraint", "value at the best design", "margin", "active"],
@@ -215,10 +222,53 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
     if !opt.constraints.is_empty() {
         sec.push(Block::Table(t));
     }
-    let ties: Vec<String> = s
-        .ties
+    sec.push(Block::Paragraph(ties_text(opt, s, b)));
+    sec
+}
+
+/// The first screen's paragraph when no design met every constraint: the
+/// closest one and what it still violates.
+fn no_feasible(plan: &Plan, opt: &Optimize, s: &Found) -> Text {
+    // the design that violates its worst constraint least
+    let least = s.designs.iter().max_by(|a, b| {
+        let worst = |d: &Design| d.value.margins.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+        worst(a).total_cmp(&worst(b))
+    });
+    let closest = least.map_or(String::new(), |d| {
+        let violated: Vec<String> = opt
+            .constraints
+            .iter()
+            .zip(&d.constraint_values)
+            .zip(&d.value.margins)
+            .filter(|(_, m)| **m < 0.0)
+            .map(|((c, v), _)| format!("{} ({})", c.describe(), fmt::num(Some(*v), 3)))
+            .collect();
+        format!(
+            " The closest, {} ({}), still violates: {}.",
+            d.variant,
+            variables(opt, d),
+            violated.join(", ")
+        )
+    });
+    Text::from(format!(
+        "None of the designs of `{}` the search evaluated satisfies every constraint ({} designs, {} runs; that \
+         no design can is not proven, only these were tried).{closest} Every design's constraint values are in the \
+         table below, its margins in `optimization.csv`.",
+        opt.concept,
+        s.designs.len(),
+        plan.runs.len()
+    ))
+}
+
+/// The designs tied with the best `b`.
+fn ties_text(opt: &Optimize, s: &Found, b: &Design) -> Text {
+    // the ties closest to the best first, the first few named (all are marked in optimization.csv)
+    const NAMED_TIES: usize = 5;
+    let mut others: Vec<usize> = s.ties.iter().copied().filter(|i| Some(*i) != s.best).collect();
+    others.sort_by(|a, b| s.designs[*a].value.objective.total_cmp(&s.designs[*b].value.objective));
+    let named: Vec<String> = others
         .iter()
-        .filter(|i| Some(**i) != s.best)
+        .take(NAMED_TIES)
         .map(|i| {
             format!(
                 "{} ({}: {})",
@@ -228,21 +278,46 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
             )
         })
         .collect();
-    sec.push(Block::Paragraph(Text::from(if ties.is_empty() {
-        "No other design lies within the best one's error bar.".to_string()
-    } else {
-        format!("Tied with the best: {}.", ties.join("; "))
-    })));
-    sec
+    Text::from(match others.len() {
+        _ if b.value.error.is_none() => {
+            "The runs carry no error estimate (`error_estimate: true`), so designs close to \
+                                     the best cannot be told from it: no ties are named."
+                .to_string()
+        }
+        0 => "No other design lies within the best one's error bar.".to_string(),
+        n if n <= NAMED_TIES => format!("Tied with the best (within its error bar): {}.", named.join("; ")),
+        n => format!(
+            "{n} of the {} designs lie within the best one's error bar and are tied with it (column `tie` of \
+         `optimization.csv`); the tied designs span {}. The closest: {}.",
+            s.designs.len(),
+            tie_span(opt, s),
+            named.join("; ")
+        ),
+    })
+}
+
+/// The range of each variable over the designs tied with the best.
+fn tie_span(opt: &Optimize, s: &Found) -> String {
+    opt.variables
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let xs = s.ties.iter().map(|i| s.designs[*i].x[k]);
+            let lo = xs.clone().fold(f64::INFINITY, f64::min);
+            let hi = xs.fold(f64::NEG_INFINITY, f64::max);
+            format!("{} {} … {}", v.path, fmt::num(Some(lo), 3), fmt::num(Some(hi), 3))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The search: method, budget, every design.
 pub fn search_section(opt: &Optimize, s: &Found) -> Section {
     let mut sec = Section::new("The search");
     sec.push(Block::Paragraph(Text::from(format!(
-        "COBYLA (Powell's constrained optimisation by linear approximation, the `cobyla` crate) from {} starts (the \
-         box's centre, then a Latin hypercube drawn with seed {}), budget {} runs; each design runs every operator of \
-         every form. The optimiser reads the objective and the constraint margins; the error bars go to the report and \
+        "COBYLA (Powell's constrained optimisation by linear approximation, the `cobyla` crate) from up to {} starts \
+         (the box's centre, then a Latin hypercube drawn with seed {}; a start the budget does not reach is not made), \
+         budget {} runs; each design runs every operator of every form that defines the concept. The optimiser reads the objective and the constraint margins; the error bars go to the report and \
          decide the ties. Every design is in `optimization.csv`.",
         opt.starts, opt.seed, opt.budget_runs
     ))));
@@ -301,7 +376,7 @@ pub fn figures(opt: &Optimize, s: &Found, dir: &Path) -> Result<Figures, StudyEr
             &conv,
             true,
             None,
-            ("best feasible so far", "–"),
+            ("best feasible so far", ""),
         )?;
         figures.items.push((
             names::CONVERGENCE_FIGURE.into(),

@@ -893,10 +893,12 @@ pub fn xy_points(
     };
     let x = span(&mut finite.iter().map(|p| p.x).chain(limit));
     let y = span(&mut finite.iter().map(|p| p.y));
-    let legend = vec![
-        Key::new(keys.0, PALETTE[1], Mark::Dot),
-        Key::new(keys.1, PALETTE[2], Mark::Dot),
-    ];
+    // an empty label: no key for that kind of point
+    let legend: Vec<Key> = [(keys.0, PALETTE[1]), (keys.1, PALETTE[2])]
+        .into_iter()
+        .filter(|(l, _)| !l.is_empty())
+        .map(|(l, c)| Key::new(l, c, Mark::Dot))
+        .collect();
     let pts: Vec<(f64, f64, bool)> = finite.iter().map(|p| (p.x, p.y, p.marked)).collect();
     struct Draw<'a> {
         title: &'a str,

@@ -88,16 +88,33 @@ pub fn form_figure(stem: &str, form: &str) -> String {
     format!("{stem}.{form}")
 }
 
-/// Whether `s` is a figure stem, alone or for one form (`<stem>.<form>`,
-/// the form's name of letters, digits, `-` and `_`).
+/// The figures drawn once per form (a study with forms) or per constraint
+/// (an optimisation's `objective_vs`): the stems that take a suffix.
+const SUFFIXED_STEMS: [&str; 7] = [
+    "spectra_x",
+    "spectra_y",
+    "spectra_z",
+    "reductions",
+    "bands",
+    "pareto",
+    TRADE_FIGURE,
+];
+
+/// Longest suffix of a figure's stem, bytes (a form's name: 40 at most).
+const MAX_SUFFIX: usize = 40;
+
+/// Whether `s` is a figure stem, alone or with its form's (or constraint's)
+/// suffix (`<stem>.<suffix>`, of letters, digits, `-` and `_`).
 fn is_figure_stem(s: &str) -> bool {
     match s.split_once('.') {
-        None => FIGURE_STEMS.contains(&s),
-        Some((stem, form)) => {
-            FIGURE_STEMS.contains(&stem)
-                && !form.is_empty()
-                && form.len() <= 64
-                && form.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        None => FIGURE_STEMS.contains(&s) && s != TRADE_FIGURE,
+        Some((stem, suffix)) => {
+            SUFFIXED_STEMS.contains(&stem)
+                && !suffix.is_empty()
+                && suffix.len() <= MAX_SUFFIX
+                && suffix
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         }
     }
 }
@@ -131,5 +148,9 @@ mod tests {
         assert!(is_report_file("spectra_z.published.svg"));
         assert!(!is_report_file("spectra_z..svg") && !is_report_file("spectra_z.a b.svg"));
         assert!(!is_report_file("notes.published.svg") && !is_report_file("bands.x.y.png"));
+        // only the figures drawn per form or constraint take a suffix, of a form name's length
+        assert!(!is_report_file("convergence.x.png") && !is_report_file("forms.x.svg"));
+        assert!(!is_report_file("objective_vs.png") && is_report_file("objective_vs.margin_blow_rate_hz.svg"));
+        assert!(!is_report_file(&format!("bands.{}.png", "a".repeat(41))));
     }
 }

@@ -1,0 +1,147 @@
+//! The fields of a study's design optimisation (`optimize:`): the concept
+//! whose hardware is designed, its variables with their bounds, the
+//! objective over the operators and the forms, the constraints, the method
+//! and the budget. A leaf below the study format (`spec`); the checks are in
+//! `optimize`.
+
+use crate::params::ParamPath;
+use serde::{Deserialize, Serialize};
+
+/// Largest budget of runs an optimisation may ask for.
+pub const MAX_BUDGET_RUNS: usize = 1_000_000;
+/// Most variables (COBYLA's simplex has one more vertex than variables).
+pub const MAX_VARIABLES: usize = 8;
+/// Most starts of the search.
+pub const MAX_STARTS: usize = 50;
+
+/// The design of one concept optimised over its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Optimize {
+    /// The variant (of `variants`) whose hardware is designed: its
+    /// transforms fit the hardware, the variables then set its parameters.
+    pub concept: String,
+    /// The parameters optimised, each with its bounds (continuous).
+    pub variables: Vec<Variable>,
+    /// What is minimised. Default: a_hv, the worst operator, the worst form.
+    #[serde(default)]
+    pub objective: Objective,
+    /// What every design must satisfy (all operators, all forms). Default none.
+    #[serde(default)]
+    pub constraints: Vec<Constraint>,
+    /// The optimiser. Default (and only) `Cobyla`.
+    #[serde(default)]
+    pub method: Method,
+    /// Most simulation runs the search may spend (each design runs every
+    /// operator of every form; the baseline's runs are not counted).
+    pub budget_runs: usize,
+    /// Seed of the search's starts after the first (the box's centre). Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    /// Number of starts the budget is shared among. Default 2.
+    #[serde(default = "default_starts")]
+    pub starts: usize,
+}
+
+fn default_starts() -> usize {
+    2
+}
+
+/// One optimised parameter: its dotted path and bounds (in its own unit).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variable {
+    pub path: ParamPath,
+    pub low: f64,
+    pub high: f64,
+}
+
+/// The objective: a vibration metric over the operators (mean or worst),
+/// then the worst over the study's forms.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Objective {
+    #[serde(default)]
+    pub metric: Metric,
+    #[serde(default)]
+    pub over: Over,
+}
+
+/// The vibration metric minimised, m/s².
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Metric {
+    /// The vibration total value a_hv.
+    #[default]
+    AHv,
+    /// One axis' Wh-weighted RMS.
+    WhRmsX,
+    WhRmsY,
+    WhRmsZ,
+}
+
+impl Metric {
+    pub fn label(self) -> &'static str {
+        match self {
+            Metric::AHv => "a_hv",
+            Metric::WhRmsX => "wh_rms_x",
+            Metric::WhRmsY => "wh_rms_y",
+            Metric::WhRmsZ => "wh_rms_z",
+        }
+    }
+}
+
+/// How the operators' values combine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Over {
+    Mean,
+    #[default]
+    Worst,
+}
+
+/// A constraint every design must satisfy, for every operator in every form.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Constraint {
+    /// Energy per blow against the baseline's of the same operator and
+    /// form at least this ratio, -.
+    TighteningRatio(f64),
+    /// Peak torque per blow against the baseline's at least this ratio, -.
+    PeakTorqueRatio(f64),
+    /// Blow rate at least this, Hz.
+    BlowRateHz(f64),
+    /// The carrier isolator's travel at most this, mm.
+    IsolatorTravelMm(f64),
+    /// Mass added to the tool (isolated handle and axial absorber) at most this, kg.
+    AddedMassKg(f64),
+}
+
+impl Constraint {
+    /// The constraint's name and limit as the report writes them.
+    pub fn describe(&self) -> String {
+        match self {
+            Constraint::TighteningRatio(r) => format!("energy per blow ≥ {r} × the baseline's"),
+            Constraint::PeakTorqueRatio(r) => format!("peak torque ≥ {r} × the baseline's"),
+            Constraint::BlowRateHz(b) => format!("blow rate ≥ {b} Hz"),
+            Constraint::IsolatorTravelMm(t) => format!("isolator travel ≤ {t} mm"),
+            Constraint::AddedMassKg(m) => format!("added mass ≤ {m} kg"),
+        }
+    }
+
+    /// A column name for the constraint's margin.
+    pub fn column(&self) -> &'static str {
+        match self {
+            Constraint::TighteningRatio(_) => "margin_energy_ratio",
+            Constraint::PeakTorqueRatio(_) => "margin_peak_torque_ratio",
+            Constraint::BlowRateHz(_) => "margin_blow_rate_hz",
+            Constraint::IsolatorTravelMm(_) => "margin_isolator_travel_mm",
+            Constraint::AddedMassKg(_) => "margin_added_mass_kg",
+        }
+    }
+}
+
+/// The optimiser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Method {
+    /// Powell's COBYLA (the `cobyla` crate), restarted from seeded starts.
+    #[default]
+    Cobyla,
+}
