@@ -126,6 +126,17 @@ impl Constraint {
         }
     }
 
+    /// The constraint's limit (its unit: ratio, Hz, mm or kg).
+    pub fn limit(&self) -> f64 {
+        match *self {
+            Constraint::TighteningRatio(v)
+            | Constraint::PeakTorqueRatio(v)
+            | Constraint::BlowRateHz(v)
+            | Constraint::IsolatorTravelMm(v)
+            | Constraint::AddedMassKg(v) => v,
+        }
+    }
+
     /// A column name for the constraint's margin.
     pub fn column(&self) -> &'static str {
         match self {

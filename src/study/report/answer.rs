@@ -8,7 +8,7 @@
 use crate::study::expand::{Plan, VariantInfo, BASELINE};
 use crate::study::format as fmt;
 use crate::study::report::document::{Align, Block, Section, Table, Text};
-use crate::study::report::forms::{admissible, verdict, Part, Verdict};
+use crate::study::report::forms::{admissible, form_names, rejected, verdict, Part, Verdict};
 use crate::study::report::rows::RankRow;
 
 /// The heading of the first screen.
@@ -245,16 +245,8 @@ pub fn first_screen(plan: &Plan, parts: &[Part]) -> Section {
 /// effective concept, and the measurement that decides where the forms disagree.
 fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text {
     let has_measurements = parts.iter().any(|p| p.validation.is_some());
-    let code = |ps: &[&Part]| {
-        ps.iter()
-            .map(|p| format!("`{}`", p.form.name))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let rejected: Vec<&Part> = parts
-        .iter()
-        .filter(|p| !supported.iter().any(|s| s.form.name == p.form.name))
-        .collect();
+    let code = form_names;
+    let rejected = rejected(parts, supported);
     let n_hands = supported.first().map_or(0, |p| p.plan.hands.len());
     let mut para = String::new();
     let mut text = Text::new();

@@ -120,10 +120,7 @@ fn rejected_section(
     parts: &[crate::study::report::forms::Part],
     supported: &[&crate::study::report::forms::Part],
 ) -> Option<Section> {
-    let rejected: Vec<&crate::study::report::forms::Part> = parts
-        .iter()
-        .filter(|p| !supported.iter().any(|s| s.form.name == p.form.name))
-        .collect();
+    let rejected = crate::study::report::forms::rejected(parts, supported);
     if rejected.is_empty() {
         return None;
     }

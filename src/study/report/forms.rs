@@ -202,6 +202,22 @@ pub fn humanity(p: &crate::params::Params) -> (Vec<&'static str>, bool) {
     (out, bound)
 }
 
+/// Form names as code, `` `a`, `b` ``.
+pub fn form_names(ps: &[&Part]) -> String {
+    ps.iter()
+        .map(|p| format!("`{}`", p.form.name))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The parts not among `supported`: the forms the measurements reject.
+pub fn rejected<'a>(parts: &'a [Part], supported: &[&Part]) -> Vec<&'a Part> {
+    parts
+        .iter()
+        .filter(|p| !supported.iter().any(|s| s.form.name == p.form.name))
+        .collect()
+}
+
 /// The forms the answer counts in: those the measurements support, or every
 /// form when the study has no measurements to decide.
 pub fn admissible(parts: &[Part]) -> Vec<&Part> {
@@ -498,16 +514,8 @@ fn settling_measurement(changes: &[FormChange]) -> String {
 /// Which forms count and how a conclusion is drawn.
 fn answer_intro(parts: &[Part], admissible: &[&Part]) -> Text {
     let has_measurements = parts.iter().any(|p| p.validation.is_some());
-    let names = |ps: &[&Part]| {
-        ps.iter()
-            .map(|p| format!("`{}`", p.form.name))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let rejected: Vec<&Part> = parts
-        .iter()
-        .filter(|p| !admissible.iter().any(|a| a.form.name == p.form.name))
-        .collect();
+    let names = form_names;
+    let rejected = rejected(parts, admissible);
     Text::from(if has_measurements {
         format!(
             "Forms the measurements support (every operator within 2·u_val on every axis, every operator a person; \
@@ -544,12 +552,7 @@ fn variant_answer(
     verdict: &Verdict,
     admissible: &[&Part],
 ) -> (String, Text) {
-    let names = |ps: &[&Part]| {
-        ps.iter()
-            .map(|p| format!("`{}`", p.form.name))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let names = form_names;
     let (short, long) = match verdict {
         Verdict::NoForm => (
             "no conclusion: no admissible form".to_string(),

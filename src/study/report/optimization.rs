@@ -114,13 +114,7 @@ pub fn frame(opt: &Optimize, s: &Found) -> Result<DataFrame, StudyError> {
 /// Whether a constraint is active at a design: its margin within
 /// [`ACTIVE_SHARE`] of its limit.
 fn active(c: &Constraint, margin: f64) -> bool {
-    let limit = match *c {
-        Constraint::TighteningRatio(v)
-        | Constraint::PeakTorqueRatio(v)
-        | Constraint::BlowRateHz(v)
-        | Constraint::IsolatorTravelMm(v)
-        | Constraint::AddedMassKg(v) => v,
-    };
+    let limit = c.limit();
     margin.abs() <= ACTIVE_SHARE * limit.abs().max(1e-9)
 }
 
@@ -396,13 +390,7 @@ pub fn figures(opt: &Optimize, s: &Found, dir: &Path) -> Result<Figures, StudyEr
         if pts.iter().all(|p| !p.x.is_finite() || !p.y.is_finite()) {
             continue;
         }
-        let limit = match *c {
-            Constraint::TighteningRatio(v)
-            | Constraint::PeakTorqueRatio(v)
-            | Constraint::BlowRateHz(v)
-            | Constraint::IsolatorTravelMm(v)
-            | Constraint::AddedMassKg(v) => v,
-        };
+        let limit = c.limit();
         let stem = names::form_figure(names::TRADE_FIGURE, c.column());
         plots::xy_points(
             &dir.join(&stem),
