@@ -11,7 +11,7 @@ use crate::study::StudyError;
 // 2-core CI machine class (AMD EPYC), as `mitigate simulate --json` prints
 // it (`ns_per_step`: wall time of the run over its steps) for a 5.5 s
 // `fixed-anvil` run with sample-1's hand, release build. The idle-machine
-// figures are the README's (December 2026): published 66, `--mechanism
+// figures are those of docs/speed.md (December 2026): published 66, `--mechanism
 // consistent` 113-119 (1.8×), `--scheme converged` 79, converged extended
 // (`hard-joint`) 182. Remeasured for this table on the same machine while
 // it was loaded (load average 6.5 on 2 cores; best of three): 104,
