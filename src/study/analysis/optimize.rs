@@ -411,23 +411,26 @@ pub fn design_value(
 /// The baseline's objective (and constraint values) as a design's are
 /// computed: the reference a designer compares the best design with.
 pub fn baseline_value(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> (Value, Vec<f64>) {
-    let base: Vec<(&RunSpec, &RunResult)> = plan
-        .runs
-        .iter()
-        .filter(|s| s.variant == BASELINE)
-        .filter_map(|s| results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
+    let base: Vec<(&RunSpec, &RunResult)> = paired(plan, results)
+        .into_iter()
+        .filter(|(s, _)| s.variant == BASELINE)
         .collect();
     design_value(opt, &base, &base)
+}
+
+/// The plan's runs paired with their results (matched by run index).
+fn paired<'a>(plan: &'a Plan, results: &'a [RunResult]) -> Vec<(&'a RunSpec, &'a RunResult)> {
+    let by_index: std::collections::HashMap<usize, &RunResult> = results.iter().map(|r| (r.index, r)).collect();
+    plan.runs
+        .iter()
+        .filter_map(|s| by_index.get(&s.index).map(|r| (s, *r)))
+        .collect()
 }
 
 /// Every evaluated design of an optimisation's runs, in the order the
 /// search made them (the trace, read back from the runs).
 pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design> {
-    let paired: Vec<(&RunSpec, &RunResult)> = plan
-        .runs
-        .iter()
-        .filter_map(|s| results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
-        .collect();
+    let paired = paired(plan, results);
     let base: Vec<(&RunSpec, &RunResult)> = paired.iter().copied().filter(|(s, _)| s.variant == BASELINE).collect();
     plan.variants
         .iter()
@@ -459,6 +462,8 @@ pub fn search(plan: &Plan, opt: &Optimize, execute: &mut Executor) -> Result<Sea
     }
     let (mut results, st) = execute(&runs);
     stats += st;
+    // the baseline's runs with their results (in the order run), the reference of every design
+    let base_pairs: Vec<(RunSpec, RunResult)> = runs.iter().cloned().zip(results.iter().cloned()).collect();
     let first = plan
         .runs
         .iter()
@@ -517,11 +522,7 @@ pub fn search(plan: &Plan, opt: &Optimize, execute: &mut Executor) -> Result<Sea
             swept,
             reference: BASELINE.into(),
         });
-        let base: Vec<(&RunSpec, &RunResult)> = runs
-            .iter()
-            .filter(|s| s.variant == BASELINE)
-            .filter_map(|s| results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
-            .collect();
+        let base: Vec<(&RunSpec, &RunResult)> = base_pairs.iter().map(|(s, r)| (s, r)).collect();
         let mine: Vec<(&RunSpec, &RunResult)> = specs.iter().zip(&res).collect();
         let (value, _) = design_value(opt, &mine, &base);
         runs.extend(specs);
