@@ -181,3 +181,100 @@ fn bad_optimisations_are_refused_before_any_run() {
         assert!(stderr_of(&c).contains(says), "check, {to}");
     }
 }
+
+#[test]
+fn without_an_error_estimate_the_best_design_and_the_baseline_are_rerun_with_it() {
+    let d = tempfile::tempdir().unwrap();
+    let body = read(&data("optimize.ron")).replace("error_estimate: true", "error_estimate: false");
+    let plain = study(d.path(), "plain.ron", &body);
+    run(&data("optimize.ron"), &d.path().join("with"), &["--no-cache"]);
+    run(&plain, &d.path().join("without"), &["--no-cache"]);
+    let with = csv_rows(&d.path().join("with/optimization.csv"));
+    let without = csv_rows(&d.path().join("without/optimization.csv"));
+    assert_eq!(with.len(), without.len());
+    // the error estimate adds reruns and changes no value: the same search, design by design
+    for (a, b) in with.iter().zip(&without) {
+        assert_eq!(a["design"], b["design"]);
+        assert_eq!(a["objective_a_hv_m_s2"], b["objective_a_hv_m_s2"], "{}", a["design"]);
+    }
+    // only the best design carries an error bar, the one the estimate gives it
+    let best: Vec<&std::collections::HashMap<String, String>> = without.iter().filter(|r| r["best"] == "true").collect();
+    assert_eq!(best.len(), 1);
+    let with_best = with.iter().find(|r| r["design"] == best[0]["design"]).unwrap();
+    assert_eq!(best[0]["objective_err_m_s2"], with_best["objective_err_m_s2"]);
+    assert!(num(&best[0]["objective_err_m_s2"]) > 0.0);
+    assert!(without
+        .iter()
+        .filter(|r| r["best"] != "true")
+        .all(|r| r["objective_err_m_s2"].is_empty()));
+    let report = read(&d.path().join("without/report.md"));
+    assert!(report.contains("run again with it (2 levels)"), "{report}");
+}
+
+/// The Wh RMS (g) per axis of the fixed-anvil model with a person, 0.3 s.
+fn person_g(person: &str) -> [f64; 3] {
+    let a = mitigate()
+        .args([
+            "simulate",
+            "--preset",
+            "fixed-anvil",
+            "--duration",
+            "0.3",
+            "--window",
+            "0.25",
+            "--json",
+            "--operator",
+            person,
+        ])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_slice(&a.get_output().stdout).unwrap();
+    ["x", "y", "z"].map(|k| v["wh_rms_g"][k].as_f64().unwrap())
+}
+
+#[test]
+fn cobyla_calibrates_as_well_as_the_grid_with_a_third_of_its_runs() {
+    let d = tempfile::tempdir().unwrap();
+    // two people off the starting grid, and an operator of Table 2 this short span cannot reproduce
+    let mut measured = String::new();
+    for (name, person) in [("a", "77,52,1.3"), ("b", "90,36,0.8")] {
+        let g = person_g(person);
+        measured.push_str(&format!(
+            "Measurement(name: \"{name}\", x_g: Some({:?}), y_g: Some({:?}), z_g: Some({:?})), ",
+            g[0], g[1], g[2]
+        ));
+    }
+    let cal = |method: &str| {
+        format!(
+            "Study(title: \"cal\", baseline: Baseline(preset: \"fixed-anvil\"), hands: [PresetGrip], duration_s: 0.3,
+             window_s: 0.25, measurements: [{measured}],
+             calibration: Some(Calibration(target_pct: 0.01, budget_runs: 150, method: {method})))"
+        )
+    };
+    let grid = study(d.path(), "grid.ron", &cal("Grid"));
+    let cobyla = study(d.path(), "cobyla.ron", &cal("Cobyla"));
+    run(&grid, &d.path().join("grid"), &["--no-cache"]);
+    run(&cobyla, &d.path().join("c1"), &["--no-cache", "--threads", "1"]);
+    run(&cobyla, &d.path().join("c2"), &["--no-cache", "--threads", "2"]);
+    let worst = |dir: &str| -> Vec<f64> {
+        csv_rows(&d.path().join(dir).join("calibration.csv"))
+            .iter()
+            .map(|r| num(&r["worst_error_pct"]))
+            .collect()
+    };
+    let runs = |dir: &str| csv_rows(&d.path().join(dir).join("runs.csv")).len();
+    let (g, c) = (worst("grid"), worst("c1"));
+    eprintln!("grid: {} runs, worst {g:?}; cobyla: {} runs, worst {c:?}", runs("grid"), runs("c1"));
+    for k in 0..2 {
+        assert!(c[k] <= g[k], "sample {k}: cobyla {} % against the grid's {} %", c[k], g[k]);
+    }
+    assert!(3 * runs("c1") <= runs("grid"), "{} against {}", runs("c1"), runs("grid"));
+    // the same persons on 1 and 2 threads
+    assert_eq!(
+        read(&d.path().join("c1/calibration.csv")),
+        read(&d.path().join("c2/calibration.csv"))
+    );
+    assert_eq!(read(&d.path().join("c1/runs.csv")), read(&d.path().join("c2/runs.csv")));
+    let report = read(&d.path().join("c1/report.md"));
+    assert!(report.contains("COBYLA per sample"), "{report}");
+}

@@ -19,7 +19,8 @@ use crate::metrics::G;
 use crate::params::ParamPath;
 use crate::presets::{Person, PERSON_BOUNDS, PERSON_PARAMETERS};
 use crate::study::analysis::measure::Measured;
-use crate::study::expand::spec::Calibration;
+use crate::study::analysis::minimize::{minimize, Problem, Value};
+use crate::study::expand::spec::{Calibration, CalibrationMethod};
 use crate::study::expand::{Plan, RunSpec, VariantInfo, BASELINE};
 use crate::study::format;
 use crate::study::report::document::{Align, Block, Section, Table, Text};
@@ -335,9 +336,7 @@ impl Calibrated {
 }
 
 fn score(model: [f64; 3], meas: [f64; 3]) -> f64 {
-    (0..3)
-        .map(|k| ((model[k] - meas[k]) / meas[k]).abs())
-        .fold(0.0, f64::max)
+    relative_errors(model, meas).iter().map(|e| e.abs()).fold(0.0, f64::max)
 }
 
 /// The person of resolved parameters, as a grid point.
@@ -481,12 +480,47 @@ pub fn check_calibration(plan: &Plan, cal: &Calibration, measured: &[Measured]) 
             .file
             .error_at("calibration", 0, "target_pct must be > 0 and budget_runs ≥ 1".into()));
     }
+    // COBYLA's first simplex is n + 1 = 4 persons; a start needs one step beyond it
+    let per_start = PERSON_BOUNDS.len() + 2;
+    let grid = cal
+        .grip_force_n
+        .len()
+        .saturating_mul(cal.push_force_n.len())
+        .saturating_mul(cal.subject_factor.len());
+    match cal.method {
+        CalibrationMethod::Grid if cal.starts != 1 => {
+            return Err(plan.file.error_at(
+                "starts",
+                0,
+                format!(
+                    "calibration starts = {} applies to method: Cobyla only; the grid starts from its starting \
+                     grid (leave starts out, or set method: Cobyla)",
+                    cal.starts
+                ),
+            ))
+        }
+        CalibrationMethod::Cobyla if cal.starts == 0 || cal.budget_runs < grid + per_start * cal.starts => {
+            return Err(plan.file.error_at(
+                "starts",
+                0,
+                format!(
+                    "calibration with method: Cobyla, starts = {} and budget_runs = {}: the budget holds the starting \
+                     grid ({grid} persons) and at least {per_start} runs per start; give starts ≥ 1 and \
+                     budget_runs ≥ {}",
+                    cal.starts,
+                    cal.budget_runs,
+                    grid + per_start * cal.starts.max(1)
+                ),
+            ))
+        }
+        _ => {}
+    }
     Ok(measured)
 }
 
 /// What a calibration search evaluated: its own variants (one per grid
 /// point), runs and results, in evaluation order.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Searched {
     pub variants: Vec<VariantInfo>,
     pub runs: Vec<RunSpec>,
@@ -511,10 +545,40 @@ pub fn calibrated_paths() -> Vec<ParamPath> {
         .collect()
 }
 
-/// Searches the person of every measured sample: the starting grid, then
-/// finer grids round after round. `execute` runs a batch of runs (in
-/// parallel, with the cache) and returns their results in order; the search
-/// itself writes nothing.
+/// The variant and run of the search at person `point`, run number `index`.
+fn person_run(
+    plan: &Plan,
+    template: &crate::params::Params,
+    point: GridPoint,
+    index: usize,
+) -> Result<(VariantInfo, RunSpec), StudyError> {
+    let v = grid_variant(point);
+    let mut p = template.clone();
+    Person {
+        name: String::new(),
+        grip_force_n: point[0],
+        push_force_n: point[1],
+        subject_factor: point[2],
+    }
+    .apply(&mut p);
+    p.validate()
+        .map_err(|e| plan.file.error_at("calibration", 0, e.to_string()))?;
+    let spec = RunSpec {
+        index,
+        variant: v.name.clone(),
+        concept: v.concept.clone(),
+        hand: CALIBRATED_HAND.into(),
+        form: String::new(),
+        swept: v.swept.clone(),
+        params: p,
+        paths: false,
+    };
+    Ok((v, spec))
+}
+
+/// Searches the person of every measured sample with the calibration's
+/// method. `execute` runs a batch of runs (in parallel, with the cache) and
+/// returns their results in order; the search itself writes nothing.
 pub fn search(
     plan: &Plan,
     cal: &Calibration,
@@ -522,7 +586,28 @@ pub fn search(
     execute: &mut Executor,
 ) -> Result<Searched, StudyError> {
     let measured = check_calibration(plan, cal, measured)?;
-    let template = plan.runs[0].params.clone();
+    match cal.method {
+        CalibrationMethod::Grid => grid_search(plan, cal, &measured, execute),
+        CalibrationMethod::Cobyla => cobyla_search(plan, cal, &measured, execute),
+    }
+}
+
+/// The calibration's starting grid of people.
+fn start_grid(cal: &Calibration) -> Vec<GridPoint> {
+    let mut g = vec![];
+    for &grip in &cal.grip_force_n {
+        for &push in &cal.push_force_n {
+            for &factor in &cal.subject_factor {
+                g.push([grip, push, factor]);
+            }
+        }
+    }
+    g
+}
+
+/// The starting grid's spacing per property (the smallest gap between its
+/// values; a quarter of the range for a single value).
+fn start_spacing(cal: &Calibration) -> GridPoint {
     let spacing = |g: &[f64], k: usize| {
         let mut s = g.to_vec();
         s.sort_by(f64::total_cmp);
@@ -531,35 +616,62 @@ pub fn search(
             .map(|w| w[1] - w[0])
             .filter(|d| *d > 0.0)
             .fold(f64::INFINITY, f64::min);
-        // a single starting value: steps of a quarter of the range
         if d.is_finite() {
             d
         } else {
             0.25 * (PERSON_BOUNDS[k].1 - PERSON_BOUNDS[k].0)
         }
     };
-    let mut step = [
+    [
         spacing(&cal.grip_force_n, 0),
         spacing(&cal.push_force_n, 1),
         spacing(&cal.subject_factor, 2),
-    ];
-    let mut evaluated: HashMap<Key, usize> = HashMap::new();
-    let mut results: Vec<RunResult> = Vec::new();
-    let mut variants: Vec<VariantInfo> = Vec::new();
-    let mut runs: Vec<RunSpec> = Vec::new();
-    let mut used = vec![0usize; measured.len()];
-    let mut stats = ExecStats::default();
-    let mut candidates: Vec<Vec<GridPoint>> = vec![{
-        let mut g = vec![];
-        for &grip in &cal.grip_force_n {
-            for &push in &cal.push_force_n {
-                for &factor in &cal.subject_factor {
-                    g.push([grip, push, factor]);
-                }
-            }
+    ]
+}
+
+/// Runs the persons of `points` not run before (by any sample) as one
+/// batch, and records them in `found` and `evaluated`.
+fn run_new(
+    plan: &Plan,
+    template: &crate::params::Params,
+    points: &[GridPoint],
+    evaluated: &mut HashMap<Key, usize>,
+    found: &mut Searched,
+    execute: &mut Executor,
+) -> Result<(), StudyError> {
+    let mut new_specs: Vec<RunSpec> = vec![];
+    for p in points {
+        let k = key(*p);
+        if evaluated.contains_key(&k) {
+            continue;
         }
-        g
-    }];
+        let (v, spec) = person_run(plan, template, *p, found.runs.len() + new_specs.len())?;
+        evaluated.insert(k, spec.index);
+        found.variants.push(v);
+        new_specs.push(spec);
+    }
+    if !new_specs.is_empty() {
+        let (mut res, st) = execute(&new_specs);
+        found.stats += st;
+        found.runs.extend(new_specs);
+        found.results.append(&mut res);
+    }
+    Ok(())
+}
+
+/// The grid search: the starting grid, then finer grids round after round.
+fn grid_search(
+    plan: &Plan,
+    cal: &Calibration,
+    measured: &[[f64; 3]],
+    execute: &mut Executor,
+) -> Result<Searched, StudyError> {
+    let template = plan.runs[0].params.clone();
+    let mut step = start_spacing(cal);
+    let mut evaluated: HashMap<Key, usize> = HashMap::new();
+    let mut found = Searched::default();
+    let mut used = vec![0usize; measured.len()];
+    let mut candidates: Vec<Vec<GridPoint>> = vec![start_grid(cal)];
     candidates.resize(measured.len(), candidates[0].clone());
     for _round in 0..MAX_ROUNDS {
         let mut new_specs: Vec<RunSpec> = Vec::new();
@@ -573,29 +685,9 @@ pub fn search(
                     continue;
                 }
                 used[m] += 1;
-                let v = grid_variant(*point);
-                let mut p = template.clone();
-                Person {
-                    name: String::new(),
-                    grip_force_n: point[0],
-                    push_force_n: point[1],
-                    subject_factor: point[2],
-                }
-                .apply(&mut p);
-                p.validate()
-                    .map_err(|e| plan.file.error_at("calibration", 0, e.to_string()))?;
-                let spec = RunSpec {
-                    index: runs.len() + new_specs.len(),
-                    variant: v.name.clone(),
-                    concept: v.concept.clone(),
-                    hand: CALIBRATED_HAND.into(),
-                    form: String::new(),
-                    swept: v.swept.clone(),
-                    params: p,
-                    paths: false,
-                };
+                let (v, spec) = person_run(plan, &template, *point, found.runs.len() + new_specs.len())?;
                 evaluated.insert(k, spec.index);
-                variants.push(v);
+                found.variants.push(v);
                 new_specs.push(spec);
             }
         }
@@ -603,12 +695,12 @@ pub fn search(
             break;
         }
         let (mut res, st) = execute(&new_specs);
-        stats += st;
-        runs.extend(new_specs);
-        results.append(&mut res);
+        found.stats += st;
+        found.runs.extend(new_specs);
+        found.results.append(&mut res);
         // next candidates, for each unfinished sample: finer grids around its three best points
         step = step.map(|s| s / 2.0);
-        let evals = evaluated_points(&runs, &results);
+        let evals = evaluated_points(&found.runs, &found.results);
         candidates = measured
             .iter()
             .map(|meas| {
@@ -626,12 +718,174 @@ pub fn search(
             })
             .collect();
     }
-    Ok(Searched {
-        variants,
-        runs,
-        results,
-        stats,
-    })
+    Ok(found)
+}
+
+/// A sample's search asks the coordinator for the model at a person.
+enum Ask {
+    /// Sample `m` wants the model's Wh RMS (g) at a person.
+    At(usize, GridPoint),
+    /// A sample's search has ended.
+    Done,
+}
+
+/// Tells the coordinator that a sample's search has ended, however it ends.
+struct Finished(std::sync::mpsc::Sender<Ask>);
+
+impl Drop for Finished {
+    fn drop(&mut self) {
+        let _ = self.0.send(Ask::Done);
+    }
+}
+
+/// A person of a COBYLA search, rounded to the 4 decimals its variant is
+/// named with (two persons of one name are one run).
+fn rounded(x: &[f64]) -> GridPoint {
+    clamp(std::array::from_fn(|k| (x[k] * 1e4).round() / 1e4))
+}
+
+/// The relative errors model − measured per axis.
+fn relative_errors(model: [f64; 3], meas: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|k| (model[k] - meas[k]) / meas[k])
+}
+
+/// The COBYLA search. The starting grid is run once for every sample; then
+/// per sample COBYLA ([`minimize`]) from its best grid person, with first
+/// steps of half the grid's spacing, until the target or the sample's
+/// budget (the grid included). The worst axis's error is not smooth where
+/// two axes are equally wrong (the minimum of a fit usually sits there), so
+/// COBYLA minimises a bound `t` on it instead, subject to
+/// −t ≤ (model − measured)/measured ≤ t on every axis — the minimax problem
+/// as linear constraints, which COBYLA is built for; a move of `t` alone
+/// runs nothing. Each sample's search runs in a thread of its own that only
+/// asks for model values; this thread gathers one ask of every unfinished
+/// sample into a batch, runs the batch's new persons through `execute`
+/// (persons run before, for any sample, are not run again) and answers. A
+/// sample's sequence of persons depends on its own answers only, so the
+/// runs are the same for any thread count.
+fn cobyla_search(
+    plan: &Plan,
+    cal: &Calibration,
+    measured: &[[f64; 3]],
+    execute: &mut Executor,
+) -> Result<Searched, StudyError> {
+    use std::sync::mpsc;
+    let template = plan.runs[0].params.clone();
+    let mut found = Searched::default();
+    let mut evaluated: HashMap<Key, usize> = HashMap::new();
+    let grid = start_grid(cal);
+    run_new(plan, &template, &grid, &mut evaluated, &mut found, execute)?;
+    let model_at = |found: &Searched, evaluated: &HashMap<Key, usize>, p: GridPoint| {
+        evaluated
+            .get(&key(p))
+            .and_then(|&i| found.results.get(i))
+            .and_then(|r| r.metrics())
+            .map(|mt| mt.wh_rms.to_array().map(|v| v / G))
+    };
+    let half_spacing = start_spacing(cal).map(|d| d / 2.0);
+    // a person to a hundredth of each property's range, the bound t to a tenth of a percentage point
+    let mut x_tolerance: Vec<f64> = PERSON_BOUNDS.iter().map(|(lo, hi)| 1e-2 * (hi - lo)).collect();
+    x_tolerance.push(1e-3);
+    // new runs each sample's search may still ask for
+    let mut left: Vec<usize> = vec![cal.budget_runs.saturating_sub(grid.len()); measured.len()];
+    let problems: Vec<Option<Problem>> = measured
+        .iter()
+        .zip(&left)
+        .map(|(meas, &runs)| {
+            let (s0, p0) = grid
+                .iter()
+                .filter_map(|p| model_at(&found, &evaluated, *p).map(|g| (score(g, *meas), *p)))
+                .min_by(|a, b| a.0.total_cmp(&b.0))?;
+            let mut bounds = PERSON_BOUNDS.to_vec();
+            bounds.push((0.0, 2.0 * s0 + 0.01));
+            let mut first_step = half_spacing.to_vec();
+            first_step.push(0.25 * s0 + 0.001);
+            // moves of t alone run nothing: the evaluations may outnumber the runs
+            Some(Problem {
+                bounds,
+                constraints: 6,
+                budget: 4 * runs,
+                seed: cal.seed,
+                starts: cal.starts,
+                stop_at: Some(cal.target_pct / 100.0),
+                first: Some(vec![p0[0], p0[1], p0[2], s0]),
+                first_step: Some(first_step),
+                x_tolerance: Some(x_tolerance.clone()),
+                f_tolerance: 1e-3,
+            })
+        })
+        .collect();
+    let (ask_tx, ask_rx) = mpsc::channel::<Ask>();
+    let mut failure: Option<StudyError> = None;
+    std::thread::scope(|scope| {
+        // owned here, so that a panic below drops them and no search waits on an answer forever
+        let ask_rx = ask_rx;
+        let mut answer: Vec<mpsc::Sender<Option<[f64; 3]>>> = vec![];
+        let mut live = 0;
+        for (m, (meas, problem)) in measured.iter().zip(problems).enumerate() {
+            let (tx, rx) = mpsc::channel::<Option<[f64; 3]>>();
+            answer.push(tx);
+            // a sample no grid person could be run for is not searched
+            let Some(problem) = problem else { continue };
+            live += 1;
+            let ask = ask_tx.clone();
+            scope.spawn(move || {
+                let _finished = Finished(ask.clone());
+                let mut seen: HashMap<Key, Option<[f64; 3]>> = HashMap::new();
+                let mut f = |x: &[f64]| {
+                    let p = rounded(&x[..3]);
+                    let model = *seen.entry(key(p)).or_insert_with(|| {
+                        ask.send(Ask::At(m, p)).ok().and_then(|_| rx.recv().ok().flatten())
+                    });
+                    let t = x[3];
+                    Value {
+                        objective: t,
+                        error: None,
+                        margins: match model {
+                            Some(g) => relative_errors(g, *meas).iter().flat_map(|e| [t - e, t + e]).collect(),
+                            None => vec![f64::NAN; 6],
+                        },
+                    }
+                };
+                minimize(&problem, &mut f);
+            });
+        }
+        drop(ask_tx);
+        let mut asked: Vec<Option<GridPoint>> = vec![None; measured.len()];
+        while live > 0 {
+            // one ask of every unfinished sample
+            while asked.iter().flatten().count() < live {
+                match ask_rx.recv() {
+                    Ok(Ask::At(m, p)) => asked[m] = Some(p),
+                    Ok(Ask::Done) => live -= 1,
+                    Err(_) => live = 0,
+                }
+            }
+            // a new person within the asking sample's budget
+            let mut batch: Vec<GridPoint> = vec![];
+            for (m, p) in asked.iter().enumerate() {
+                if let Some(p) = p.filter(|p| !evaluated.contains_key(&key(*p)) && !batch.contains(p)) {
+                    if left[m] > 0 {
+                        left[m] -= 1;
+                        batch.push(p);
+                    }
+                }
+            }
+            if failure.is_none() {
+                failure = run_new(plan, &template, &batch, &mut evaluated, &mut found, execute).err();
+            }
+            for (m, p) in asked.iter_mut().enumerate() {
+                if let Some(p) = p.take() {
+                    let model = model_at(&found, &evaluated, p).filter(|_| failure.is_none());
+                    let _ = answer[m].send(model);
+                }
+            }
+        }
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(found),
+    }
 }
 
 /// The study's calibration target, % (5 when not a calibration).
@@ -827,9 +1081,21 @@ fn bound_text(on: &[(&str, &str)]) -> String {
 pub fn calibration_section(plan: &Plan, best: &[Calibrated], runs: usize, hands_file: &str) -> Section {
     let target = target_pct(plan);
     let mut sec = Section::new("Calibrated operators");
+    let how = match plan.file.study.calibration.as_ref().map(|c| (c.method, c.starts)) {
+        Some((CalibrationMethod::Cobyla, starts)) => format!(
+            "COBYLA per sample on the worst axis's error, {} from the middle of the people's range{}, \
+             stopped at the target or the budget",
+            if starts == 1 { "one search" } else { "searches" },
+            if starts == 1 {
+                String::new()
+            } else {
+                format!(" and {} Latin-hypercube starts", starts - 1)
+            }
+        ),
+        _ => "a starting grid of people, then grids of half the spacing around each sample's best points".into(),
+    };
     sec.push(Block::Paragraph(Text::from(format!(
-        "{runs} runs evaluated (a starting grid of people, then grids of half the spacing around each sample's best \
-         points). Each operator is a person: grip force, push force and subject factor of the KIT hand-arm chains \
+        "{runs} runs evaluated ({how}). Each operator is a person: grip force, push force and subject factor of the KIT hand-arm chains \
          with mass, inside the ranges the chains were fitted over; no free per-axis frequency. Target: every axis \
          within ±{target} %."
     ))));

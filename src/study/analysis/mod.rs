@@ -5,6 +5,7 @@
 
 pub mod calibrate;
 pub mod measure;
+pub mod minimize;
 pub mod optimize;
 pub mod pareto;
 pub mod paths;

@@ -243,12 +243,18 @@ fn check_constraints(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Resu
 }
 
 /// The cost of an optimisation: the plan's estimate scaled from its runs as
-/// written to the baseline's runs and the budget's.
+/// written to the baseline's runs and the budget's, and, for a study
+/// without an error estimate, the rerun of the best design and the baseline
+/// with it.
 pub fn estimate(plan: &Plan, opt: &Optimize, per_design: usize) -> crate::study::expand::budget::Estimate {
     let base = plan.runs.iter().filter(|r| r.variant == BASELINE).count();
     let designs = opt.budget_runs / per_design.max(1);
-    let runs = (base + designs * per_design) as f64;
-    let scale = runs / plan.runs.len().max(1) as f64;
+    let study = &plan.file.study;
+    let rerun = if study.error_estimate { 0 } else { base + per_design };
+    let rerun_cost = rerun as f64 * crate::study::expand::budget::error_estimate_factor(true, study.error_levels);
+    let runs = (base + designs * per_design + rerun) as f64;
+    // the plan's estimate is of runs without the error estimate when the study has none
+    let scale = ((base + designs * per_design) as f64 + rerun_cost) / plan.runs.len().max(1) as f64;
     let e = plan.estimate;
     crate::study::expand::budget::Estimate {
         runs: runs as u128,

@@ -1216,6 +1216,20 @@ pub struct Calibration {
     /// Largest number of runs per measurement. Default 200.
     #[serde(default = "default_budget")]
     pub budget_runs: usize,
+    /// How the people are searched: `Grid` (the starting grid, then grids
+    /// of half the spacing around each sample's best points) or `Cobyla`
+    /// (Powell's derivative-free COBYLA from the middle of the people's
+    /// range, per sample, on the worst axis's error). Default `Grid`.
+    #[serde(default)]
+    pub method: CalibrationMethod,
+    /// `Cobyla` only: searches per sample, the first from the middle of the
+    /// range, the others from a Latin hypercube drawn with `seed` (the
+    /// budget is shared out among them). Default 1.
+    #[serde(default = "default_calibration_starts")]
+    pub starts: usize,
+    /// `Cobyla` only: seed of the starts after the first. Default 1.
+    #[serde(default = "default_calibration_seed")]
+    pub seed: u64,
     /// Starting grid of grip forces, N. Default 70, 82.5, 95 (the range's ends and middle).
     #[serde(default = "default_start_grip", deserialize_with = "start_grip")]
     pub grip_force_n: Vec<f64>,
@@ -1254,6 +1268,25 @@ fn retired_free_frequency<'de, D: serde::Deserializer<'de>>(_: D) -> Result<Opti
 
 /// Default calibration target: every axis within ±5 % of the measurement.
 pub const DEFAULT_TARGET_PCT: f64 = 5.0;
+
+/// How a calibration searches the people of its measured samples.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CalibrationMethod {
+    /// A starting grid, then grids of half the spacing around each sample's
+    /// three best points, round after round.
+    #[default]
+    Grid,
+    /// COBYLA per sample (the `cobyla` crate, as `optimize` uses it) on the
+    /// worst axis's relative error, stopped at the target.
+    Cobyla,
+}
+
+fn default_calibration_starts() -> usize {
+    1
+}
+fn default_calibration_seed() -> u64 {
+    1
+}
 
 fn default_target() -> f64 {
     DEFAULT_TARGET_PCT

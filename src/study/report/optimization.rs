@@ -31,16 +31,16 @@ pub struct Found {
     /// The best feasible objective after each design.
     pub convergence: Vec<f64>,
     /// The baseline's objective, computed as a design's.
-    pub baseline: crate::study::analysis::optimize::Value,
+    pub baseline: crate::study::analysis::minimize::Value,
 }
 
 /// Reads the search back from the runs (the same function the search ran).
 pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
     let designs = designs(plan, opt, results);
-    let trace = crate::study::analysis::optimize::Trace {
+    let trace = crate::study::analysis::minimize::Trace {
         evaluations: designs
             .iter()
-            .map(|d| crate::study::analysis::optimize::Evaluation {
+            .map(|d| crate::study::analysis::minimize::Evaluation {
                 x: d.x.clone(),
                 objective: d.value.objective,
                 error: d.value.error,
@@ -50,7 +50,7 @@ pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
             .collect(),
     };
     let index =
-        |e: &crate::study::analysis::optimize::Evaluation| trace.evaluations.iter().position(|x| std::ptr::eq(x, e));
+        |e: &crate::study::analysis::minimize::Evaluation| trace.evaluations.iter().position(|x| std::ptr::eq(x, e));
     let best = trace.best().filter(|b| b.feasible()).and_then(index);
     let ties = trace.ties().into_iter().filter_map(index).collect();
     Found {
@@ -216,7 +216,17 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
     if !opt.constraints.is_empty() {
         sec.push(Block::Table(t));
     }
-    sec.push(Block::Paragraph(ties_text(opt, s, b)));
+    let mut ties = ties_text(opt, s, b);
+    if !plan.file.study.error_estimate && b.value.error.is_some() {
+        ties = Text::from(format!(
+            "The study computes no error estimate; the best design and the baseline were run again with it \
+             ({} levels), so their objectives carry error bars, and another design ties with the best when it lies \
+             within the best's error bar. ",
+            plan.file.study.error_levels
+        ))
+        .then(ties);
+    }
+    sec.push(Block::Paragraph(ties));
     sec
 }
 

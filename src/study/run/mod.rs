@@ -166,7 +166,15 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
     let (plan, results, stats) = match (&plan.file.study.calibration, &plan.file.study.optimize) {
         (None, Some(opt)) => {
             let mut run = |specs: &[RunSpec]| execute(specs, &settings, &exec_opts);
-            let searched = crate::study::analysis::optimize::search(&plan, opt, &mut run)?;
+            // a study without an error estimate reruns its best design and the baseline with one
+            let with_errors = RunSettings {
+                error_levels: Some(plan.file.study.error_levels),
+                ..settings.clone()
+            };
+            let mut rerun = |specs: &[RunSpec]| execute(specs, &with_errors, &exec_opts);
+            let rerun: Option<&mut crate::study::analysis::calibrate::Executor> =
+                (!plan.file.study.error_estimate).then_some(&mut rerun);
+            let searched = crate::study::analysis::optimize::search(&plan, opt, &mut run, rerun)?;
             let hands = plan.hands.clone();
             let paths = opt.variables.iter().map(|v| v.path.clone()).collect();
             let evaluated = Plan {
