@@ -198,7 +198,8 @@ fn without_an_error_estimate_the_best_design_and_the_baseline_are_rerun_with_it(
         assert_eq!(a["objective_a_hv_m_s2"], b["objective_a_hv_m_s2"], "{}", a["design"]);
     }
     // only the best design carries an error bar, the one the estimate gives it
-    let best: Vec<&std::collections::HashMap<String, String>> = without.iter().filter(|r| r["best"] == "true").collect();
+    let best: Vec<&std::collections::HashMap<String, String>> =
+        without.iter().filter(|r| r["best"] == "true").collect();
     assert_eq!(best.len(), 1);
     let with_best = with.iter().find(|r| r["design"] == best[0]["design"]).unwrap();
     assert_eq!(best[0]["objective_err_m_s2"], with_best["objective_err_m_s2"]);
@@ -235,7 +236,7 @@ fn person_g(person: &str) -> [f64; 3] {
 #[test]
 fn cobyla_calibrates_as_well_as_the_grid_with_a_third_of_its_runs() {
     let d = tempfile::tempdir().unwrap();
-    // two people off the starting grid, and an operator of Table 2 this short span cannot reproduce
+    // two people off the starting grid (the metrics the model gives them)
     let mut measured = String::new();
     for (name, person) in [("a", "77,52,1.3"), ("b", "90,36,0.8")] {
         let g = person_g(person);
@@ -264,11 +265,25 @@ fn cobyla_calibrates_as_well_as_the_grid_with_a_third_of_its_runs() {
     };
     let runs = |dir: &str| csv_rows(&d.path().join(dir).join("runs.csv")).len();
     let (g, c) = (worst("grid"), worst("c1"));
-    eprintln!("grid: {} runs, worst {g:?}; cobyla: {} runs, worst {c:?}", runs("grid"), runs("c1"));
+    eprintln!(
+        "grid: {} runs, worst {g:?}; cobyla: {} runs, worst {c:?}",
+        runs("grid"),
+        runs("c1")
+    );
     for k in 0..2 {
-        assert!(c[k] <= g[k], "sample {k}: cobyla {} % against the grid's {} %", c[k], g[k]);
+        assert!(
+            c[k] <= g[k],
+            "sample {k}: cobyla {} % against the grid's {} %",
+            c[k],
+            g[k]
+        );
     }
-    assert!(3 * runs("c1") <= runs("grid"), "{} against {}", runs("c1"), runs("grid"));
+    assert!(
+        3 * runs("c1") <= runs("grid"),
+        "{} against {}",
+        runs("c1"),
+        runs("grid")
+    );
     // the same persons on 1 and 2 threads
     assert_eq!(
         read(&d.path().join("c1/calibration.csv")),

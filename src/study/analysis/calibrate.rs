@@ -834,9 +834,9 @@ fn cobyla_search(
                 let mut seen: HashMap<Key, Option<[f64; 3]>> = HashMap::new();
                 let mut f = |x: &[f64]| {
                     let p = rounded(&x[..3]);
-                    let model = *seen.entry(key(p)).or_insert_with(|| {
-                        ask.send(Ask::At(m, p)).ok().and_then(|_| rx.recv().ok().flatten())
-                    });
+                    let model = *seen
+                        .entry(key(p))
+                        .or_insert_with(|| ask.send(Ask::At(m, p)).ok().and_then(|_| rx.recv().ok().flatten()));
                     let t = x[3];
                     Value {
                         objective: t,
