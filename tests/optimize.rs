@@ -293,3 +293,38 @@ fn cobyla_calibrates_as_well_as_the_grid_with_a_third_of_its_runs() {
     let report = read(&d.path().join("c1/report.md"));
     assert!(report.contains("COBYLA per sample"), "{report}");
 }
+
+#[test]
+fn bad_cobyla_calibrations_are_refused_before_any_run() {
+    let d = tempfile::tempdir().unwrap();
+    let head =
+        "Study(title: \"cal\", baseline: Baseline(preset: \"fixed-anvil\"), hands: [PresetGrip], duration_s: 0.3,
+         window_s: 0.25, measurements: [Measurement(name: \"a\", x_g: Some(1.0), y_g: Some(0.9), z_g: Some(1.6))],";
+    let cases = [
+        ("method: Cobyla, starts: 0", "starts = 0; give 1 to 50"),
+        ("method: Cobyla, starts: 3689348814741910324", "give 1 to 50"),
+        ("method: Grid, starts: 2", "applies to method: Cobyla only"),
+        ("seed: Some(5)", "applies to method: Cobyla only"),
+        ("method: Cobyla, seed: Some(5)", "give starts > 1 or leave seed out"),
+        ("method: Cobyla, budget_runs: 30", "budget_runs = 30"),
+    ];
+    for (k, (fields, want)) in cases.iter().enumerate() {
+        let s = study(
+            d.path(),
+            &format!("bad{k}.ron"),
+            &format!("{head} calibration: Some(Calibration({fields})))"),
+        );
+        for cmd in ["check", "run"] {
+            let out = d.path().join(format!("r{k}"));
+            let mut c = mitigate();
+            c.arg(cmd).arg(&s);
+            if cmd == "run" {
+                c.arg("--out").arg(&out);
+            }
+            let a = c.assert().code(2);
+            let e = stderr_of(&a);
+            assert!(e.contains(want), "{fields}: {e}");
+            assert!(!out.exists(), "{fields}: {cmd} wrote {}", out.display());
+        }
+    }
+}

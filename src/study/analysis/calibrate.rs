@@ -11,8 +11,10 @@
 //! were fitted over — never a free per-axis frequency. First a starting
 //! grid, then grids of half the spacing around each sample's best points,
 //! round after round, until every axis is within the target error or the
-//! budget is spent. Every round's runs go through the parallel executor;
-//! runs shared by several samples are computed once.
+//! budget is spent (`method: Grid`), or the starting grid and then COBYLA
+//! per sample on the minimax fit (`method: Cobyla`, [`cobyla_search`]).
+//! Every round's runs go through the parallel executor; runs shared by
+//! several samples are computed once.
 
 use crate::metrics::AXES;
 use crate::metrics::G;
@@ -487,35 +489,45 @@ pub fn check_calibration(plan: &Plan, cal: &Calibration, measured: &[Measured]) 
         .len()
         .saturating_mul(cal.push_force_n.len())
         .saturating_mul(cal.subject_factor.len());
+    let max_starts = crate::study::expand::optimize::MAX_STARTS;
+    let refuse = |field: &str, message: String| Err(plan.file.error_at(field, 0, message));
     match cal.method {
-        CalibrationMethod::Grid if cal.starts != 1 => {
-            return Err(plan.file.error_at(
-                "starts",
-                0,
-                format!(
-                    "calibration starts = {} applies to method: Cobyla only; the grid starts from its starting \
-                     grid (leave starts out, or set method: Cobyla)",
-                    cal.starts
-                ),
-            ))
-        }
-        CalibrationMethod::Cobyla if cal.starts == 0 || cal.budget_runs < grid + per_start * cal.starts => {
-            return Err(plan.file.error_at(
-                "starts",
-                0,
-                format!(
-                    "calibration with method: Cobyla, starts = {} and budget_runs = {}: the budget holds the starting \
-                     grid ({grid} persons) and at least {per_start} runs per start; give starts ≥ 1 and \
-                     budget_runs ≥ {}",
-                    cal.starts,
-                    cal.budget_runs,
-                    grid + per_start * cal.starts.max(1)
-                ),
-            ))
-        }
-        _ => {}
+        CalibrationMethod::Grid if cal.starts != 1 || cal.seed.is_some() => refuse(
+            if cal.starts != 1 { "starts" } else { "seed" },
+            format!(
+                "calibration {} applies to method: Cobyla only; the grid starts from its starting grid \
+                 (leave it out, or set method: Cobyla)",
+                if cal.starts != 1 {
+                    format!("starts = {}", cal.starts)
+                } else {
+                    format!("seed = {:?}", cal.seed)
+                }
+            ),
+        ),
+        CalibrationMethod::Cobyla if cal.starts == 0 || cal.starts > max_starts => refuse(
+            "starts",
+            format!("calibration starts = {}; give 1 to {max_starts}", cal.starts),
+        ),
+        CalibrationMethod::Cobyla if cal.starts == 1 && cal.seed.is_some() => refuse(
+            "seed",
+            format!(
+                "calibration seed = {:?} draws the starts after the first, and starts = 1; give starts > 1 or \
+                 leave seed out",
+                cal.seed
+            ),
+        ),
+        CalibrationMethod::Cobyla if cal.budget_runs < grid.saturating_add(per_start * cal.starts) => refuse(
+            "budget_runs",
+            format!(
+                "calibration budget_runs = {} with method: Cobyla and starts = {}: the budget holds the starting \
+                 grid ({grid} persons) and at least {per_start} runs per start; give budget_runs ≥ {}",
+                cal.budget_runs,
+                cal.starts,
+                grid.saturating_add(per_start * cal.starts)
+            ),
+        ),
+        _ => Ok(measured),
     }
-    Ok(measured)
 }
 
 /// What a calibration search evaluated: its own variants (one per grid
@@ -805,7 +817,7 @@ fn cobyla_search(
                 bounds,
                 constraints: 6,
                 budget: 4 * runs,
-                seed: cal.seed,
+                seed: cal.seed.unwrap_or(1),
                 starts: cal.starts,
                 stop_at: Some(cal.target_pct / 100.0),
                 first: Some(vec![p0[0], p0[1], p0[2], s0]),
@@ -1083,9 +1095,8 @@ pub fn calibration_section(plan: &Plan, best: &[Calibrated], runs: usize, hands_
     let mut sec = Section::new("Calibrated operators");
     let how = match plan.file.study.calibration.as_ref().map(|c| (c.method, c.starts)) {
         Some((CalibrationMethod::Cobyla, starts)) => format!(
-            "COBYLA per sample on the worst axis's error, {} from the middle of the people's range{}, \
-             stopped at the target or the budget",
-            if starts == 1 { "one search" } else { "searches" },
+            "the starting grid of people, then COBYLA per sample on the worst axis's error from its best grid \
+             person{}, stopped at the target or the budget",
             if starts == 1 {
                 String::new()
             } else {

@@ -307,6 +307,7 @@ pub fn search(
     // the variants after the baseline are the trace's designs, in order (an invalid design failed above)
     let best = trace
         .best()
+        .filter(|b| b.feasible())
         .and_then(|b| trace.evaluations.iter().position(|e| std::ptr::eq(e, b)))
         .map(|k| variants[k + 1].name.clone());
     if let (Some(rerun), Some(best)) = (rerun, best) {

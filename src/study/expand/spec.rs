@@ -1218,18 +1218,21 @@ pub struct Calibration {
     pub budget_runs: usize,
     /// How the people are searched: `Grid` (the starting grid, then grids
     /// of half the spacing around each sample's best points) or `Cobyla`
-    /// (Powell's derivative-free COBYLA from the middle of the people's
-    /// range, per sample, on the worst axis's error). Default `Grid`.
+    /// (the starting grid, then Powell's derivative-free COBYLA per sample
+    /// from its best grid person, on the worst axis's error). Default `Grid`.
     #[serde(default)]
     pub method: CalibrationMethod,
-    /// `Cobyla` only: searches per sample, the first from the middle of the
-    /// range, the others from a Latin hypercube drawn with `seed` (the
-    /// budget is shared out among them). Default 1.
+    /// `Cobyla` only: searches per sample, 1 to 50: the first from the
+    /// sample's best person of the starting grid, the others from a Latin
+    /// hypercube drawn with `seed` (each start has an equal share of the
+    /// evaluations; a start that ends early leaves its runs to the next).
+    /// Default 1.
     #[serde(default = "default_calibration_starts")]
     pub starts: usize,
-    /// `Cobyla` only: seed of the starts after the first. Default 1.
-    #[serde(default = "default_calibration_seed")]
-    pub seed: u64,
+    /// `Cobyla` with `starts` > 1 only: seed of the starts after the first,
+    /// e.g. `Some(7)`. Default none (seed 1).
+    #[serde(default)]
+    pub seed: Option<u64>,
     /// Starting grid of grip forces, N. Default 70, 82.5, 95 (the range's ends and middle).
     #[serde(default = "default_start_grip", deserialize_with = "start_grip")]
     pub grip_force_n: Vec<f64>,
@@ -1282,9 +1285,6 @@ pub enum CalibrationMethod {
 }
 
 fn default_calibration_starts() -> usize {
-    1
-}
-fn default_calibration_seed() -> u64 {
     1
 }
 
