@@ -140,6 +140,11 @@ fn bad_optimisations_are_refused_before_any_run() {
         ),
         ("metric: AHv", "metric: Loudness", "Loudness"),
         (
+            "metric: AHv, over: Mean",
+            "metric: AHdPlusK, over: Worst",
+            "over: Worst has no meaning for it",
+        ),
+        (
             "over: Mean),",
             "over: Mean), constraints: [TighteningRatio(7)],",
             "constraint TighteningRatio(7.0)",
@@ -327,4 +332,48 @@ fn bad_cobyla_calibrations_are_refused_before_any_run() {
             assert!(!out.exists(), "{fields}: {cmd} wrote {}", out.display());
         }
     }
+}
+
+#[test]
+fn the_objective_a_hd_plus_k_is_the_declared_emission_of_each_design_s_operators() {
+    let d = tempfile::tempdir().unwrap();
+    let body = read(&data("optimize.ron")).replace("metric: AHv", "metric: AHdPlusK");
+    let f = study(d.path(), "ahd.ron", &body);
+    run(&f, &d.path().join("r"), &["--no-cache"]);
+    let runs = csv_rows(&d.path().join("r/runs.csv"));
+    let designs = csv_rows(&d.path().join("r/optimization.csv"));
+    assert!(designs.len() >= 4);
+    for row in &designs {
+        // the design's two operators: a_hd their mean a_hv, K = 1.65 times their standard deviation
+        let a: Vec<f64> = runs
+            .iter()
+            .filter(|r| r["variant"] == row["design"])
+            .map(|r| num(&r["a_hv"]))
+            .collect();
+        assert_eq!(a.len(), 2, "{}", row["design"]);
+        let mean = (a[0] + a[1]) / 2.0;
+        let sd = ((a[0] - mean).powi(2) + (a[1] - mean).powi(2)).sqrt();
+        let want = mean + 1.65 * sd;
+        let got = num(&row["objective_a_hd_plus_k_m_s2"]);
+        assert!(
+            (got - want).abs() <= 1e-9 * want,
+            "{}: {got} against {want}",
+            row["design"]
+        );
+    }
+    let report = read(&d.path().join("r/report.md"));
+    assert!(report.contains("K = 1.65·s_R"), "{report}");
+    // K needs two operators
+    let one = body.replace(
+        "hands: [Preset(\"sample-1\"), Preset(\"sample-4\")]",
+        "hands: [Preset(\"sample-1\")]",
+    );
+    assert_ne!(one, body);
+    let f = study(d.path(), "one.ron", &one);
+    let c = mitigate().arg("check").arg(&f).assert().code(2);
+    assert!(
+        stderr_of(&c).contains("needs at least 2 operators in form `float`"),
+        "{}",
+        stderr_of(&c)
+    );
 }

@@ -32,7 +32,7 @@ pub fn design_name(concept: &str, k: usize) -> String {
 fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
     let c = r.computed()?;
     let (v, err_pct) = match m {
-        Metric::AHv => (
+        Metric::AHv | Metric::AHdPlusK => (
             c.metrics.a_hv,
             c.errors.as_ref().and_then(|e| e.a_hv.map(|x| x.err_pct)),
         ),
@@ -49,6 +49,33 @@ fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
         }
     };
     Some((v, err_pct.map(|p| (p / 100.0 * v).abs())))
+}
+
+/// a_hd + K of the operators' a_hv values (one run each, m/s²) as a type
+/// test declares them ([`crate::declaration::declare`] with its default
+/// rule: K = 1.65·s_R), NaN when it cannot be declared (fewer than two
+/// operators, a value not positive). Its error bar, when every value has
+/// one: a bound on the change of a_hd + K when each value moves by up to
+/// its error e_i — the mean moves by at most the mean of the e_i, and the
+/// standard deviation by at most |e|/√(n − 1) (it is a norm of the
+/// deviations from the mean, divided by √(n − 1), and centring does not
+/// lengthen a vector), so K by at most 1.65 times that.
+pub fn declared(vals: &[(f64, Option<f64>)]) -> (f64, Option<f64>) {
+    let rule = crate::declaration::Rule::default();
+    let series: Vec<(String, Vec<f64>)> = vals
+        .iter()
+        .enumerate()
+        .map(|(k, v)| (k.to_string(), vec![v.0]))
+        .collect();
+    let Some(d) = crate::declaration::declare(&series, &rule) else {
+        return (f64::NAN, None);
+    };
+    let n = vals.len() as f64;
+    let errors: Option<Vec<f64>> = vals.iter().map(|v| v.1).collect();
+    let bound = errors.map(|e| {
+        e.iter().sum::<f64>() / n + rule.coverage * e.iter().map(|x| x * x).sum::<f64>().sqrt() / (n - 1.0).sqrt()
+    });
+    (d.a_hd_ms2 + d.k_ms2, bound)
 }
 
 /// Mass a design adds to the tool, kg: the axial absorber (an isolated
@@ -89,6 +116,7 @@ pub fn design_value(
         }
         let vals: Vec<(f64, Option<f64>)> = vals.into_iter().flatten().collect();
         let (v, e) = match opt.objective.over {
+            _ if opt.objective.metric == Metric::AHdPlusK => declared(&vals),
             Over::Mean => {
                 let n = vals.len() as f64;
                 let errs: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
@@ -329,4 +357,37 @@ pub fn search(
         results,
         stats,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hd_plus_k_is_the_operators_mean_plus_1_65_times_their_spread() {
+        // 4 and 6 m/s²: a_hd = 5, s_R = √2, K = 1.65·√2
+        let (v, e) = declared(&[(4.0, Some(0.1)), (6.0, Some(0.3))]);
+        assert!((v - (5.0 + 1.65 * 2f64.sqrt())).abs() < 1e-12, "{v}");
+        let bound = e.unwrap();
+        assert!((bound - (0.2 + 1.65 * (0.1f64.powi(2) + 0.3f64.powi(2)).sqrt())).abs() < 1e-12);
+        // the bound holds for every move of the values within their errors (the corners and inside)
+        let vals = [(4.0, 0.1), (6.0, 0.3), (5.5, 0.2)];
+        let (v0, e0) = declared(&vals.map(|(a, e)| (a, Some(e))));
+        let e0 = e0.unwrap();
+        for mask in 0..27u32 {
+            let moved: Vec<(f64, Option<f64>)> = vals
+                .iter()
+                .enumerate()
+                .map(|(k, (a, e))| {
+                    let s = [-1.0, 0.0, 1.0][((mask / 3u32.pow(k as u32)) % 3) as usize];
+                    (a + s * e, None)
+                })
+                .collect();
+            let (v1, _) = declared(&moved);
+            assert!((v1 - v0).abs() <= e0 + 1e-12, "{mask}: {v1} vs {v0} ± {e0}");
+        }
+        // one operator declares nothing; a missing error leaves the bound out
+        assert!(declared(&[(4.0, Some(0.1))]).0.is_nan());
+        assert_eq!(declared(&[(4.0, Some(0.1)), (6.0, None)]).1, None);
+    }
 }

@@ -81,6 +81,9 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
             format!("starts = {}; give 1 to {MAX_STARTS}", opt.starts),
         ));
     }
+    if opt.objective.metric == Metric::AHdPlusK {
+        check_declared(plan, opt, &template)?;
+    }
     let per_design = template.len();
     let least = per_design * (opt.variables.len() + 2);
     if opt.budget_runs < least || opt.budget_runs > MAX_BUDGET_RUNS {
@@ -95,6 +98,42 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
         ));
     }
     Ok(per_design)
+}
+
+/// The objective a_hd + K: over the operators already (`over: Mean`), and
+/// K needs at least two of them in every form.
+fn check_declared(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(), StudyError> {
+    let err = |needle: &str, message: String| plan.file.error_at(needle, 0, format!("optimize: {message}"));
+    if opt.objective.over != Over::Mean {
+        return Err(err(
+            "over",
+            "objective a_hd + K (metric: AHdPlusK) is a statistic of the operators (their mean a_hv plus 1.65 times \
+             their spread), so over: Worst has no meaning for it; write over: Mean"
+                .into(),
+        ));
+    }
+    let mut forms: Vec<&str> = template.iter().map(|r| r.form.as_str()).collect();
+    forms.sort_unstable();
+    forms.dedup();
+    for f in forms {
+        let n = template.iter().filter(|r| r.form == f).count();
+        if n < 2 {
+            return Err(err(
+                "AHdPlusK",
+                format!(
+                    "objective a_hd + K needs at least 2 operators{}: K is 1.65 times their spread, and {} has {n}; \
+                     give the study (or the form) more `hands`",
+                    if f.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" in form `{f}`")
+                    },
+                    if f.is_empty() { "the study" } else { "it" }
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The error of an optimisation's field, located at `needle`.

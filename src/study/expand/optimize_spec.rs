@@ -77,6 +77,11 @@ pub enum Metric {
     WhRmsX,
     WhRmsY,
     WhRmsZ,
+    /// The declared emission with its uncertainty over the operators,
+    /// a_hd + K ([`crate::declaration::declare`]: a_hd the operators' mean
+    /// a_hv, K = 1.65·s_R with s_R their standard deviation; one run per
+    /// operator). Needs `over: Mean` and at least 2 operators per form.
+    AHdPlusK,
 }
 
 impl Metric {
@@ -86,6 +91,7 @@ impl Metric {
             Metric::WhRmsX => "wh_rms_x",
             Metric::WhRmsY => "wh_rms_y",
             Metric::WhRmsZ => "wh_rms_z",
+            Metric::AHdPlusK => "a_hd_plus_k",
         }
     }
 }

@@ -144,6 +144,9 @@ fn objective(d: &Design) -> String {
 pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
     let mut sec = Section::new(crate::study::report::answer::HEADING);
     let over = match opt.objective.over {
+        _ if opt.objective.metric == crate::study::expand::optimize::Metric::AHdPlusK => {
+            "the operators as a type test declares them: their mean a_hv plus K = 1.65·s_R, one run each"
+        }
         Over::Mean => "the mean over the operators",
         Over::Worst => "the worst operator",
     };
