@@ -215,6 +215,12 @@ fn without_an_error_estimate_the_best_design_and_the_baseline_are_rerun_with_it(
         .all(|r| r["objective_err_m_s2"].is_empty()));
     let report = read(&d.path().join("without/report.md"));
     assert!(report.contains("run again with it (2 levels)"), "{report}");
+    // the manifest says which levels the reruns used
+    let m: serde_json::Value = serde_json::from_str(&read(&d.path().join("without/manifest.json"))).unwrap();
+    assert_eq!(m["error_levels"], serde_json::Value::Null);
+    assert_eq!(m["rerun_error_levels"], 2);
+    let m: serde_json::Value = serde_json::from_str(&read(&d.path().join("with/manifest.json"))).unwrap();
+    assert!(m.get("rerun_error_levels").is_none());
 }
 
 /// The Wh RMS (g) per axis of the fixed-anvil model with a person, 0.3 s.

@@ -761,6 +761,34 @@ fn relative_errors(model: [f64; 3], meas: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|k| (model[k] - meas[k]) / meas[k])
 }
 
+/// A sample's COBYLA problem: the person and the bound t on the worst
+/// axis's relative error, from the sample's best grid person `best` (its
+/// score, the person), with `runs` new runs to spend.
+fn fit_problem(cal: &Calibration, best: (f64, GridPoint), runs: usize) -> Problem {
+    let (s0, p0) = best;
+    let mut bounds = PERSON_BOUNDS.to_vec();
+    bounds.push((0.0, 2.0 * s0 + 0.01));
+    // first steps of half the grid's spacing, and a quarter of the start's error for t
+    let mut first_step = start_spacing(cal).map(|d| d / 2.0).to_vec();
+    first_step.push(0.25 * s0 + 0.001);
+    // a person to a hundredth of each property's range, the bound t to a tenth of a percentage point
+    let mut x_tolerance: Vec<f64> = PERSON_BOUNDS.iter().map(|(lo, hi)| 1e-2 * (hi - lo)).collect();
+    x_tolerance.push(1e-3);
+    Problem {
+        bounds,
+        constraints: 6,
+        // moves of t alone run nothing: the evaluations may outnumber the runs
+        budget: 4 * runs,
+        seed: cal.seed.unwrap_or(1),
+        starts: cal.starts,
+        stop_at: Some(cal.target_pct / 100.0),
+        first: Some(vec![p0[0], p0[1], p0[2], s0]),
+        first_step: Some(first_step),
+        x_tolerance: Some(x_tolerance),
+        f_tolerance: 1e-3,
+    }
+}
+
 /// The COBYLA search. The starting grid is run once for every sample; then
 /// per sample COBYLA ([`minimize`]) from its best grid person, with first
 /// steps of half the grid's spacing, until the target or the sample's
@@ -794,37 +822,16 @@ fn cobyla_search(
             .and_then(|r| r.metrics())
             .map(|mt| mt.wh_rms.to_array().map(|v| v / G))
     };
-    let half_spacing = start_spacing(cal).map(|d| d / 2.0);
-    // a person to a hundredth of each property's range, the bound t to a tenth of a percentage point
-    let mut x_tolerance: Vec<f64> = PERSON_BOUNDS.iter().map(|(lo, hi)| 1e-2 * (hi - lo)).collect();
-    x_tolerance.push(1e-3);
     // new runs each sample's search may still ask for
     let mut left: Vec<usize> = vec![cal.budget_runs.saturating_sub(grid.len()); measured.len()];
     let problems: Vec<Option<Problem>> = measured
         .iter()
-        .zip(&left)
-        .map(|(meas, &runs)| {
-            let (s0, p0) = grid
+        .map(|meas| {
+            let best = grid
                 .iter()
                 .filter_map(|p| model_at(&found, &evaluated, *p).map(|g| (score(g, *meas), *p)))
                 .min_by(|a, b| a.0.total_cmp(&b.0))?;
-            let mut bounds = PERSON_BOUNDS.to_vec();
-            bounds.push((0.0, 2.0 * s0 + 0.01));
-            let mut first_step = half_spacing.to_vec();
-            first_step.push(0.25 * s0 + 0.001);
-            // moves of t alone run nothing: the evaluations may outnumber the runs
-            Some(Problem {
-                bounds,
-                constraints: 6,
-                budget: 4 * runs,
-                seed: cal.seed.unwrap_or(1),
-                starts: cal.starts,
-                stop_at: Some(cal.target_pct / 100.0),
-                first: Some(vec![p0[0], p0[1], p0[2], s0]),
-                first_step: Some(first_step),
-                x_tolerance: Some(x_tolerance.clone()),
-                f_tolerance: 1e-3,
-            })
+            Some(fit_problem(cal, best, left[0]))
         })
         .collect();
     let (ask_tx, ask_rx) = mpsc::channel::<Ask>();

@@ -565,6 +565,10 @@ fn write_manifest(
         mechanism: plan.mechanism_forms(),
         scheme: plan.file.study.scheme,
         error_levels: plan.file.study.error_estimate.then_some(plan.file.study.error_levels),
+        rerun_error_levels: (plan.file.study.optimize.is_some()
+            && !plan.file.study.error_estimate
+            && results.iter().any(|r| r.computed().is_some_and(|c| c.errors.is_some())))
+        .then_some(plan.file.study.error_levels),
         runs: results
             .iter()
             .map(|r| ManifestRun {

@@ -64,6 +64,11 @@ pub struct Manifest {
     pub scheme: crate::params::IntegrationScheme,
     #[serde(default)]
     pub error_levels: Option<u8>,
+    /// An optimisation without the study's error estimate: the step levels
+    /// its best design and the baseline were run again with (their runs'
+    /// hashes are those of the reruns).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rerun_error_levels: Option<u8>,
     pub runs: Vec<ManifestRun>,
 }
 
