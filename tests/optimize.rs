@@ -383,3 +383,65 @@ fn the_objective_a_hd_plus_k_is_the_declared_emission_of_each_design_s_operators
         stderr_of(&c)
     );
 }
+
+/// a_hd + K of values with error bars, and the bound on its error (as the
+/// tool documents it: the smaller of the joint and the separate bounds).
+fn declared(v: &[(f64, f64)]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().map(|x| x.0).sum::<f64>() / n;
+    let sd = (v.iter().map(|x| (x.0 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let norm = v.iter().map(|x| x.1 * x.1).sum::<f64>().sqrt();
+    let joint = norm * (1.0 / n + 1.65 * 1.65 / (n - 1.0)).sqrt();
+    let apart = v.iter().map(|x| x.1).sum::<f64>() / n + 1.65 * norm / (n - 1.0).sqrt();
+    (mean + 1.65 * sd, joint.min(apart))
+}
+
+#[test]
+fn a_hd_plus_k_takes_the_worst_form_and_the_highest_upper_end_of_the_forms() {
+    let d = tempfile::tempdir().unwrap();
+    let body = read(&data("optimize.ron"))
+        .replace("metric: AHv", "metric: AHdPlusK")
+        .replace(
+            "forms: [Form(name: \"float\", overrides: [Mechanism(FloatingAnvil)])],",
+            "forms: [Form(name: \"float\", overrides: [Mechanism(FloatingAnvil)]),
+                 Form(name: \"float3\", overrides: [Mechanism(FloatingAnvil)],
+                      hands: Some([Preset(\"sample-2\"), Preset(\"sample-3\"), Preset(\"sample-5\")]))],",
+        );
+    assert!(body.contains("float3"));
+    let f = study(d.path(), "two.ron", &body.replace("budget_runs: 32", "budget_runs: 40"));
+    run(&f, &d.path().join("r"), &["--no-cache"]);
+    let runs = csv_rows(&d.path().join("r/runs.csv"));
+    let designs = csv_rows(&d.path().join("r/optimization.csv"));
+    assert!(designs.len() >= 5);
+    for row in &designs {
+        let per_form: Vec<(f64, f64)> = ["float", "float3"]
+            .iter()
+            .map(|form| {
+                let v: Vec<(f64, f64)> = runs
+                    .iter()
+                    .filter(|r| r["variant"] == row["design"] && r["form"] == *form)
+                    .map(|r| {
+                        let a = num(&r["a_hv"]);
+                        (a, (a * num(&r["a_hv_err_pct"]) / 100.0).abs())
+                    })
+                    .collect();
+                assert_eq!(v.len(), if *form == "float" { 2 } else { 3 });
+                declared(&v)
+            })
+            .collect();
+        let worst = per_form.iter().map(|x| x.0).fold(f64::NAN, f64::max);
+        let upper = per_form.iter().map(|x| x.0 + x.1).fold(f64::NAN, f64::max);
+        let (got, err) = (num(&row["objective_a_hd_plus_k_m_s2"]), num(&row["objective_err_m_s2"]));
+        assert!(
+            (got - worst).abs() <= 1e-9 * worst,
+            "{}: {got} against {worst}",
+            row["design"]
+        );
+        assert!(
+            (err - (upper - worst)).abs() <= 1e-9 * worst,
+            "{}: ± {err} against {}",
+            row["design"],
+            upper - worst
+        );
+    }
+}

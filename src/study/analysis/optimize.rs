@@ -51,15 +51,31 @@ fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
     Some((v, err_pct.map(|p| (p / 100.0 * v).abs())))
 }
 
+/// The largest of values with error bars, and its error bar: how far the
+/// largest can lie above it, max(v_i + e_i) − max v_i (the largest value's
+/// own bar when it also has the largest upper end; wider when another
+/// value, within its bar, could be the largest). NaN for no values; no bar
+/// when a value has none.
+pub fn worst_of(vals: &[(f64, Option<f64>)]) -> (f64, Option<f64>) {
+    let top = vals.iter().map(|v| v.0).fold(f64::NAN, f64::max);
+    let upper: Option<Vec<f64>> = vals.iter().map(|v| v.1.map(|e| v.0 + e)).collect();
+    let error = upper
+        .filter(|u| !u.is_empty())
+        .map(|u| u.iter().copied().fold(f64::NEG_INFINITY, f64::max) - top);
+    (top, error)
+}
+
 /// a_hd + K of the operators' a_hv values (one run each, m/s²) as a type
 /// test declares them ([`crate::declaration::declare`] with its default
 /// rule: K = 1.65·s_R), NaN when it cannot be declared (fewer than two
 /// operators, a value not positive). Its error bar, when every value has
-/// one: a bound on the change of a_hd + K when each value moves by up to
-/// its error e_i — the mean moves by at most the mean of the e_i, and the
-/// standard deviation by at most |e|/√(n − 1) (it is a norm of the
-/// deviations from the mean, divided by √(n − 1), and centring does not
-/// lengthen a vector), so K by at most 1.65 times that.
+/// one: a bound on the change of a_hd + K when each value moves by δ_i,
+/// |δ_i| ≤ e_i. The mean moves by m = mean(δ), the standard deviation (a
+/// norm of the deviations from the mean over √(n − 1)) by at most
+/// |δ − m|/√(n − 1), and |δ − m|² = |δ|² − n·m² ≤ |e|² − n·m²; so the change
+/// is at most m + c·√(|e|² − n·m²)/√(n − 1) ≤ |e|·√(1/n + c²/(n − 1))
+/// (Cauchy–Schwarz), c = 1.65, and also at most mean(e) + c·|e|/√(n − 1)
+/// (the terms apart); the smaller of the two.
 pub fn declared(vals: &[(f64, Option<f64>)]) -> (f64, Option<f64>) {
     let rule = crate::declaration::Rule::default();
     let series: Vec<(String, Vec<f64>)> = vals
@@ -72,8 +88,12 @@ pub fn declared(vals: &[(f64, Option<f64>)]) -> (f64, Option<f64>) {
     };
     let n = vals.len() as f64;
     let errors: Option<Vec<f64>> = vals.iter().map(|v| v.1).collect();
+    let c = rule.coverage;
     let bound = errors.map(|e| {
-        e.iter().sum::<f64>() / n + rule.coverage * e.iter().map(|x| x * x).sum::<f64>().sqrt() / (n - 1.0).sqrt()
+        let norm = e.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let joint = norm * (1.0 / n + c * c / (n - 1.0)).sqrt();
+        let apart = e.iter().sum::<f64>() / n + c * norm / (n - 1.0).sqrt();
+        joint.min(apart)
     });
     (d.a_hd_ms2 + d.k_ms2, bound)
 }
@@ -101,9 +121,8 @@ pub fn design_value(
             forms.push(&s.form);
         }
     }
-    let mut objective = f64::NEG_INFINITY;
-    let mut error: Option<f64> = None;
     let mut failed = runs.is_empty();
+    let mut per_form: Vec<(f64, Option<f64>)> = vec![];
     for f in &forms {
         let vals: Vec<Option<(f64, Option<f64>)>> = runs
             .iter()
@@ -125,17 +144,12 @@ pub fn design_value(
                     errs.map(|e| e.iter().sum::<f64>() / n),
                 )
             }
-            Over::Worst => vals
-                .iter()
-                .copied()
-                .max_by(|a, b| a.0.total_cmp(&b.0))
-                .unwrap_or((f64::NAN, None)),
+            Over::Worst => worst_of(&vals),
         };
-        if v > objective {
-            objective = v;
-            error = e;
-        }
+        failed |= v.is_nan();
+        per_form.push((v, e));
     }
+    let (mut objective, error) = worst_of(&per_form);
     if failed {
         objective = f64::NAN;
     }
@@ -364,12 +378,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_worst_of_values_with_error_bars_reaches_the_highest_upper_end() {
+        // 6.0 ± 0.1 is the largest, but 5.9 ± 3 could lie up to 8.9
+        let (v, e) = worst_of(&[(6.0, Some(0.1)), (5.9, Some(3.0))]);
+        assert_eq!(v, 6.0);
+        assert!((e.unwrap() - 2.9).abs() < 1e-12);
+        assert_eq!(worst_of(&[(6.0, Some(0.5)), (5.0, Some(0.1))]), (6.0, Some(0.5)));
+        assert_eq!(worst_of(&[(6.0, Some(0.5)), (5.0, None)]).1, None);
+        assert!(worst_of(&[]).0.is_nan());
+    }
+
+    #[test]
     fn a_hd_plus_k_is_the_operators_mean_plus_1_65_times_their_spread() {
         // 4 and 6 m/s²: a_hd = 5, s_R = √2, K = 1.65·√2
         let (v, e) = declared(&[(4.0, Some(0.1)), (6.0, Some(0.3))]);
         assert!((v - (5.0 + 1.65 * 2f64.sqrt())).abs() < 1e-12, "{v}");
-        let bound = e.unwrap();
-        assert!((bound - (0.2 + 1.65 * (0.1f64.powi(2) + 0.3f64.powi(2)).sqrt())).abs() < 1e-12);
+        let norm = (0.1f64.powi(2) + 0.3f64.powi(2)).sqrt();
+        let want = (norm * (0.5f64 + 1.65 * 1.65).sqrt()).min(0.2 + 1.65 * norm);
+        assert!((e.unwrap() - want).abs() < 1e-12, "{e:?} against {want}");
+        // three operators: s_R with n − 1 = 2
+        let (v, e) = declared(&[(4.0, Some(0.1)), (6.0, Some(0.1)), (8.0, Some(0.1))]);
+        assert!((v - (6.0 + 1.65 * 2.0)).abs() < 1e-12, "{v}");
+        let norm = 0.03f64.sqrt();
+        let want = (norm * (1.0 / 3.0 + 1.65f64 * 1.65 / 2.0).sqrt()).min(0.1 + 1.65 * norm / 2f64.sqrt());
+        assert!((e.unwrap() - want).abs() < 1e-12, "{e:?} against {want}");
         // the bound holds for every move of the values within their errors (the corners and inside)
         let vals = [(4.0, 0.1), (6.0, 0.3), (5.5, 0.2)];
         let (v0, e0) = declared(&vals.map(|(a, e)| (a, Some(e))));
@@ -386,6 +418,23 @@ mod tests {
             let (v1, _) = declared(&moved);
             assert!((v1 - v0).abs() <= e0 + 1e-12, "{mask}: {v1} vs {v0} ± {e0}");
         }
+        // the bound is reached: one value up by its error, one down, as far as 27 moves show
+        let worst = (0..27u32)
+            .map(|mask| {
+                let moved: Vec<(f64, Option<f64>)> = vals
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (a, e))| {
+                        (
+                            a + [-1.0, 0.0, 1.0][((mask / 3u32.pow(k as u32)) % 3) as usize] * e,
+                            None,
+                        )
+                    })
+                    .collect();
+                (declared(&moved).0 - v0).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst > 0.5 * e0, "{worst} against the bound {e0}");
         // one operator declares nothing; a missing error leaves the bound out
         assert!(declared(&[(4.0, Some(0.1))]).0.is_nan());
         assert_eq!(declared(&[(4.0, Some(0.1)), (6.0, None)]).1, None);

@@ -119,7 +119,7 @@ fn check_declared(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<
         let n = template.iter().filter(|r| r.form == f).count();
         if n < 2 {
             return Err(err(
-                "AHdPlusK",
+                "hands",
                 format!(
                     "objective a_hd + K needs at least 2 operators{}: K is 1.65 times their spread, and {} has {n}; \
                      give the study (or the form) more `hands`",
