@@ -822,8 +822,9 @@ fn cobyla_search(
             .and_then(|r| r.metrics())
             .map(|mt| mt.wh_rms.to_array().map(|v| v / G))
     };
-    // new runs each sample's search may still ask for
-    let mut left: Vec<usize> = vec![cal.budget_runs.saturating_sub(grid.len()); measured.len()];
+    // the new runs a sample's search may ask for, and those it still may
+    let per_sample = cal.budget_runs.saturating_sub(grid.len());
+    let mut left: Vec<usize> = vec![per_sample; measured.len()];
     let problems: Vec<Option<Problem>> = measured
         .iter()
         .map(|meas| {
@@ -831,7 +832,7 @@ fn cobyla_search(
                 .iter()
                 .filter_map(|p| model_at(&found, &evaluated, *p).map(|g| (score(g, *meas), *p)))
                 .min_by(|a, b| a.0.total_cmp(&b.0))?;
-            Some(fit_problem(cal, best, left[0]))
+            Some(fit_problem(cal, best, per_sample))
         })
         .collect();
     let (ask_tx, ask_rx) = mpsc::channel::<Ask>();
