@@ -16,7 +16,7 @@ pub mod render;
 pub mod rows;
 pub mod tables;
 
-use crate::metrics::{Spectrum, AXES, AXIS_NAMES};
+use crate::metrics::{Spectrum, AXIS_NAMES};
 use crate::study::analysis::measure::{self, Measured};
 use crate::study::expand::{Plan, BASELINE};
 use crate::study::report::content::{document, rank_rows, Figures};
@@ -500,14 +500,14 @@ fn draw_sensitivity(
         "total-order index ST"
     };
     plots::sensitivity(
-        &dir.join("sensitivity"),
+        &dir.join(names::SENSITIVITY_FIGURE),
         &format!("{} sensitivity ({hand})", a.method),
         label,
         &params,
         &series,
     )?;
     figures.items.push((
-        "sensitivity".into(),
+        names::SENSITIVITY_FIGURE.into(),
         format!(
             "{} by parameter and output ({hand}), with the bootstrap 95 % interval",
             if a.method == "Morris" {
@@ -728,12 +728,12 @@ fn draw_figures(
     if !reductions.is_empty() {
         let changes: Vec<(String, [f64; 3])> = reductions.into_iter().map(|(n, r)| (n, r.map(|v| -v))).collect();
         plots::changes(
-            &dir.join(stem("reductions")),
+            &dir.join(stem(names::REDUCTIONS_FIGURE)),
             "Per-axis Wh RMS change by variant (best first)",
             &changes,
         )?;
         figures.items.push((
-            stem("reductions"),
+            stem(names::REDUCTIONS_FIGURE),
             "Per-axis change of the Wh-weighted RMS against each variant's reference (the baseline unless named), mean over hands (below zero = less vibration)"
                 .into(),
         ));
@@ -758,13 +758,13 @@ fn draw_figures(
     if trade.len() > 1 {
         let metric = crate::study::store::columns::runs::metric_column(plan.tightening_metric);
         plots::pareto(
-            &dir.join(stem("pareto")),
+            &dir.join(stem(names::PARETO_FIGURE)),
             "Vibration against tightening",
             metric,
             &trade,
         )?;
         figures.items.push((
-            stem("pareto"),
+            stem(names::PARETO_FIGURE),
             format!(
                 "a_hv reduction against tightening ratio ({metric}, against the reference), mean over hands; \
                  the reference at (0, 1), the Pareto front joined (its points marked only where the reduction \
@@ -781,12 +781,12 @@ fn draw_figures(
     }
     if !band_series.is_empty() {
         plots::bands(
-            &dir.join(stem("bands")),
+            &dir.join(stem(names::BANDS_FIGURE)),
             "One-third-octave band spectrum at the sensor",
             &band_series,
         )?;
         figures.items.push((
-            stem("bands"),
+            stem(names::BANDS_FIGURE),
             "One-third-octave band RMS (ISO 5349-1 bands 6.3-1250 Hz), Wh-weighted (solid) and unweighted (dashed), \
              power mean over hands; the baseline (grey) beneath the variants; bands more than three decades below \
              the strongest are left out"
@@ -837,7 +837,7 @@ fn draw_axis_spectra(
     let axis_names = AXIS_NAMES;
     // the whole kept range, so that no line near the peak search limit is cut
     let max_hz = study.metrics.spectrum_max_hz.max(study.metrics.peak_max_hz);
-    for (k, axis) in AXES.iter().enumerate() {
+    for (k, base) in names::SPECTRA_FIGURES.iter().enumerate() {
         let owned: Vec<(String, Spectrum)> = series(k)?.into_iter().map(|(l, s)| (l, wh_weighted(&s))).collect();
         if owned.is_empty() {
             continue;
@@ -849,8 +849,7 @@ fn draw_axis_spectra(
                 spectrum: s,
             })
             .collect();
-        let base = format!("spectra_{axis}");
-        let stem = form.map_or(base.clone(), |f| names::form_figure(&base, f));
+        let stem = form.map_or(base.to_string(), |f| names::form_figure(base, f));
         let caption = format!(
             "Wh-weighted amplitude spectrum (the weighting the ranking uses) on a logarithmic axis, {} axis, {} Hz low-pass, mean over hands, up to {max_hz} Hz; the baseline (grey, wide) beneath the variants",
             axis_names[k], study.metrics.lowpass_hz

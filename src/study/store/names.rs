@@ -64,19 +64,30 @@ pub const CONVERGENCE_FIGURE: &str = "convergence";
 /// An optimisation's objective against one constraint (`objective_vs.<margin column>`).
 pub const TRADE_FIGURE: &str = "objective_vs";
 
+/// The Wh-weighted spectra, one per axis (x, y, z).
+pub const SPECTRA_FIGURES: [&str; 3] = ["spectra_x", "spectra_y", "spectra_z"];
+/// Every variant's a_hv and per-axis change.
+pub const REDUCTIONS_FIGURE: &str = "reductions";
+/// The one-third-octave Wh bands.
+pub const BANDS_FIGURE: &str = "bands";
+/// Vibration against tightening, the Pareto front marked.
+pub const PARETO_FIGURE: &str = "pareto";
+/// A design's sensitivity indices.
+pub const SENSITIVITY_FIGURE: &str = "sensitivity";
+
 /// The stems of the figures; each is written as `<stem>.png` and `<stem>.svg`.
 pub const FIGURE_STEMS: [&str; 11] = [
     CONVERGENCE_FIGURE,
     TRADE_FIGURE,
     FORMS_FIGURE,
     VALIDATION_FIGURE,
-    "spectra_x",
-    "spectra_y",
-    "spectra_z",
-    "reductions",
-    "bands",
-    "pareto",
-    "sensitivity",
+    SPECTRA_FIGURES[0],
+    SPECTRA_FIGURES[1],
+    SPECTRA_FIGURES[2],
+    REDUCTIONS_FIGURE,
+    BANDS_FIGURE,
+    PARETO_FIGURE,
+    SENSITIVITY_FIGURE,
 ];
 
 /// The extensions of a figure's files.
@@ -91,12 +102,12 @@ pub fn form_figure(stem: &str, form: &str) -> String {
 /// The figures drawn once per form (a study with forms) or per constraint
 /// (an optimisation's `objective_vs`): the stems that take a suffix.
 const SUFFIXED_STEMS: [&str; 7] = [
-    "spectra_x",
-    "spectra_y",
-    "spectra_z",
-    "reductions",
-    "bands",
-    "pareto",
+    SPECTRA_FIGURES[0],
+    SPECTRA_FIGURES[1],
+    SPECTRA_FIGURES[2],
+    REDUCTIONS_FIGURE,
+    BANDS_FIGURE,
+    PARETO_FIGURE,
     TRADE_FIGURE,
 ];
 
