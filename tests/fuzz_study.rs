@@ -188,7 +188,7 @@ fn check_case(path: &Path, source: String) -> Result<(), String> {
     let outcome = std::panic::catch_unwind(|| {
         let file = parse_study(path, source)?;
         let checked = check(file)?;
-        check_inputs(&checked.plan)
+        check_inputs(&checked.plan).map(|_| ())
     });
     let took = t.elapsed();
     match outcome {

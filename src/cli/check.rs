@@ -11,7 +11,7 @@ pub fn check(study: PathBuf) -> Result<u8> {
     for w in &plan.warnings {
         eprintln!("warning: {}: {w}", study.display());
     }
-    mitigate::study::run::check_inputs(plan)?;
+    let per_design = mitigate::study::run::check_inputs(plan)?;
     let notes = notes(plan);
     let verdict = if notes.is_empty() {
         "ok".to_string()
@@ -69,9 +69,8 @@ pub fn check(study: PathBuf) -> Result<u8> {
             checked.runs
         ),
     }
-    match &plan.file.study.optimize {
-        Some(opt) => {
-            let per_design = mitigate::study::expand::optimize::check(plan, opt)?;
+    match (&plan.file.study.optimize, per_design) {
+        (Some(opt), Some(per_design)) => {
             println!(
                 "optimize: `{}` over {} variables, at most {} designs × {per_design} runs (the budget's {} runs) \
                  after the baseline's; the variants as written are not run",
@@ -83,7 +82,7 @@ pub fn check(study: PathBuf) -> Result<u8> {
             let e = mitigate::study::expand::optimize::estimate(plan, opt, per_design);
             println!("estimate: {}", e.describe());
         }
-        None => println!("estimate: {}", plan.estimate.describe()),
+        _ => println!("estimate: {}", plan.estimate.describe()),
     }
     if !notes.is_empty() {
         println!("notes:");

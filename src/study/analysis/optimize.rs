@@ -251,7 +251,9 @@ pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design
 
 /// The search of a study's optimisation: the baseline's runs, then
 /// COBYLA over the concept's variables, each design run for every operator
-/// of every form through `execute` (in parallel, with the cache). With
+/// of every form through `execute` (in parallel, with the cache), each
+/// design `per_design` runs (as [`crate::study::expand::optimize::check`],
+/// which the caller has run, returns it). With
 /// `rerun` (a study without an error estimate), the best design's runs and
 /// the baseline's are run again through it, with the error estimate, and
 /// their results replace the first ones (the same values, now with their
@@ -259,10 +261,10 @@ pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design
 pub fn search(
     plan: &Plan,
     opt: &Optimize,
+    per_design: usize,
     execute: &mut Executor,
     rerun: Option<&mut Executor>,
 ) -> Result<Searched, StudyError> {
-    let per_design = crate::study::expand::optimize::check(plan, opt)?;
     let mut stats = ExecStats::default();
     let mut runs: Vec<RunSpec> = plan.runs.iter().filter(|r| r.variant == BASELINE).cloned().collect();
     for (k, r) in runs.iter_mut().enumerate() {

@@ -121,7 +121,8 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
         }
     }
     let confirmed = opts.confirm_large || plan.file.study.confirm_large;
-    match &plan.file.study.optimize {
+    // an optimisation: the runs of one design, checked once here
+    let per_design = match &plan.file.study.optimize {
         // an optimisation's runs are its budget (and the baseline's), not the variants as written
         Some(opt) => {
             if opts.shard.is_some() {
@@ -133,9 +134,13 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
             }
             let per_design = crate::study::expand::optimize::check(&plan, opt)?;
             crate::study::expand::optimize::estimate(&plan, opt, per_design).check_confirmed(confirmed)?;
+            per_design
         }
-        None => plan.estimate.check_confirmed(confirmed)?,
-    }
+        None => {
+            plan.estimate.check_confirmed(confirmed)?;
+            0
+        }
+    };
     // measurements (records read and analysed once) and calibration settings
     // are checked before anything runs
     let measured = measure::load(&plan)?;
@@ -174,7 +179,7 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
             let mut rerun = |specs: &[RunSpec]| execute(specs, &with_errors, &exec_opts);
             let rerun: Option<&mut crate::study::analysis::calibrate::Executor> =
                 (!plan.file.study.error_estimate).then_some(&mut rerun);
-            let searched = crate::study::analysis::optimize::search(&plan, opt, &mut run, rerun)?;
+            let searched = crate::study::analysis::optimize::search(&plan, opt, per_design, &mut run, rerun)?;
             let hands = plan.hands.clone();
             let paths = opt.variables.iter().map(|v| v.path.clone()).collect();
             let evaluated = Plan {
@@ -208,17 +213,19 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
     })
 }
 
-/// Everything `mitigate check` verifies beyond the plan: the measurements
-/// (records read and analysed) and the calibration settings.
-pub fn check_inputs(plan: &Plan) -> Result<(), StudyError> {
-    if let Some(opt) = &plan.file.study.optimize {
-        crate::study::expand::optimize::check(plan, opt)?;
-    }
+/// Everything `mitigate check` verifies beyond the plan: an optimisation,
+/// the measurements (records read and analysed) and the calibration
+/// settings. Returns the runs of one design when the study optimises.
+pub fn check_inputs(plan: &Plan) -> Result<Option<usize>, StudyError> {
+    let per_design = match &plan.file.study.optimize {
+        Some(opt) => Some(crate::study::expand::optimize::check(plan, opt)?),
+        None => None,
+    };
     let measured = measure::load(plan)?;
     if let Some(cal) = &plan.file.study.calibration {
         calibrate::check_calibration(plan, cal, &measured)?;
     }
-    Ok(())
+    Ok(per_design)
 }
 
 /// Parses a shard `I/N` (1 ≤ I ≤ N), as `--shard` takes it.
