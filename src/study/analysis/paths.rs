@@ -157,9 +157,13 @@ fn forms(plan: &Plan) -> Vec<String> {
     }
 }
 
-/// The report's section "Where the vibration comes from", when the runs decomposed it.
-pub fn section(plan: &Plan, results: &[RunResult]) -> Option<Section> {
-    if !results.iter().any(|r| r.computed().is_some_and(|c| c.paths.is_some())) {
+/// The report's section "Where the vibration comes from", for the forms
+/// `shown` keeps, when their runs decomposed it.
+pub fn section(plan: &Plan, results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<Section> {
+    if !results
+        .iter()
+        .any(|r| shown(&r.form) && r.computed().is_some_and(|c| c.paths.is_some()))
+    {
         return None;
     }
     let mut sec = Section::new("Where the vibration comes from");
@@ -184,7 +188,7 @@ pub fn section(plan: &Plan, results: &[RunResult]) -> Option<Section> {
         &["form", "variant", "axial blow's share x", "y", "z", "a_hv"],
         &Align::columns("llrrrr"),
     );
-    for form in forms(plan) {
+    for form in forms(plan).into_iter().filter(|f| shown(f)) {
         let (base, n) = mean_shares(results, &form, BASELINE);
         if n == 0 {
             continue;

@@ -293,7 +293,7 @@ fn ranking_report(
         out,
     )?;
     insert_declaration(&mut doc, declared);
-    insert_paths(&mut doc, plan, results);
+    insert_paths(&mut doc, plan, results, &|_| true);
     // the answer first, for a study that compares concepts (a sensitivity study's design points are not concepts)
     if plan.design.is_none() && plan.variants.len() > 1 {
         let model = forms::Part {
@@ -327,9 +327,10 @@ fn declaration_part(plan: &Plan, results: &[RunResult], dir: &Path) -> Result<Op
     Ok(declaration::section(plan, &rows, declaration::measured(plan).as_ref()))
 }
 
-/// Where the vibration comes from goes after the baseline and the declaration.
-fn insert_paths(doc: &mut Document, plan: &Plan, results: &[RunResult]) {
-    if let Some(s) = crate::study::analysis::paths::section(plan, results) {
+/// Where the vibration comes from, for the forms `shown` keeps, goes after
+/// the baseline and the declaration.
+fn insert_paths(doc: &mut Document, plan: &Plan, results: &[RunResult], shown: &dyn Fn(&str) -> bool) {
+    if let Some(s) = crate::study::analysis::paths::section(plan, results, shown) {
         let at = ["Declaration", "Baseline"]
             .iter()
             .find_map(|h| doc.sections.iter().position(|s| s.heading == *h))
@@ -430,12 +431,9 @@ fn forms_report(
     let mut doc = content::forms_document(plan, results, &parts, &figures, out)?;
     insert_declaration(&mut doc, declared);
     // where the vibration comes from, in the supported forms (the rejected ones' paths are in paths.csv)
-    let supported: Vec<RunResult> = results
-        .iter()
-        .filter(|r| admissible.iter().any(|a| a.form.name == r.form))
-        .cloned()
-        .collect();
-    insert_paths(&mut doc, plan, &supported);
+    insert_paths(&mut doc, plan, results, &|form| {
+        admissible.iter().any(|a| a.form.name == form)
+    });
     write_documents(&doc, dir)?;
     let mut top = vec![];
     for p in &parts {
