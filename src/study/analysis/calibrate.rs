@@ -354,6 +354,11 @@ struct Evaluated {
     model_g: [f64; 3],
 }
 
+/// A finished run's Wh RMS per axis, g.
+fn model_g(r: &RunResult) -> Option<[f64; 3]> {
+    r.metrics().map(|mt| mt.wh_rms.to_array().map(|v| v / G))
+}
+
 /// The finished runs with their grid points, read from their resolved parameters.
 fn evaluated_points(runs: &[RunSpec], results: &[RunResult]) -> Vec<Evaluated> {
     results
@@ -362,7 +367,7 @@ fn evaluated_points(runs: &[RunSpec], results: &[RunResult]) -> Vec<Evaluated> {
             Some(Evaluated {
                 run: r.index,
                 hz: grid_point(&runs.get(r.index)?.params),
-                model_g: r.metrics()?.wh_rms.to_array().map(|v| v / G),
+                model_g: model_g(r)?,
             })
         })
         .collect()
@@ -686,30 +691,26 @@ fn grid_search(
     let mut candidates: Vec<Vec<GridPoint>> = vec![start_grid(cal)];
     candidates.resize(measured.len(), candidates[0].clone());
     for _round in 0..MAX_ROUNDS {
-        let mut new_specs: Vec<RunSpec> = Vec::new();
+        // each sample's new points, within its budget (a point another sample took first is not counted again)
+        let mut batch: Vec<GridPoint> = vec![];
+        let mut taken: std::collections::HashSet<Key> = std::collections::HashSet::new();
         for (m, cands) in candidates.iter().enumerate() {
             for point in cands {
                 if used[m] >= cal.budget_runs {
                     break;
                 }
                 let k = key(*point);
-                if evaluated.contains_key(&k) {
+                if evaluated.contains_key(&k) || !taken.insert(k) {
                     continue;
                 }
                 used[m] += 1;
-                let (v, spec) = person_run(plan, &template, *point, found.runs.len() + new_specs.len())?;
-                evaluated.insert(k, spec.index);
-                found.variants.push(v);
-                new_specs.push(spec);
+                batch.push(*point);
             }
         }
-        if new_specs.is_empty() {
+        if batch.is_empty() {
             break;
         }
-        let (mut res, st) = execute(&new_specs);
-        found.stats += st;
-        found.runs.extend(new_specs);
-        found.results.append(&mut res);
+        run_new(plan, &template, &batch, &mut evaluated, &mut found, execute)?;
         // next candidates, for each unfinished sample: finer grids around its three best points
         step = step.map(|s| s / 2.0);
         let evals = evaluated_points(&found.runs, &found.results);
@@ -819,8 +820,7 @@ fn cobyla_search(
         evaluated
             .get(&key(p))
             .and_then(|&i| found.results.get(i))
-            .and_then(|r| r.metrics())
-            .map(|mt| mt.wh_rms.to_array().map(|v| v / G))
+            .and_then(model_g)
     };
     // the new runs a sample's search may ask for, and those it still may
     let per_sample = cal.budget_runs.saturating_sub(grid.len());
