@@ -31,6 +31,7 @@ fn main() {
             metrics: s.metrics.clone(),
             daily_hours: s.daily_hours,
             error_levels: s.error_estimate.then_some(s.error_levels),
+            replicas: s.replicas.as_ref().map(|r| r.plan()),
         };
         let run = |lanes: usize| {
             let opts = ExecOptions {

@@ -125,6 +125,7 @@ fn small_study(c: &mut Criterion) {
         metrics: MetricsConfig::default(),
         daily_hours: 1.0,
         error_levels: None,
+        replicas: None,
     };
     let mut g = c.benchmark_group("study");
     g.sample_size(10);

@@ -573,6 +573,237 @@ fn bars_of(series: &[[f64; 8]], base: &Outcome) -> ErrorBars {
     }
 }
 
+/// How a configuration is replicated: `count` runs, replica r with the
+/// return spring's preload moved by [`crate::uncertainty::replica_nudge`]
+/// (seed, r, nudge) of itself; a configuration whose step bias is checked
+/// also runs its first `check_replicas` replicas as [`BiasCheck`] says.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReplicaPlan {
+    pub count: usize,
+    /// Largest relative nudge of the preload.
+    pub nudge: f64,
+    pub seed: u64,
+    /// Replicas of the step-bias check, 1 ..= `count`.
+    pub check_replicas: usize,
+}
+
+/// How a step bias is checked: the published Euler against the converged
+/// scheme at the same step (the converged scheme changes by less than
+/// 0.5 % when its step is halved, so the difference is the published
+/// step's bias), the converged scheme against itself at dt/2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BiasCheck {
+    /// The same step, the converged scheme: the difference is the bias.
+    Converged,
+    /// Half the step, the same scheme: the first-order bias at dt is twice the difference.
+    HalfStep,
+}
+
+impl BiasCheck {
+    /// The check of a run of `scheme`.
+    pub fn of(scheme: crate::params::IntegrationScheme) -> Self {
+        match scheme {
+            crate::params::IntegrationScheme::PublishedEuler => Self::Converged,
+            crate::params::IntegrationScheme::Converged => Self::HalfStep,
+        }
+    }
+
+    /// The check run of `p`.
+    pub fn params(self, p: &Params) -> Params {
+        let mut q = p.clone();
+        match self {
+            Self::Converged => q.integration.scheme = crate::params::IntegrationScheme::Converged,
+            Self::HalfStep => q.integration.dt_s /= 2.0,
+        }
+        q
+    }
+
+    /// The bias of the value at the study's step per unit of the
+    /// difference between it and the check.
+    pub fn bias_per_difference(self) -> f64 {
+        match self {
+            Self::Converged => 1.0,
+            Self::HalfStep => crate::uncertainty::FIRST_ORDER_BIAS_PER_DIFFERENCE,
+        }
+    }
+}
+
+impl ReplicaPlan {
+    /// Replica `r`'s parameters: the preload nudged (replica 0 is `params` as written).
+    pub fn params(&self, params: &Params, r: usize) -> Params {
+        let mut p = params.clone();
+        p.hammer.spring_preload_n *= 1.0 + crate::uncertainty::replica_nudge(self.seed, r, self.nudge);
+        p
+    }
+
+    /// The runs of a configuration: its replicas, then (when `checked`) the
+    /// step-bias check of its first `check_replicas`.
+    fn runs(&self, params: &Params, checked: bool) -> Vec<Params> {
+        let r = self.count.max(1);
+        let mut runs: Vec<Params> = (0..r).map(|k| self.params(params, k)).collect();
+        if checked {
+            let check = BiasCheck::of(params.integration.scheme);
+            runs.extend((0..self.check_replicas.clamp(1, r)).map(|k| check.params(&self.params(params, k))));
+        }
+        runs
+    }
+
+    /// The replicas of a configuration from the values of its [`Self::runs`].
+    fn replicas(&self, params: &Params, mut values: Vec<[f64; 8]>) -> Replicas {
+        let r = self.count.max(1);
+        let check = (values.len() > r).then(|| StepCheck {
+            kind: BiasCheck::of(params.integration.scheme),
+            values: values.split_off(r),
+        });
+        Replicas {
+            nudges: (0..r)
+                .map(|k| crate::uncertainty::replica_nudge(self.seed, k, self.nudge))
+                .collect(),
+            at_dt: values,
+            check,
+        }
+    }
+}
+
+/// The values of a configuration's replicas ([`REPLICA_VALUES`] each): at
+/// its step, and its step-bias check where it was run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Replicas {
+    /// Each replica's relative preload nudge (0 for replica 0).
+    pub nudges: Vec<f64>,
+    #[serde(with = "nan_as_null")]
+    pub at_dt: Vec<[f64; 8]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub check: Option<StepCheck>,
+}
+
+/// Replica values as JSON stores them: a value a run lacks (NaN) as null,
+/// read back as NaN (JSON has no NaN).
+mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[[f64; 8]], s: S) -> Result<S::Ok, S::Error> {
+        let opt: Vec<[Option<f64>; 8]> = v.iter().map(|r| r.map(|x| x.is_finite().then_some(x))).collect();
+        opt.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 8]>, D::Error> {
+        let opt: Vec<[Option<f64>; 8]> = Vec::deserialize(d)?;
+        Ok(opt.into_iter().map(|r| r.map(|x| x.unwrap_or(f64::NAN))).collect())
+    }
+}
+
+/// A step-bias check's runs: how, and each one's values (the first replicas').
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepCheck {
+    pub kind: BiasCheck,
+    #[serde(with = "nan_as_null")]
+    pub values: Vec<[f64; 8]>,
+}
+
+/// What each replica records, in this order: Wh RMS x, y, z, a_hv (m/s²),
+/// energy per blow (J), peak torque per blow (N m), angular impulse per
+/// blow (N m s), time to target (s); a value the run lacks is NaN.
+pub const REPLICA_VALUES: [&str; 8] = [
+    "wh_rms_x",
+    "wh_rms_y",
+    "wh_rms_z",
+    "a_hv",
+    "energy_per_blow_j",
+    "peak_torque_nm",
+    "impulse_per_blow_nms",
+    "time_to_target_s",
+];
+
+impl Replicas {
+    /// Value `k` ([`REPLICA_VALUES`]) of every replica at dt.
+    pub fn at_dt(&self, k: usize) -> Vec<f64> {
+        self.at_dt.iter().map(|v| v[k]).collect()
+    }
+    /// Value `k` of every check run, when checked.
+    pub fn checked(&self, k: usize) -> Option<Vec<f64>> {
+        self.check.as_ref().map(|c| c.values.iter().map(|v| v[k]).collect())
+    }
+    /// The replica mean of value `k` at dt (NaN when a replica lacks it).
+    pub fn mean(&self, k: usize) -> f64 {
+        self.at_dt.iter().map(|v| v[k]).sum::<f64>() / self.at_dt.len().max(1) as f64
+    }
+
+    /// `o` (replica 0's outcome) with the configuration's values: the
+    /// replicas' means of the Wh RMS per axis and a_hv (in m/s² and g, and
+    /// the exposure from that a_hv) and of the per-blow values (none when a
+    /// replica lacks one). Its bands, peaks, spectra and the rest of its
+    /// summary stay replica 0's.
+    pub fn with_means(&self, mut o: Outcome, daily_hours: f64) -> Outcome {
+        let m = &mut o.metrics;
+        m.wh_rms = crate::metrics::Xyz::from_array(std::array::from_fn(|k| self.mean(k)));
+        m.wh_rms_g = crate::metrics::Xyz::from_array(m.wh_rms.to_array().map(|v| v / crate::metrics::G));
+        m.a_hv = self.mean(3);
+        m.a_hv_g = m.a_hv / crate::metrics::G;
+        m.exposure = crate::metrics::exposure(m.a_hv, daily_hours);
+        let t = &mut o.summary.tightening;
+        let mean = |k: usize| Some(self.mean(k)).filter(|v| v.is_finite());
+        t.energy_per_blow_j = mean(4);
+        t.peak_torque_nm = mean(5);
+        t.impulse_per_blow_nms = mean(6);
+        t.time_to_target_s = mean(7);
+        o
+    }
+}
+
+/// Runs every configuration of `params` as `plan`'s replicas in SIMD lanes
+/// (all runs of all configurations in one [`run_batch`]), those with
+/// `checked[k]` with their step-bias check, those with `paths[k]` with
+/// replica 0 decomposed into its transfer paths ([`run_paths`], one at a
+/// time): replica 0's outcome (the configuration as written, its spectra
+/// and summary) with the replicas' means ([`Replicas::with_means`]) and
+/// every replica's values. A configuration fails when any of its runs fails.
+pub fn run_batch_replicated(
+    params: &[&Params],
+    checked: &[bool],
+    paths: &[bool],
+    cfg: &MetricsConfig,
+    daily_hours: f64,
+    plan: &ReplicaPlan,
+    width: usize,
+) -> Vec<Result<(Outcome, Replicas), SimError>> {
+    let per: Vec<Vec<Params>> = params.iter().zip(checked).map(|(p, c)| plan.runs(p, *c)).collect();
+    // replica 0 of a decomposed configuration runs alone, the rest in lanes
+    let decomposed: Vec<Option<Result<Outcome, SimError>>> = params
+        .iter()
+        .zip(paths)
+        .map(|(p, d)| d.then(|| run_paths(p, cfg, daily_hours)))
+        .collect();
+    let all: Vec<&Params> = per
+        .iter()
+        .zip(paths)
+        .flat_map(|(runs, d)| runs.iter().skip(usize::from(*d)))
+        .collect();
+    let mut outs = run_batch(&all, cfg, daily_hours, width).into_iter();
+    params
+        .iter()
+        .zip(&per)
+        .zip(decomposed)
+        .map(|((p, runs), first)| {
+            let mut outcomes: Vec<Result<Outcome, SimError>> = first.into_iter().collect();
+            let rest = runs.len() - outcomes.len();
+            outcomes.extend(outs.by_ref().take(rest));
+            let mut first = None;
+            let mut values = Vec::with_capacity(runs.len());
+            for o in outcomes {
+                let o = o?;
+                values.push(bar_values(&o));
+                first.get_or_insert(o);
+            }
+            let replicas = plan.replicas(p, values);
+            Ok((
+                replicas.with_means(first.expect("at least one run"), daily_hours),
+                replicas,
+            ))
+        })
+        .collect()
+}
+
 /// Runs `params` to the end with metrics.
 pub fn run(params: &Params, cfg: &MetricsConfig, daily_hours: f64) -> Result<Outcome, SimError> {
     run_with(params, cfg, daily_hours, &mut ())

@@ -39,6 +39,9 @@ pub const NO_EFFECT_PCT: f64 = 5.0;
 /// The largest replica nudge that is still physically negligible (relative).
 pub const MAX_NUDGE: f64 = 1e-4;
 
+/// The most replicas a study may ask of one configuration.
+pub const MAX_REPLICAS: usize = 1000;
+
 /// Two-sided 95 % quantile of Student's t with `df` degrees of freedom
 /// (fractional `df`, as Welch–Satterthwaite gives, is rounded down, which
 /// errs wide). Beyond the table, the Cornish–Fisher expansion in 1/df
@@ -171,6 +174,27 @@ pub fn over_operators(per_operator: &[Interval]) -> Option<OverOperators> {
     })
 }
 
+/// Intervals of several configurations of one kind (one variant's
+/// operators) with their replica scatter pooled: each replica mean keeps its
+/// value, its standard error becomes the pooled standard deviation
+/// √(Σ df_k·sd_k² / Σ df_k) over √n_k, on Σ df_k degrees of freedom — the
+/// scatter as the whole group measures it, where two replicas alone say little.
+pub fn pooled(per: &[Interval]) -> Vec<Interval> {
+    let df: f64 = per.iter().map(|i| i.df).sum();
+    if df <= 0.0 || per.iter().any(|i| !i.u.is_finite()) {
+        return per.to_vec();
+    }
+    // sd_k² = u_k²·n_k with n_k = df_k + 1 replicas
+    let var = per.iter().map(|i| i.df * i.u * i.u * (i.df + 1.0)).sum::<f64>() / df;
+    per.iter()
+        .map(|i| Interval {
+            value: i.value,
+            u: (var / (i.df + 1.0)).sqrt(),
+            df,
+        })
+        .collect()
+}
+
 /// Welch–Satterthwaite: the degrees of freedom of a sum of variance terms
 /// (each with its own), (Σv)² / Σ(v²/df). Terms with no variance add none.
 fn welch_df(terms: impl Iterator<Item = (f64, f64)>) -> f64 {
@@ -188,16 +212,21 @@ fn welch_df(terms: impl Iterator<Item = (f64, f64)>) -> f64 {
     }
 }
 
-/// A step bias: the replica means at dt and at dt/2 compared.
+/// A step bias: the replica means at the study's step and of a check (at
+/// dt/2, or with the converged scheme at the same step) compared.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StepBias {
-    /// value(dt) − value(dt/2).
+    /// value(study's step) − value(check).
     pub difference: f64,
-    /// The difference's standard uncertainty, √(u_dt² + u_dt/2²).
+    /// The difference's standard uncertainty, √(u_dt² + u_check²).
     pub u: f64,
     pub df: f64,
     /// Whether the difference exceeds its own 95 % half-width: a bias found.
     pub found: bool,
+    /// The bias at the study's step per unit of the difference: 2 for a
+    /// first-order scheme against itself at dt/2
+    /// ([`FIRST_ORDER_BIAS_PER_DIFFERENCE`]), 1 against a converged scheme.
+    pub factor: f64,
 }
 
 /// The step bias of a value from its replicas at dt and at dt/2.
@@ -205,29 +234,56 @@ pub fn step_bias(coarse: &Interval, fine: &Interval) -> StepBias {
     let difference = coarse.value - fine.value;
     let u = (coarse.u * coarse.u + fine.u * fine.u).sqrt();
     let df = welch_df([(coarse.u * coarse.u, coarse.df), (fine.u * fine.u, fine.df)].into_iter());
-    let found = difference.abs() > t95(df) * u;
-    StepBias {
-        difference,
-        u,
-        df,
-        found,
-    }
+    StepBias::from_difference(
+        Interval {
+            value: difference,
+            u,
+            df,
+        },
+        FIRST_ORDER_BIAS_PER_DIFFERENCE,
+    )
 }
 
+/// The step bias of the coarse value from a difference between dt and
+/// dt/2, per unit of that difference: a first-order scheme's error at dt is
+/// twice what halving the step removes (Richardson, rᵖ/(rᵖ − 1) with r = 2, p = 1).
+pub const FIRST_ORDER_BIAS_PER_DIFFERENCE: f64 = 2.0;
+
 impl StepBias {
-    /// `value` with the bias counted: where it was found, its size is a
-    /// systematic error (its square added to u² with the difference's own
-    /// uncertainty); where it was not, it is bounded by its uncertainty alone.
-    /// No safety factor either way.
+    /// The bias of a difference (with its uncertainty) scaled by `factor`:
+    /// found where the difference exceeds its own 95 % half-width.
+    pub fn from_difference(d: Interval, factor: f64) -> Self {
+        StepBias {
+            difference: d.value,
+            u: d.u,
+            df: d.df,
+            found: d.value.abs() > t95(d.df) * d.u,
+            factor,
+        }
+    }
+
+    /// The bias of the value at the study's step.
+    pub fn bias(&self) -> f64 {
+        self.factor * self.difference
+    }
+
+    /// `value` with the bias counted: where it was found, it is a
+    /// systematic error ([`Self::bias`], its square added to u² with the
+    /// square of its own uncertainty); where it was not, it is bounded by
+    /// that uncertainty alone. No safety factor either way.
     pub fn applied(&self, value: Interval) -> Interval {
-        let bias2 = if self.found {
-            self.difference * self.difference
-        } else {
-            0.0
-        };
-        let extra = bias2 + self.u * self.u;
-        let u = (value.u * value.u + extra).sqrt();
-        let df = welch_df([(value.u * value.u, value.df), (extra, self.df)].into_iter());
+        let u_bias = self.factor * self.u;
+        // a found bias is a fixed systematic term (no degrees of freedom of its own)
+        let systematic = if self.found { self.bias() * self.bias() } else { 0.0 };
+        let u = (value.u * value.u + u_bias * u_bias + systematic).sqrt();
+        let df = welch_df(
+            [
+                (value.u * value.u, value.df),
+                (u_bias * u_bias, self.df),
+                (systematic, f64::INFINITY),
+            ]
+            .into_iter(),
+        );
         Interval {
             value: value.value,
             u,
@@ -249,46 +305,47 @@ pub enum Verdict {
 }
 
 /// The verdict on a change interval (%), with a practical threshold (%) for
-/// "no effect" and the replica count the interval rests on.
-pub fn verdict(change: &Interval, threshold: f64, replicas: usize) -> Verdict {
+/// "no effect" and the replica count the interval rests on; `fixed_var` is
+/// the part of u² more replicas do not shrink (a step bias found).
+pub fn verdict(change: &Interval, threshold: f64, replicas: usize, fixed_var: f64) -> Verdict {
     let h = change.half_width();
     let m = change.value.abs();
+    // a change too small to matter is no effect, even where resolved
+    if m + h < threshold {
+        return Verdict::NoEffect { threshold };
+    }
     if m > h {
         return Verdict::Changes {
             change: change.value,
             half_width: h,
         };
     }
-    if m + h < threshold {
-        return Verdict::NoEffect { threshold };
-    }
     Verdict::Unresolved {
-        replicas: replicas_needed(change, threshold, replicas),
+        replicas: replicas_needed(change, threshold, replicas, fixed_var),
     }
 }
 
 /// The replicas an unresolved change needs: the fewest R' > R for which the
 /// observed scatter would give a half-width below |mean| (zero excluded) or
-/// below threshold − |mean| (no effect), the standard error shrinking as
-/// √(R/R') and the degrees of freedom growing as R'/R. `usize::MAX` when
-/// neither is reached by [`MAX_REPLICAS_NEEDED`].
-fn replicas_needed(change: &Interval, threshold: f64, replicas: usize) -> usize {
+/// below threshold − |mean| (no effect), the scatter's part of u² shrinking
+/// as R/R' (`fixed_var` not at all) and the degrees of freedom growing as
+/// R'/R. `usize::MAX` when neither is reached by [`MAX_REPLICAS`]: replicas
+/// alone cannot decide it.
+fn replicas_needed(change: &Interval, threshold: f64, replicas: usize, fixed_var: f64) -> usize {
     let m = change.value.abs();
     let target = m.max(threshold - m);
     let r = replicas.max(2) as f64;
     if target.is_nan() || target <= 0.0 || !change.u.is_finite() {
         return usize::MAX;
     }
-    (replicas + 1..=MAX_REPLICAS_NEEDED)
+    let scatter = (change.u * change.u - fixed_var).max(0.0);
+    (replicas + 1..=MAX_REPLICAS)
         .find(|&n| {
             let scale = n as f64 / r;
-            t95(change.df * scale) * change.u / scale.sqrt() < target
+            t95(change.df * scale) * (fixed_var + scatter / scale).sqrt() < target
         })
         .unwrap_or(usize::MAX)
 }
-
-/// The largest replica count [`verdict`] names as needed.
-pub const MAX_REPLICAS_NEEDED: usize = 100_000;
 
 /// Replicas that fall into two distinct blow patterns.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -448,8 +505,19 @@ mod tests {
         };
         let b = step_bias(&coarse, &noise);
         assert!(!b.found);
+        // not found: bounded by its uncertainty (first order: twice the difference's)
         let v = b.applied(coarse);
-        assert!((v.u - (0.01f64 + 0.02).sqrt()).abs() < 1e-12);
+        assert!((v.u - (0.01f64 + 4.0 * 0.02).sqrt()).abs() < 1e-12);
+        // against a converged check, the difference is the bias
+        let c = StepBias::from_difference(
+            Interval {
+                value: 0.05,
+                u: 0.1f64.hypot(0.1),
+                df: 14.0,
+            },
+            1.0,
+        );
+        assert!((c.applied(coarse).u - (0.01f64 + 0.02).sqrt()).abs() < 1e-12);
         let shifted = Interval {
             value: 11.0,
             u: 0.1,
@@ -457,9 +525,32 @@ mod tests {
         };
         let b = step_bias(&coarse, &shifted);
         assert!(b.found);
+        // found: the first-order bias at dt, twice what halving removed
+        assert_eq!(b.bias(), -2.0);
         let v = b.applied(coarse);
-        assert!((v.u - (0.01f64 + 1.0 + 0.02).sqrt()).abs() < 1e-12);
-        assert!(v.covers(11.0));
+        assert!((v.u - (0.01f64 + 4.0 + 4.0 * 0.02).sqrt()).abs() < 1e-12);
+        // the exact value a first-order scheme heads for, 10 + 2·1, is covered
+        assert!(v.covers(12.0));
+    }
+
+    #[test]
+    fn pooling_shares_the_scatter_and_adds_the_degrees_of_freedom() {
+        // two operators of two replicas each: sd 1 and sd 3
+        let a = Interval {
+            value: 1.0,
+            u: 1.0 / 2f64.sqrt(),
+            df: 1.0,
+        };
+        let b = Interval {
+            value: 2.0,
+            u: 3.0 / 2f64.sqrt(),
+            df: 1.0,
+        };
+        let p = pooled(&[a, b]);
+        // pooled variance (1 + 9)/2 = 5
+        assert!((p[0].u - (5.0f64 / 2.0).sqrt()).abs() < 1e-12 && p[0].df == 2.0);
+        assert_eq!((p[0].value, p[1].value), (1.0, 2.0));
+        assert_eq!(pooled(&[a]), vec![a]);
     }
 
     #[test]
@@ -469,7 +560,7 @@ mod tests {
             u: 1.0,
             df: 10.0,
         };
-        match verdict(&removes, 5.0, 4) {
+        match verdict(&removes, 5.0, 4, 0.0) {
             Verdict::Changes { change, half_width } => {
                 assert_eq!(change, -40.0);
                 assert!((half_width - 2.228).abs() < 1e-12);
@@ -481,13 +572,25 @@ mod tests {
             u: 1.0,
             df: 10.0,
         };
-        assert_eq!(verdict(&none, 5.0, 4), Verdict::NoEffect { threshold: 5.0 });
+        assert_eq!(verdict(&none, 5.0, 4, 0.0), Verdict::NoEffect { threshold: 5.0 });
+        // resolved, but too small to matter: no effect
+        let small = Interval {
+            value: -1.0,
+            u: 0.2,
+            df: 10.0,
+        };
+        assert_eq!(verdict(&small, 5.0, 4, 0.0), Verdict::NoEffect { threshold: 5.0 });
         let open = Interval {
             value: -3.0,
             u: 2.0,
             df: 10.0,
         };
-        match verdict(&open, 5.0, 4) {
+        // a found bias that no replica shrinks: replicas alone cannot decide
+        assert_eq!(
+            verdict(&open, 5.0, 4, 3.9),
+            Verdict::Unresolved { replicas: usize::MAX }
+        );
+        match verdict(&open, 5.0, 4, 0.0) {
             Verdict::Unresolved { replicas } => {
                 // sd = 2·√4 = 4; with R' replicas u = 4/√R' and df = 10·R'/4:
                 // R' = 10 gives t(25)·4/√10 = 2.060·1.265 = 2.61 < 3, R' = 9 gives

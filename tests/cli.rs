@@ -386,7 +386,32 @@ const HEAD: &str =
 #[test]
 fn bad_studies_fail_with_location_and_exit_2_before_running() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, String, &[&str]); 15] = [
+    let cases: [(&str, String, &[&str]); 20] = [
+        (
+            "one-replica",
+            format!("{HEAD} replicas: Some(Replicas(count: 1)))"),
+            &["replicas.count = 1", "at least 2"],
+        ),
+        (
+            "no-replica",
+            format!("{HEAD} replicas: Some(Replicas(count: 0)))"),
+            &["replicas.count = 0", "at least 2"],
+        ),
+        (
+            "big-nudge",
+            format!("{HEAD} replicas: Some(Replicas(count: 3, nudge: 1e-3)))"),
+            &["replicas.nudge = 1e-3", "physically negligible", "1e-4"],
+        ),
+        (
+            "bias-replicas",
+            format!("{HEAD} replicas: Some(Replicas(count: 2, bias_replicas: 3)))"),
+            &["replicas.bias_replicas = 3", "count = 2"],
+        ),
+        (
+            "replicas-and-estimate",
+            format!("{HEAD} replicas: Some(Replicas(count: 2)), error_estimate: true)"),
+            &["error_estimate", "replicas", "drop"],
+        ),
         (
             "error-levels",
             format!("{HEAD} error_estimate: true, error_levels: 4)"),

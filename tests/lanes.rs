@@ -36,6 +36,7 @@ fn every_shipped_study_s_first_batch_is_the_same_on_lanes() {
             metrics: study.metrics.clone(),
             daily_hours: study.daily_hours,
             error_levels: study.error_estimate.then_some(study.error_levels),
+            replicas: study.replicas.as_ref().map(|r| r.plan()),
         };
         let run = |lane_width| {
             let opts = ExecOptions {

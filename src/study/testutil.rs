@@ -34,6 +34,7 @@ pub(crate) fn settings(plan: &Plan) -> RunSettings {
         metrics: plan.file.study.metrics.clone(),
         daily_hours: plan.file.study.daily_hours,
         error_levels: plan.file.study.error_estimate.then_some(plan.file.study.error_levels),
+        replicas: plan.file.study.replicas.as_ref().map(|r| r.plan()),
     }
 }
 

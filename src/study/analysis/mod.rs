@@ -4,6 +4,7 @@
 //! comes from (the transfer paths).
 
 pub mod calibrate;
+pub mod changes;
 pub mod measure;
 pub mod minimize;
 pub mod optimize;

@@ -48,6 +48,17 @@ fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
             )
         }
     };
+    // replicated: the value's 95 % half-width over its replicas (its step bias where checked)
+    let k = match m {
+        Metric::AHv | Metric::AHdPlusK => crate::study::analysis::changes::A_HV,
+        Metric::WhRmsX => 0,
+        Metric::WhRmsY => 1,
+        Metric::WhRmsZ => 2,
+    };
+    if let Some(rep) = &c.replicas {
+        let half = crate::study::analysis::changes::value_of(rep, k).map(|(i, _)| i.half_width());
+        return Some((v, half));
+    }
     Some((v, err_pct.map(|p| (p / 100.0 * v).abs())))
 }
 

@@ -131,6 +131,21 @@ pub fn error_estimate_factor(error_estimate: bool, levels: u8) -> f64 {
         (true, _) => 7.0,
     }
 }
+/// Steps of a replicated configuration of `p` per step of one run of it,
+/// at the cost of a published step: its `count` replicas and, where the
+/// variant's step bias is checked, its `bias_replicas` check runs at theirs
+/// (the converged scheme's steps cost more, dt/2 has twice the steps).
+pub fn replica_factor(r: &crate::study::expand::spec::Replicas, p: &Params, variant: &str) -> f64 {
+    let check = if r.checks_step_bias(variant) {
+        let c = crate::simulation::BiasCheck::of(p.integration.scheme).params(p);
+        let relative = (c.steps() as f64 * ns_per_step(&c)) / (p.steps() as f64 * ns_per_step(p));
+        r.bias_replicas as f64 * relative
+    } else {
+        0.0
+    };
+    r.count as f64 + check
+}
+
 /// Memory of the process before any run (binary, allocator, tables), bytes.
 const BASE_BYTES: f64 = 64.0e6;
 /// More runs than this need confirmation.
@@ -680,6 +695,24 @@ mod tests {
         assert_eq!(error_estimate_factor(false, 3), 1.0);
         assert_eq!(error_estimate_factor(true, 2), 3.0);
         assert_eq!(error_estimate_factor(true, 3), 7.0);
+    }
+
+    /// A replicated configuration costs its replicas and, where checked, its
+    /// check at the converged step's cost (published study) or at twice the
+    /// steps (converged study).
+    #[test]
+    fn replicas_cost_their_runs_and_their_check() {
+        let r: crate::study::expand::spec::Replicas =
+            ron::from_str("Replicas(count: 3, step_bias: Baselines, bias_replicas: 2)").unwrap();
+        let mut p = crate::presets::preset("fixed-anvil").unwrap();
+        let mut c = p.clone();
+        c.integration.scheme = IntegrationScheme::Converged;
+        let conv = ns_per_step(&c) / ns_per_step(&p);
+        assert!(conv > 1.0, "a converged step costs more: {conv}");
+        assert!((replica_factor(&r, &p, "baseline") - (3.0 + 2.0 * conv)).abs() < 1e-12);
+        assert_eq!(replica_factor(&r, &p, "iso"), 3.0);
+        p.integration.scheme = IntegrationScheme::Converged;
+        assert!((replica_factor(&r, &p, "baseline") - (3.0 + 2.0 * 2.0)).abs() < 1e-9);
     }
 
     fn shape(runs: u128, steps: f64) -> Shape {

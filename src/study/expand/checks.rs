@@ -22,6 +22,9 @@ pub(super) fn check_run_length(file: &StudyFile) -> Result<(), StudyError> {
             ),
         ));
     }
+    if let Some(r) = &s.replicas {
+        check_replicas(file, r)?;
+    }
     if s.window_s > s.duration_s {
         return Err(file.error_at(
             "window_s",
@@ -30,6 +33,76 @@ pub(super) fn check_run_length(file: &StudyFile) -> Result<(), StudyError> {
                 "window_s = {} is longer than the run (duration_s = {}); give a window of at most {} s",
                 s.window_s, s.duration_s, s.duration_s
             ),
+        ));
+    }
+    Ok(())
+}
+
+/// Replicas give an uncertainty (two at least) from negligible nudges (a
+/// relative size in (0, 1e-4]), and replace the step-halving estimate.
+fn check_replicas(file: &StudyFile, r: &crate::study::expand::spec::Replicas) -> Result<(), StudyError> {
+    if r.count < 2 {
+        return Err(file.error_at(
+            "replicas",
+            0,
+            format!(
+                "replicas.count = {}: an uncertainty needs the scatter of at least 2 replicas; give 3 or more (or drop `replicas` for no uncertainty)",
+                r.count
+            ),
+        ));
+    }
+    if r.count > crate::uncertainty::MAX_REPLICAS {
+        return Err(file.error_at(
+            "replicas",
+            0,
+            format!(
+                "replicas.count = {}: at most {} replicas per configuration; give fewer (3 to 10 decide most changes)",
+                r.count,
+                crate::uncertainty::MAX_REPLICAS
+            ),
+        ));
+    }
+    if !(1..=r.count).contains(&r.bias_replicas) {
+        return Err(file.error_at(
+            "bias_replicas",
+            0,
+            format!(
+                "replicas.bias_replicas = {}: the step-bias check reruns 1 to count = {} of the replicas; give 1",
+                r.bias_replicas, r.count
+            ),
+        ));
+    }
+    if !(r.nudge > 0.0 && r.nudge <= crate::uncertainty::MAX_NUDGE) {
+        return Err(file.error_at(
+            "nudge",
+            0,
+            format!(
+                "replicas.nudge = {:e}: a replica's nudge must be physically negligible, a relative size in (0, {:e}]; give 1e-7",
+                r.nudge,
+                crate::uncertainty::MAX_NUDGE
+            ),
+        ));
+    }
+    for (field, set) in [
+        ("calibration", file.study.calibration.is_some()),
+        ("type_test", file.study.type_test.is_some()),
+    ] {
+        if set {
+            return Err(file.error_at(
+                field,
+                0,
+                format!(
+                    "replicas with `{field}`: a {} takes each run as one sample (replica means would hide the run-to-run scatter it measures); drop `replicas`",
+                    if field == "type_test" { "type test's declaration" } else { "calibration's search" }
+                ),
+            ));
+        }
+    }
+    if file.study.error_estimate {
+        return Err(file.error_at(
+            "error_estimate",
+            0,
+            "error_estimate: true and replicas both estimate the numerical error; keep `replicas` (the step-halving estimate reads chaotic scatter as a step error) and drop `error_estimate`".into(),
         ));
     }
     Ok(())

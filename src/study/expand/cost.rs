@@ -82,6 +82,12 @@ pub(super) fn study_cost(
     let variant_count = counts.iter().fold(1u128, |a, b| a.saturating_add(*b));
     let planned_runs = variant_count.saturating_mul(hands as u128);
     let factor = budget::error_estimate_factor(s.error_estimate, s.error_levels);
+    // steps of a configuration per step of one run: its replicas (and their
+    // dt/2 reruns where the step bias is checked), or the error estimate's levels
+    let factor_of = |p: &Params, variant: &str| match &s.replicas {
+        Some(r) => budget::replica_factor(r, p, variant),
+        None => factor,
+    };
     let mut work = budget::Work::new(crate::model::lane_width());
     let mut extra = budget::Extra::default();
     match kind.calibration() {
@@ -97,19 +103,23 @@ pub(super) fn study_cost(
         }
         None => {
             // a run that decomposes its paths runs alone, at PATH_COST its step
-            let apart = |p: &Params| p.steps() as f64 * factor * budget::PATH_COST;
+            // (replicated: replica 0 alone, the other replicas in lanes)
+            let apart = |p: &Params, variant: &str| match &s.replicas {
+                Some(_) => p.steps() as f64 * (budget::PATH_COST + factor_of(p, variant) - 1.0),
+                None => p.steps() as f64 * factor * budget::PATH_COST,
+            };
             for c in costed {
                 let h = c.hands as u128;
                 if s.paths.decomposes(BASELINE) {
-                    work.add_apart(c.base, apart(c.base), h, 1);
+                    work.add_apart(c.base, apart(c.base, BASELINE), h, 1);
                 } else {
-                    work.add(c.base, c.base.steps() as f64 * factor, h);
+                    work.add(c.base, c.base.steps() as f64 * factor_of(c.base, BASELINE), h);
                 }
                 for ((n, p), v) in counts.iter().zip(&c.probes).zip(&s.variants) {
                     if s.paths.decomposes(&v.name) {
-                        work.add_apart(p, apart(p), n.saturating_mul(h), 1);
+                        work.add_apart(p, apart(p, &v.name), n.saturating_mul(h), 1);
                     } else {
-                        add_variant_runs(&mut work, v, p, *n, h, factor);
+                        add_variant_runs(&mut work, v, p, *n, h, factor_of(p, &v.name));
                     }
                 }
             }

@@ -80,9 +80,19 @@ pub(super) fn variant_runs(
                 swept: v.swept.clone(),
                 params,
                 paths: file.study.paths.decomposes(&v.name),
+                step_bias: step_bias_checked(file, &v.name),
             })
         })
         .collect()
+}
+
+/// Whether a variant's runs are checked for a step bias at dt/2
+/// (`replicas.step_bias`: the baselines, or every configuration).
+fn step_bias_checked(file: &StudyFile, variant: &str) -> bool {
+    file.study
+        .replicas
+        .as_ref()
+        .is_some_and(|r| r.checks_step_bias(variant))
 }
 
 /// One run's parameters: the baseline, the hand, the variant's transforms

@@ -299,7 +299,11 @@ pub fn estimate(plan: &Plan, opt: &Optimize, per_design: usize) -> crate::study:
     let base = plan.runs.iter().filter(|r| r.variant == BASELINE).count();
     let designs = opt.budget_runs / per_design.max(1);
     let study = &plan.file.study;
-    let rerun = if study.error_estimate { 0 } else { base + per_design };
+    let rerun = if study.error_estimate || study.replicas.is_some() {
+        0
+    } else {
+        base + per_design
+    };
     let rerun_cost = rerun as f64 * crate::study::expand::budget::error_estimate_factor(true, study.error_levels);
     let runs = (base + designs * per_design + rerun) as f64;
     // the plan's estimate is of runs without the error estimate when the study has none

@@ -54,6 +54,10 @@ pub struct RunSpec {
     /// (the study's `paths`).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub paths: bool,
+    /// Whether the run's replicas are also run at dt/2, to check the step
+    /// bias (the study's `replicas.step_bias`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub step_bias: bool,
 }
 
 /// One model form of a study with `forms`, as expanded.

@@ -53,7 +53,16 @@ fn signed(change_pct: f64) -> String {
 fn change_cell(r: Option<&RankRow>) -> String {
     match r.map(|r| (r.red, r.red_err)) {
         None => "not defined".into(),
-        Some((Some(red), Some(e))) => format!("{} ± {e:.1} %", signed(-red)),
+        Some((Some(red), Some(e))) => match r.and_then(|r| Some((r.red_min?, r.red_max?))) {
+            // the spread over operators apart from the uncertainty of their mean
+            Some((lo, hi)) if r.is_some_and(|r| r.verdict.is_some()) && lo != hi => format!(
+                "{} ± {e:.1} % (operators {} … {})",
+                signed(-red),
+                signed(-hi),
+                signed(-lo)
+            ),
+            _ => format!("{} ± {e:.1} %", signed(-red)),
+        },
         Some((Some(red), None)) => format!("{} (no error estimate)", fmt::signed_pct(-red)),
         Some((None, _)) => "no result".into(),
     }
@@ -197,9 +206,9 @@ fn answer_cell(plan: &Plan, a: &ConceptAnswer, forms: &[&Part]) -> String {
         Verdict::NoForm => "no conclusion: no supported form".into(),
         Verdict::Agree { low, high } => {
             let what = if *high < 0.0 {
-                "less vibration"
+                "removes vibration"
             } else {
-                "more vibration"
+                "adds vibration"
             };
             let range = if forms.len() > 1 {
                 format!(
@@ -213,10 +222,14 @@ fn answer_cell(plan: &Plan, a: &ConceptAnswer, forms: &[&Part]) -> String {
             let cost = if a.flagged() { ", but a weaker blow" } else { "" };
             format!("{what}{range}{cost}")
         }
-        Verdict::Unresolved { .. } if a.forms.iter().any(|(r, _)| r.is_some_and(|r| r.red_err.is_none())) => {
-            "not resolved: no error estimate (`error_estimate: true`)".into()
+        Verdict::NoEffect { threshold } => format!("no effect larger than {threshold} %"),
+        Verdict::Unresolved { replicas: Some(n), .. } => format!("unresolved: needs about {n} replicas"),
+        Verdict::Unresolved { replicas: None, .. } if plan.file.study.replicas.is_some() => {
+            "unresolved: more replicas alone would not decide it (its step bias, or forms that disagree)".into()
         }
-        Verdict::Unresolved { .. } => "not resolved: within its error bar".into(),
+        Verdict::Unresolved { replicas: None, .. } => {
+            "unresolved: no replicas (`replicas: Some(Replicas(count: 3))`)".into()
+        }
         Verdict::Depends { .. } => "depends on the form".into(),
     }
 }
@@ -261,8 +274,10 @@ fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text
         let unnamed = supported.len() == 1 && supported[0].form.name.is_empty();
         para.push_str(&format!(
             "Change of the vibration total value a_hv at the handle (ISO 5349-1) of each concept against the baseline, \
-             mean over the {n_hands} operators, ± its error bar (percentage points: the numerical error of the concept's \
-             and the baseline's runs), in {}{}{}. A change counts only beyond its error bar{}. ",
+             mean over the {n_hands} operators, ± its error bar (percentage points: with replicas, the 95 % half-width of \
+             that mean from each operator's change taken replica by replica; the operators' own spread in brackets), \
+             in {}{}{}. A change counts only beyond its error bar{}; one whose whole interval lies inside \
+             ±{} % has no effect. ",
             if unnamed {
                 "the model"
             } else if supported.len() == 1 {
@@ -291,7 +306,8 @@ fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text
                 ", and a conclusion only where the forms agree"
             } else {
                 ""
-            }
+            },
+            crate::uncertainty::NO_EFFECT_PCT
         ));
         if unnamed && !supported[0].plan.file.study.measurements.is_empty() {
             para.push_str(
@@ -518,12 +534,12 @@ mod screen_tests {
         );
         assert!(
             table[1].starts_with(
-                "| iso | z_hz = 40 (2 points) | −30.0 ± 5.0 % | −30.0 … −10.0 % | ok (×1.00) | less vibration |"
+                "| iso | z_hz = 40 (2 points) | −30.0 ± 5.0 % | −30.0 … −10.0 % | ok (×1.00) | removes vibration |"
             ),
             "{md}"
         );
         assert!(
-            table[2].contains("| cut | – | −1.0 ± 4.0 % |") && table[2].contains("within its error bar"),
+            table[2].contains("| cut | – | −1.0 ± 4.0 % |") && table[2].contains("unresolved: no replicas"),
             "{md}"
         );
         assert!(

@@ -95,7 +95,8 @@ pub fn parts(
                 .filter(col(R::FORM).eq(lit(form.name.as_str())))
                 .collect()?
                 .drop(R::FORM)?;
-            let ranking = tables::ranking_frame(&sub, &runs_f, study.rank_by, study.tightening_tolerance_pct)?;
+            let ranking =
+                tables::ranking_frame(&sub, &runs_f, &results_f, study.rank_by, study.tightening_tolerance_pct)?;
             let rows = rank_rows(&ranking)?;
             let validation = validate(&sub, &results_f, measured);
             Ok(Part {
@@ -376,9 +377,17 @@ pub enum Verdict {
     /// Every admissible form agrees in sign and within the numerical error:
     /// the a_hv change's range (%), low to high.
     Agree { low: f64, high: f64 },
+    /// The change's whole 95 % interval lies inside ±`threshold` % in every
+    /// admissible form: no effect worth a design.
+    NoEffect { threshold: f64 },
     /// The change lies within its own error bar in some form: not even its
-    /// sign is resolved; why, and what would settle it.
-    Unresolved { why: String, settle: String },
+    /// sign is resolved; why, what would settle it, and about how many
+    /// replicas per configuration would (with replicas).
+    Unresolved {
+        why: String,
+        settle: String,
+        replicas: Option<u32>,
+    },
     /// The forms disagree (or the variant is not defined in one, or a number
     /// is missing): why, and the measurement that would settle it.
     Depends { why: String, settle: String },
@@ -395,8 +404,13 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
     }
     let mut changes: Vec<FormChange> = vec![];
     let mut missing: Vec<String> = vec![];
+    // each form's replica verdict and the replicas it would need
+    let mut replica_verdicts: Vec<(Option<&str>, Option<u32>)> = vec![];
     for p in admissible {
         let row = p.rows.iter().find(|r| r.variant == variant);
+        if let Some(r) = row {
+            replica_verdicts.push((r.verdict.as_deref(), r.replicas_needed));
+        }
         match row.and_then(|r| r.red.map(|red| (red, r.red_err, r.red_axes))) {
             Some((red, err, axes)) => changes.push((&p.form.name, -red, err, axes.map(|a| a.map(|x| -x)))),
             None => {
@@ -437,9 +451,10 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
     let Some(errors) = errors else {
         return Verdict::Unresolved {
             why: format!(
-                "{listed}: without an error estimate (`error_estimate: true`) the change cannot be told from the numerical error"
+                "{listed}: without replicas (`replicas: Some(Replicas(count: 3))`) the change cannot be told from the numerical scatter"
             ),
             settle,
+            replicas: None,
         };
     };
     // the change must stand out of its own error bar in every form, or its sign is not known
@@ -450,12 +465,25 @@ pub fn verdict(variant: &str, admissible: &[&Part]) -> Verdict {
         .map(|(c, _)| c.0)
         .collect();
     if !unresolved.is_empty() {
+        if replica_verdicts.iter().all(|(v, _)| *v == Some("no-effect")) {
+            return Verdict::NoEffect {
+                threshold: crate::uncertainty::NO_EFFECT_PCT,
+            };
+        }
+        let replicas = replica_verdicts.iter().filter_map(|(_, n)| *n).max();
         return Verdict::Unresolved {
             why: format!(
                 "{listed}: within its numerical error in {}, so not even its sign is resolved",
                 unresolved.join(", ")
             ),
-            settle: format!("a finer step first (`scheme: Converged`), then {settle}"),
+            settle: match (replicas, replica_verdicts.iter().any(|(v, _)| v.is_some())) {
+                (Some(n), _) => format!("about {n} replicas per configuration (`replicas.count`), then {settle}"),
+                (None, true) => {
+                    format!("a finer step (`scheme: Converged`): more replicas alone would not, then {settle}")
+                }
+                (None, false) => format!("replicas (`replicas: Some(Replicas(count: 3))`), then {settle}"),
+            },
+            replicas,
         };
     }
     // the spread against the combined error bar of the two extreme forms
@@ -578,11 +606,18 @@ fn variant_answer(
                 names(admissible)
             )),
         ),
-        Verdict::Unresolved { why, settle } => (
-            if why.contains("without an error estimate") {
-                "not resolved: no error estimate".to_string()
-            } else {
-                "not resolved: within its error bar".to_string()
+        Verdict::NoEffect { threshold } => (
+            format!("no effect larger than {threshold} %"),
+            Text::new().strong(v.name.as_str()).plain(format!(
+                ": no effect larger than {threshold} % on a_hv in {}: its whole 95 % interval lies inside ±{threshold} %.",
+                names(admissible)
+            )),
+        ),
+        Verdict::Unresolved { why, settle, replicas } => (
+            match replicas {
+                Some(n) => format!("unresolved: needs about {n} replicas"),
+                None if plan.file.study.replicas.is_some() => "unresolved: replicas alone would not decide it".to_string(),
+                None => "unresolved: no replicas".to_string(),
             },
             Text::new()
                 .strong(v.name.as_str())

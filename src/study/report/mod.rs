@@ -259,7 +259,7 @@ fn ranking_report(
     out: &Path,
 ) -> Result<Vec<TopRow>, StudyError> {
     let study = &plan.file.study;
-    let mut ranking = tables::ranking_frame(plan, runs, study.rank_by, study.tightening_tolerance_pct)?;
+    let mut ranking = tables::ranking_frame(plan, runs, results, study.rank_by, study.tightening_tolerance_pct)?;
     tables::write_csv(&mut ranking, &dir.join(names::RANKING))?;
     let validation = crate::study::analysis::calibrate::validation_table(plan, results, measured)?;
     if let Some(v) = &validation {

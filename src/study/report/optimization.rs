@@ -220,7 +220,7 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
         sec.push(Block::Table(t));
     }
     let mut ties = ties_text(opt, s, b);
-    if !plan.file.study.error_estimate && b.value.error.is_some() {
+    if !plan.file.study.error_estimate && plan.file.study.replicas.is_none() && b.value.error.is_some() {
         ties = Text::from(format!(
             "The study computes no error estimate; the best design and the baseline were run again with it \
              ({} levels), so their objectives carry error bars, and another design ties with the best when it lies \

@@ -33,6 +33,10 @@ pub(crate) struct RankRow {
     pub(crate) red_err: Option<f64>,
     /// The variant it cannot be told from at this step.
     pub(crate) within_error_of: Option<String>,
+    /// What the a_hv change says, with replicas (`removes`, `adds`,
+    /// `no-effect`, `unresolved`), and the replicas an unresolved one needs.
+    pub(crate) verdict: Option<String>,
+    pub(crate) replicas_needed: Option<u32>,
 }
 
 pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError> {
@@ -59,6 +63,13 @@ pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError>
     let red_err = col(K::A_HV_REDUCTION_ERR_PCT)?;
     let within = bool_column(ranking, K::WITHIN_ERROR)?;
     let within_of = str_column(ranking, K::WITHIN_ERROR_OF)?;
+    let verdicts: Vec<Option<String>> = ranking
+        .column(K::VERDICT)?
+        .str()?
+        .iter()
+        .map(|s| s.map(str::to_string))
+        .collect();
+    let needed: Vec<Option<u32>> = ranking.column(K::REPLICAS_NEEDED)?.u32()?.iter().collect();
     let (trmin, energy, peak, ttt) = (
         col(K::TIGHTENING_RATIO_MIN)?,
         col(K::ENERGY_PER_BLOW_J_MEAN)?,
@@ -88,6 +99,8 @@ pub(crate) fn rank_rows(ranking: &DataFrame) -> Result<Vec<RankRow>, StudyError>
             pareto: pareto[i],
             red_err: red_err[i],
             within_error_of: within[i].then(|| within_of[i].clone()),
+            verdict: verdicts[i].clone(),
+            replicas_needed: needed[i],
         })
         .collect())
 }

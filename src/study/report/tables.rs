@@ -4,6 +4,7 @@
 use crate::metrics::Xyz;
 use crate::metrics::AXES;
 use crate::simulation::Tightening;
+use crate::study::analysis::changes::value_of;
 use crate::study::expand::spec::{RankBy, TighteningMetric};
 use crate::study::expand::Plan;
 use crate::study::run::result::{RunResult, STATUS_OK};
@@ -156,15 +157,21 @@ fn error_columns(results: &[RunResult]) -> Vec<Column> {
     for (k, st) in stats.iter().enumerate() {
         cols.push(f64_col(name(R::WH_RMS_STAT_PCT, R::A_HV_STAT_PCT, k), st.clone()));
     }
-    // discretization (≈ 95 %) and two standard errors of the window, in quadrature
+    // replicated: the value's 95 % half-width over its replicas (with its
+    // step bias where checked); else discretization (≈ 95 %) and two
+    // standard errors of the window, in quadrature
     for (k, (e, st)) in errs.iter().zip(&stats).enumerate() {
-        let unc = e
+        let unc = results
             .iter()
-            .zip(st)
-            .map(|(e, s)| e.map(|e| (e * e + (2.0 * s.unwrap_or(0.0)).powi(2)).sqrt()))
+            .zip(e.iter().zip(st))
+            .map(|(r, (e, s))| match r.replicas() {
+                Some(rep) => value_of(rep, k).map(|(i, _)| 100.0 * i.half_width() / i.value.abs()),
+                None => e.map(|e| (e * e + (2.0 * s.unwrap_or(0.0)).powi(2)).sqrt()),
+            })
             .collect();
         cols.push(f64_col(name(R::WH_RMS_UNC_PCT, R::A_HV_UNC_PCT, k), unc));
     }
+    cols.extend(replica_columns(results));
     let per_blow: [(&str, PerBlowError); 4] = [
         (R::ENERGY_PER_BLOW_ERR_PCT, |e| e.energy_per_blow),
         (R::PEAK_TORQUE_ERR_PCT, |e| e.peak_torque),
@@ -182,6 +189,41 @@ fn error_columns(results: &[RunResult]) -> Vec<Column> {
             .collect::<Vec<_>>(),
     ));
     cols
+}
+
+/// A replicated run's replicas: their count, the standard deviation of
+/// a_hv over them (% of the mean) and a_hv's step bias where it was checked
+/// (value at dt − value at dt/2, % of the mean, and whether it exceeds its
+/// own uncertainty).
+fn replica_columns(results: &[RunResult]) -> Vec<Column> {
+    let reps: Vec<Option<&crate::simulation::Replicas>> = results.iter().map(RunResult::replicas).collect();
+    let a_hv = crate::study::analysis::changes::A_HV;
+    let sd_pct = |rep: &crate::simulation::Replicas| {
+        crate::uncertainty::mean_sd(&rep.at_dt(a_hv)).map(|(m, sd)| 100.0 * sd / m.abs())
+    };
+    let bias = |rep: &crate::simulation::Replicas| value_of(rep, a_hv).and_then(|(i, b)| Some((i.value, b?)));
+    vec![
+        Column::new(
+            R::REPLICAS.into(),
+            reps.iter().map(|r| r.map(|r| r.at_dt.len() as u32)).collect::<Vec<_>>(),
+        ),
+        f64_col(
+            R::A_HV_REPLICA_SD_PCT,
+            reps.iter().map(|r| r.and_then(sd_pct)).collect(),
+        ),
+        f64_col(
+            R::A_HV_STEP_BIAS_PCT,
+            reps.iter()
+                .map(|r| r.and_then(bias).map(|(v, b)| 100.0 * b.difference / v.abs()))
+                .collect(),
+        ),
+        Column::new(
+            R::A_HV_STEP_BIAS_FOUND.into(),
+            reps.iter()
+                .map(|r| r.and_then(bias).map(|(_, b)| b.found))
+                .collect::<Vec<_>>(),
+        ),
+    ]
 }
 
 /// What each run delivers to the bolt: blow rate, reaction torque, energy,
@@ -241,10 +283,25 @@ fn reference_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
             .get(&(reference.as_deref()?, r.hand.as_str(), r.form.as_str()))
             .copied()
     };
-    let ratios: Vec<Option<f64>> = results
+    // replicated: the ratio replica by replica, and its 95 % half-width
+    let replicated: Vec<Option<crate::uncertainty::Interval>> = results
         .iter()
         .zip(&refs)
         .map(|(r, reference)| {
+            let base = reference_of(r, reference)?.replicas()?;
+            crate::study::analysis::changes::tightening_ratio(metric, r.replicas()?, base)
+        })
+        .collect();
+    // each operator's ratio with the scatter its variant's operators share
+    let replicated = crate::study::analysis::changes::pooled_by_variant(results, &replicated);
+    let ratios: Vec<Option<f64>> = results
+        .iter()
+        .zip(&refs)
+        .zip(&replicated)
+        .map(|((r, reference), rep)| {
+            if let Some(i) = rep {
+                return Some(i.value);
+            }
             let t = r.tightening()?;
             let base = reference_of(r, reference)?.tightening()?;
             metric.ratio(metric.value(&t), metric.value(&base))
@@ -256,9 +313,10 @@ fn reference_columns(plan: &Plan, results: &[RunResult]) -> Vec<Column> {
     let ratio_errs: Vec<Option<f64>> = results
         .iter()
         .zip(&refs)
-        .zip(&ratios)
-        .map(|((r, reference), ratio)| {
-            Some(ratio.as_ref()? * (metric_err(r)? + metric_err(reference_of(r, reference)?)?))
+        .zip(ratios.iter().zip(&replicated))
+        .map(|((r, reference), (ratio, rep))| match rep {
+            Some(i) => Some(i.half_width()),
+            None => Some(ratio.as_ref()? * (metric_err(r)? + metric_err(reference_of(r, reference)?)?)),
         })
         .collect();
     vec![
@@ -357,6 +415,7 @@ fn err_method(e: &crate::simulation::ErrorBars) -> String {
 pub fn ranking_frame(
     plan: &Plan,
     runs: &DataFrame,
+    results: &[RunResult],
     rank_by: RankBy,
     tolerance_pct: f64,
 ) -> Result<DataFrame, StudyError> {
@@ -390,9 +449,83 @@ pub fn ranking_frame(
             .alias(K::RANK)])
         .select(ranking_columns(metric))
         .collect()?;
+    let rank_value = R::WH_RMS.iter().position(|c| *c == metric).unwrap_or(R::WH_RMS.len());
+    add_change_columns(
+        &mut ranked,
+        &crate::study::analysis::changes::changes(plan, results, rank_value),
+    )?;
     add_pareto_column(&mut ranked)?;
     add_tie_columns(&mut ranked, metric)?;
     Ok(ranked)
+}
+
+/// The changes and their uncertainty from the replicas
+/// ([`crate::study::analysis::changes`]), over the columns the runs alone
+/// give: the reductions (mean over operators of the paired change; the
+/// lowest and highest operator's), their 95 % half-widths, the rank
+/// metric's, the a_hv ratio, and the verdict with the replicas an
+/// unresolved change needs. Without replicas the verdict is empty.
+fn add_change_columns(
+    ranked: &mut DataFrame,
+    changes: &std::collections::HashMap<String, crate::study::analysis::changes::VariantChanges>,
+) -> Result<(), StudyError> {
+    use crate::uncertainty::Verdict;
+    let names = str_column(ranked, K::VARIANT)?;
+    let mut set = |name: &str, f: &dyn Fn(&crate::study::analysis::changes::VariantChanges) -> Option<f64>| {
+        let old = f64_column(ranked, name)?;
+        let new: Vec<Option<f64>> = names
+            .iter()
+            .zip(old)
+            .map(|(n, o)| match changes.get(n) {
+                Some(c) => f(c),
+                None => o,
+            })
+            .collect();
+        ranked.with_column(f64_col(name, new))?;
+        Ok::<(), StudyError>(())
+    };
+    let a_hv = crate::study::analysis::changes::A_HV;
+    set(K::A_HV_REDUCTION_PCT, &|c| c.a_hv().map(|x| -x.over.mean.value))?;
+    set(K::A_HV_REDUCTION_MIN_PCT, &|c| c.a_hv().map(|x| -x.over.max))?;
+    set(K::A_HV_REDUCTION_MAX_PCT, &|c| c.a_hv().map(|x| -x.over.min))?;
+    set(K::A_HV_RATIO, &|c| c.a_hv().map(|x| 1.0 + x.over.mean.value / 100.0))?;
+    set(K::A_HV_REDUCTION_ERR_PCT, &|c| {
+        c.values[a_hv].as_ref().map(|x| x.over.mean.half_width())
+    })?;
+    for k in 0..3 {
+        set(K::REDUCTION_PCT[k], &|c| {
+            c.values[k].as_ref().map(|x| -x.over.mean.value)
+        })?;
+        set(K::REDUCTION_ERR_PCT[k], &|c| {
+            c.values[k].as_ref().map(|x| x.over.mean.half_width())
+        })?;
+    }
+    set(K::RANK_METRIC_ERR_PCT, &|c| {
+        c.rank_metric.map(|i| 100.0 * i.half_width() / i.value.abs())
+    })?;
+    let verdicts: Vec<(Option<&str>, Option<u32>)> = names
+        .iter()
+        .map(|n| match changes.get(n).and_then(|c| c.a_hv()).map(|c| c.verdict) {
+            Some(Verdict::Changes { change, .. }) if change < 0.0 => (Some("removes"), None),
+            Some(Verdict::Changes { .. }) => (Some("adds"), None),
+            Some(Verdict::NoEffect { .. }) => (Some("no-effect"), None),
+            // none: replicas alone cannot decide it
+            Some(Verdict::Unresolved { replicas }) => (
+                Some("unresolved"),
+                u32::try_from(replicas).ok().filter(|n| *n < u32::MAX),
+            ),
+            None => (None, None),
+        })
+        .collect();
+    ranked.with_column(Column::new(
+        K::VERDICT.into(),
+        verdicts.iter().map(|v| v.0).collect::<Vec<_>>(),
+    ))?;
+    ranked.with_column(Column::new(
+        K::REPLICAS_NEEDED.into(),
+        verdicts.iter().map(|v| v.1).collect::<Vec<_>>(),
+    ))?;
+    Ok(())
 }
 
 /// The variants in plan order with their references: the ranking's rows,
@@ -736,7 +869,7 @@ mod tests {
         )
         .unwrap();
         let runs = runs_frame(&p, &[]).unwrap();
-        let ranking = ranking_frame(&p, &runs, RankBy::AHv, 5.0).unwrap();
+        let ranking = ranking_frame(&p, &runs, &[], RankBy::AHv, 5.0).unwrap();
         let names: Vec<String> = ranking.get_column_names().iter().map(|n| n.to_string()).collect();
         let mut expected: Vec<String> = K::ALL.iter().map(|c| c.name.to_string()).collect();
         expected.insert(6, K::rank_metric(RankBy::AHv.column()));

@@ -15,13 +15,18 @@ use std::time::Instant;
 
 /// Computes one run (pure apart from the clock).
 pub fn compute(spec: &RunSpec, settings: &RunSettings) -> RunResult {
-    compute_hashed(spec, settings, run_hash(spec, settings))
+    compute_hashed(spec, settings, run_hash(spec, settings), crate::model::lane_width())
 }
 
-/// Computes one run whose hash is already known.
-fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunResult {
+/// Computes one run whose hash is already known (its replicas in lanes of `width`).
+fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String, width: usize) -> RunResult {
     let t0 = Instant::now();
     let (p, cfg, hours) = (&spec.params, &settings.metrics, settings.daily_hours);
+    if let Some(plan) = &settings.replicas {
+        let mut out = simulation::run_batch_replicated(&[p], &[spec.step_bias], &[spec.paths], cfg, hours, plan, width);
+        let outcome = out.pop().expect("one configuration").map(|(o, r)| (o, None, Some(r)));
+        return result(spec, hash, outcome, t0.elapsed().as_secs_f64());
+    }
     let outcome = match (settings.error_levels, spec.paths) {
         (None, false) => simulation::run(p, cfg, hours).map(|o| (o, None)),
         (Some(levels), false) => simulation::run_estimated(p, cfg, hours, levels).map(|(o, e)| (o, Some(e))),
@@ -31,21 +36,41 @@ fn compute_hashed(spec: &RunSpec, settings: &RunSettings, hash: String) -> RunRe
             Some(l) => simulation::error_bars(p, cfg, hours, l, &o).map(|e| (o, Some(e))),
         }),
     };
+    let outcome = outcome.map(|(o, e)| (o, e, None));
     result(spec, hash, outcome, t0.elapsed().as_secs_f64())
 }
 
 /// Computes runs in SIMD lanes of `width` ([`simulation::run_batch`]);
 /// each run's wall time is its share of the batch's.
 fn compute_batch(batch: &[(&RunSpec, String)], settings: &RunSettings, width: usize) -> Vec<RunResult> {
-    if batch.iter().any(|(spec, _)| spec.paths) {
-        // the path contributions run one at a time
+    if settings.replicas.is_none() && batch.iter().any(|(spec, _)| spec.paths) {
+        // the path contributions run one at a time (replicated, only replica 0's)
         return batch
             .iter()
-            .map(|(spec, hash)| compute_hashed(spec, settings, hash.clone()))
+            .map(|(spec, hash)| compute_hashed(spec, settings, hash.clone(), width))
             .collect();
     }
     let t0 = Instant::now();
     let params: Vec<&crate::params::Params> = batch.iter().map(|(spec, _)| &spec.params).collect();
+    if let Some(plan) = &settings.replicas {
+        let checked: Vec<bool> = batch.iter().map(|(spec, _)| spec.step_bias).collect();
+        let paths: Vec<bool> = batch.iter().map(|(spec, _)| spec.paths).collect();
+        let outcomes = simulation::run_batch_replicated(
+            &params,
+            &checked,
+            &paths,
+            &settings.metrics,
+            settings.daily_hours,
+            plan,
+            width,
+        );
+        let wall_s = t0.elapsed().as_secs_f64() / batch.len().max(1) as f64;
+        return batch
+            .iter()
+            .zip(outcomes)
+            .map(|((spec, hash), o)| result(spec, hash.clone(), o.map(|(o, r)| (o, None, Some(r))), wall_s))
+            .collect();
+    }
     let outcomes = simulation::run_batch_estimated(
         &params,
         &settings.metrics,
@@ -57,14 +82,22 @@ fn compute_batch(batch: &[(&RunSpec, String)], settings: &RunSettings, width: us
     batch
         .iter()
         .zip(outcomes)
-        .map(|((spec, hash), o)| result(spec, hash.clone(), o, wall_s))
+        .map(|((spec, hash), o)| result(spec, hash.clone(), o.map(|(o, e)| (o, e, None)), wall_s))
         .collect()
 }
+
+/// What a computation gives: replica 0's outcome (or the single run's),
+/// its error bars (step-halving estimate) and its replicas.
+type Computation = (
+    simulation::Outcome,
+    Option<simulation::ErrorBars>,
+    Option<simulation::Replicas>,
+);
 
 fn result(
     spec: &RunSpec,
     hash: String,
-    outcome: Result<(simulation::Outcome, Option<simulation::ErrorBars>), crate::error::SimError>,
+    outcome: Result<Computation, crate::error::SimError>,
     wall_s: f64,
 ) -> RunResult {
     RunResult {
@@ -76,11 +109,12 @@ fn result(
         swept: spec.swept.clone(),
         hash,
         outcome: match outcome {
-            Ok((o, errors)) => Outcome::Computed(Box::new(Computed {
+            Ok((o, errors, replicas)) => Outcome::Computed(Box::new(Computed {
                 summary: o.summary,
                 metrics: o.metrics,
                 spectra: Some(o.spectra),
                 errors,
+                replicas,
                 paths: o.paths,
             })),
             Err(e) => Outcome::Failed { reason: e.to_string() },
@@ -299,6 +333,7 @@ mod tests {
             metrics: p.file.study.metrics.clone(),
             daily_hours: p.file.study.daily_hours,
             error_levels: None,
+            replicas: None,
         };
         let cache = Cache::new(d.path()).unwrap();
         let hash = run_hash(&p.runs[0], &settings);

@@ -245,7 +245,9 @@ fn execute_plan(
                 ..settings.clone()
             };
             let mut rerun = |specs: &[RunSpec]| execute(specs, &with_errors, exec_opts);
-            let rerun: Option<&mut calibrate::Executor> = (!plan.file.study.error_estimate).then_some(&mut rerun);
+            // (replicated runs carry their uncertainty already)
+            let bare = !plan.file.study.error_estimate && plan.file.study.replicas.is_none();
+            let rerun: Option<&mut calibrate::Executor> = bare.then_some(&mut rerun);
             let per_design = r
                 .inputs
                 .per_design
@@ -660,6 +662,7 @@ fn settings_of(plan: &Plan) -> RunSettings {
         metrics: plan.file.study.metrics.clone(),
         daily_hours: plan.file.study.daily_hours,
         error_levels: plan.file.study.error_estimate.then_some(plan.file.study.error_levels),
+        replicas: plan.file.study.replicas.as_ref().map(|r| r.plan()),
     }
 }
 

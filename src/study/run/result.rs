@@ -5,7 +5,7 @@
 
 use crate::metrics::{Metrics, MetricsConfig, Spectra};
 use crate::model::SimSummary;
-use crate::simulation::{ErrorBars, Tightening};
+use crate::simulation::{ErrorBars, ReplicaPlan, Replicas, Tightening};
 use crate::study::digest::hex;
 use crate::study::expand::{Point, RunSpec};
 use serde::{Deserialize, Serialize};
@@ -42,6 +42,10 @@ pub struct Computed {
     pub summary: SimSummary,
     /// Discretization errors, when the study asked for them.
     pub errors: Option<ErrorBars>,
+    /// Every replica's values, when the study replicates its configurations
+    /// (`metrics`, `spectra` and `summary` are replica 0's: the
+    /// configuration as written).
+    pub replicas: Option<Replicas>,
     /// Where the vibration comes from, when the study asked (`paths: true`).
     pub paths: Option<Vec<crate::simulation::PathContribution>>,
 }
@@ -79,6 +83,10 @@ impl RunResult {
     }
     pub fn spectra(&self) -> Option<&Spectra> {
         self.computed().and_then(|c| c.spectra.as_ref())
+    }
+    /// Every replica's values, when the study replicates its configurations.
+    pub fn replicas(&self) -> Option<&Replicas> {
+        self.computed().and_then(|c| c.replicas.as_ref())
     }
     pub fn tightening(&self) -> Option<Tightening> {
         self.computed().map(|c| c.summary.tightening)
@@ -136,6 +144,8 @@ struct StoredRun {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     errors: Option<ErrorBars>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    replicas: Option<Replicas>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     paths: Option<Vec<crate::simulation::PathContribution>>,
     wall_s: f64,
     #[serde(default)]
@@ -144,7 +154,7 @@ struct StoredRun {
 
 impl From<RunResult> for StoredRun {
     fn from(r: RunResult) -> Self {
-        let (status, metrics, spectra, summary, errors, paths) = match r.outcome {
+        let (status, metrics, spectra, summary, errors, replicas, paths) = match r.outcome {
             Outcome::Computed(c) => {
                 let c = *c;
                 (
@@ -153,10 +163,11 @@ impl From<RunResult> for StoredRun {
                     c.spectra,
                     Some(c.summary),
                     c.errors,
+                    c.replicas,
                     c.paths,
                 )
             }
-            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None, None),
+            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None, None, None),
         };
         StoredRun {
             index: r.index,
@@ -171,6 +182,7 @@ impl From<RunResult> for StoredRun {
             spectra,
             summary,
             errors,
+            replicas,
             paths,
             wall_s: r.wall_s,
             cached: r.cached,
@@ -188,6 +200,7 @@ impl TryFrom<StoredRun> for RunResult {
                     spectra: s.spectra,
                     summary,
                     errors: s.errors,
+                    replicas: s.replicas,
                     paths: s.paths,
                 })),
                 _ => return Err(format!("run {} is marked ok but lacks its metrics", s.index)),
@@ -216,6 +229,8 @@ pub struct RunSettings {
     pub daily_hours: f64,
     /// Step levels of the error estimate (2 or 3); `None` = no estimate.
     pub error_levels: Option<u8>,
+    /// How each configuration is replicated; `None` = one run each.
+    pub replicas: Option<ReplicaPlan>,
 }
 
 /// Content hash of one run: model version, resolved parameters, metric settings.
@@ -228,6 +243,16 @@ pub fn run_hash(spec: &RunSpec, settings: &RunSettings) -> String {
     if let Some(levels) = settings.error_levels {
         h.update(b"error-levels");
         h.update([levels]);
+    }
+    if let Some(r) = &settings.replicas {
+        h.update(b"replicas-v1");
+        h.update((r.count as u64).to_le_bytes());
+        h.update(r.nudge.to_bits().to_le_bytes());
+        h.update(r.seed.to_le_bytes());
+        if spec.step_bias {
+            h.update(b"step-bias");
+            h.update((r.check_replicas as u64).to_le_bytes());
+        }
     }
     if spec.paths {
         h.update(b"paths");

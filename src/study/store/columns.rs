@@ -35,18 +35,30 @@ pub mod runs {
     /// a window of fewer than 8 blocks of 1/16 s).
     pub const WH_RMS_STAT_PCT: [&str; 3] = ["wh_rms_x_stat_pct", "wh_rms_y_stat_pct", "wh_rms_z_stat_pct"];
     pub const A_HV_STAT_PCT: &str = "a_hv_stat_pct";
-    /// The uncertainty the error bars and the ties use, %: √(err² + (2·stat)²),
-    /// both read at about 95 %; empty without `error_estimate`.
+    /// The uncertainty the error bars and the ties use, % of the value: with
+    /// `replicas`, the 95 % half-width over the replicas (the step bias
+    /// counted where checked); with `error_estimate`, √(err² + (2·stat)²),
+    /// both read at about 95 %; else empty.
     pub const WH_RMS_UNC_PCT: [&str; 3] = ["wh_rms_x_unc_pct", "wh_rms_y_unc_pct", "wh_rms_z_unc_pct"];
     pub const A_HV_UNC_PCT: &str = "a_hv_unc_pct";
+    /// Replicas of the run's configuration (empty without `replicas`).
+    pub const REPLICAS: &str = "replicas";
+    /// Standard deviation of a_hv over the replicas, % of their mean.
+    pub const A_HV_REPLICA_SD_PCT: &str = "a_hv_replica_sd_pct";
+    /// a_hv's step bias where checked: replica mean at dt − at dt/2, % of
+    /// the mean, and whether it exceeds its own 95 % uncertainty.
+    pub const A_HV_STEP_BIAS_PCT: &str = "a_hv_step_bias_pct";
+    pub const A_HV_STEP_BIAS_FOUND: &str = "a_hv_step_bias_found";
     /// Estimated discretization error of the per-blow quantities and the
     /// time to target, % of the value (empty without `error_estimate`).
     pub const ENERGY_PER_BLOW_ERR_PCT: &str = "energy_per_blow_err_pct";
     pub const PEAK_TORQUE_ERR_PCT: &str = "peak_torque_err_pct";
     pub const IMPULSE_PER_BLOW_ERR_PCT: &str = "impulse_per_blow_err_pct";
     pub const TIME_TO_TARGET_ERR_PCT: &str = "time_to_target_err_pct";
-    /// The tightening ratio's error bar with the same hand (its metric's
-    /// error and the reference's, summed), -; empty without `error_estimate`.
+    /// The tightening ratio's error bar with the same hand, -: with
+    /// `replicas`, the 95 % half-width of the ratio taken replica by
+    /// replica; with `error_estimate`, its metric's error and the
+    /// reference's, summed; else empty.
     pub const TIGHTENING_RATIO_ERR: &str = "tightening_ratio_err";
     pub const A8: &str = "a8";
     pub const POINTS: &str = "points";
@@ -148,6 +160,11 @@ pub mod ranking {
     pub const A_HV_REDUCTION_ERR_PCT: &str = "a_hv_reduction_err_pct";
     pub const REDUCTION_ERR_PCT: [&str; 3] = ["reduction_x_err_pct", "reduction_y_err_pct", "reduction_z_err_pct"];
     pub const RANK_METRIC_ERR_PCT: &str = "rank_metric_err_pct";
+    /// What the a_hv change says (with `replicas`): `removes`, `adds`,
+    /// `no-effect` or `unresolved`.
+    pub const VERDICT: &str = "verdict";
+    /// The replicas an unresolved change needs, about.
+    pub const REPLICAS_NEEDED: &str = "replicas_needed";
     pub const WITHIN_ERROR: &str = "within_error";
     pub const WITHIN_ERROR_OF: &str = "within_error_of";
 
@@ -161,7 +178,7 @@ pub mod ranking {
     }
 
     /// Every column but the rank metric's, in file order, documented.
-    pub const ALL: [ColumnDoc; 38] = [
+    pub const ALL: [ColumnDoc; 40] = [
         doc(
             RANK,
             "",
@@ -231,7 +248,7 @@ pub mod ranking {
         doc(
             A_HV_REDUCTION_ERR_PCT,
             "%",
-            "error bar of the a_hv reduction (percentage points): (a/a_ref)·(unc_a + unc_ref) with unc = √(err² + (2·stat)²) (discretization and the window's statistics), mean over hands; empty without error_estimate",
+            "error bar of the a_hv reduction (percentage points): with replicas, the 95 % half-width of the mean over operators of each operator's paired change (taken replica by replica; a step bias counted where checked and found); with error_estimate, (a/a_ref)·(unc_a + unc_ref) with unc = √(err² + (2·stat)²), mean over hands; else empty",
         ),
         doc(REDUCTION_ERR_PCT[0], "%", "error bar of the x reduction, percentage points"),
         doc(REDUCTION_ERR_PCT[1], "%", "error bar of the y reduction, percentage points"),
@@ -239,7 +256,17 @@ pub mod ranking {
         doc(
             RANK_METRIC_ERR_PCT,
             "%",
-            "uncertainty of the rank metric (discretization and twice the window's statistical error, in quadrature), % of it, mean over hands",
+            "uncertainty of the rank metric, % of it: with replicas, the 95 % half-width of its mean over operators; with error_estimate, discretization and twice the window's statistical error in quadrature, mean over hands",
+        ),
+        doc(
+            VERDICT,
+            "",
+            "with replicas, what the a_hv change says: removes or adds (the 95 % interval excludes zero), no-effect (the whole interval inside ±5 %), unresolved",
+        ),
+        doc(
+            REPLICAS_NEEDED,
+            "",
+            "for an unresolved change, about how many replicas per configuration would decide it (from the observed scatter)",
         ),
         doc(
             PARETO,

@@ -178,7 +178,18 @@ pub fn discretization_uncertainty(errors: Option<crate::simulation::ErrorBars>, 
 /// and the window's statistical error (one standard error) in quadrature;
 /// `None` when the run has no discretization estimate. The one rule for
 /// every V&V 20 comparison of the tool.
+///
+/// With replicas, u_num is the 95 % half-width of the replica mean over
+/// the comparison's coverage factor 2 (the standard error over replicas
+/// times t(R − 1)/2, a step bias counted where it was checked:
+/// [`crate::study::analysis::changes::value_of`]), so that 2·u_num is that
+/// half-width.
 pub fn numerical_uncertainty(c: &crate::study::run::result::Computed, k: usize, value: f64) -> Option<f64> {
+    if let Some(rep) = &c.replicas {
+        // read at 95 % with its own degrees of freedom, as the comparison's k = 2 reads it
+        let (i, _) = crate::study::analysis::changes::value_of(rep, k)?;
+        return Some(i.half_width() / ERROR_ESTIMATE_COVERAGE / i.value.abs() * value.abs());
+    }
     let stat = c.metrics.wh_rms_stat_pct.map_or(0.0, |p| p.to_array()[k]) / 100.0 * value.abs();
     discretization_uncertainty(c.errors, k, value).map(|disc| (disc * disc + stat * stat).sqrt())
 }
@@ -461,6 +472,7 @@ fn person_run(
         swept: v.swept.clone(),
         params: p,
         paths: false,
+        step_bias: false,
     };
     Ok((v, spec))
 }

@@ -82,6 +82,13 @@ pub struct Study {
     /// the observed order) or 2 (dt, dt/2: formal order, F_s = 3). Default 3.
     #[serde(default = "default_error_levels")]
     pub error_levels: u8,
+    /// Replicas: every configuration (variant × operator × form) run
+    /// `count` times with seeded, physically negligible nudges of the
+    /// return spring's preload, so that every value carries its scatter and
+    /// every change its paired uncertainty ([`crate::uncertainty`]). One of
+    /// `replicas` and `error_estimate`. Default: none.
+    #[serde(default)]
+    pub replicas: Option<Replicas>,
     /// What says whether a variant still tightens (its ratio to the
     /// reference's is `tightening_ratio`). Default: `EnergyPerBlow`, or
     /// `TimeToTarget` when the baseline carries a joint load.
@@ -318,6 +325,78 @@ fn default_error_levels() -> u8 {
 }
 fn default_tightening_tolerance() -> f64 {
     5.0
+}
+
+/// How a study replicates its configurations ([`crate::uncertainty`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Replicas {
+    /// Runs per configuration, at least 2 (an uncertainty needs a scatter).
+    pub count: usize,
+    /// Largest relative nudge of the return spring's preload
+    /// (`hammer.spring_preload_n`), in (0, 1e-4]: each replica but the
+    /// first (the configuration as written) moves it by a seeded share of
+    /// itself between nudge/2 and nudge, of either sign. Default 1e-7.
+    #[serde(default = "default_nudge")]
+    pub nudge: f64,
+    /// Seed of the nudges: part of every run's identity (cache, hash);
+    /// baseline and variants share it (common random numbers). Default 1.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Which configurations are checked for a step bias, so that it is
+    /// counted where it is found: their first `bias_replicas` replicas run
+    /// again with the converged scheme at the same step (a study on the
+    /// published Euler), or at dt/2 (a study on the converged scheme).
+    /// Default `All`.
+    #[serde(default)]
+    pub step_bias: StepBiasCheck,
+    /// Replicas of the step-bias check, 1 ..= `count`. Default 1.
+    #[serde(default = "default_bias_replicas")]
+    pub bias_replicas: usize,
+}
+
+/// Which configurations a study checks for a step bias.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum StepBiasCheck {
+    /// None: the values carry their replica scatter only.
+    Off,
+    /// The baseline of every form (every operator): the absolute values a
+    /// validation compares with measurements.
+    Baselines,
+    /// Every configuration: the changes' step bias too.
+    #[default]
+    All,
+}
+
+impl Replicas {
+    /// Whether a variant's configurations are also run at dt/2.
+    pub fn checks_step_bias(&self, variant: &str) -> bool {
+        match self.step_bias {
+            StepBiasCheck::Off => false,
+            StepBiasCheck::Baselines => variant == BASELINE,
+            StepBiasCheck::All => true,
+        }
+    }
+
+    /// What the executor runs.
+    pub fn plan(&self) -> crate::simulation::ReplicaPlan {
+        crate::simulation::ReplicaPlan {
+            count: self.count,
+            nudge: self.nudge,
+            seed: self.seed,
+            check_replicas: self.bias_replicas,
+        }
+    }
+}
+
+fn default_bias_replicas() -> usize {
+    1
+}
+fn default_nudge() -> f64 {
+    1e-7
+}
+fn default_seed() -> u64 {
+    1
 }
 
 /// The baseline: a named preset plus transformations.

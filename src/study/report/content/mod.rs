@@ -544,7 +544,7 @@ mod tests {
         let results = testutil::results(&plan);
         let runs = runs_frame(&plan, &results).unwrap();
         let s = &plan.file.study;
-        let ranking = ranking_frame(&plan, &runs, s.rank_by, s.tightening_tolerance_pct).unwrap();
+        let ranking = ranking_frame(&plan, &runs, &results, s.rank_by, s.tightening_tolerance_pct).unwrap();
         (plan, results, ranking)
     }
 

@@ -282,15 +282,20 @@ fn error_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sectio
              from the converged value (low or high, by a different amount for each hand) and y and z within about 1.5 %; it reaches \
              the converged scheme's value only at steps about 64 times finer. \
              For converged numbers set `scheme: Converged` (its Wh RMS changes by less than 0.5 % when the step is halved), \
-             and `error_estimate: true` for an error bar on each number."
+             and `replicas: Some(Replicas(count: 3))` for an error bar on each number{}.",
+            if s.replicas.is_some() { " (this study has them, below)" } else { "" }
         ),
         IntegrationScheme::Converged => format!(
             "The runs use {scheme} at dt = {dt:e} s, whose Wh RMS changes by less than 0.5 % when the step is halved \
              (what still changes is mostly the window's statistics: the blows are chaotic, so each step gives another sample of them); \
-             `error_estimate: true` gives each number its error bar."
+             `replicas: Some(Replicas(count: 3))` gives each number its error bar{}.",
+            if s.replicas.is_some() { " (this study has them, below)" } else { "" }
         ),
     };
     sec.push(Block::Paragraph(Text::from(story)));
+    if let Some(text) = replica_paragraph(plan, results) {
+        sec.push(Block::Paragraph(Text::from(text)));
+    }
     let bars: Vec<&crate::simulation::ErrorBars> = results
         .iter()
         .filter_map(|r| r.computed())
@@ -476,4 +481,92 @@ fn per_hand_section(plan: &Plan, rows: &[RankRow], results: &[RunResult]) -> Sec
     }
     sec.push(Block::Table(t));
     sec
+}
+
+/// What the replicas measured: their count and nudges, the scatter of a_hv
+/// over them, and the step bias where it was checked (`None` without replicas).
+fn replica_paragraph(plan: &Plan, results: &[RunResult]) -> Option<String> {
+    let spec = plan.file.study.replicas.as_ref()?;
+    let a_hv = crate::study::analysis::changes::A_HV;
+    let reps: Vec<&crate::simulation::Replicas> = results.iter().filter_map(RunResult::replicas).collect();
+    if reps.is_empty() {
+        return None;
+    }
+    let mut sd: Vec<f64> = reps
+        .iter()
+        .filter_map(|r| crate::uncertainty::mean_sd(&r.at_dt(a_hv)).map(|(m, s)| 100.0 * s / m.abs()))
+        .collect();
+    sd.sort_by(f64::total_cmp);
+    // each checked configuration's a_hv bias, with its replica mean
+    let biases: Vec<(crate::uncertainty::StepBias, f64)> = reps
+        .iter()
+        .filter_map(|r| Some((crate::study::analysis::changes::value_of(r, a_hv)?.1?, r.mean(a_hv))))
+        .collect();
+    let found: Vec<f64> = biases
+        .iter()
+        .filter(|(b, _)| b.found)
+        .map(|(b, m)| 100.0 * b.bias() / m.abs())
+        .collect();
+    let check = match plan.file.study.scheme {
+        crate::params::IntegrationScheme::PublishedEuler => "the converged scheme at the same step",
+        crate::params::IntegrationScheme::Converged => "the same scheme at dt/2",
+    };
+    let mut text = format!(
+        "Each configuration (variant × operator{}) was run {} times: replica 0 as written, the others with the return spring's \
+         preload moved by up to {:e} of itself (seed {}; the blow train is chaotic, so each replica is a new sample of the same \
+         statistics). The value is the replica mean; a_hv scatters over the replicas by {} % of it (standard deviation; median \
+         over the configurations, largest {} %, `a_hv_replica_sd_pct` in `runs.csv`). Every change is taken replica by replica \
+         against its reference, which shares the nudges (common random numbers), then summarised over the operators as mean ± \
+         the 95 % half-width of that mean; the operators' spread is shown apart.",
+        if plan.forms.is_empty() { "" } else { " × form" },
+        spec.count,
+        spec.nudge,
+        spec.seed,
+        fmt::num(sd.get(sd.len() / 2).copied(), 2),
+        fmt::num(sd.last().copied(), 2),
+    );
+    if !biases.is_empty() {
+        text.push_str(&format!(
+            " The step bias was checked on {} configurations against {check} ({} replica{} each): a_hv's bias was found \
+             (beyond its own 95 % uncertainty) in {}{}, and is otherwise bounded by that uncertainty; a change's bias is the \
+             mean over its operators of the difference between its change and the check's, counted only where found.",
+            biases.len(),
+            spec.bias_replicas,
+            if spec.bias_replicas == 1 { "" } else { "s" },
+            found.len(),
+            if found.is_empty() {
+                String::new()
+            } else {
+                let lo = found.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = found.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                format!(" ({} … {} % of the value)", fmt::num(Some(lo), 2), fmt::num(Some(hi), 2))
+            }
+        ));
+    }
+    let mut regimes: Vec<String> = crate::study::analysis::changes::changes(plan, results, a_hv)
+        .into_iter()
+        .flat_map(|(v, c)| {
+            c.regimes.into_iter().map(move |(hand, r)| {
+                format!(
+                    "`{v}` with {hand}: two regimes, {} / {} m/s², {} of {} replicas in the second",
+                    fmt::num(Some(r.low), 2),
+                    fmt::num(Some(r.high), 2),
+                    r.high_count,
+                    r.low_count + r.high_count
+                )
+            })
+        })
+        .collect();
+    regimes.sort();
+    if !regimes.is_empty() {
+        text.push_str(&format!(
+            " Replicas that fall into two blow patterns (a gap wider than {} within-group standard deviations): {}; the \
+             value is their mean, and its bar says how well that mean is known, not where one run lands.",
+            crate::uncertainty::REGIME_GAP_SD,
+            regimes.join("; ")
+        ));
+    } else if spec.count >= 4 {
+        text.push_str(" No configuration's replicas fall into two blow patterns.");
+    }
+    Some(text)
 }
