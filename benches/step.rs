@@ -1,7 +1,8 @@
 //! Speed of the model and the metrics: ns per Euler step (published loop,
 //! consistent and floating-anvil forms), a whole 5.5 s
 //! fixed-anvil run with and without the streaming metrics, the metrics
-//! pipeline alone, and a small study. `cargo bench` prints the numbers;
+//! pipeline alone, a small study, and what one answer costs with the
+//! step-halving estimate and with replicas. `cargo bench` prints the numbers;
 //! `target/criterion` keeps them for comparison between nights.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
@@ -273,6 +274,48 @@ fn operators(c: &mut Criterion) {
     g.finish();
 }
 
+/// The cost of one answer's configuration on the floating anvil (1 s runs,
+/// four operators' configurations in one batch): the step-halving estimate
+/// (each run again at dt/2) against two replicas with one converged check
+/// each, the main job's settings.
+fn answer_cost(c: &mut Criterion) {
+    let mut g = c.benchmark_group("answer-1s-4-configurations");
+    g.sample_size(10);
+    let params: Vec<mitigate::params::Params> = ["sample-1", "sample-2", "sample-3", "sample-4"]
+        .iter()
+        .map(|h| {
+            let mut p = preset("fixed-anvil").unwrap();
+            hand(h).unwrap().apply(&mut p);
+            p.mechanism.form = MechanismForm::FloatingAnvil;
+            p.integration.duration_s = 1.0;
+            p.integration.window_s = 0.8;
+            p
+        })
+        .collect();
+    let refs: Vec<&mitigate::params::Params> = params.iter().collect();
+    let cfg = MetricsConfig::default();
+    let width = mitigate::model::lane_width();
+    g.bench_function("step-halving-2-levels", |b| {
+        b.iter(|| black_box(simulation::run_batch_estimated(&refs, &cfg, 1.0, Some(2), width)))
+    });
+    let plan = simulation::ReplicaPlan {
+        count: 2,
+        nudge: 1e-7,
+        seed: 1,
+        check_replicas: 1,
+    };
+    let flags = vec![true; refs.len()];
+    let no_paths = vec![false; refs.len()];
+    g.bench_function("replicas-2-converged-check-1", |b| {
+        b.iter(|| {
+            black_box(simulation::run_batch_replicated(
+                &refs, &flags, &no_paths, &cfg, 1.0, &plan, width,
+            ))
+        })
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     step,
@@ -280,6 +323,7 @@ criterion_group!(
     metrics_pipeline,
     small_study,
     lanes,
-    operators
+    operators,
+    answer_cost
 );
 criterion_main!(benches);

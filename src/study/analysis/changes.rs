@@ -163,7 +163,7 @@ fn difference(value: &Interval, check: &Interval) -> StepBias {
 /// check runs (a single check run has no scatter of its own).
 fn check_change(base: &[f64], var: &[f64], at_dt: &Interval) -> Option<Interval> {
     let n = base.len().min(var.len());
-    if n == 0 || base.iter().any(|b| !(*b > 0.0)) || var.iter().any(|v| !v.is_finite()) {
+    if n == 0 || base.iter().any(|b| b.is_nan() || *b <= 0.0) || var.iter().any(|v| !v.is_finite()) {
         return None;
     }
     let changes: Vec<f64> = base.iter().zip(var).map(|(b, v)| 100.0 * (v / b - 1.0)).collect();

@@ -528,8 +528,9 @@ fn replica_paragraph(plan: &Plan, results: &[RunResult]) -> Option<String> {
     if !biases.is_empty() {
         text.push_str(&format!(
             " The step bias was checked on {} configurations against {check} ({} replica{} each): a_hv's bias was found \
-             (beyond its own 95 % uncertainty) in {}{}, and is otherwise bounded by that uncertainty; a change's bias is the \
-             mean over its operators of the difference between its change and the check's, counted only where found.",
+             (beyond its own 95 % uncertainty) in {}{}, and is otherwise bounded by that uncertainty. Where a variant and its \
+             reference were both checked, a change's bias is the mean over its operators of the difference between its \
+             change and the check's, counted where found and otherwise bounded by its uncertainty.",
             biases.len(),
             spec.bias_replicas,
             if spec.bias_replicas == 1 { "" } else { "s" },
