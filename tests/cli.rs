@@ -1147,7 +1147,7 @@ fn error_estimates_give_error_bars_and_ties() {
     let plain = dir.path().join("plain");
     run_small(&plain, &["--no-cache"]).success();
     let md = read(&plain.join("report.md"));
-    assert!(md.contains("scheme: Converged") && md.contains("error_estimate: true"));
+    assert!(md.contains("scheme: Converged") && md.contains("replicas: Some(Replicas(count: 3))"));
 }
 
 #[test]
