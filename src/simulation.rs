@@ -868,6 +868,25 @@ mod tests {
         }
     }
 
+    /// Replica values a run lacks (NaN: no joint, no time to target) are
+    /// stored as null and read back as NaN: a replicated run survives the
+    /// cache and `results.json`.
+    #[test]
+    fn replicas_round_trip_through_json_with_missing_values() {
+        let r = Replicas {
+            nudges: vec![0.0, 5e-8],
+            at_dt: vec![[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, f64::NAN]; 2],
+            check: Some(StepCheck {
+                kind: BiasCheck::Converged,
+                values: vec![[1.5, 2.0, 3.0, 4.0, f64::NAN, 6.0, 7.0, f64::NAN]],
+            }),
+        };
+        let text = serde_json::to_string(&r).unwrap();
+        assert!(text.contains("null") && !text.contains("NaN"), "{text}");
+        let back: Replicas = serde_json::from_str(&text).unwrap();
+        assert_eq!(format!("{back:?}"), format!("{r:?}"));
+    }
+
     /// Runs in lanes, their metrics streamed in lanes too, give each run's
     /// own outcome to the bit: over a window long enough for the blow
     /// statistics (blocks closing on each lane's own blows), in the
