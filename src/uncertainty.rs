@@ -11,8 +11,9 @@
 //! replica by replica ([`paired_change_pct`]) and then summarised over
 //! operators ([`over_operators`]), whose spread is shown apart from the error
 //! (people differing is not an error of the model). A step bias is counted
-//! only where the replica means at dt and dt/2 differ by more than their own
-//! uncertainty ([`step_bias`]), else bounded by it. Each change ends in one
+//! only where a value and its check (the converged scheme at the same step,
+//! or dt/2) differ by more than their own uncertainty ([`check_difference`],
+//! [`StepBias`]), else bounded by it. Each change ends in one
 //! of three [`Verdict`]s, and replicas that fall into distinct blow patterns
 //! are said to ([`regimes`]) instead of widening a bar over both.
 //!
@@ -229,19 +230,16 @@ pub struct StepBias {
     pub factor: f64,
 }
 
-/// The step bias of a value from its replicas at dt and at dt/2.
-pub fn step_bias(coarse: &Interval, fine: &Interval) -> StepBias {
-    let difference = coarse.value - fine.value;
-    let u = (coarse.u * coarse.u + fine.u * fine.u).sqrt();
-    let df = welch_df([(coarse.u * coarse.u, coarse.df), (fine.u * fine.u, fine.df)].into_iter());
-    StepBias::from_difference(
-        Interval {
-            value: difference,
-            u,
-            df,
-        },
-        FIRST_ORDER_BIAS_PER_DIFFERENCE,
-    )
+/// The difference between a value and its check (value − check) whose
+/// uncertainty comes from the same replica scatter: √(u² + u_check²) on the
+/// value's degrees of freedom (not Welch's: the two are not independent
+/// estimates of the scatter).
+pub fn check_difference(value: &Interval, check: &Interval) -> Interval {
+    Interval {
+        value: value.value - check.value,
+        u: value.u.hypot(check.u),
+        df: value.df,
+    }
 }
 
 /// The step bias of the coarse value from a difference between dt and
@@ -503,7 +501,7 @@ mod tests {
             u: 0.1,
             df: 7.0,
         };
-        let b = step_bias(&coarse, &noise);
+        let b = StepBias::from_difference(check_difference(&coarse, &noise), FIRST_ORDER_BIAS_PER_DIFFERENCE);
         assert!(!b.found);
         // not found: bounded by its uncertainty (first order: twice the difference's)
         let v = b.applied(coarse);
@@ -523,7 +521,7 @@ mod tests {
             u: 0.1,
             df: 7.0,
         };
-        let b = step_bias(&coarse, &shifted);
+        let b = StepBias::from_difference(check_difference(&coarse, &shifted), FIRST_ORDER_BIAS_PER_DIFFERENCE);
         assert!(b.found);
         // found: the first-order bias at dt, twice what halving removed
         assert_eq!(b.bias(), -2.0);

@@ -1,8 +1,8 @@
 //! Every variant's changes against its reference from the replicas of its
 //! runs ([`crate::uncertainty`]): per operator, the change taken replica by
 //! replica (baseline and variant share their nudges: common random
-//! numbers), a step bias counted where both were also run at dt/2 and found
-//! to differ; then the mean over operators with its standard error and the
+//! numbers), a step bias counted where both were also checked
+//! ([`crate::simulation::BiasCheck`]) and found to differ; then the mean over operators with its standard error and the
 //! spread over operators apart, and the verdict. The ranking, its ties, the
 //! tightening guard (each operator's ratio with its variant's pooled
 //! scatter), the Answer, V&V 20's u_num and the optimiser read it; nothing
@@ -27,8 +27,8 @@ pub struct Change {
     pub verdict: Verdict,
     /// Each operator's change, in the order of the variant's runs.
     pub per_operator: Vec<(String, Interval)>,
-    /// The step bias of each operator's change, where both runs were also
-    /// run at dt/2.
+    /// The change's step bias, pooled over its operators (empty where not
+    /// every operator's variant and reference were checked).
     pub step_bias: Vec<StepBias>,
 }
 
@@ -114,13 +114,13 @@ fn change_of(pairs: &[(&str, &Replicas, &Replicas)], k: usize, replicas: usize) 
     let mut factor = None;
     for (hand, var, base) in pairs {
         let change = uncertainty::paired_change_pct(&base.at_dt(k), &var.at_dt(k))?;
-        if let (Some(vc), Some(bc)) = (var.check.as_ref(), base.checked(k)) {
-            let checked: Vec<f64> = vc.values.iter().map(|v| v[k]).collect();
-            let Some(fine) = check_change(&bc, &checked, &change) else {
-                continue;
-            };
-            differences.push(difference(&change, &fine));
-            factor = Some(vc.kind.bias_per_difference());
+        // an operator whose check has no usable change leaves the bias unchecked, not the operator out
+        let checked = var.check.as_ref().zip(base.checked(k)).zip(var.checked(k));
+        if let Some(((vc, b), v)) = checked {
+            if let Some(fine) = check_change(&b, &v, &change) {
+                differences.push(uncertainty::check_difference(&change, &fine));
+                factor = Some(vc.kind.bias_per_difference());
+            }
         }
         per_operator.push((hand.to_string(), change));
     }
@@ -144,56 +144,46 @@ fn change_of(pairs: &[(&str, &Replicas, &Replicas)], k: usize, replicas: usize) 
     })
 }
 
-/// The difference between a value and its check, whose uncertainty comes
-/// from the same replica scatter: √(u² + u_check²) with the replicas'
-/// degrees of freedom (not Welch's: the two are not independent estimates).
-fn difference(value: &Interval, check: &Interval) -> StepBias {
-    StepBias::from_difference(
-        Interval {
-            value: value.value - check.value,
-            u: value.u.hypot(check.u),
-            df: value.df,
-        },
-        1.0,
-    )
-}
-
-/// The check's change of one operator: the mean of its paired changes, its
-/// uncertainty that of the replicas' scatter (`at_dt`'s) for the count of
-/// check runs (a single check run has no scatter of its own).
-fn check_change(base: &[f64], var: &[f64], at_dt: &Interval) -> Option<Interval> {
-    let n = base.len().min(var.len());
-    if n == 0 || base.iter().any(|b| b.is_nan() || *b <= 0.0) || var.iter().any(|v| !v.is_finite()) {
+/// The mean of a check's values with the scatter of the replicas they were
+/// run beside (`replicas`: one replica's scatter is the replicas' standard
+/// error times √R; a single check run has no scatter of its own): `None`
+/// when there is no value or one is not finite.
+fn check_interval(values: &[f64], replicas: &Interval) -> Option<Interval> {
+    let n = values.len() as f64;
+    if n == 0.0 || values.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let changes: Vec<f64> = base.iter().zip(var).map(|(b, v)| 100.0 * (v / b - 1.0)).collect();
-    let mean = changes.iter().sum::<f64>() / n as f64;
-    // the scatter of one replica's change, from the replicas at dt
-    let sd = at_dt.u * (at_dt.df + 1.0).sqrt();
+    let sd = replicas.u * (replicas.df + 1.0).sqrt();
     Some(Interval {
-        value: mean,
-        u: sd / (n as f64).sqrt(),
-        df: at_dt.df,
+        value: values.iter().sum::<f64>() / n,
+        u: sd / n.sqrt(),
+        df: replicas.df,
     })
 }
 
-/// The step bias common to the operators: the mean of their differences,
-/// its uncertainty √Σu²/n (Welch), found where it exceeds its own 95 %
-/// half-width; `factor` scales a difference to the bias at the study's step.
-fn pooled_bias(differences: &[StepBias], factor: f64) -> StepBias {
-    let per: Vec<Interval> = differences
-        .iter()
-        .map(|d| Interval {
-            value: d.difference,
-            u: d.u,
-            df: d.df,
-        })
-        .collect();
-    let mean = uncertainty::over_operators(&per).map(|o| o.mean).unwrap_or(Interval {
-        value: 0.0,
-        u: 0.0,
-        df: f64::INFINITY,
-    });
+/// The check's change of one operator: its paired changes with the scatter
+/// of the operator's change at dt (`None` when a reference value is not
+/// positive or a value not finite).
+fn check_change(base: &[f64], var: &[f64], at_dt: &Interval) -> Option<Interval> {
+    if base.iter().any(|b| b.is_nan() || *b <= 0.0) {
+        return None;
+    }
+    let changes: Vec<f64> = base.iter().zip(var).map(|(b, v)| 100.0 * (v / b - 1.0)).collect();
+    check_interval(&changes, at_dt)
+}
+
+/// The step bias common to the operators: the mean of their differences
+/// between change and check, its uncertainty √Σu²/n (Welch), found where it
+/// exceeds its own 95 % half-width; `factor` scales a difference to the
+/// bias at the study's step.
+fn pooled_bias(differences: &[Interval], factor: f64) -> StepBias {
+    let mean = uncertainty::over_operators(differences)
+        .map(|o| o.mean)
+        .unwrap_or(Interval {
+            value: 0.0,
+            u: 0.0,
+            df: f64::INFINITY,
+        });
     StepBias::from_difference(mean, factor)
 }
 
@@ -243,28 +233,15 @@ pub fn pooled_by_variant(results: &[RunResult], per_run: &[Option<Interval>]) ->
 /// measurement, and its numerical uncertainty.
 pub fn value_of(replicas: &Replicas, k: usize) -> Option<(Interval, Option<StepBias>)> {
     let coarse = uncertainty::of_replicas(&replicas.at_dt(k))?;
-    let Some(check) = replicas.check.as_ref() else {
+    let check = replicas
+        .check
+        .as_ref()
+        .zip(replicas.checked(k).and_then(|v| check_interval(&v, &coarse)));
+    let Some((check, fine)) = check else {
         return Some((coarse, None));
     };
-    let checked: Vec<f64> = check.values.iter().map(|v| v[k]).collect();
-    let n = checked.len() as f64;
-    if n == 0.0 || checked.iter().any(|v| !v.is_finite()) {
-        return Some((coarse, None));
-    }
-    // the check's scatter is the replicas' (the same statistics)
-    let sd = coarse.u * (coarse.df + 1.0).sqrt();
-    let fine = Interval {
-        value: checked.iter().sum::<f64>() / n,
-        u: sd / n.sqrt(),
-        df: coarse.df,
-    };
-    let d = difference(&coarse, &fine);
     let bias = StepBias::from_difference(
-        Interval {
-            value: d.difference,
-            u: d.u,
-            df: d.df,
-        },
+        uncertainty::check_difference(&coarse, &fine),
         check.kind.bias_per_difference(),
     );
     Some((bias.applied(coarse), Some(bias)))
