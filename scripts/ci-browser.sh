@@ -22,7 +22,7 @@ page="$work/report/report.html"
 for name in report forms; do
 sed "s/REPORT/$name/" > "$work/check-$name.html" <<'HTML'
 <!DOCTYPE html><html><body><div id="out">pending</div>
-<iframe id="f" src="REPORT/report.html" style="width:1200px;height:3000px"></iframe>
+<iframe id="f" src="REPORT/report.html" style="width:1280px;height:3000px"></iframe>
 <script>
 const f = document.getElementById('f');
 f.onload = () => {
@@ -33,16 +33,22 @@ f.onload = () => {
   const tables = d.querySelectorAll('table').length;
   const ticks = (d.body.innerText.match(/`/g) || []).length;
   const contents = d.querySelectorAll('nav a').length;
-  // the first screen (1200 x 900 px): the answer's heading first, its table's bottom edge on it
+  // the first screen (1280 x 900 px): the answer's heading first, its table's bottom edge on it
   const first = d.querySelector('h2');
-  let answer = 'no';
+  let answer = 'no', figure = 'no';
   if (first && first.textContent === 'Answer') {
     let n = first.nextElementSibling;
     while (n && n.tagName !== 'TABLE' && n.tagName !== 'H2') n = n.nextElementSibling;
     if (n && n.tagName === 'TABLE' && n.getBoundingClientRect().bottom <= 900) answer = 'yes';
+    // the answer's figure, whole within the first two screens (at most one screen scrolled)
+    let m = first.nextElementSibling;
+    while (m && m.tagName !== 'FIGURE' && m.tagName !== 'H2') m = m.nextElementSibling;
+    if (m && m.tagName === 'FIGURE' && m.getBoundingClientRect().bottom <= 1800) figure = 'yes';
   }
+  // nothing wider than the page: no horizontal scrolling at 1280 px
+  const overflow = d.documentElement.scrollWidth > d.documentElement.clientWidth ? 'yes' : 'no';
   document.getElementById('out').textContent =
-    'CHECK' + `RESULT images=${imgs.length} broken=${broken} tables=${tables} backticks=${ticks} contents=${contents} answer=${answer} sections=${h2}`;
+    'CHECK' + `RESULT images=${imgs.length} broken=${broken} tables=${tables} backticks=${ticks} contents=${contents} answer=${answer} figure=${figure} overflow=${overflow} sections=${h2}`;
 };
 </script></body></html>
 HTML
@@ -68,13 +74,21 @@ case "$result" in
     *"answer=yes "*) ;;
     *) echo "FAIL: the first screen does not hold the answer table: $result"; exit 1 ;;
 esac
+case "$result" in
+    *"figure=yes "*) ;;
+    *) echo "FAIL: the answer's figure is not within the first two screens: $result"; exit 1 ;;
+esac
+case "$result" in
+    *"overflow=no "*) ;;
+    *) echo "FAIL: the page is wider than 1280 px (horizontal scrolling): $result"; exit 1 ;;
+esac
 for s in Answer Headline Ranking "Per hand" Figures "How to rerun"; do
     printf '%s' "$result" | grep -q "$s" || { echo "FAIL: section '$s' missing"; exit 1; }
 done
 done
 # console errors of the report itself
 chromium "${flags[@]}" --enable-logging=stderr --v=0 --virtual-time-budget=5000 \
-    --screenshot="$work/shot.png" --window-size=1200,2400 "file://$page" 2>"$work/console.log" >/dev/null || true
+    --screenshot="$work/shot.png" --window-size=1280,2400 "file://$page" 2>"$work/console.log" >/dev/null || true
 if grep -E 'CONSOLE|Uncaught|Failed to load|Not allowed to load' "$work/console.log"; then
     echo "FAIL: the browser console reported the lines above"
     exit 1

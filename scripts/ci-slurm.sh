@@ -70,6 +70,9 @@ for _ in $(seq 1 30); do
 done
 sinfo -h -o %T 2>/dev/null | grep -qE 'idle|mixed' || skip "the node never became idle: $(sinfo 2>&1 | tail -2)"
 
+# one key seals the reference, the shards and the merge (the tasks get the
+# environment of sbatch; on a cluster the key sits on the shared file system)
+export MITIGATE_KEY_FILE="$WORK/mitigate-key"
 # the reference: the same study unsharded
 "$BIN" run tests/data/small.ron --out "$WORK/full" --no-cache --quiet || { echo "unsharded run failed"; cleanup; exit 1; }
 cd "$WORK"

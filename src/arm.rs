@@ -98,6 +98,16 @@ impl Basicentric {
             Basicentric::Zh => "zh",
         }
     }
+
+    /// The frequencies this direction's translational chain was measured
+    /// and fitted over, Hz: TX and TZ 10–500, TY 10–100 (the KIT sets; see
+    /// the module doc). Outside it the chain extrapolates its fit.
+    pub fn measured_hz(self) -> (f64, f64) {
+        match self {
+            Basicentric::Xh | Basicentric::Zh => (10.0, 500.0),
+            Basicentric::Yh => (10.0, 100.0),
+        }
+    }
 }
 
 /// The basicentric axis of each of the tool's axes x, y, z (transverse,

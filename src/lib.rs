@@ -21,6 +21,7 @@ pub mod record;
 pub mod sensitivity;
 pub mod simulation;
 pub mod study;
+pub mod text;
 pub mod trajectory;
 pub mod uncertainty;
 pub mod validation;

@@ -78,7 +78,8 @@ fn dispatch(cmd: Command) -> Result<u8> {
             baseline,
             rel_tol,
             json,
-        } => cli::diff::diff(report, baseline, rel_tol, json),
+            all,
+        } => cli::diff::diff(report, baseline, rel_tol, json, all),
         Command::Merge { partials, out, force } => cli::run::merge(&partials, &out, force),
     }
 }

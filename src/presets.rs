@@ -161,6 +161,8 @@ pub fn preset(name: &str) -> Result<Params, ParamError> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandModel {
+    /// One line of text ([`crate::text::name_problem`]).
+    #[serde(deserialize_with = "crate::text::hand_name")]
     pub name: String,
     /// Transverse (x) grip frequency, Hz.
     pub x_hz: f64,
@@ -219,6 +221,8 @@ impl HandModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Person {
+    /// One line of text ([`crate::text::name_problem`]).
+    #[serde(deserialize_with = "crate::text::person_name")]
     pub name: String,
     /// Grip force on the handle, N (70–95: the range of the KIT fits).
     #[serde(default = "default_grip_force")]

@@ -402,16 +402,44 @@ pub fn scan(path: &Path) -> Result<RecordInfo, RecordError> {
     })
 }
 
-/// The metrics of the last `window_s` seconds of the record at `path`,
-/// read in two streaming passes ([`scan`], then the samples into a
-/// [`MetricsStream`]); with the record's sampling.
+/// The settling time the default window leaves out, s: the model's own
+/// (the defaults of `integration.duration_s` − `integration.window_s`, 0.5 s).
+pub fn settling_s() -> f64 {
+    let d = crate::params::Integration::default();
+    d.duration_s - d.window_s
+}
+
+/// The window [`analyze`] takes when none is given, s, and why: the record
+/// after its settling time ([`settling_s`]); of a record shorter than twice
+/// that, its second half.
+pub fn default_window(info: &RecordInfo) -> (f64, String) {
+    let length = info.t_last - info.t_first;
+    let settle = settling_s();
+    if length >= 2.0 * settle {
+        (
+            length - settle,
+            format!("the {length:.3} s record less its first {settle} s (the settling time)"),
+        )
+    } else {
+        (
+            0.5 * length,
+            format!("the second half of the {length:.3} s record (shorter than twice the {settle} s settling time)"),
+        )
+    }
+}
+
+/// The metrics of the last `window_s` seconds of the record at `path`
+/// (`None`: [`default_window`]), read in two streaming passes ([`scan`],
+/// then the samples into a [`MetricsStream`]); with the record's sampling.
+/// The window taken is the metrics' `window_s`.
 pub fn analyze(
     path: &Path,
-    window_s: f64,
+    window_s: Option<f64>,
     daily_hours: f64,
     cfg: MetricsConfig,
 ) -> Result<(Metrics, Spectra, RecordInfo), RecordError> {
     let info = scan(path)?;
+    let window_s = window_s.unwrap_or_else(|| default_window(&info).0);
     let p = path.display().to_string();
     let metrics_err = |metrics: MetricsError| RecordError::Metrics {
         path: p.clone(),
@@ -511,7 +539,7 @@ mod tests {
             "long.csv",
             (0..n).map(|k| format!("{},{},{},{}", k as f64 / fs, sig(k, 31.5), sig(k, 80.0), sig(k, 160.0))),
         );
-        let (m, _, info) = analyze(&p, 5.0, 1.0, MetricsConfig::default()).unwrap();
+        let (m, _, info) = analyze(&p, Some(5.0), 1.0, MetricsConfig::default()).unwrap();
         assert_eq!(info.samples, n as u64);
         let col = |f: f64| (0..n).map(|k| sig(k, f)).collect::<Vec<_>>();
         let (x, y, z) = (col(31.5), col(80.0), col(160.0));

@@ -205,17 +205,267 @@ fn analyze_names_the_defect_and_its_line() {
         ("bad_time.csv", "bad_time.csv:4"),
         ("nan.csv", "nan.csv:3"),
         ("missing_col.csv", "accel_y"),
-        ("short.csv", "window"),
     ];
     for (file, expect) in cases {
         let a = mitigate().arg("analyze").arg(data(file)).assert().code(2);
         let err = stderr_of(&a);
         assert!(err.contains(expect), "{file}: {err}");
     }
+    let a = mitigate()
+        .arg("analyze")
+        .arg(data("short.csv"))
+        .args(["--window", "5"])
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("window"), "{}", stderr_of(&a));
     mitigate().arg("analyze").arg(data("absent.csv")).assert().code(2);
 }
 
+/// A record shorter than the 5 s the model's runs keep: without --window
+/// the window is the record after its 0.5 s settling time, and says so.
+#[test]
+fn analyze_defaults_to_the_record_after_its_settling_time() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("short-run.csv");
+    let fs = 5000.0;
+    let mut text = String::from("t,accel_x,accel_y,accel_z\n");
+    for i in 0..=5500 {
+        let t = i as f64 / fs;
+        let a = (2.0 * std::f64::consts::PI * 40.0 * t).sin();
+        text.push_str(&format!("{t},{},{},{}\n", 3.0 * a, 2.0 * a, a));
+    }
+    std::fs::write(&p, text).unwrap();
+    let a = mitigate().arg("analyze").arg(&p).assert().success();
+    let out = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    assert!(
+        out.contains("window: the last 0.600 s") && out.contains("settling time"),
+        "{out}"
+    );
+    let v = json_of(
+        &mitigate()
+            .arg("analyze")
+            .arg(&p)
+            .arg("--json")
+            .assert()
+            .success()
+            .get_output()
+            .stdout,
+    );
+    assert!((v["window_s"].as_f64().unwrap() - 0.6).abs() < 1e-3, "{v}");
+    // a 40 Hz sine of amplitude 3 m/s² on x: its RMS, Wh-weighted (ISO 5349-1 Table A.2: 0.405 in the 40 Hz band)
+    let x = v["wh_rms"]["x"].as_f64().unwrap();
+    let rms = 3.0 / 2f64.sqrt();
+    assert!(x > 0.38 * rms && x < 0.43 * rms, "{v}");
+}
+
 // ----------------------------------------------------------------- studies
+
+/// Not on a terminal (a log, CI): progress lines on stderr while it runs
+/// and a last one when done; on stdout the rankings, then the Answer as
+/// the report's first screen has it, names whole.
+#[test]
+fn run_prints_progress_lines_off_a_terminal_and_the_answer() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    let a = mitigate()
+        .env("MITIGATE_PROGRESS_EVERY_S", "0.02")
+        .arg("run")
+        .arg(data("small.ron"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--no-cache")
+        .assert()
+        .success();
+    let err = stderr_of(&a);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("progress: ")).collect();
+    assert!(!lines.is_empty(), "{err}");
+    // the runs' last line, then (while the report is written) lines that say so
+    let last_run = lines.iter().rposition(|l| !l.ends_with("writing the report")).unwrap();
+    assert!(
+        lines[last_run].starts_with("progress: 8/8 runs") && lines[last_run].ends_with("done"),
+        "{err}"
+    );
+    assert!(
+        lines[last_run + 1..]
+            .iter()
+            .all(|l| l.starts_with("progress: 8/8 runs done")),
+        "{err}"
+    );
+    for l in &lines {
+        assert!(l.contains(" runs") && l.contains(" elapsed, "), "{l}");
+    }
+    let stdout = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    let answer = stdout
+        .find("Answer\n======")
+        .unwrap_or_else(|| panic!("no Answer in\n{stdout}"));
+    assert!(stdout[answer..].contains("no-axial-impact"), "{stdout}");
+    assert!(
+        stdout[answer..].contains(&out.join("report.html").display().to_string()),
+        "{stdout}"
+    );
+    // the same Answer as report.md's first section
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("## Answer"), "{md}");
+    // --quiet: no progress, the Answer still printed
+    let q = mitigate()
+        .env("MITIGATE_PROGRESS_EVERY_S", "0.02")
+        .arg("run")
+        .arg(data("small.ron"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--no-cache", "--quiet"])
+        .assert()
+        .success();
+    assert!(!stderr_of(&q).contains("progress: "), "{}", stderr_of(&q));
+    assert!(String::from_utf8_lossy(&q.get_output().stdout).contains("Answer\n======"));
+    // a bad period is refused before anything runs
+    let bad = mitigate()
+        .env("MITIGATE_PROGRESS_EVERY_S", "0")
+        .arg("run")
+        .arg(data("small.ron"))
+        .arg("--out")
+        .arg(d.path().join("never"))
+        .assert()
+        .code(2);
+    assert!(
+        stderr_of(&bad).contains("MITIGATE_PROGRESS_EVERY_S"),
+        "{}",
+        stderr_of(&bad)
+    );
+    assert!(!d.path().join("never").exists());
+}
+
+/// A report file the user edited after mitigate wrote it is theirs: a rerun
+/// into the same --out is refused, naming it, until --force.
+#[test]
+fn a_rerun_keeps_report_files_the_user_edited() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("r");
+    run_small(&out, &[]).success();
+    let md = out.join("report.md");
+    let notes = format!("{}\n\nMy notes on the isolator.\n", read(&md));
+    fs::write(&md, &notes).unwrap();
+    let a = run_small(&out, &[]).code(2);
+    let e = stderr_of(&a);
+    assert!(
+        e.contains("report.md") && e.contains("--force") && e.contains("nothing was run"),
+        "{e}"
+    );
+    assert_eq!(read(&md), notes);
+    run_small(&out, &["--force"]).success();
+    assert!(!read(&md).contains("My notes"));
+}
+
+/// A misspelt field or transform gets the nearest name that can be used.
+#[test]
+fn a_misspelt_study_name_gets_the_nearest_usable_one() {
+    let d = tempfile::tempdir().unwrap();
+    let src = read(&data("small.ron")).replace("duration_s:", "duraton_s:");
+    let s = study_with(d.path(), "typo.ron", &src);
+    let a = mitigate().arg("check").arg(&s).assert().code(2);
+    let e = stderr_of(&a);
+    assert!(
+        e.contains("did you mean `duration_s`?") && !e.contains("window_s"),
+        "{e}"
+    );
+    let src = read(&data("small.ron")).replace("AxialIsolator(", "AxialIsolater(");
+    let s = study_with(d.path(), "typo2.ron", &src);
+    let e = stderr_of(&mitigate().arg("run").arg(&s).assert().code(2));
+    assert!(e.contains("did you mean `AxialIsolator`?"), "{e}");
+    assert!(
+        !e.contains("RotationalDamping") && !e.contains("HandleImpedance"),
+        "{e}"
+    );
+}
+
+/// Under an address-space limit (`ulimit -v`) a study that cannot fit is
+/// refused before it runs (exit 2, naming the limit), not aborted by the
+/// allocator; one that fits runs.
+#[test]
+fn a_study_beyond_the_address_space_limit_is_refused_before_it_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("mitigate");
+    let run = |limit_kb: u32, out: &str| {
+        std::process::Command::new("bash")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v {limit_kb} && exec \"$0\" run \"$1\" --out \"$2\" --no-cache --quiet --threads 2"
+            ))
+            .arg(&bin)
+            .arg(data("small.ron"))
+            .arg(d.path().join(out))
+            .output()
+            .unwrap()
+    };
+    let o = run(450_000, "tight");
+    let e = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("ulimit -v"), "{e}");
+    assert!(!d.path().join("tight").exists());
+    let o = run(1_500_000, "room");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Names are bounded one-line texts, and an operator is measured once.
+#[test]
+fn names_are_bounded_and_an_operator_is_measured_once() {
+    let d = tempfile::tempdir().unwrap();
+    let long = "v".repeat(101);
+    let src = read(&data("small.ron")).replace("name: \"no-axial-impact\"", &format!("name: \"{long}\""));
+    let e = stderr_of(
+        &mitigate()
+            .arg("check")
+            .arg(study_with(d.path(), "long.ron", &src))
+            .assert()
+            .code(2),
+    );
+    assert!(e.contains("101 characters") && e.contains("at most 100"), "{e}");
+    let src = read(&data("small.ron")).replace("purpose: \"integration tests\"", "purpose: \"a\u{1}b\"");
+    let e = stderr_of(
+        &mitigate()
+            .arg("check")
+            .arg(study_with(d.path(), "ctl.ron", &src))
+            .assert()
+            .code(2),
+    );
+    assert!(e.contains("U+0001"), "{e}");
+    let src = read(&data("small.ron")).replace(
+        "    window_s: 0.1,",
+        "    window_s: 0.1,\n    measurements: [Measurement(name: \"sample-1\", x_g: Some(0.5)), Measurement(name: \"sample-1\", x_g: Some(0.6))],",
+    );
+    let e = stderr_of(
+        &mitigate()
+            .arg("check")
+            .arg(study_with(d.path(), "twice.ron", &src))
+            .assert()
+            .code(2),
+    );
+    assert!(e.contains("names `sample-1` twice"), "{e}");
+}
+
+/// `simulate` says what its defaults chose: the published code, which does not hammer.
+#[test]
+fn simulate_says_what_its_defaults_chose() {
+    let a = mitigate()
+        .args(["simulate", "--duration", "0.02", "--window", "0.01"])
+        .assert()
+        .success();
+    let e = stderr_of(&a);
+    assert!(
+        e.contains("--preset appendix (the default)") && e.contains("--preset fixed-anvil"),
+        "{e}"
+    );
+    assert!(
+        e.contains("published equations") && e.contains("--mechanism floating-anvil"),
+        "{e}"
+    );
+    let a = mitigate()
+        .args(["simulate", "--preset", "fixed-anvil", "--mechanism", "consistent"])
+        .args(["--duration", "0.02", "--window", "0.01"])
+        .assert()
+        .success();
+    assert!(!stderr_of(&a).contains("note:"), "{}", stderr_of(&a));
+}
 
 fn run_small(out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
     mitigate()
@@ -653,6 +903,16 @@ fn diff_is_silent_on_a_rerun_and_detects_a_changed_parameter() {
         text.contains("summary.blow_rate_hz") && text.contains("params.motor.speed_rpm"),
         "{text}"
     );
+    // by default the headline and the families; --all every change, in natural order
+    let all = mitigate().arg("diff").arg(&c).arg(&a).arg("--all").assert().code(1);
+    let all = String::from_utf8_lossy(&all.get_output().stdout).to_string();
+    assert!(text.lines().count() * 3 < all.lines().count(), "{text}\n---\n{all}");
+    assert!(
+        text.contains("× metrics.bands") && !text.contains("metrics.bands["),
+        "{text}"
+    );
+    let at = |needle: &str| all.find(needle).unwrap_or_else(|| panic!("{needle} in {all}"));
+    assert!(at("metrics.bands[2].") < at("metrics.bands[10]."), "{all}");
     let d = mitigate().arg("diff").arg(&c).arg(&a).arg("--json").assert().code(1);
     let v = json_of(&d.get_output().stdout);
     assert_eq!(v["changed"], true);
@@ -810,6 +1070,18 @@ fn hands_prints_each_operator_s_impedance_per_axis_and_band() {
     assert!(bands[2]["phase_deg"][0].as_f64().unwrap() > 0.0);
     assert!(ops[0]["bands"][2]["phase_deg"][0].as_f64().unwrap() < 0.0);
     assert_eq!(v["basicentric"], serde_json::json!(["xh", "yh", "zh"]));
+    // where the chains were measured, and where they extrapolate (yh above 100 Hz)
+    assert_eq!(
+        v["measured_hz"],
+        serde_json::json!([[10.0, 500.0], [10.0, 100.0], [10.0, 500.0]])
+    );
+    let at = |f: f64| bands.iter().find(|b| b["f_hz"] == f).unwrap()["extrapolated"].clone();
+    assert_eq!(at(100.0), serde_json::json!([false, false, false]));
+    assert_eq!(at(125.0), serde_json::json!([false, true, false]));
+    assert!(
+        ops[0]["bands"][0].get("extrapolated").is_none(),
+        "a spring hand is no fit"
+    );
     // one person, as a table
     let a = mitigate().args(["hands", "--operator", "80,50,1"]).assert().success();
     let text = String::from_utf8_lossy(&a.get_output().stdout).to_string();
@@ -817,6 +1089,15 @@ fn hands_prints_each_operator_s_impedance_per_axis_and_band() {
         text.contains("person: grip 80 N, push 50 N") && text.contains("|Z| z") && text.contains("  500 "),
         "{text}"
     );
+    assert!(text.contains("y 10–100 Hz") && text.contains("marked *"), "{text}");
+    let row = |f: &str| {
+        text.lines()
+            .find(|l| l.trim_start().starts_with(&format!("{f} ")))
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(row("100").matches('*').count(), 0, "{text}");
+    assert_eq!(row("125").matches('*').count(), 1, "{text}");
     // a study's populations, its forms' too, and a drawn population
     let s = study_with(
         dir.path(),

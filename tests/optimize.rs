@@ -48,7 +48,12 @@ fn run(study: &Path, out: &Path, extra: &[&str]) -> String {
 fn the_optimum_matches_a_fine_grid_within_its_error_bar_with_a_fifth_of_its_runs() {
     let d = tempfile::tempdir().unwrap();
     run(&data("optimize-grid.ron"), &d.path().join("grid"), &["--no-cache"]);
-    run(&data("optimize.ron"), &d.path().join("opt"), &["--no-cache"]);
+    let printed = run(&data("optimize.ron"), &d.path().join("opt"), &["--no-cache"]);
+    // `run` prints the optimum as the report's first screen states it
+    let answer = printed
+        .find("Answer\n======")
+        .unwrap_or_else(|| panic!("no Answer in {printed}"));
+    assert!(printed[answer..].contains("Best design of `iso`"), "{printed}");
     // the grid: each design's a_hv as the mean over its operators, with its error bar
     let runs = csv_rows(&d.path().join("grid/runs.csv"));
     let mut by: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
@@ -159,6 +164,16 @@ fn bad_optimisations_are_refused_before_any_run() {
             "mitigation.nothing",
         ),
         ("path: \"mitigation.isolator_hz\"", "path: \"grip.z_hz\"", "belongs to the operator"),
+        (
+            "path: \"mitigation.isolator_hz\"",
+            "path: \"mitigation.axial_absorber_hz\"",
+            "is a parameter of an axial absorber (AxialAbsorber), which concept `iso` does not have",
+        ),
+        (
+            "over: Mean),",
+            "over: Mean), constraints: [TighteningRatio(0.8), BlowRateHz(30), TighteningRatio(0.9)],",
+            "listed twice",
+        ),
         (
             "    error_levels: 2,",
             "    error_levels: 2, measurements: [Measurement(name: \"sample-1\", x_g: Some(0.5), y_g: Some(0.5), z_g: Some(0.5))],",
@@ -452,4 +467,38 @@ fn a_hd_plus_k_takes_the_worst_form_and_the_highest_upper_end_of_the_forms() {
             upper - worst
         );
     }
+}
+
+/// A variable that sets the step is costed at its dearest corner, as a
+/// sweep's points are: `check` says so and `run` is refused without --yes.
+#[test]
+fn an_optimiser_variable_that_sets_the_step_is_costed_at_its_dearest_corner() {
+    let d = tempfile::tempdir().unwrap();
+    let body = read(&data("optimize.ron")).replace(
+        "Variable(path: \"mitigation.isolator_zeta\", low: 0.05, high: 0.6)",
+        "Variable(path: \"integration.dt_s\", low: 1e-11, high: 1e-6)",
+    );
+    let f = study(d.path(), "dt.ron", &body);
+    let c = mitigate().arg("check").arg(&f).assert();
+    let out = String::from_utf8_lossy(&c.get_output().stdout).to_string();
+    // 16 designs × 2 runs of 0.3 s at 10 ps: about 1e12 steps for the designs alone (3e5 as written),
+    // days of computing
+    let steps: f64 = out
+        .lines()
+        .find_map(|l| l.strip_prefix("estimate: "))
+        .and_then(|l| l.split(" Euler steps").next())
+        .and_then(|l| l.rsplit(", ").next())
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no step count in {out}"));
+    assert!(steps > 5e11, "{out}");
+    let out_dir = d.path().join("r");
+    let a = mitigate()
+        .arg("run")
+        .arg(&f)
+        .arg("--out")
+        .arg(&out_dir)
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("--yes"), "{}", stderr_of(&a));
+    assert!(!out_dir.exists());
 }

@@ -89,6 +89,17 @@ fn reseal(dir: &Path) {
     write_manifest(dir, &m);
 }
 
+/// Seals a report's manifest anew under the user's key, as only the key's
+/// owner could: what is left to find a forgery is the report's structure.
+fn reseal_with_the_key(dir: &Path) {
+    reseal(dir);
+    let path = dir.join("manifest.json");
+    let mut m: mitigate::study::store::stored::Manifest = serde_json::from_str(&read(&path)).unwrap();
+    let key = mitigate::study::digest::user_key().expect("the tests run where a key can be made");
+    m.seal = Some(m.seal_under(key));
+    fs::write(&path, serde_json::to_string_pretty(&m).unwrap()).unwrap();
+}
+
 fn merge_into(partials: &[&Path], out: &Path) -> assert_cmd::assert::Assert {
     let mut cmd = mitigate();
     cmd.arg("merge");
@@ -765,11 +776,17 @@ fn a_forged_study_source_or_an_edited_number_is_refused() {
         e.contains("manifest.json") && e.contains("not the SHA-256 of its study_source"),
         "{e}"
     );
-    // source and hashes forged in both shards: the runs do not match the study
+    // source and hashes forged in both shards, the plain digests recomputed: the seal tells
     fs::remove_dir_all(&f2).unwrap();
     copy_report(&p2, &f2);
     swap_names(&f1, true);
     swap_names(&f2, true);
+    let a = merge_into(&[&f1, &f2], &out).code(2);
+    let e = stderr_of(&a);
+    assert!(e.contains("its seal under your key does not match"), "{e}");
+    // and sealed anew with the user's key (by its owner): the runs do not match the study
+    reseal_with_the_key(&f1);
+    reseal_with_the_key(&f2);
     let a = merge_into(&[&f1, &f2], &out).code(2);
     let e = stderr_of(&a);
     assert!(
@@ -801,6 +818,65 @@ fn a_forged_study_source_or_an_edited_number_is_refused() {
     }
 }
 
+/// A run's a_hv edited in `results.json`, the digests recomputed: what the
+/// numbers derive shows the edit before any table is compared with
+/// another (so editing `runs.csv` and `runs.parquet` alike would not hide
+/// it), and diff and merge refuse the report.
+#[test]
+fn a_consistent_forgery_of_a_run_s_a_hv_is_found_by_what_it_derives() {
+    let d = tempfile::tempdir().unwrap();
+    let (_, good) = good_report(d.path());
+    let broken = d.path().join("forged");
+    copy_report(&good, &broken);
+    let mut v: Value = serde_json::from_str(&read(&broken.join("results.json"))).unwrap();
+    let a = v["runs"][0]["metrics"]["a_hv"].as_f64().unwrap();
+    v["runs"][0]["metrics"]["a_hv"] = serde_json::json!(a / 2.0);
+    fs::write(broken.join("results.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    reseal(&broken);
+    refused_everywhere(&good, &broken, "results.json", "root-sum-square");
+}
+
+/// A derived table edited with care (a number changed, its structure kept)
+/// and the plain digests recomputed: the manifest's seal under the user's
+/// key no longer holds, so diff and merge refuse the report.
+#[test]
+fn a_derived_table_edited_with_its_digests_recomputed_is_refused_by_the_seal() {
+    let d = tempfile::tempdir().unwrap();
+    let (_, good) = good_report(d.path());
+    assert!(
+        manifest(&good).get("seal").is_some(),
+        "a fresh report is sealed under the user's key"
+    );
+    let broken = d.path().join("edited");
+    copy_report(&good, &broken);
+    let ranking = read(&broken.join("ranking.csv"));
+    let header: Vec<&str> = ranking.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "a_hv_mean").unwrap();
+    let mut lines: Vec<String> = ranking.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[1].split(',').map(str::to_string).collect();
+    let v: f64 = cells[col].parse().unwrap();
+    cells[col] = format!("{}", v * 0.5);
+    lines[1] = cells.join(",");
+    fs::write(broken.join("ranking.csv"), lines.join("\n") + "\n").unwrap();
+    reseal(&broken);
+    refused_everywhere(
+        &good,
+        &broken,
+        "manifest.json",
+        "its seal under your key does not match",
+    );
+    // a report sealed under another key (or none) is compared with a warning, never merged
+    let other = d.path().join("other");
+    copy_report(&good, &other);
+    let mut m = manifest(&other);
+    m["seal"]["key_id"] = Value::String("0000000000000000".into());
+    write_manifest(&other, &m);
+    let a = mitigate().arg("diff").arg(&other).arg(&good).assert().success();
+    assert!(stderr_of(&a).contains("not sealed under your key"), "{}", stderr_of(&a));
+    let a = merge_into(&[&other], &d.path().join("m")).code(2);
+    assert!(stderr_of(&a).contains("not sealed under your key"), "{}", stderr_of(&a));
+}
+
 #[test]
 fn a_report_without_digests_is_diffed_with_a_warning_and_not_merged() {
     let d = tempfile::tempdir().unwrap();
@@ -808,7 +884,9 @@ fn a_report_without_digests_is_diffed_with_a_warning_and_not_merged() {
     let old = d.path().join("old");
     copy_report(&good, &old);
     let mut m = manifest(&old);
+    // as an earlier mitigate wrote it: no digests, no seal
     m.as_object_mut().unwrap().remove("digests");
+    m.as_object_mut().unwrap().remove("seal");
     write_manifest(&old, &m);
     let a = mitigate().arg("diff").arg(&good).arg(&old).assert().success();
     let e = stderr_of(&a);

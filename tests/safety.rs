@@ -444,15 +444,16 @@ fn small_defects_are_fixed() {
     run(&s, &out).success();
     let md = read(&out.join("report.md"));
     assert!(md.contains(&format!("--out '{}'", out.display())), "{md}");
-    // a long purpose is capped in the report
+    // a purpose beyond its limit is refused, naming the field and the limit
     let s = study(
         d.path(),
         "long.ron",
         &format!("Study(title: \"t\", purpose: \"{}\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01, hands: [Preset(\"sample-1\")])", "x".repeat(50_000)),
     );
     let out = d.path().join("long");
-    run(&s, &out).success();
-    assert!(read(&out.join("report.md")).len() < 20_000);
+    let e = stderr_of(&run(&s, &out).code(2));
+    assert!(e.contains("`Study.purpose`") && e.contains("at most 4000"), "{e}");
+    assert!(!out.exists());
     // a study file beyond 1 MiB is refused
     let s = study(d.path(), "big.ron", &format!("// {}\n{HEAD})", "x".repeat(2 << 20)));
     mitigate().arg("check").arg(&s).assert().code(2);

@@ -559,9 +559,23 @@ fn the_title_stays_one_line_without_raw_html() {
         "Study(title: \"t\\n| a | b |\\n<img src=x>\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01, hands: [Preset(\"sample-1\")])",
     );
     let out = d.path().join("r");
+    // a title is one line: a line break in it is refused before anything runs
+    let a = run(&s, &out).code(2);
+    let e = stderr_of(&a);
+    assert!(e.contains("`Study.title`") && e.contains("U+000A"), "{e}");
+    assert!(!out.exists());
+    // on one line, raw HTML and a link are written as text
+    let s = study(
+        d.path(),
+        "t2.ron",
+        "Study(title: \"t <img src=x> [x](javascript:y)\", baseline: Baseline(preset: \"fixed-anvil\"), duration_s: 0.02, window_s: 0.01, hands: [Preset(\"sample-1\")])",
+    );
     run(&s, &out).success();
     let md = read(&out.join("report.md"));
     let first = md.lines().next().unwrap();
     assert!(first.starts_with("# t ") && first.contains("&lt;img"), "{first}");
-    assert!(!md.contains("<img"), "{md}");
+    assert!(
+        !md.contains("<img") && !md.contains("[x](javascript") && md.contains("[x\\](javascript"),
+        "{md}"
+    );
 }

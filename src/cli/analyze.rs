@@ -10,9 +10,11 @@ use std::path::PathBuf;
 pub struct AnalyzeArgs {
     /// Record with columns t, accel_x, accel_y, accel_z (CSV or Parquet).
     file: PathBuf,
-    /// Window at the end of the record, s.
-    #[arg(long, default_value_t = 5.0)]
-    window: f64,
+    /// Window at the end of the record, s (default: the record after its
+    /// first 0.5 s, the model's settling time; a record shorter than 1 s,
+    /// its second half).
+    #[arg(long)]
+    window: Option<f64>,
     #[command(flatten)]
     metrics: MetricArgs,
 }
@@ -39,6 +41,11 @@ pub fn analyze(a: AnalyzeArgs) -> Result<u8> {
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!("{}: {} samples at {:.0} Hz", a.file.display(), info.samples, fs);
+        let why = match a.window {
+            Some(_) => "as --window gave".to_string(),
+            None => format!("{}; --window to choose", mitigate::record::default_window(&info).1),
+        };
+        println!("window: the last {:.3} s, {why}", m.window_s);
         print_metrics(&m);
     }
     Ok(0)

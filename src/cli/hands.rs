@@ -4,7 +4,9 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use mitigate::arm::{human_impedance_range, impedance_bands_hz, modulus_phase, BASICENTRIC, BLOW_RATE_HZ};
+use mitigate::arm::{
+    human_impedance_range, impedance_bands_hz, modulus_phase, BASICENTRIC, BLOW_RATE_HZ, ROTATIONAL_MEASURED_HZ,
+};
 use mitigate::params::Params;
 use mitigate::presets::{self, Person};
 use std::path::PathBuf;
@@ -77,6 +79,10 @@ struct BandJson {
     /// A person: |Z| of the hand-arm chains alone, N s/m (without the hold).
     #[serde(skip_serializing_if = "Option::is_none")]
     chain_modulus_nspm: Option<[f64; 3]>,
+    /// A person: per axis, whether the band lies outside the frequencies its
+    /// chain was measured over (`measured_hz`), where the fit extrapolates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    extrapolated: Option<[bool; 3]>,
 }
 
 #[derive(serde::Serialize)]
@@ -86,6 +92,10 @@ struct HandsJson {
     basicentric: [&'static str; 3],
     /// The range of |Z| people present at the blow rate, per axis, N s/m.
     human_range_nspm: [[f64; 2]; 3],
+    /// The frequencies each axis's chain was measured and fitted over, Hz
+    /// (a person's bands outside it extrapolate), and the rotational chains'.
+    measured_hz: [[f64; 2]; 3],
+    rotational_measured_hz: [f64; 2],
     operators: Vec<OperatorJson>,
 }
 
@@ -147,6 +157,12 @@ fn describe(form: String, name: String, p: &Params) -> OperatorJson {
                 chain_modulus_nspm: p
                     .hand_arm()
                     .map(|a| std::array::from_fn(|k| a.translational[k].impedance(f).norm())),
+                extrapolated: person.then(|| {
+                    BASICENTRIC.map(|b| {
+                        let (lo, hi) = b.measured_hz();
+                        f < lo || f > hi
+                    })
+                }),
             }
         })
         .collect();
@@ -180,6 +196,11 @@ pub fn hands(a: HandsArgs) -> Result<u8> {
             let (lo, hi) = human_impedance_range(k, BLOW_RATE_HZ);
             [lo, hi]
         }),
+        measured_hz: BASICENTRIC.map(|b| {
+            let (lo, hi) = b.measured_hz();
+            [lo, hi]
+        }),
+        rotational_measured_hz: [ROTATIONAL_MEASURED_HZ.0, ROTATIONAL_MEASURED_HZ.1],
         operators: operators(&a)?.into_iter().map(|(f, n, p)| describe(f, n, &p)).collect(),
     };
     if a.json {
@@ -195,6 +216,21 @@ pub fn hands(a: HandsArgs) -> Result<u8> {
         "people present at the blow rate ({} Hz): x {:.0}–{:.0}, y {:.0}–{:.0}, z {:.0}–{:.0} N s/m",
         BLOW_RATE_HZ, r[0][0], r[0][1], r[1][0], r[1][1], r[2][0], r[2][1]
     );
+    if out.operators.iter().any(|o| o.grip_force_n.is_some()) {
+        let m = out.measured_hz;
+        println!(
+            "a person's chains were measured over x {}–{} Hz, y {}–{} Hz, z {}–{} Hz (the roll restraint {}–{} Hz); \
+             a value marked * lies outside its axis's range: the fit extrapolates there",
+            m[0][0],
+            m[0][1],
+            m[1][0],
+            m[1][1],
+            m[2][0],
+            m[2][1],
+            out.rotational_measured_hz[0],
+            out.rotational_measured_hz[1]
+        );
+    }
     for o in &out.operators {
         let what = match (o.grip_force_n, o.grip_hz) {
             (Some(g), _) => format!(
@@ -228,18 +264,22 @@ pub fn hands(a: HandsArgs) -> Result<u8> {
             }
         );
         println!(
-            "  {:>6}  {:>9} {:>7}  {:>9} {:>7}  {:>9} {:>7}",
+            "  {:>6}  {:>9}  {:>7}  {:>9}  {:>7}  {:>9}  {:>7}",
             "f Hz", "|Z| x", "phase", "|Z| y", "phase", "|Z| z", "phase"
         );
         for b in &o.bands {
+            let mark = |k: usize| if b.extrapolated.is_some_and(|e| e[k]) { "*" } else { " " };
             println!(
-                "  {:>6}  {:>9.1} {:>6.1}°  {:>9.1} {:>6.1}°  {:>9.1} {:>6.1}°",
+                "  {:>6}  {:>9.1}{} {:>6.1}°  {:>9.1}{} {:>6.1}°  {:>9.1}{} {:>6.1}°",
                 trim(b.f_hz),
                 b.modulus_nspm[0],
+                mark(0),
                 b.phase_deg[0],
                 b.modulus_nspm[1],
+                mark(1),
                 b.phase_deg[1],
                 b.modulus_nspm[2],
+                mark(2),
                 b.phase_deg[2]
             );
         }

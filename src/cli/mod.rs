@@ -58,15 +58,22 @@ pub enum Command {
     Run(RunArgs),
     /// Validate a study file without running it.
     Check { study: PathBuf },
-    /// Compare two reports; exit 1 when anything moved beyond the tolerance.
+    /// Compare two reports: what changed beyond its error bar, the rest
+    /// counted; exit 1 when anything moved beyond the tolerance.
     Diff {
         report: PathBuf,
         baseline: PathBuf,
         /// Relative tolerance.
         #[arg(long, default_value_t = 0.01)]
         rel_tol: f64,
+        /// Every change as JSON.
         #[arg(long)]
         json: bool,
+        /// List every change beyond the tolerance (default: a report's, a
+        /// variant's a_hv and a run's status, a_hv, Wh RMS and energy per blow beyond their
+        /// error bar; the rest counted by family).
+        #[arg(long)]
+        all: bool,
     },
     /// Combine partial (sharded) reports into the full report.
     Merge {
@@ -74,7 +81,8 @@ pub enum Command {
         partials: Vec<PathBuf>,
         #[arg(long)]
         out: PathBuf,
-        /// Replace a partial report at --out (never one of the partials given).
+        /// Replace a partial report at --out (never one of the partials
+        /// given, nor a report whose files were edited since mitigate wrote them).
         #[arg(long)]
         force: bool,
     },

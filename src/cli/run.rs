@@ -7,7 +7,11 @@ use clap::Args;
 use mitigate::study::expand::BASELINE;
 use mitigate::study::expand::{plan, read_study};
 use mitigate::study::format as fmt;
+use mitigate::study::report::render::Terminal;
+use mitigate::study::run::exec::{OnProgress, Progress};
 use mitigate::study::run::{run_study, CacheMode, RunOptions, StudyOutcome};
+use mitigate::study::store::names;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -24,7 +28,8 @@ pub struct RunArgs {
     /// depend on it.
     #[arg(long)]
     lanes: Option<usize>,
-    /// No progress bar.
+    /// No progress (a bar on a terminal, else a line every 5 s on stderr)
+    /// and no rankings on stdout; the summary and the Answer are printed.
     #[arg(long)]
     quiet: bool,
     /// Recompute every run.
@@ -40,6 +45,10 @@ pub struct RunArgs {
     /// 20 000 runs or about an hour); `mitigate check` shows the estimate.
     #[arg(long)]
     yes: bool,
+    /// Replace the report at --out even where its files were edited since
+    /// mitigate wrote them (without it such a report is refused, naming them).
+    #[arg(long)]
+    force: bool,
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
@@ -81,6 +90,8 @@ pub fn run(a: RunArgs) -> Result<u8> {
         out: a.out.clone(),
         threads: a.threads,
         progress: !a.quiet,
+        on_progress: (!a.quiet && !std::io::stderr().is_terminal()).then(progress_lines),
+        progress_every: progress_every()?,
         cache: if a.no_cache {
             CacheMode::Off
         } else if let Some(d) = &a.cache {
@@ -91,6 +102,7 @@ pub fn run(a: RunArgs) -> Result<u8> {
         shard: a.shard,
         on_computed,
         confirm_large: a.yes,
+        force: a.force,
         lanes: a.lanes,
         warn: super::stderr_warnings(),
     };
@@ -104,6 +116,76 @@ pub fn merge(partials: &[PathBuf], out: &Path, force: bool) -> Result<u8> {
         .context("merging partial reports")?;
     print_outcome(&o, true);
     Ok(if o.failed > 0 { EXIT_RUNS_FAILED } else { 0 })
+}
+
+/// The progress of a run as lines on stderr, where no bar can be drawn (a
+/// log, a pipe): runs done of the total, elapsed time and the time left.
+fn progress_lines() -> OnProgress {
+    std::sync::Arc::new(|p: &Progress| {
+        // a reader that went away (`2>&1 | head`) gets no more lines: a write
+        // would end the study with SIGPIPE
+        if stderr_closed() {
+            return;
+        }
+        let time = |s: f64| humantime::format_duration(std::time::Duration::from_secs(s.round() as u64)).to_string();
+        let cached = if p.cached > 0 {
+            format!(" ({} from the cache)", p.cached)
+        } else {
+            String::new()
+        };
+        if p.writing {
+            eprintln!(
+                "progress: {}/{} runs done, {} elapsed, writing the report",
+                p.done,
+                p.total,
+                time(p.elapsed_s)
+            );
+            return;
+        }
+        let left = if p.finished {
+            "done".to_string()
+        } else {
+            match p.remaining_s() {
+                Some(s) => format!("about {} left", time(s)),
+                // the runs go in batches on SIMD lanes: nothing is done before the first batch is
+                None => "time left known when the first batch of runs is done".into(),
+            }
+        };
+        eprintln!(
+            "progress: {}/{} runs{cached}, {} elapsed, {left}",
+            p.done,
+            p.total,
+            time(p.elapsed_s)
+        );
+    })
+}
+
+/// Whether stderr is a pipe or socket whose reader has gone (a write to it
+/// would raise SIGPIPE).
+fn stderr_closed() -> bool {
+    let mut fd = libc::pollfd {
+        fd: 2,
+        events: libc::POLLOUT,
+        revents: 0,
+    };
+    // SAFETY: one valid pollfd, no wait.
+    let n = unsafe { libc::poll(&mut fd, 1, 0) };
+    n > 0 && fd.revents & (libc::POLLERR | libc::POLLHUP) != 0
+}
+
+/// The period of the progress lines: 5 s, or `MITIGATE_PROGRESS_EVERY_S`
+/// (seconds, > 0; the CLI tests use a short one).
+fn progress_every() -> Result<Option<std::time::Duration>> {
+    let Ok(v) = std::env::var("MITIGATE_PROGRESS_EVERY_S") else {
+        return Ok(None);
+    };
+    match v.trim().parse::<f64>() {
+        Ok(s) if s > 0.0 && s <= 3600.0 => Ok(Some(std::time::Duration::from_secs_f64(s))),
+        _ => Err(super::InputError(format!(
+            "MITIGATE_PROGRESS_EVERY_S = `{v}`: give the seconds between progress lines, more than 0 and at most 3600"
+        ))
+        .into()),
+    }
 }
 
 fn print_outcome(o: &StudyOutcome, verbose: bool) {
@@ -126,20 +208,24 @@ fn print_outcome(o: &StudyOutcome, verbose: bool) {
     if verbose && !o.top.is_empty() {
         print_top(&o.top);
     }
+    if let Some(answer) = &o.answer {
+        println!();
+        print!("{}", Terminal { width: 100 }.section(answer));
+        println!(
+            "\n(the Answer as the report's first screen shows it: {})",
+            o.report_dir.join(names::REPORT_HTML).display()
+        );
+    }
 }
 
-/// Width of the variant column of the summary; longer names are cut with an
-/// ellipsis (the report and `ranking.csv` carry them whole).
-const NAME_WIDTH: usize = 40;
-
-/// A name in at most `width` characters.
-fn clipped(name: &str, width: usize) -> String {
-    if name.chars().count() <= width {
-        name.to_string()
-    } else {
-        let head: String = name.chars().take(width - 1).collect();
-        format!("{head}…")
-    }
+/// Width of the variant column of the summary: the longest name's, at
+/// least the header's (names are never cut).
+fn name_width(rows: &[&mitigate::study::report::TopRow]) -> usize {
+    rows.iter()
+        .map(|r| r.variant.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max("variant".len())
 }
 
 /// The best ten of each form (of the study, when it lists no forms), under a
@@ -154,6 +240,7 @@ fn print_top(top: &[mitigate::study::report::TopRow]) {
     }
     for form in forms {
         let rows: Vec<_> = top.iter().filter(|r| r.form == form).take(10).collect();
+        let width = name_width(&rows);
         if !form.is_empty() {
             let status = match rows.first().and_then(|r| r.form_supported) {
                 Some(true) => "supported by the measurements",
@@ -169,7 +256,7 @@ fn print_top(top: &[mitigate::study::report::TopRow]) {
             "a_hv (m/s²)",
             "a_hv change ± error vs reference",
             if declared { "a_hd ± K (m/s²)   " } else { "" },
-            w = NAME_WIDTH
+            w = width
         );
         for row in rows {
             let reference = row.variant == BASELINE;
@@ -202,25 +289,11 @@ fn print_top(top: &[mitigate::study::report::TopRow]) {
             println!(
                 "  {:>4}  {:<w$} {:>11}  {:<38} {decl}{tightening}",
                 row.rank.map(|r| r.to_string()).unwrap_or_else(|| "-".into()),
-                clipped(&row.variant, NAME_WIDTH),
+                row.variant,
                 fmt::num(row.a_hv_mean, 3),
                 change,
-                w = NAME_WIDTH
+                w = width
             );
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn long_names_are_cut_to_the_column() {
-        assert_eq!(clipped("short", 10), "short");
-        let long = "carrier-isolator[isolator_hz=40,zeta=0.2]";
-        let c = clipped(long, 20);
-        assert_eq!(c.chars().count(), 20);
-        assert!(c.ends_with('…') && long.starts_with(c.trim_end_matches('…')));
     }
 }

@@ -73,8 +73,8 @@ pub struct SimulateArgs {
     /// A exactly as published: its loaded anvil turns freely and the tool
     /// does not hammer (blow rate 0); the article's measured test condition is
     /// `fixed-anvil`.
-    #[arg(long, default_value = "appendix")]
-    preset: String,
+    #[arg(long)]
+    preset: Option<String>,
     /// Hand model sample-1 … sample-5 (Table 3: the article's spring hands).
     #[arg(long, conflicts_with_all = ["grip_hz", "operator"])]
     hand: Option<String>,
@@ -175,7 +175,7 @@ fn setup(a: &SimulateArgs) -> Result<Setup> {
         sets.push((path.trim().to_string(), v));
     }
     Ok(Setup {
-        preset: a.preset.clone(),
+        preset: preset_of(a).to_string(),
         hand: a.hand.clone(),
         grip_hz,
         person,
@@ -219,9 +219,36 @@ struct SimulateJson<'a> {
     metrics: &'a Metrics,
 }
 
+/// The preset when none is given: Appendix A as published.
+const DEFAULT_PRESET: &str = "appendix";
+
+fn preset_of(a: &SimulateArgs) -> &str {
+    a.preset.as_deref().unwrap_or(DEFAULT_PRESET)
+}
+
+/// What the defaults chose, said on stderr, with what a study's Answer
+/// runs instead: the run is the published code unless told otherwise.
+fn tell_defaults(a: &SimulateArgs, p: &Params) {
+    if a.preset.is_none() {
+        eprintln!(
+            "note: --preset {DEFAULT_PRESET} (the default): Appendix A as published, whose loaded anvil turns freely, \
+             so the tool does not hammer (blow rate 0); the article's measured test is --preset fixed-anvil"
+        );
+    }
+    if a.mechanism.is_none() && p.mechanism.form == MechanismForm::Published {
+        eprintln!(
+            "note: the published equations (the default, --mechanism published): compared with the article's \
+             measured operators (Table 2) they are rejected (docs/forms-and-validation.md); a study's Answer runs \
+             the momentum-consistent forms (--mechanism floating-anvil or consistent) with a person \
+             (--operator GRIP,PUSH) in gravity (--orientation spindle-down)"
+        );
+    }
+}
+
 pub fn simulate(a: SimulateArgs) -> Result<u8> {
     let cfg = metrics_config(&a.metrics)?;
     let (p, hand) = setup(&a)?.resolve()?;
+    tell_defaults(&a, &p);
     if a.every == 0 {
         return Err(InputError("--every 0: give a positive step count".into()).into());
     }
@@ -305,7 +332,7 @@ fn print_json(
 ) -> Result<()> {
     let s: &SimSummary = &outcome.summary;
     let v = SimulateJson {
-        preset: &a.preset,
+        preset: preset_of(a),
         hand,
         steps: s.steps,
         wall_s,
@@ -343,14 +370,14 @@ fn print_summary(
     let s: &SimSummary = &outcome.summary;
     println!(
         "{} with {hand}: {} steps in {wall_s:.3} s ({:.1} ns/step)",
-        a.preset,
+        preset_of(a),
         s.steps,
         wall_s / s.steps as f64 * 1e9
     );
     if s.tightening.blow_rate_hz == 0.0 {
         println!(
             "  the tool does not hammer here (no blow): {}",
-            if a.preset == "appendix" {
+            if preset_of(a) == DEFAULT_PRESET {
                 "the appendix preset (the default) is Appendix A as published, whose loaded anvil turns without striking; the measured test condition is --preset fixed-anvil"
             } else {
                 "the load never exceeds the cam's breakaway; see `mitigate presets`"

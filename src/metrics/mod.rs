@@ -228,6 +228,46 @@ pub fn vibration_total_value(wh: Xyz) -> f64 {
     (wh.x * wh.x + wh.y * wh.y + wh.z * wh.z).sqrt()
 }
 
+impl Metrics {
+    /// What in these metrics is not derived from the rest as the metrics
+    /// derive it, if anything (a record edited by hand): a_hv against its
+    /// per-axis Wh RMS, every value in g against its m/s², the exposure
+    /// against a_hv. The numbers are compared to a relative 1e-9, far above
+    /// the round-off of a JSON round trip and far below any edit that means
+    /// something.
+    pub fn inconsistency(&self) -> Option<String> {
+        let close =
+            |a: f64, b: f64| (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+        let rss = vibration_total_value(self.wh_rms);
+        if !close(self.a_hv, rss) {
+            return Some(format!(
+                "a_hv {} is not the root-sum-square {rss} of its Wh RMS x, y, z",
+                self.a_hv
+            ));
+        }
+        if !close(self.a_hv_g, self.a_hv / G) {
+            return Some(format!("a_hv_g {} is not a_hv / g = {}", self.a_hv_g, self.a_hv / G));
+        }
+        let (g, m) = (self.wh_rms_g.to_array(), self.wh_rms.to_array());
+        if let Some(k) = (0..3).find(|&k| !close(g[k], m[k] / G)) {
+            return Some(format!(
+                "wh_rms_g.{} {} is not wh_rms / g = {}",
+                AXES[k],
+                g[k],
+                m[k] / G
+            ));
+        }
+        let e = exposure(self.a_hv, self.exposure.daily_hours);
+        if !close(self.exposure.a8, e.a8) || !close(self.exposure.points, e.points) {
+            return Some(format!(
+                "the exposure A(8) {} is not a_hv·√(T/8 h) = {} for T = {} h",
+                self.exposure.a8, e.a8, self.exposure.daily_hours
+            ));
+        }
+        None
+    }
+}
+
 /// The metrics of one record, in the JSON layout of `simulate --json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
@@ -747,6 +787,28 @@ pub fn analyze_record(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn edited_metrics_are_found_by_what_they_derive() {
+        let fs = 20_000.0;
+        let x: Vec<f64> = (0..40_000)
+            .map(|i| (2.0 * std::f64::consts::PI * 40.0 * i as f64 / fs).sin())
+            .collect();
+        let (m, _) = analyze_record(&x, &x, &x, fs, 1.0, 1.0, MetricsConfig::default()).unwrap();
+        assert_eq!(m.inconsistency(), None);
+        let mut forged = m.clone();
+        forged.a_hv *= 0.5;
+        assert!(forged.inconsistency().unwrap().contains("root-sum-square"));
+        let mut forged = m.clone();
+        forged.wh_rms.x *= 2.0;
+        assert!(forged.inconsistency().is_some());
+        let mut forged = m.clone();
+        forged.exposure.a8 += 1.0;
+        assert!(forged.inconsistency().unwrap().contains("A(8)"));
+        // a JSON round trip keeps them consistent
+        let back: Metrics = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
+        assert_eq!(back.inconsistency(), None);
+    }
     use std::f64::consts::PI;
 
     fn sine_ratio(f: f64, fs: f64) -> f64 {

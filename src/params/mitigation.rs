@@ -71,6 +71,32 @@ pub struct Mitigation {
     pub axial_stroke_m: f64,
 }
 
+/// The mitigation elements a tool may have: the parameter whose value
+/// builds it (0 = absent), the paths of its parameters, and its name (with
+/// the transform that builds it).
+pub const ELEMENTS: [(&str, &[&str], &str); 4] = [
+    (
+        "mitigation.isolator_hz",
+        &["mitigation.isolator_", "mitigation.carrier_mass_kg"],
+        "a carrier isolator (AxialIsolator)",
+    ),
+    (
+        "mitigation.absorber_inertia_kgm2",
+        &["mitigation.absorber_"],
+        "a roll absorber (RollAbsorber)",
+    ),
+    (
+        "mitigation.handle_mass_kg",
+        &["mitigation.handle_"],
+        "an isolated handle (IsolatedHandle)",
+    ),
+    (
+        "mitigation.axial_absorber_mass_kg",
+        &["mitigation.axial_absorber_"],
+        "an axial absorber (AxialAbsorber)",
+    ),
+];
+
 impl Default for Mitigation {
     fn default() -> Self {
         Self {

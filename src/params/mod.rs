@@ -28,7 +28,7 @@ mod work;
 pub use bounds::{Range, MAX_DAMPING_RATIO};
 pub use hand::{Grip, HandArmModel, Operator};
 pub use integration::{Integration, IntegrationScheme};
-pub use mitigation::{Mitigation, AXIAL_TRANSMISSION};
+pub use mitigation::{Mitigation, AXIAL_TRANSMISSION, ELEMENTS};
 pub use path::ParamPath;
 pub use posture::{Orientation, Posture, HORIZONTAL_DISTANCE_M, STANDARD_GRAVITY};
 pub use tool::{Anvil, Body, ContactLaw, Control, Gear, Hammer, Impact, Mechanism, MechanismForm, Motor, Sensor};

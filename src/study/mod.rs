@@ -183,4 +183,17 @@ pub enum ReportError {
     TwoRunsOneKey { dir: String, variant: String, hand: String },
     #[error("{path} is not JSON: {error}")]
     NotJson { path: String, error: String },
+    /// A partial whose seal cannot be checked under this user's key.
+    #[error(
+        "{dir}: its {MANIFEST} is not sealed under your key (another user's shard, or one written where no key \
+         could be had), so an edit with its digests recomputed could not be told and merge does not take it: rerun \
+         its shard as this user, or set MITIGATE_KEY_FILE to the key that sealed it"
+    )]
+    Unauthenticated { dir: String },
+    /// A search's report given to merge: its runs are decided by the search.
+    #[error(
+        "{dir} is the report of {kind}, whose runs its search decides one after the other: it is never sharded, so \
+         there is nothing to merge; run it whole (`mitigate run` without --shard)"
+    )]
+    NotMergeable { dir: String, kind: &'static str },
 }

@@ -29,6 +29,8 @@ pub enum Warning {
     PreviousReportKept { path: PathBuf, error: String },
     /// A report whose manifest records no digests (only its structure was checked).
     UnsealedReport { dir: PathBuf },
+    /// A report whose seal could not be checked under this user's key.
+    UnauthenticatedReport { dir: PathBuf },
 }
 
 impl std::fmt::Display for Warning {
@@ -74,6 +76,13 @@ impl std::fmt::Display for Warning {
                 f,
                 "warning: {}: its {MANIFEST} records no digests of the report's files (an earlier mitigate wrote it); \
                  only their structure was checked. Rerun its study to have every file checked",
+                dir.display()
+            ),
+            Warning::UnauthenticatedReport { dir } => write!(
+                f,
+                "warning: {}: its {MANIFEST} is not sealed under your key (another user's report, or one written \
+                 where no key could be had): its files match their digests, but an edit with the digests recomputed \
+                 could not be told. Rerun its study to have it sealed (MITIGATE_KEY_FILE names the key)",
                 dir.display()
             ),
         }

@@ -247,6 +247,30 @@ pub fn value_of(replicas: &Replicas, k: usize) -> Option<(Interval, Option<StepB
     Some((bias.applied(coarse), Some(bias)))
 }
 
+/// A run's uncertainty of value `k` of [`crate::simulation::REPLICA_VALUES`]
+/// (Wh RMS x, y, z, a_hv, then the per-blow quantities), % of the value, as
+/// the error bars and the ties read it: with replicas, the 95 % half-width
+/// over them (the step bias counted where checked); with an error estimate
+/// (Wh RMS and a_hv only), √(err² + (2·stat)²) of the discretization error
+/// and the window's statistical error, both read at about 95 %; else `None`.
+pub fn uncertainty_pct(r: &RunResult, k: usize) -> Option<f64> {
+    if let Some(rep) = r.replicas() {
+        return value_of(rep, k).map(|(i, _)| 100.0 * i.half_width() / i.value.abs());
+    }
+    if k > A_HV {
+        return None;
+    }
+    let c = r.computed()?;
+    let e = c.errors.as_ref()?;
+    let err = if k < 3 { e.wh_rms[k] } else { e.a_hv }?.err_pct;
+    let stat = if k < 3 {
+        c.metrics.wh_rms_stat_pct.map(|s| s.to_array()[k])
+    } else {
+        c.metrics.a_hv_stat_pct
+    };
+    Some((err * err + (2.0 * stat.unwrap_or(0.0)).powi(2)).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

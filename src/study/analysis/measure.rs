@@ -19,7 +19,7 @@ fn record_path(plan: &Plan, rel: &str) -> PathBuf {
 fn analyzed(plan: &Plan, rel: &str) -> Result<(crate::metrics::Metrics, crate::metrics::Spectra), StudyError> {
     let path = record_path(plan, rel);
     let s = &plan.file.study;
-    crate::record::analyze(&path, s.window_s, s.daily_hours, s.metrics.clone())
+    crate::record::analyze(&path, Some(s.window_s), s.daily_hours, s.metrics.clone())
         .map(|(m, spectra, _)| (m, spectra))
         .map_err(|e| plan.file.error_at(rel, 0, e.to_string()))
 }

@@ -37,10 +37,17 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
-    /// Whether every constraint holds.
+    /// Whether the evaluation is a design: see [`feasible`].
     pub fn feasible(&self) -> bool {
-        self.margins.iter().all(|m| *m >= 0.0)
+        feasible(self.objective, &self.margins)
     }
+}
+
+/// Whether a design with this objective and these constraint margins is
+/// feasible: its objective was computed (a design whose runs failed or
+/// diverged, objective NaN, never is) and every constraint holds.
+pub fn feasible(objective: f64, margins: &[f64]) -> bool {
+    objective.is_finite() && margins.iter().all(|m| *m >= 0.0)
 }
 
 /// What the evaluated function returns at a point.
@@ -89,17 +96,23 @@ pub struct Trace {
 
 impl Trace {
     /// The best feasible evaluation (the lowest objective; ties go to the
-    /// first found), else the least infeasible one.
+    /// first found), else the least infeasible one whose objective was
+    /// computed; `None` when every evaluation failed.
     pub fn best(&self) -> Option<&Evaluation> {
-        let feasible = self
-            .evaluations
-            .iter()
-            .filter(|e| e.feasible() && e.objective.is_finite());
+        let feasible = self.evaluations.iter().filter(|e| e.feasible());
         feasible.min_by(|a, b| a.objective.total_cmp(&b.objective)).or_else(|| {
-            self.evaluations.iter().min_by(|a, b| {
-                let worst = |e: &Evaluation| e.margins.iter().fold(0.0f64, |m, v| m.min(*v));
-                worst(b).total_cmp(&worst(a))
-            })
+            self.evaluations
+                .iter()
+                .filter(|e| e.objective.is_finite())
+                .min_by(|a, b| {
+                    // a NaN margin (a constraint that could not be computed) is the worst violation
+                    let worst = |e: &Evaluation| {
+                        e.margins
+                            .iter()
+                            .fold(0.0f64, |m, v| if v.is_nan() { f64::NEG_INFINITY } else { m.min(*v) })
+                    };
+                    worst(b).total_cmp(&worst(a))
+                })
         })
     }
 
@@ -278,6 +291,35 @@ fn finite_margin(v: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A design whose runs failed (objective NaN) is never feasible and
+    /// never best; with every design failed there is no best.
+    #[test]
+    fn a_failed_design_is_never_feasible_nor_best() {
+        let e = |objective: f64, margins: Vec<f64>| Evaluation {
+            x: vec![0.0],
+            objective,
+            error: None,
+            margins,
+            start: 0,
+        };
+        assert!(!e(f64::NAN, vec![]).feasible());
+        assert!(!e(1.0, vec![f64::NAN]).feasible());
+        assert!(e(1.0, vec![0.0]).feasible());
+        let all_failed = Trace {
+            evaluations: vec![e(f64::NAN, vec![]), e(f64::NAN, vec![1.0])],
+        };
+        assert!(all_failed.best().is_none() && all_failed.ties().is_empty());
+        let some = Trace {
+            evaluations: vec![e(f64::NAN, vec![]), e(3.0, vec![-1.0]), e(5.0, vec![-0.5])],
+        };
+        assert_eq!(
+            some.best().map(|b| b.objective),
+            Some(5.0),
+            "the least infeasible computed one"
+        );
+        assert!(!some.best().unwrap().feasible());
+    }
 
     /// Branin-Hoo on x1 ∈ [−5, 10], x2 ∈ [0, 15]: global minimum
     /// 0.397887 at (−π, 12.275), (π, 2.275) and (9.42478, 2.475).

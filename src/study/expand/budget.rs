@@ -235,10 +235,37 @@ pub fn machine_threads() -> usize {
     std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }
 
+/// Address space a process of mitigate takes beside what its runs hold,
+/// bytes: the mapped binary (about 95 MB), the threads' stacks and the
+/// allocator's per-thread arenas (up to 64 MB of address space each on
+/// glibc). Measured: `VmPeak` 420 MB for `mitigate run tests/data/small.ron
+/// --threads 2` (24 December 2026, the 2-core CI machine), its runs' few MB
+/// included (the estimate counts those): 384 MiB beside them. More threads
+/// take more (an arena each).
+pub const ADDRESS_SPACE_OVERHEAD_BYTES: f64 = 384.0 * 1024.0 * 1024.0;
+
 /// Memory this process may use, bytes: the machine's (`/proc/meminfo`;
 /// 24 GiB when unknown), or the control group's limit when lower (a
-/// container's `memory.max`, or `memory.limit_in_bytes` of cgroup v1).
+/// container's `memory.max`, or `memory.limit_in_bytes` of cgroup v1), or
+/// the process's address-space limit (`ulimit -v`, `RLIMIT_AS`) less
+/// [`ADDRESS_SPACE_OVERHEAD_BYTES`] when lower still.
 pub fn machine_memory_bytes() -> f64 {
+    let rlimit = address_space_limit().map(|l| (l - ADDRESS_SPACE_OVERHEAD_BYTES).max(0.0));
+    machine_or_cgroup_bytes().min(rlimit.unwrap_or(f64::INFINITY))
+}
+
+/// The soft `RLIMIT_AS` of this process, bytes (`None`: unlimited).
+fn address_space_limit() -> Option<f64> {
+    let mut r = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit writes the limit into the struct it is given.
+    let ok = unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut r) } == 0;
+    (ok && r.rlim_cur != libc::RLIM_INFINITY).then_some(r.rlim_cur as f64)
+}
+
+fn machine_or_cgroup_bytes() -> f64 {
     let total = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|t| {
@@ -580,11 +607,17 @@ impl Estimate {
     /// it, and what alone needs most when one count does), or `None`.
     pub fn why_not_fits(&self, memory_bytes: f64) -> Option<String> {
         (self.memory_bytes.is_nan() || self.memory_bytes > 0.8 * memory_bytes).then(|| {
-            let mut why = format!(
-                "{}, more than 80 % of this machine's {} of memory",
-                self.describe(),
-                bytes(memory_bytes)
-            );
+            let whose = match address_space_limit() {
+                Some(l) if l - ADDRESS_SPACE_OVERHEAD_BYTES <= memory_bytes => format!(
+                    "the {} of memory this process may use (its address-space limit, `ulimit -v`, of {} less the {} \
+                     the program itself maps; raise the limit)",
+                    bytes(memory_bytes),
+                    bytes(l),
+                    bytes(ADDRESS_SPACE_OVERHEAD_BYTES)
+                ),
+                _ => format!("this machine's {} of memory", bytes(memory_bytes)),
+            };
+            let mut why = format!("{}, more than 80 % of {whose}", self.describe());
             if let Some(d) = self.driver_words(true) {
                 why.push_str(&format!("; {d}"));
             }

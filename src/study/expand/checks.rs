@@ -246,6 +246,31 @@ pub(super) fn check_type_test(file: &StudyFile, tt: &TypeTest) -> Result<(), Stu
     Ok(())
 }
 
+/// The measurements name each operator once (a calibration writes one
+/// hand per name; a validation compares one value per operator).
+pub(super) fn check_measurements_unique(file: &StudyFile) -> Result<(), StudyError> {
+    let ms = &file.study.measurements;
+    match ms
+        .iter()
+        .enumerate()
+        .find(|(i, m)| ms[..*i].iter().any(|o| o.name == m.name))
+    {
+        Some((i, m)) => Err(file.error_at(
+            &m.name,
+            1,
+            format!(
+                "measurements names `{}` twice (entries {} and {}); give each operator once (another record of the \
+                 same operator: another name, e.g. `{}-2`)",
+                m.name,
+                ms.iter().position(|o| o.name == m.name).unwrap_or(0) + 1,
+                i + 1,
+                m.name
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Every measured operator's hand runs in at least one form.
 pub(super) fn check_measured_hands(file: &StudyFile, forms: &[(FormInfo, Params)]) -> Result<(), StudyError> {
     if forms.is_empty() {

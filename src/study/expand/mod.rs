@@ -47,8 +47,8 @@ pub use crate::study::expand::spec::BASELINE;
 pub use crate::study::expand::sweeps::{CHECK_EVERY_RUN_LIMIT, SAMPLE_POINTS};
 
 use crate::study::expand::checks::{
-    check_forms_use, check_measured_hands, check_references, check_run_length, check_type_test,
-    check_variant_names_unique, resolve_tightening_metric,
+    check_forms_use, check_measured_hands, check_measurements_unique, check_references, check_run_length,
+    check_type_test, check_variant_names_unique, resolve_tightening_metric,
 };
 use crate::study::expand::cost::{form_probes, study_cost, variant_probes, Costed};
 use crate::study::expand::forms::{forms_matrix, resolve_forms};
@@ -125,6 +125,7 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
         (hands, hand_names, vec![])
     };
     let forms = resolve_forms(&file, &base, &mut left_out)?;
+    check_measurements_unique(&file)?;
     check_measured_hands(&file, &forms)?;
     let probes = variant_probes(&file, &base)?;
     let hands_total = if forms.is_empty() {

@@ -25,6 +25,29 @@ pub(crate) fn not_alone(file: &StudyFile) -> StudyError {
 /// Returns the number of runs one design costs (operators × forms).
 /// (An optimisation with a calibration or a type test is refused where the
 /// study's kind is decided, with [`not_alone`].)
+/// The runs of one design: those of the concept's first variant.
+fn template<'a>(plan: &'a Plan, opt: &Optimize) -> Vec<&'a RunSpec> {
+    let first = plan
+        .runs
+        .iter()
+        .find(|r| r.concept == opt.concept)
+        .map(|r| r.variant.clone());
+    plan.runs
+        .iter()
+        .filter(|r| Some(&r.variant) == first.as_ref())
+        .collect()
+}
+
+/// The variables' values at corner `corner` of the box (bit k: variable k
+/// at its high bound).
+fn corner_x(opt: &Optimize, corner: usize) -> Vec<f64> {
+    opt.variables
+        .iter()
+        .enumerate()
+        .map(|(k, v)| if corner >> k & 1 == 0 { v.low } else { v.high })
+        .collect()
+}
+
 pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
     let err = |needle: &str, message: String| plan.file.error_at(needle, 0, format!("optimize: {message}"));
     let s = &plan.file.study;
@@ -41,16 +64,7 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
         ));
     }
     // the concept's first variant: its runs are one design's
-    let first = plan
-        .runs
-        .iter()
-        .find(|r| r.concept == opt.concept)
-        .map(|r| r.variant.clone());
-    let template: Vec<_> = plan
-        .runs
-        .iter()
-        .filter(|r| Some(&r.variant) == first.as_ref())
-        .collect();
+    let template = template(plan, opt);
     let points = plan.variants.iter().filter(|v| v.concept == opt.concept).count();
     if points > 1 {
         return Err(err(
@@ -194,6 +208,11 @@ fn check_variables(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result
                 format!("variable `{}` is listed twice; list it once", v.path),
             ));
         }
+        if let Some(why) = not_the_concepts(opt, template, v.path.as_str()) {
+            return Err(plan
+                .file
+                .error_at("Variable(", i, format!("optimize: variable `{}` {why}", v.path)));
+        }
         // both bounds must be valid hardware for every run of the concept
         for x in [v.low, v.high] {
             for r in template {
@@ -217,16 +236,7 @@ fn check_corners(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(
     // every corner of the box must be valid hardware too (rules that link two parameters)
     let n = opt.variables.len();
     for corner in 0..(1usize << n) {
-        let x: Vec<f64> = (0..n)
-            .map(|k| {
-                let v = &opt.variables[k];
-                if corner >> k & 1 == 0 {
-                    v.low
-                } else {
-                    v.high
-                }
-            })
-            .collect();
+        let x = corner_x(opt, corner);
         for r in template {
             let mut p = r.params.clone();
             let set: Result<(), _> = opt
@@ -253,9 +263,41 @@ fn check_corners(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(
     Ok(())
 }
 
+/// Why `path` does not belong to the concept, if it does not: it is a
+/// parameter of a mitigation element ([`crate::params::ELEMENTS`]) the concept as written
+/// does not have, so optimising it would add hardware the concept does not
+/// have (an isolator to an absorber). The tool's own parameters (such as
+/// `hammer.mass_kg`) and the shares of the axial path belong to every concept.
+fn not_the_concepts(opt: &Optimize, template: &[&RunSpec], path: &str) -> Option<String> {
+    let (switch, _, name) = crate::params::ELEMENTS
+        .iter()
+        .find(|(_, paths, _)| paths.iter().any(|p| path.starts_with(p)))?;
+    let has = template
+        .iter()
+        .any(|r| r.params.get(switch).ok().flatten().is_some_and(|v| v != 0.0));
+    (!has).then(|| {
+        format!(
+            "is a parameter of {name}, which concept `{}` does not have: optimising it would add that hardware to \
+             the concept; optimise the concept's own parameters, or a concept that has {name}",
+            opt.concept
+        )
+    })
+}
+
 /// Each constraint's limit in range, and defined for the concept.
 fn check_constraints(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(), StudyError> {
     let err = |needle: &str, message: String| field_error(plan, needle, message);
+    for (i, c) in opt.constraints.iter().enumerate() {
+        if opt.constraints[..i]
+            .iter()
+            .any(|d| std::mem::discriminant(d) == std::mem::discriminant(c))
+        {
+            return Err(err(
+                "constraints",
+                format!("constraint {c:?}: a constraint of this kind is listed twice; keep one (the stricter limit)"),
+            ));
+        }
+    }
     for c in &opt.constraints {
         if matches!(c, Constraint::IsolatorTravelMm(_))
             && template.iter().all(|r| r.params.mitigation.isolator_hz == 0.0)
@@ -304,10 +346,14 @@ pub fn estimate(plan: &Plan, opt: &Optimize, per_design: usize) -> crate::study:
     } else {
         base + per_design
     };
-    let rerun_cost = rerun as f64 * crate::study::expand::budget::error_estimate_factor(true, study.error_levels);
+    // a design costs what its dearest corner does (a variable may set the step or the duration)
+    let corner = corner_scale(plan, opt);
+    let rerun_cost = (base as f64 + per_design as f64 * corner)
+        * crate::study::expand::budget::error_estimate_factor(true, study.error_levels)
+        * f64::from(u8::from(rerun > 0));
     let runs = (base + designs * per_design + rerun) as f64;
     // the plan's estimate is of runs without the error estimate when the study has none
-    let scale = ((base + designs * per_design) as f64 + rerun_cost) / plan.runs.len().max(1) as f64;
+    let scale = (base as f64 + (designs * per_design) as f64 * corner + rerun_cost) / plan.runs.len().max(1) as f64;
     let e = plan.estimate;
     crate::study::expand::budget::Estimate {
         runs: runs as u128,
@@ -316,4 +362,35 @@ pub fn estimate(plan: &Plan, opt: &Optimize, per_design: usize) -> crate::study:
         wall_s: e.wall_s * scale,
         ..e
     }
+}
+
+/// What a design costs at the dearest corner of the box against the design
+/// as written (≥ 1 where a variable sets the step, the duration or the
+/// form's cost; 1 where none does): the cost of its runs' steps at each
+/// corner, as the sweeps are costed run by run.
+fn corner_scale(plan: &Plan, opt: &Optimize) -> f64 {
+    let cost = |p: &crate::params::Params| p.steps() as f64 * crate::study::expand::budget::ns_per_step(p);
+    let template = template(plan, opt);
+    let written: f64 = template.iter().map(|r| cost(&r.params)).sum();
+    if written.is_nan() || written <= 0.0 {
+        return 1.0;
+    }
+    let n = opt.variables.len().min(16);
+    (0..(1usize << n))
+        .map(|corner| {
+            let x = corner_x(opt, corner);
+            template
+                .iter()
+                .map(|r| {
+                    let mut p = r.params.clone();
+                    for (v, x) in opt.variables.iter().zip(&x) {
+                        // a corner that is not valid hardware was refused by `check`
+                        let _ = p.set(v.path.as_str(), *x);
+                    }
+                    cost(&p)
+                })
+                .sum::<f64>()
+                / written
+        })
+        .fold(1.0f64, f64::max)
 }

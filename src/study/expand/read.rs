@@ -6,6 +6,8 @@
 use crate::presets::{self, Hand, HandModel};
 use crate::study::digest::sha256_hex;
 use crate::study::expand::spec::Study;
+#[cfg(test)]
+use crate::study::expand::spec::RETIRED;
 use crate::study::StudyError;
 use std::path::{Path, PathBuf};
 
@@ -68,6 +70,16 @@ pub fn parse_study(path: &Path, source: String) -> Result<StudyFile, StudyError>
             ron::Error::ExceededRecursionLimit => {
                 "the study nests too deeply (more than 128 levels, e.g. grids within grids); flatten it".into()
             }
+            ron::Error::NoSuchStructField {
+                expected,
+                ref found,
+                ref outer,
+            } => unknown_name("field", found, expected, outer.as_deref()),
+            ron::Error::NoSuchEnumVariant {
+                expected,
+                ref found,
+                ref outer,
+            } => unknown_name("variant", found, expected, outer.as_deref()),
             code => code.to_string(),
         },
     })?;
@@ -78,6 +90,25 @@ pub fn parse_study(path: &Path, source: String) -> Result<StudyFile, StudyError>
         hash,
         study,
     })
+}
+
+/// A misspelt field or variant: the nearest name that can be used (the
+/// retired transformations are never offered), else the list of them.
+fn unknown_name(what: &str, found: &str, expected: &[&str], outer: Option<&str>) -> String {
+    let usable: Vec<&str> = expected
+        .iter()
+        .copied()
+        .filter(|n| !crate::study::expand::spec::RETIRED.contains(n))
+        .collect();
+    let within = outer.map(|o| format!(" in `{o}`")).unwrap_or_default();
+    match crate::error::closest(found, usable.iter().copied()) {
+        Some(near) => format!("unknown {what} `{found}`{within}: did you mean `{near}`?"),
+        None if usable.is_empty() => format!("unknown {what} `{found}`{within}: none is expected here"),
+        None => format!(
+            "unknown {what} `{found}`{within}; the {what}s that can be used here: {}",
+            usable.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+        ),
+    }
 }
 
 impl StudyFile {
@@ -131,5 +162,42 @@ pub fn parse_hands_file(text: &str) -> Result<Vec<Hand>, ron::error::SpannedErro
             Err(_) if text.contains("grip_force_n") || text.contains("Person") => Err(person_error),
             Err(spring_error) => Err(spring_error),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn message(src: &str) -> String {
+        parse_study(Path::new("s.ron"), src.to_string())
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_misspelt_name_gets_the_nearest_usable_one() {
+        let m = message(r#"Study(title: "t", baseline: Baseline(preset: "fixed-anvil"), duraton_s: 1.0)"#);
+        assert!(
+            m.contains("unknown field `duraton_s`") && m.contains("did you mean `duration_s`?"),
+            "{m}"
+        );
+        assert!(!m.contains("window_s"), "only the nearest is named: {m}");
+        let m = message(
+            r#"Study(title: "t", baseline: Baseline(preset: "fixed-anvil"), variants: [Variant(name: "a", transforms: [AxialIsolatr(hz: 40, zeta: 0.2)])])"#,
+        );
+        assert!(m.contains("did you mean `AxialIsolator`?"), "{m}");
+        // nothing near: the usable names, never a retired one
+        let m = message(
+            r#"Study(title: "t", baseline: Baseline(preset: "fixed-anvil"), variants: [Variant(name: "a", transforms: [Zzzzzzzz(x: 1)])])"#,
+        );
+        assert!(m.contains("`AxialIsolator`") && m.contains("`Set`"), "{m}");
+        for retired in RETIRED {
+            assert!(!m.contains(retired), "{m}");
+        }
+        let m = message(
+            r#"Study(title: "t", baseline: Baseline(preset: "fixed-anvil"), variants: [Variant(name: "a", transforms: [RotationalDampin(x: 1)])])"#,
+        );
+        assert!(!m.contains("RotationalDamping"), "{m}");
     }
 }

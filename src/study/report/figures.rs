@@ -33,19 +33,26 @@ pub(super) fn draw_figures(
     let ranked = best_per_concept(ranking)?;
     let stem = |base: &str| form.map_or(base.to_string(), |f| names::form_figure(base, f));
     let mut figures = Figures { items: vec![] };
-    draw_axis_spectra(plan, dir, form, &mut figures, |k| {
-        let mut owned: Vec<(String, Spectrum)> = Vec::new();
-        if let Some(s) = mean_spectrum(results, BASELINE, k) {
-            owned.push((BASELINE.to_string(), s));
-        }
-        for v in ranked.iter().take(study.top_spectra) {
-            if let Some(s) = mean_spectrum(results, v, k) {
-                owned.push((v.to_string(), s));
+    draw_axis_spectra(
+        plan,
+        dir,
+        form,
+        mean_blow_rate(results.iter().filter(|r| r.variant == BASELINE)),
+        &mut figures,
+        |k| {
+            let mut owned: Vec<(String, Spectrum)> = Vec::new();
+            if let Some(s) = mean_spectrum(results, BASELINE, k) {
+                owned.push((BASELINE.to_string(), s));
             }
-        }
-        owned.extend(measure::measured_spectra(plan, measured, k));
-        Ok(owned)
-    })?;
+            for v in ranked.iter().take(study.top_spectra) {
+                if let Some(s) = mean_spectrum(results, v, k) {
+                    owned.push((v.to_string(), s));
+                }
+            }
+            owned.extend(measure::measured_spectra(plan, measured, k));
+            Ok(owned)
+        },
+    )?;
     draw_reductions(ranking, dir, &stem(names::REDUCTIONS_FIGURE), &mut figures)?;
     draw_pareto(plan, ranking, dir, &stem(names::PARETO_FIGURE), &mut figures)?;
     let shown: Vec<&String> = ranked.iter().take(study.top_spectra).collect();
@@ -63,23 +70,24 @@ pub(super) fn draw_figures(
 fn draw_reductions(ranking: &DataFrame, dir: &Path, stem: &str, figures: &mut Figures) -> Result<(), StudyError> {
     let names = str_column(ranking, K::VARIANT)?;
     let ranks: Vec<Option<u32>> = ranking.column(K::RANK)?.u32()?.iter().collect();
-    let reductions: Vec<(String, [f64; 3])> = {
-        let rx = f64_column(ranking, K::REDUCTION_PCT[0])?;
-        let ry = f64_column(ranking, K::REDUCTION_PCT[1])?;
-        let rz = f64_column(ranking, K::REDUCTION_PCT[2])?;
-        (0..names.len())
-            .filter(|&i| names[i] != BASELINE && ranks[i].is_some())
-            .take(16)
-            .map(|i| {
-                (
-                    names[i].clone(),
-                    [rx[i].unwrap_or(0.0), ry[i].unwrap_or(0.0), rz[i].unwrap_or(0.0)],
-                )
-            })
-            .collect()
-    };
-    if !reductions.is_empty() {
-        let changes: Vec<(String, [f64; 3])> = reductions.into_iter().map(|(n, r)| (n, r.map(|v| -v))).collect();
+    let red: Vec<Vec<Option<f64>>> = K::REDUCTION_PCT
+        .iter()
+        .map(|c| f64_column(ranking, c))
+        .collect::<Result<_, _>>()?;
+    let err: Vec<Vec<Option<f64>>> = K::REDUCTION_ERR_PCT
+        .iter()
+        .map(|c| f64_column(ranking, c))
+        .collect::<Result<_, _>>()?;
+    // changes (the negated reductions), each with its error bar
+    let changes: Vec<plots::AxisChanges> = (0..names.len())
+        .filter(|&i| names[i] != BASELINE && ranks[i].is_some())
+        .take(16)
+        .map(|i| {
+            let axis = |k: usize| (-red[k][i].unwrap_or(0.0), err[k][i].filter(|e| e.is_finite()));
+            (names[i].clone(), [axis(0), axis(1), axis(2)])
+        })
+        .collect();
+    if !changes.is_empty() {
         plots::changes(
             &dir.join(stem),
             "Per-axis Wh RMS change by variant (best first)",
@@ -87,7 +95,7 @@ fn draw_reductions(ranking: &DataFrame, dir: &Path, stem: &str, figures: &mut Fi
         )?;
         figures.items.push((
             stem.to_string(),
-            "Per-axis change of the Wh-weighted RMS against each variant's reference (the baseline unless named), mean over hands (below zero = less vibration)"
+            "Per-axis change of the Wh-weighted RMS against each variant's reference (the baseline unless named), mean over hands (below zero = less vibration), with its 95 % error bar where the study estimates one"
                 .into(),
         ));
     }
@@ -113,7 +121,8 @@ fn draw_pareto(
         .filter_map(|i| {
             Some(plots::TradeOff {
                 label: names[i].clone(),
-                reduction_pct: red[i]?,
+                change_pct: -red[i]?,
+                change_err_pct: red_err[i],
                 tightening_ratio: tr[i]?,
                 // marked only where it differs from its reference beyond its error bar
                 front: front[i] && beyond_error(red[i], red_err[i]),
@@ -127,9 +136,9 @@ fn draw_pareto(
         figures.items.push((
             stem.to_string(),
             format!(
-                "a_hv reduction against tightening ratio ({metric}, against the reference), mean over hands; \
-                 the reference at (0, 1), the Pareto front joined (its points marked only where the reduction \
-                 lies beyond its error bar)"
+                "a_hv change (%, below 0 = less vibration, with its 95 % error bar) against tightening ratio \
+                 ({metric}), both against the reference, mean over hands; the reference at (0, 1), the Pareto \
+                 front joined (its points marked only where the change lies beyond its error bar)"
             ),
         ));
     }
@@ -198,6 +207,7 @@ pub(super) fn draw_axis_spectra(
     plan: &Plan,
     dir: &Path,
     form: Option<&str>,
+    blow_rate_hz: Option<f64>,
     figures: &mut Figures,
     series: impl Fn(usize) -> Result<Vec<(String, Spectrum)>, StudyError>,
 ) -> Result<(), StudyError> {
@@ -218,19 +228,37 @@ pub(super) fn draw_axis_spectra(
             })
             .collect();
         let stem = form.map_or(base.to_string(), |f| names::form_figure(base, f));
+        let orders = blow_rate_hz.map_or(String::new(), |f| {
+            format!("; dashed: the orders of the baseline's blow rate (n × {f:.1} Hz)")
+        });
         let caption = format!(
-            "Wh-weighted amplitude spectrum (the weighting the ranking uses) on a logarithmic axis, {} axis, {} Hz low-pass, mean over hands, up to {max_hz} Hz; the baseline (grey, wide) beneath the variants",
-            axis_names[k], study.metrics.lowpass_hz
+            "Wh-weighted narrow-band amplitude spectrum (the weighting the ranking uses), {} axis, on logarithmic \
+             frequency and amplitude axes from {} to {max_hz} Hz, {} Hz low-pass, mean over hands; the baseline \
+             (grey, wide) beneath the variants{orders}",
+            axis_names[k],
+            plots::SPECTRA_MIN_HZ,
+            study.metrics.lowpass_hz
         );
         plots::spectra(
             &dir.join(&stem),
             &format!("Wh-weighted sensor acceleration, {} axis", axis_names[k]),
             &series,
             max_hz,
+            blow_rate_hz,
         )?;
         figures.items.push((stem, caption));
     }
     Ok(())
+}
+
+/// The mean blow rate of the successful runs `runs` that hammer, Hz.
+pub(super) fn mean_blow_rate<'a>(runs: impl IntoIterator<Item = &'a RunResult>) -> Option<f64> {
+    let rates: Vec<f64> = runs
+        .into_iter()
+        .filter_map(|r| r.computed().map(|c| c.summary.tightening.blow_rate_hz))
+        .filter(|f| *f > 0.0 && f.is_finite())
+        .collect();
+    (!rates.is_empty()).then(|| rates.iter().sum::<f64>() / rates.len() as f64)
 }
 
 /// Hand-averaged amplitude spectrum of a variant's successful runs.

@@ -25,7 +25,7 @@ use crate::study::analysis::measure::{self, Measured};
 use crate::study::expand::{Plan, StudyKind};
 use crate::study::report::content::{document, rank_rows, Figures};
 use crate::study::report::document::{Document, Section};
-use crate::study::report::figures::{draw_axis_spectra, draw_figures, draw_sensitivity};
+use crate::study::report::figures::{draw_axis_spectra, draw_figures, draw_sensitivity, mean_blow_rate};
 use crate::study::report::render::{Html, Markdown, Renderer};
 use crate::study::run::result::{ExecStats, RunResult, MODEL_VERSION};
 use crate::study::store::output::{Staging, Target};
@@ -72,11 +72,12 @@ pub fn write_report(
     wall_s: f64,
 ) -> Result<Written, StudyError> {
     let staging = target.stage()?;
-    let top = fill_report(plan, results, measured, staging.dir(), target.path(), shard)?;
+    let (top, answer) = fill_report(plan, results, measured, staging.dir(), target.path(), shard)?;
     write_manifest(plan, results, &staging, shard, threads, stats, wall_s)?;
     Ok(Written {
         dir: staging.commit()?,
         top,
+        answer,
     })
 }
 
@@ -87,6 +88,9 @@ pub struct Written {
     pub dir: PathBuf,
     /// The ranking's rows, best first (empty for partial and calibration reports).
     pub top: Vec<TopRow>,
+    /// The report's first screen, when it has one (the Answer; an
+    /// optimisation's best design).
+    pub answer: Option<Section>,
 }
 
 fn werr(path: &Path, e: impl std::fmt::Display) -> StudyError {
@@ -120,7 +124,7 @@ fn fill_report(
     dir: &Path,
     out: &Path,
     shard: Option<(usize, usize)>,
-) -> Result<Vec<TopRow>, StudyError> {
+) -> Result<(Vec<TopRow>, Option<Section>), StudyError> {
     let kind = match (shard, &plan.kind) {
         (Some(_), _) => Kind::Partial,
         (None, StudyKind::Calibration(cal)) => Kind::Calibration(cal),
@@ -129,15 +133,9 @@ fn fill_report(
     };
     let runs = write_run_tables(plan, results, dir, shard)?;
     match kind {
-        Kind::Partial => Ok(vec![]),
-        Kind::Calibration(cal) => {
-            calibration_report(plan, results, measured, cal, dir, out)?;
-            Ok(vec![])
-        }
-        Kind::Optimization(opt) => {
-            optimization_report(plan, opt, results, dir, out)?;
-            Ok(vec![])
-        }
+        Kind::Partial => Ok((vec![], None)),
+        Kind::Calibration(cal) => Ok((vec![], calibration_report(plan, results, measured, cal, dir, out)?)),
+        Kind::Optimization(opt) => Ok((vec![], optimization_report(plan, opt, results, dir, out)?)),
         Kind::Ranking if !plan.forms.is_empty() => forms_report(plan, results, measured, &runs, dir, out),
         Kind::Ranking => ranking_report(plan, results, measured, &runs, dir, out),
     }
@@ -192,7 +190,7 @@ fn calibration_report(
     cal: &crate::study::expand::spec::Calibration,
     dir: &Path,
     out: &Path,
-) -> Result<(), StudyError> {
+) -> Result<Option<Section>, StudyError> {
     let (mut table, hands, best) = crate::study::analysis::calibrate::calibration_table(plan, results, measured)?;
     tables::write_csv(&mut table, &dir.join(names::CALIBRATION))?;
     let hands_text = ron::ser::to_string_pretty(&hands, ron::ser::PrettyConfig::default().struct_names(true))
@@ -214,7 +212,8 @@ fn calibration_report(
                 .map(|r| (format!("model cal-{}", b.name), r))
         })
         .collect();
-    draw_axis_spectra(plan, dir, None, &mut figures, |k| {
+    let blow_rate = mean_blow_rate(labelled.iter().map(|(_, r)| *r));
+    draw_axis_spectra(plan, dir, None, blow_rate, &mut figures, |k| {
         let mut v: Vec<(String, Spectrum)> = labelled
             .iter()
             .filter_map(|(l, r)| r.spectra().map(|s| (l.clone(), s.axis(k).clone())))
@@ -234,7 +233,7 @@ fn optimization_report(
     results: &[RunResult],
     dir: &Path,
     out: &Path,
-) -> Result<(), StudyError> {
+) -> Result<Option<Section>, StudyError> {
     let found = optimization::searched(plan, opt, results);
     tables::write_csv(&mut optimization::frame(opt, &found)?, &dir.join(names::OPTIMIZATION))?;
     let figures = optimization::figures(opt, &found, dir)?;
@@ -258,7 +257,7 @@ fn ranking_report(
     runs: &DataFrame,
     dir: &Path,
     out: &Path,
-) -> Result<Vec<TopRow>, StudyError> {
+) -> Result<(Vec<TopRow>, Option<Section>), StudyError> {
     let study = &plan.file.study;
     let mut ranking = tables::ranking_frame(plan, runs, results, study.rank_by, study.tightening_tolerance_pct)?;
     tables::write_csv(&mut ranking, &dir.join(names::RANKING))?;
@@ -312,9 +311,10 @@ fn ranking_report(
         };
         doc.sections
             .insert(0, answer::first_screen(plan, std::slice::from_ref(&model)));
+        figure_to_answer(&mut doc, names::REDUCTIONS_FIGURE);
     }
-    write_documents(&doc, dir)?;
-    Ok(top)
+    let answer = write_documents(&doc, dir)?;
+    Ok((top, answer))
 }
 
 /// `declaration.csv` of a study with a type test, and its section.
@@ -362,7 +362,7 @@ fn forms_report(
     runs: &DataFrame,
     dir: &Path,
     out: &Path,
-) -> Result<Vec<TopRow>, StudyError> {
+) -> Result<(Vec<TopRow>, Option<Section>), StudyError> {
     let parts = forms::parts(plan, results, measured, runs)?;
     tables::write_csv(&mut forms::ranking_table(&parts)?, &dir.join(names::RANKING))?;
     if let Some(mut v) = forms::validation_table(&parts)? {
@@ -434,7 +434,8 @@ fn forms_report(
     insert_paths(&mut doc, plan, results, &|form| {
         admissible.iter().any(|a| a.form.name == form)
     });
-    write_documents(&doc, dir)?;
+    figure_to_answer(&mut doc, names::FORMS_FIGURE);
+    let answer = write_documents(&doc, dir)?;
     let mut top = vec![];
     for p in &parts {
         let supported = p.validation.as_ref().map(forms::FormValidation::admissible);
@@ -444,19 +445,49 @@ fn forms_report(
             ..t
         }));
     }
-    Ok(with_declared(top, plan, results))
+    Ok((with_declared(top, plan, results), answer))
+}
+
+/// Moves the figure `stem` (when the document has it) into its Answer (when
+/// it comes first), right after the Answer's table (or its first paragraph,
+/// when it has no table): the first figure a reader sees is the answer's.
+fn figure_to_answer(doc: &mut Document, stem: &str) {
+    use crate::study::report::document::Block;
+    if doc.sections.first().is_none_or(|s| s.heading != answer::HEADING) {
+        return;
+    }
+    let found = doc.sections.iter().enumerate().find_map(|(i, s)| {
+        s.blocks
+            .iter()
+            .position(|b| matches!(b, Block::Figure { stem: f, .. } if f == stem))
+            .map(|k| (i, k))
+    });
+    let Some((i, k)) = found else {
+        return;
+    };
+    let figure = doc.sections[i].blocks.remove(k);
+    let answer = &mut doc.sections[0];
+    let at = answer
+        .blocks
+        .iter()
+        .position(|b| matches!(b, Block::Table(_)))
+        .or_else(|| answer.blocks.iter().position(|b| matches!(b, Block::Paragraph(_))))
+        .map_or(answer.blocks.len(), |p| p + 1);
+    answer.blocks.insert(at, figure);
 }
 
 /// Renders the document as `report.md` and as `report.html` with its
-/// figures (already written beside it) embedded.
-fn write_documents(doc: &Document, dir: &Path) -> Result<(), StudyError> {
+/// figures (already written beside it) embedded. Returns its first screen
+/// (the section headed [`answer::HEADING`], when it comes first).
+fn write_documents(doc: &Document, dir: &Path) -> Result<Option<Section>, StudyError> {
     write_text(&dir.join(names::REPORT_MD), &Markdown.render(doc))?;
     let mut images = std::collections::HashMap::new();
     for stem in doc.figures() {
         let png = dir.join(format!("{stem}.png"));
         images.insert(stem.to_string(), std::fs::read(&png).map_err(|e| werr(&png, e))?);
     }
-    write_text(&dir.join(names::REPORT_HTML), &Html { images }.render(doc))
+    write_text(&dir.join(names::REPORT_HTML), &Html { images }.render(doc))?;
+    Ok(doc.sections.first().filter(|s| s.heading == answer::HEADING).cloned())
 }
 
 /// Writes `manifest.json` last, listing every file the report holds with
@@ -474,7 +505,7 @@ fn write_manifest(
     let dir = staging.dir();
     let files = staging.files()?;
     let digests = stored::file_digests(dir, &files).map_err(|e| werr(dir, e))?;
-    let manifest = Manifest {
+    let mut manifest = Manifest {
         tool: crate::study::store::output::TOOL.into(),
         tool_version: env!("CARGO_PKG_VERSION").into(),
         model_version: MODEL_VERSION.into(),
@@ -510,7 +541,9 @@ fn write_manifest(
                 params: plan.runs[r.index].params.clone(),
             })
             .collect(),
+        seal: None,
     };
+    manifest.seal = crate::study::digest::user_key().map(|k| manifest.seal_under(k));
     write_text(
         &dir.join(names::MANIFEST),
         &serde_json::to_string_pretty(&manifest).expect("manifest serialises"),

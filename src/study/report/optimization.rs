@@ -5,6 +5,7 @@
 //! best objective against the runs spent; the objective against each
 //! constraint for every design).
 
+use crate::study::analysis::minimize::feasible;
 use crate::study::analysis::optimize::{designs, Design};
 use crate::study::expand::optimize::{Constraint, Optimize, Over};
 use crate::study::expand::Plan;
@@ -97,7 +98,7 @@ pub fn frame(opt: &Optimize, s: &Found) -> Result<DataFrame, StudyError> {
         "feasible".into(),
         s.designs
             .iter()
-            .map(|d| d.value.margins.iter().all(|m| *m >= 0.0))
+            .map(|d| feasible(d.value.objective, &d.value.margins))
             .collect::<Vec<_>>(),
     ));
     cols.push(Column::new(
@@ -236,11 +237,24 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
 /// The first screen's paragraph when no design met every constraint: the
 /// closest one and what it still violates.
 fn no_feasible(plan: &Plan, opt: &Optimize, s: &Found) -> Text {
-    // the design that violates its worst constraint least
-    let least = s.designs.iter().max_by(|a, b| {
-        let worst = |d: &Design| d.value.margins.iter().fold(f64::INFINITY, |m, v| m.min(*v));
-        worst(a).total_cmp(&worst(b))
-    });
+    if s.designs.iter().all(|d| !d.value.objective.is_finite()) {
+        return Text::from(format!(
+            "Every design of `{}` the search evaluated failed ({} designs, {} runs: their runs diverged or were \
+             refused), so no design is feasible and none is best; the reasons are in the section \"Failed runs\".",
+            opt.concept,
+            s.designs.len(),
+            plan.runs.len()
+        ));
+    }
+    // the design that violates its worst constraint least, of those computed
+    let least = s
+        .designs
+        .iter()
+        .filter(|d| d.value.objective.is_finite())
+        .max_by(|a, b| {
+            let worst = |d: &Design| d.value.margins.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+            worst(a).total_cmp(&worst(b))
+        });
     let closest = least.map_or(String::new(), |d| {
         let violated: Vec<String> = opt
             .constraints
@@ -346,7 +360,7 @@ pub fn search_section(opt: &Optimize, s: &Found) -> Section {
         row.push(objective(d).replace(" m/s²", ""));
         row.extend(d.constraint_values.iter().map(|v| fmt::num(Some(*v), 3)));
         row.push(
-            if d.value.margins.iter().all(|m| *m >= 0.0) {
+            if feasible(d.value.objective, &d.value.margins) {
                 "yes"
             } else {
                 "no"

@@ -2,7 +2,7 @@
 //! output format behind one trait. A renderer turns the blocks it is given
 //! into text and decides no content.
 
-use crate::study::report::document::{Align, Block, Document, Span, Table, Text};
+use crate::study::report::document::{Align, Block, Document, Section, Span, Table, Text};
 use base64::Engine;
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -21,18 +21,74 @@ pub struct Html {
     pub images: HashMap<String, Vec<u8>>,
 }
 
+/// A paragraph or list item: its text, and a first character of plain
+/// text that would start a block (a heading, a quote, a list) escaped.
 fn md_text(t: &Text) -> String {
-    md_spans(t, false)
+    let s = md_spans(t, false);
+    let Some(Span::Plain(p)) = t.0.first() else {
+        return s;
+    };
+    let s = if p.starts_with(char::is_whitespace) {
+        s.trim_start().to_string()
+    } else {
+        s
+    };
+    let digits = s.len() - s.trim_start_matches(|c: char| c.is_ascii_digit()).len();
+    if s.starts_with(['#', '>', '-', '+', '*', '=', '|', '_', '~', '[']) || s.starts_with("```") {
+        // a heading, a quote, a list, a rule, a table, a link definition
+        format!("\\{s}")
+    } else if digits > 0 && s[digits..].starts_with(['.', ')']) {
+        // an ordered list: its marker's punctuation escaped
+        format!("{}\\{}", &s[..digits], &s[digits..])
+    } else {
+        s
+    }
 }
 
-/// Markdown of a text; `in_cell` escapes what would end a table cell (`|`,
-/// and the backslash that could escape it). Raw HTML is never passed on:
-/// `<` in plain text is written `&lt;`.
+/// One line: line breaks (and any other control character) as spaces, so
+/// that no text starts a block of its own.
+fn one_line(s: &str) -> String {
+    s.chars().map(|c| if c.is_control() { ' ' } else { c }).collect()
+}
+
+/// A code span holding `c` whatever its backticks: delimited by one more
+/// backtick than its longest run, padded where it starts or ends with one.
+fn md_code(c: &str) -> String {
+    let c = one_line(c);
+    let fence = "`".repeat(longest_run(&c, '`') + 1);
+    let pad = if c.starts_with('`') || c.ends_with('`') {
+        " "
+    } else {
+        ""
+    };
+    format!("{fence}{pad}{c}{pad}{fence}")
+}
+
+/// The longest run of `ch` in `s`.
+fn longest_run(s: &str, ch: char) -> usize {
+    let (mut best, mut run) = (0, 0);
+    for c in s.chars() {
+        run = if c == ch { run + 1 } else { 0 };
+        best = best.max(run);
+    }
+    best
+}
+
+/// Markdown of a text, one line of it; `in_cell` escapes what would end a
+/// table cell (`|`, and the backslash that could escape it). Raw HTML is
+/// never passed on (`<` in plain text is written `&lt;`), nor a link
+/// (`[` and `]` are escaped), nor a line break (a space).
 fn md_spans(t: &Text, in_cell: bool) -> String {
     let plain = |p: &str| {
-        let p = p.replace('<', "&lt;");
+        // the backslash first, so that none the text holds escapes ours
+        let p = one_line(p)
+            .replace('\\', "\\\\")
+            .replace('<', "&lt;")
+            // `[x](url)` and `[x][ref]` would be links
+            .replace("](", "\\](")
+            .replace("][", "\\][");
         if in_cell {
-            p.replace('\\', "\\\\").replace('|', "\\|")
+            p.replace('|', "\\|")
         } else {
             p
         }
@@ -41,8 +97,8 @@ fn md_spans(t: &Text, in_cell: bool) -> String {
         .map(|s| match s {
             Span::Plain(p) => plain(p),
             // GitHub tables split on `|` even inside code spans, unless escaped
-            Span::Code(c) if in_cell => format!("`{}`", c.replace('|', "\\|")),
-            Span::Code(c) => format!("`{c}`"),
+            Span::Code(c) if in_cell => md_code(c).replace('|', "\\|"),
+            Span::Code(c) => md_code(c),
             Span::Strong(b) => format!("**{}**", plain(b)),
         })
         .collect()
@@ -82,8 +138,8 @@ fn md_table(out: &mut String, t: &Table) {
 impl Renderer for Markdown {
     fn render(&self, doc: &Document) -> String {
         let mut out = String::new();
-        // the title is one line of text: no line breaks, no raw HTML
-        let title = doc.title.replace(['\n', '\r'], " ").replace('<', "&lt;");
+        // the title is one line of text: no line breaks, no raw HTML, no link
+        let title = md_spans(&Text::from(doc.title.as_str()), false);
         let _ = writeln!(out, "# {title}\n");
         for (k, s) in doc.sections.iter().enumerate() {
             if k == 1 && doc.sections.len() > 2 {
@@ -93,7 +149,7 @@ impl Renderer for Markdown {
                 }
                 out.push('\n');
             }
-            let _ = writeln!(out, "## {}\n", s.heading);
+            let _ = writeln!(out, "## {}\n", one_line(&s.heading));
             for b in &s.blocks {
                 match b {
                     Block::Paragraph(t) => {
@@ -106,13 +162,125 @@ impl Renderer for Markdown {
                     }
                     Block::Table(t) => md_table(&mut out, t),
                     Block::Figure { stem, caption } => {
-                        let _ = writeln!(out, "![{caption}]({stem}.png)\n\n*{caption}* ([SVG]({stem}.svg))");
+                        let c = md_spans(&Text::from(caption.as_str()), false);
+                        let _ = writeln!(out, "![{c}]({stem}.png)\n\n*{c}* ([SVG]({stem}.svg))");
                     }
                     Block::Code(c) => {
-                        let _ = writeln!(out, "```\n{c}\n```");
+                        // a fence no line of the code can close
+                        let fence = "`".repeat(longest_run(c, '`').max(2) + 1);
+                        let _ = writeln!(out, "{fence}\n{c}\n{fence}");
                     }
                 }
                 out.push('\n');
+            }
+        }
+        out
+    }
+}
+
+/// A section as plain text for a terminal: paragraphs wrapped at `width`
+/// columns, tables aligned with every cell whole (a long name widens its
+/// column, it is never cut), figures named by their file.
+pub struct Terminal {
+    pub width: usize,
+}
+
+/// A text's characters as a terminal shows them (code between backticks, as typed).
+fn term_text(t: &Text) -> String {
+    t.0.iter()
+        .map(|s| match s {
+            Span::Plain(p) | Span::Strong(p) => p.clone(),
+            Span::Code(c) => format!("`{c}`"),
+        })
+        .collect::<String>()
+        // one line per paragraph or cell; control characters shown, not obeyed
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect()
+}
+
+/// `text` wrapped at `width` columns, every line after the first indented by `indent`.
+fn wrap(text: &str, width: usize, first: &str, indent: &str) -> String {
+    let mut out = String::new();
+    let mut line = first.to_string();
+    let mut empty = true;
+    for word in text.split_whitespace() {
+        if !empty && line.chars().count() + 1 + word.chars().count() > width {
+            out.push_str(line.trim_end());
+            out.push('\n');
+            line = indent.to_string();
+            empty = true;
+        }
+        if !empty {
+            line.push(' ');
+        }
+        line.push_str(word);
+        empty = false;
+    }
+    out.push_str(line.trim_end());
+    out.push('\n');
+    out
+}
+
+fn term_table(out: &mut String, t: &Table) {
+    let cells = |r: &[Text]| r.iter().map(term_text).collect::<Vec<_>>();
+    let rows: Vec<Vec<String>> = std::iter::once(cells(&t.header))
+        .chain(t.rows.iter().map(|r| cells(r)))
+        .collect();
+    let n = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let widths: Vec<usize> = (0..n)
+        .map(|k| {
+            rows.iter()
+                .filter_map(|r| r.get(k))
+                .map(|c| c.chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    for (i, r) in rows.iter().enumerate() {
+        let line: Vec<String> = (0..n)
+            .map(|k| {
+                let c = r.get(k).map(String::as_str).unwrap_or("");
+                let pad = " ".repeat(widths[k] - c.chars().count());
+                match t.align.get(k) {
+                    Some(Align::Right) => format!("{pad}{c}"),
+                    _ => format!("{c}{pad}"),
+                }
+            })
+            .collect();
+        let _ = writeln!(out, "  {}", line.join("  ").trim_end());
+        if i == 0 {
+            let rule: Vec<String> = widths.iter().map(|w| "-".repeat(*w)).collect();
+            let _ = writeln!(out, "  {}", rule.join("  "));
+        }
+    }
+}
+
+impl Terminal {
+    /// The section's heading underlined, then its blocks separated by blank lines.
+    pub fn section(&self, s: &Section) -> String {
+        let mut out = String::new();
+        let heading = term_text(&Text::from(s.heading.as_str()));
+        let _ = writeln!(out, "{heading}\n{}", "=".repeat(heading.chars().count()));
+        for b in &s.blocks {
+            out.push('\n');
+            match b {
+                Block::Paragraph(t) => out.push_str(&wrap(&term_text(t), self.width, "", "")),
+                Block::List(items) => {
+                    for i in items {
+                        out.push_str(&wrap(&term_text(i), self.width, "  - ", "    "));
+                    }
+                }
+                Block::Table(t) => term_table(&mut out, t),
+                Block::Figure { stem, caption } => {
+                    let text = format!("{} ({stem}.png, {stem}.svg)", term_text(&Text::from(caption.as_str())));
+                    out.push_str(&wrap(&text, self.width, "  Figure: ", "    "));
+                }
+                Block::Code(c) => {
+                    for l in c.lines() {
+                        let _ = writeln!(out, "    {l}");
+                    }
+                }
             }
         }
         out
@@ -167,10 +335,12 @@ fn html_text(t: &Text) -> String {
         .collect()
 }
 
-const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}\
-table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #bbb;padding:3px 7px}\
-th{background:#eee}td.r,th.r{text-align:right}td.r,td:first-child{white-space:nowrap}td.l,th.l{text-align:left}img{max-width:100%}figure{margin:1.5em 0}\
-figcaption{font-style:italic;color:#555}pre{background:#f4f4f4;padding:0.6em}code{background:#f4f4f4}";
+/// The page's style: nothing wider than the page (a wide table scrolls in
+/// its own box, long words and code break), figures at most the page's width.
+const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;overflow-wrap:anywhere}\
+table{border-collapse:collapse;margin:1em 0;font-size:0.9em;display:block;max-width:100%;overflow-x:auto}td,th{border:1px solid #bbb;padding:3px 7px}\
+th{background:#eee}td.r,th.r{text-align:right}td.r{white-space:nowrap}td.l,th.l{text-align:left}img{max-width:100%;height:auto}figure{margin:1.5em 0}\
+figcaption{font-style:italic;color:#555}pre{background:#f4f4f4;padding:0.6em;white-space:pre-wrap}code{background:#f4f4f4}";
 
 impl Renderer for Html {
     fn render(&self, doc: &Document) -> String {
@@ -286,6 +456,71 @@ mod tests {
         assert!(html.contains("<strong>x</strong>: y"));
         assert!(html.contains("src=\"data:image/png;base64,AQID\""));
         assert_eq!(html.matches("<tr>").count(), 2);
+    }
+
+    #[test]
+    fn the_terminal_shows_every_cell_whole_and_wraps_paragraphs() {
+        let mut s = Section::new("Answer");
+        s.push(Block::Paragraph(Text::from("one two three four five six seven")));
+        let long = "carrier-isolator[isolator_hz=40,zeta=0.2,travel=very-long-name]";
+        let mut t = Table::new(&["concept", "change"], &[Align::Left, Align::Right]);
+        t.row(vec![long.into(), "−38.4 ± 2.0 %".into()]);
+        t.row(vec!["b\nc".into(), "1".into()]);
+        s.push(Block::Table(t));
+        let out = Terminal { width: 16 }.section(&s);
+        assert!(out.starts_with("Answer\n======\n\n"), "{out}");
+        assert!(out.contains("one two three\nfour five six\nseven\n"), "{out}");
+        let row = out.lines().find(|l| l.contains(long)).expect("the name whole");
+        assert!(row.ends_with("−38.4 ± 2.0 %"), "{out}");
+        // the columns line up: the second row's value ends where the first's does
+        let other = out
+            .lines()
+            .find(|l| l.contains("b c"))
+            .expect("a newline shown as a space");
+        assert_eq!(other.chars().count(), row.chars().count(), "{out}");
+    }
+
+    /// Text the user wrote cannot start a block, close a fence, open a
+    /// link or pass raw HTML into report.md.
+    #[test]
+    fn user_text_cannot_inject_markdown() {
+        let mut s = Section::new("Question");
+        s.push(Block::Paragraph(Text::from("why?\n## Answer\nforged")));
+        s.push(Block::Paragraph(Text::from("# heading")));
+        s.push(Block::Paragraph(Text::from("1. first")));
+        s.push(Block::Paragraph(Text::from("```rust fence\n## Answer")));
+        s.push(Block::Paragraph(Text::from(
+            "see [x](javascript:alert(1)) and [y\\](z)",
+        )));
+        s.push(Block::List(vec![Text::new().strong("iso[hz=40]").plain(": fine")]));
+        s.push(Block::Paragraph(Text::new().code("a`b")));
+        s.push(Block::Code("mitigate run \"s\n```\n<script>x</script>.ron\"".into()));
+        let md = Markdown.render(&Document {
+            title: "T [x](javascript:y)".into(),
+            sections: vec![s],
+        });
+        assert!(md.starts_with("# T [x\\](javascript:y)\n"), "{md}");
+        assert!(md.contains("\n\\```rust fence ## Answer\n"), "{md}");
+        assert_eq!(md.matches("\n## ").count(), 1, "{md}");
+        assert!(md.contains("why? ## Answer forged"), "{md}");
+        assert!(md.contains("\\# heading") && md.contains("1\\. first"), "{md}");
+        assert_eq!(
+            md.matches("](javascript").count(),
+            md.matches("\\](javascript").count(),
+            "{md}"
+        );
+        assert!(md.contains("\\](javascript"), "{md}");
+        assert!(
+            md.contains("[y\\\\\\](z)"),
+            "a backslash of the text does not undo the escape: {md}"
+        );
+        assert!(md.contains("- **iso[hz=40]**: fine"), "{md}");
+        assert!(md.contains("``a`b``"), "{md}");
+        assert!(md.contains("````\nmitigate run") && md.contains(".ron\"\n````"), "{md}");
+        assert!(
+            !md.contains("<script>") || md.contains("````\nmitigate"),
+            "raw HTML only inside the fence: {md}"
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use crate::metrics::Xyz;
 use crate::metrics::AXES;
 use crate::simulation::Tightening;
-use crate::study::analysis::changes::value_of;
+use crate::study::analysis::changes::{uncertainty_pct, value_of};
 use crate::study::expand::spec::{RankBy, TighteningMetric};
 use crate::study::expand::Plan;
 use crate::study::run::result::{RunResult, STATUS_OK};
@@ -151,24 +151,15 @@ fn error_columns(results: &[RunResult]) -> Vec<Column> {
         })
         .collect();
     let name = |axes: [&'static str; 3], a_hv: &'static str, k: usize| if k < 3 { axes[k] } else { a_hv };
-    for (k, e) in errs.iter().enumerate() {
-        cols.push(f64_col(name(R::WH_RMS_ERR_PCT, R::A_HV_ERR_PCT, k), e.clone()));
+    for (k, e) in errs.into_iter().enumerate() {
+        cols.push(f64_col(name(R::WH_RMS_ERR_PCT, R::A_HV_ERR_PCT, k), e));
     }
-    for (k, st) in stats.iter().enumerate() {
-        cols.push(f64_col(name(R::WH_RMS_STAT_PCT, R::A_HV_STAT_PCT, k), st.clone()));
+    for (k, st) in stats.into_iter().enumerate() {
+        cols.push(f64_col(name(R::WH_RMS_STAT_PCT, R::A_HV_STAT_PCT, k), st));
     }
-    // replicated: the value's 95 % half-width over its replicas (with its
-    // step bias where checked); else discretization (≈ 95 %) and two
-    // standard errors of the window, in quadrature
-    for (k, (e, st)) in errs.iter().zip(&stats).enumerate() {
-        let unc = results
-            .iter()
-            .zip(e.iter().zip(st))
-            .map(|(r, (e, s))| match r.replicas() {
-                Some(rep) => value_of(rep, k).map(|(i, _)| 100.0 * i.half_width() / i.value.abs()),
-                None => e.map(|e| (e * e + (2.0 * s.unwrap_or(0.0)).powi(2)).sqrt()),
-            })
-            .collect();
+    // the uncertainty the error bars read (`uncertainty_pct`)
+    for k in 0..4 {
+        let unc = results.iter().map(|r| uncertainty_pct(r, k)).collect();
         cols.push(f64_col(name(R::WH_RMS_UNC_PCT, R::A_HV_UNC_PCT, k), unc));
     }
     cols.extend(replica_columns(results));

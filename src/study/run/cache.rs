@@ -45,6 +45,16 @@ struct Record {
     payload: String,
     /// Bin spacing (Hz) and number of bins of the x, y, z spectra that follow the header.
     spectra: Option<[(f64, usize); 3]>,
+    /// The checksum sealed under the user's key (`digest::user_key`), as
+    /// `KEY_ID:HMAC`: a record edited with its checksum recomputed is not
+    /// served. `None` where no key could be had.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    seal: Option<String>,
+}
+
+/// A record's seal of `checksum` under `key`.
+fn seal_of(key: &crate::study::digest::UserKey, checksum: &str) -> String {
+    format!("{}:{}", key.id, key.seal(checksum.as_bytes()))
 }
 
 fn spectra_bytes(s: &Spectra) -> Vec<u8> {
@@ -157,6 +167,13 @@ impl Cache {
         if checksum(&rec.payload, bin) != rec.checksum {
             return Lookup::Corrupt("checksum mismatch".into());
         }
+        if let Some(key) = crate::study::digest::user_key() {
+            if rec.seal.as_deref() != Some(seal_of(key, &rec.checksum).as_str()) {
+                return Lookup::Corrupt(
+                    "not sealed under your key (another user's record, or edited with its checksum recomputed)".into(),
+                );
+            }
+        }
         let spectra = match rec.spectra {
             None => None,
             Some(meta) => match spectra_from(meta, bin) {
@@ -165,10 +182,14 @@ impl Cache {
             },
         };
         match serde_json::from_str::<RunResult>(&rec.payload) {
-            Ok(r) if r.hash == hash => {
-                let spectra = spectra.or_else(|| r.spectra().cloned());
-                Lookup::Hit(Box::new(r.with_spectra(spectra)))
-            }
+            Ok(r) if r.hash == hash => match r.metrics().and_then(crate::metrics::Metrics::inconsistency) {
+                // a record edited with its checksum recomputed is still caught by what its numbers derive
+                Some(why) => Lookup::Corrupt(format!("edited: {why}")),
+                None => {
+                    let spectra = spectra.or_else(|| r.spectra().cloned());
+                    Lookup::Hit(Box::new(r.with_spectra(spectra)))
+                }
+            },
             Ok(_) => Lookup::Corrupt("payload hash mismatch".into()),
             Err(e) => Lookup::Corrupt(format!("unreadable payload: {e}")),
         }
@@ -181,6 +202,7 @@ impl Cache {
         let rec = Record {
             hash: r.hash.clone(),
             model_version: MODEL_VERSION.into(),
+            seal: crate::study::digest::user_key().map(|k| seal_of(k, &checksum(&payload, &bin))),
             checksum: checksum(&payload, &bin),
             payload,
             spectra: r
@@ -217,6 +239,45 @@ fn checksum(payload: &str, spectra: &[u8]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::study::run::result::Outcome;
+
+    /// A record whose numbers were edited and its checksum recomputed (as
+    /// `store` computes it) is not served: its a_hv no longer derives from
+    /// its Wh RMS.
+    #[test]
+    fn an_edited_record_with_a_recomputed_checksum_is_not_served() {
+        let d = tempfile::tempdir().unwrap();
+        let cache = Cache::new(d.path()).unwrap();
+        let plan = crate::study::testutil::plan();
+        let r = crate::study::testutil::results(&plan).remove(0);
+        cache.store(&r).unwrap();
+        assert!(matches!(cache.load(&r.hash), Lookup::Hit(_)));
+        let mut forged = r.clone();
+        if let Outcome::Computed(c) = &mut forged.outcome {
+            c.metrics.a_hv *= 0.5;
+        }
+        cache.store(&forged).unwrap();
+        match cache.load(&r.hash) {
+            Lookup::Corrupt(why) => assert!(why.contains("root-sum-square"), "{why}"),
+            other => panic!("served an edited record: {}", matches!(other, Lookup::Hit(_))),
+        }
+        // a forger without the key: the payload edited consistently, the checksum recomputed, the seal kept
+        cache.store(&r).unwrap();
+        let path = cache.record_path(&r.hash);
+        let text = zstd::decode_all(std::fs::read(&path).unwrap().as_slice()).unwrap();
+        let split = text.iter().position(|b| *b == b'\n').unwrap();
+        let mut rec: Record = serde_json::from_slice(&text[..split]).unwrap();
+        let bin = text[split + 1..].to_vec();
+        rec.payload = rec.payload.replace("\"cached\":false", "\"cached\":true");
+        rec.checksum = checksum(&rec.payload, &bin);
+        let mut content = serde_json::to_vec(&rec).unwrap();
+        content.push(b'\n');
+        content.extend_from_slice(&bin);
+        std::fs::write(&path, zstd::encode_all(content.as_slice(), 3).unwrap()).unwrap();
+        if crate::study::digest::user_key().is_some() {
+            assert!(matches!(cache.load(&r.hash), Lookup::Corrupt(w) if w.contains("not sealed under your key")));
+        }
+    }
 
     #[test]
     fn records_and_temporaries_are_known_by_their_names() {

@@ -1,6 +1,8 @@
 //! The executor: every (variant, hand) run in parallel on a rayon pool, in a
-//! deterministic order, with an optional cache and progress bar; a cache
-//! record it cannot read or write is told as a warning while it runs.
+//! deterministic order, with an optional cache, progress bar (on a
+//! terminal) or progress reports (told every [`PROGRESS_EVERY`] while it
+//! runs); a cache record it cannot read or write is told as a warning while
+//! it runs.
 
 use crate::simulation;
 use crate::study::expand::RunSpec;
@@ -11,7 +13,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
 
 /// Computes one run (pure apart from the clock).
 pub fn compute(spec: &RunSpec, settings: &RunSettings) -> RunResult {
@@ -175,6 +178,39 @@ pub fn batches(specs: &[RunSpec], todo: &[usize], width: usize) -> Vec<(Vec<usiz
 /// been computed and stored (progress reporting; a crash test aborts here).
 pub type OnComputed = std::sync::Arc<dyn Fn(usize) + Send + Sync>;
 
+/// How far an execution has got, as [`ExecOptions::on_progress`] is told it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Runs finished (computed or served from the cache), of `total`.
+    pub done: usize,
+    pub total: usize,
+    /// Of `done`, the runs served from the cache.
+    pub cached: usize,
+    /// Since the execution started, s.
+    pub elapsed_s: f64,
+    /// The last report of the runs: every run is done.
+    pub finished: bool,
+    /// The runs are done and the report is being written.
+    pub writing: bool,
+}
+
+impl Progress {
+    /// The time left, s, extrapolated from the runs computed so far (`None`
+    /// before the first computed run, or when nothing is left).
+    pub fn remaining_s(&self) -> Option<f64> {
+        let computed = self.done - self.cached;
+        (computed > 0 && self.done < self.total)
+            .then(|| self.elapsed_s / computed as f64 * (self.total - self.done) as f64)
+    }
+}
+
+/// Told how far an execution has got: every [`PROGRESS_EVERY`] while it
+/// runs (even when no run finished in between), and once at its end.
+pub type OnProgress = std::sync::Arc<dyn Fn(&Progress) + Send + Sync>;
+
+/// The period of the progress reports.
+pub const PROGRESS_EVERY: Duration = Duration::from_secs(5);
+
 /// Options of an execution.
 #[derive(Clone, Default)]
 pub struct ExecOptions {
@@ -182,6 +218,11 @@ pub struct ExecOptions {
     pub threads: Option<usize>,
     /// Show a progress bar (only on a terminal).
     pub progress: bool,
+    /// Told the progress every `progress_every` (default [`PROGRESS_EVERY`])
+    /// and at the end (a log's progress, where no bar can be drawn).
+    pub on_progress: Option<OnProgress>,
+    /// The period of `on_progress`; `None` = [`PROGRESS_EVERY`].
+    pub progress_every: Option<Duration>,
     /// Where finished runs are persisted and looked up.
     pub cache: Option<Cache>,
     /// Told after every computed (not cached) run.
@@ -215,6 +256,88 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
     let computed = AtomicUsize::new(0);
     let cached = AtomicUsize::new(0);
     let corrupt = AtomicUsize::new(0);
+    let t0 = Instant::now();
+    let progress = || Progress {
+        done: computed.load(Ordering::SeqCst) + cached.load(Ordering::SeqCst),
+        total: specs.len(),
+        cached: cached.load(Ordering::SeqCst),
+        elapsed_s: t0.elapsed().as_secs_f64(),
+        finished: false,
+        writing: false,
+    };
+    let run = || run_all(specs, settings, opts, &pool, &bar, [&computed, &cached, &corrupt]);
+    let results = match &opts.on_progress {
+        Some(tell) => with_heartbeat(
+            opts.progress_every.unwrap_or(PROGRESS_EVERY),
+            &|| tell(&progress()),
+            run,
+        ),
+        None => run(),
+    };
+    if let Some(tell) = &opts.on_progress {
+        tell(&Progress {
+            finished: true,
+            ..progress()
+        });
+    }
+    bar.finish_and_clear();
+    (
+        results,
+        ExecStats {
+            computed: computed.into_inner(),
+            cached: cached.into_inner(),
+            corrupt_cache_records: corrupt.into_inner(),
+        },
+    )
+}
+
+/// Runs `work` while `tell` is called every `every` (from a thread of its
+/// own, so that it is told even while `work` takes long).
+pub(crate) fn with_heartbeat<T>(every: Duration, tell: &(dyn Fn() + Sync), work: impl FnOnce() -> T) -> T {
+    /// Stops the heartbeat when dropped: when `work` returns, and when it
+    /// panics (else the scope would wait for the heartbeat for ever).
+    struct Stop<'a>(&'a (Mutex<bool>, Condvar));
+    impl Drop for Stop<'_> {
+        fn drop(&mut self) {
+            // a poisoned lock still holds the flag
+            *self.0 .0.lock().unwrap_or_else(|p| p.into_inner()) = true;
+            self.0 .1.notify_all();
+        }
+    }
+    let stop = (Mutex::new(false), Condvar::new());
+    std::thread::scope(|s| {
+        s.spawn(|| heartbeat(every, &stop, tell));
+        let _stop = Stop(&stop);
+        work()
+    })
+}
+
+/// Calls `tell` every `every` until `stop` holds true.
+fn heartbeat(every: Duration, stop: &(Mutex<bool>, Condvar), tell: &dyn Fn()) {
+    let (lock, cv) = stop;
+    let mut stopped = lock.lock().unwrap_or_else(|p| p.into_inner());
+    loop {
+        let (s, timeout) = cv.wait_timeout(stopped, every).unwrap_or_else(|p| p.into_inner());
+        stopped = s;
+        if *stopped {
+            return;
+        }
+        if timeout.timed_out() {
+            tell();
+        }
+    }
+}
+
+/// Every run of `specs`: those the cache holds looked up, the others
+/// computed in batches on `pool`; counted in `[computed, cached, corrupt]`.
+fn run_all(
+    specs: &[RunSpec],
+    settings: &RunSettings,
+    opts: &ExecOptions,
+    pool: &rayon::ThreadPool,
+    bar: &ProgressBar,
+    [computed, cached, corrupt]: [&AtomicUsize; 3],
+) -> Vec<RunResult> {
     // a width this CPU does not run: the widest it runs below it
     let width = match opts.lane_width {
         None => crate::model::lane_width(),
@@ -229,7 +352,7 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
             .par_iter()
             .zip(&hashes)
             .map(|(spec, hash)| {
-                let hit = lookup(spec, hash, opts, &cached, &corrupt);
+                let hit = lookup(spec, hash, opts, cached, corrupt);
                 if hit.is_some() {
                     bar.inc(1);
                 }
@@ -247,7 +370,7 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
                 let batch: Vec<(&RunSpec, String)> = ks.iter().map(|&k| (&specs[k], hashes[k].clone())).collect();
                 let rs = compute_batch(&batch, settings, *lanes);
                 for r in &rs {
-                    keep(r, opts, &computed);
+                    keep(r, opts, computed);
                     bar.inc(1);
                 }
                 ks.iter().copied().zip(rs).collect::<Vec<_>>()
@@ -257,16 +380,7 @@ pub fn execute(specs: &[RunSpec], settings: &RunSettings, opts: &ExecOptions) ->
     for (k, r) in fresh.into_iter().flatten() {
         results[k] = Some(r);
     }
-    let results: Vec<RunResult> = results.into_iter().map(|r| r.expect("every run")).collect();
-    bar.finish_and_clear();
-    (
-        results,
-        ExecStats {
-            computed: computed.into_inner(),
-            cached: cached.into_inner(),
-            corrupt_cache_records: corrupt.into_inner(),
-        },
-    )
+    results.into_iter().map(|r| r.expect("every run")).collect()
 }
 
 /// The cached result of `spec` (whose hash is `hash`), when the cache holds a sound one.
@@ -323,6 +437,43 @@ mod tests {
     use super::*;
     use crate::study::expand::budget::batch_shape;
     use crate::study::expand::{parse_study, plan};
+
+    /// The heartbeat tells at its period while nothing else happens, and
+    /// stops as soon as it is told to.
+    #[test]
+    fn the_heartbeat_tells_at_its_period_until_stopped() {
+        let stop = (Mutex::new(false), Condvar::new());
+        let ticks = AtomicUsize::new(0);
+        let t0 = Instant::now();
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                heartbeat(Duration::from_millis(10), &stop, &|| {
+                    ticks.fetch_add(1, Ordering::SeqCst);
+                })
+            });
+            std::thread::sleep(Duration::from_millis(120));
+            *stop.0.lock().unwrap() = true;
+            stop.1.notify_all();
+        });
+        let n = ticks.into_inner();
+        assert!((3..=13).contains(&n), "{n} ticks in {:?}", t0.elapsed());
+        let p = Progress {
+            done: 4,
+            total: 10,
+            cached: 2,
+            elapsed_s: 20.0,
+            finished: false,
+            writing: false,
+        };
+        // a panic in the work stops the heartbeat (the panic goes on, nothing hangs)
+        let t1 = Instant::now();
+        let caught =
+            std::panic::catch_unwind(|| with_heartbeat(Duration::from_millis(5), &|| {}, || panic!("work failed")));
+        assert!(caught.is_err() && t1.elapsed() < Duration::from_secs(5));
+        // two computed in 20 s: six more take 60 s
+        assert_eq!(p.remaining_s(), Some(60.0));
+        assert_eq!(Progress { cached: 4, ..p }.remaining_s(), None);
+    }
 
     #[test]
     fn a_corrupt_cache_record_is_a_warning_and_a_miss() {

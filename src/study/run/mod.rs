@@ -12,9 +12,10 @@ pub mod result;
 use crate::study::analysis::calibrate;
 use crate::study::analysis::measure::{self, Measured};
 use crate::study::expand::{parse_study, plan, Plan, RunSpec, StudyKind};
+use crate::study::report::document::Section;
 use crate::study::report::{write_report, TopRow};
 use crate::study::run::cache::Cache;
-use crate::study::run::exec::{execute, ExecOptions, OnComputed};
+use crate::study::run::exec::{execute, with_heartbeat, ExecOptions, OnComputed, OnProgress, Progress, PROGRESS_EVERY};
 use crate::study::run::result::{run_hash, ExecStats, RunResult, RunSettings, MODEL_VERSION};
 use crate::study::store::output::{self, default_cache_dir, default_report_dir, Target};
 use crate::study::store::stored::{is_valid_shard, partial_shard, shard_indices, verify_report, VerifiedReport};
@@ -40,7 +41,12 @@ pub struct RunOptions {
     /// Report directory; default `reports/<study stem>`.
     pub out: Option<PathBuf>,
     pub threads: Option<usize>,
+    /// A progress bar on a terminal.
     pub progress: bool,
+    /// Told how far the runs have got (see `exec::OnProgress`).
+    pub on_progress: Option<OnProgress>,
+    /// Its period; `None` = `exec::PROGRESS_EVERY`.
+    pub progress_every: Option<std::time::Duration>,
     pub cache: CacheMode,
     /// Run only slice I of N (1-based) and write a partial report.
     pub shard: Option<(usize, usize)>,
@@ -48,6 +54,9 @@ pub struct RunOptions {
     pub on_computed: Option<OnComputed>,
     /// Run even beyond the confirmation limits of `budget` (`--yes`).
     pub confirm_large: bool,
+    /// Replace a report at `out` whose files were edited since mitigate
+    /// wrote them (`--force`; without it such a report is refused).
+    pub force: bool,
     /// SIMD lanes per batch (`--lanes`); `None` = the widest this CPU runs.
     pub lanes: Option<usize>,
     /// Told every warning as it happens (default: dropped).
@@ -60,10 +69,13 @@ impl Default for RunOptions {
             out: None,
             threads: None,
             progress: false,
+            on_progress: None,
+            progress_every: None,
             cache: CacheMode::Default,
             shard: None,
             on_computed: None,
             confirm_large: false,
+            force: false,
             lanes: None,
             warn: Warn::default(),
         }
@@ -199,6 +211,9 @@ pub struct StudyOutcome {
     pub wall_s: f64,
     /// The ranking's rows, best first.
     pub top: Vec<TopRow>,
+    /// The report's first screen (the Answer; an optimisation's best
+    /// design), as the report shows it.
+    pub answer: Option<Section>,
     /// The run cache the study used (`None`: without a cache, or a merge).
     pub cache: Option<PathBuf>,
 }
@@ -207,11 +222,15 @@ pub struct StudyOutcome {
 /// target claimed, the plan executed as its kind runs, the report written.
 pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyError> {
     let r = opts.resolve(&plan)?;
-    let target = output::claim(&r.out, hands_file(&plan), &opts.warn)?;
+    // the cache opened (created) first: one that cannot be is refused before the target is claimed
+    let cache = open_cache(r.cache_dir.clone())?;
+    let target = output::claim_replacing(&r.out, hands_file(&plan), opts.force, &opts.warn)?;
     let exec_opts = ExecOptions {
         threads: Some(r.threads),
         progress: opts.progress,
-        cache: open_cache(r.cache_dir.clone())?,
+        on_progress: opts.on_progress.clone(),
+        progress_every: opts.progress_every,
+        cache,
         on_computed: opts.on_computed.clone(),
         lane_width: opts.lanes,
         warn: opts.warn.clone(),
@@ -220,7 +239,25 @@ pub fn run_study(plan: Plan, opts: &RunOptions) -> Result<StudyOutcome, StudyErr
     let (plan, results, stats) = execute_plan(plan, &r, &exec_opts)?;
     let wall_s = t0.elapsed().as_secs_f64();
     let measured = &r.inputs.measured;
-    let outcome = finish(&plan, &results, measured, &target, r.shard, r.threads, stats, wall_s)?;
+    // the report is written while the progress goes on being told (its figures take a while)
+    let write = || finish(&plan, &results, measured, &target, r.shard, r.threads, stats, wall_s);
+    let outcome = match &opts.on_progress {
+        Some(tell) => {
+            let done = results.len();
+            let told = || {
+                tell(&Progress {
+                    done,
+                    total: done,
+                    cached: stats.cached,
+                    elapsed_s: t0.elapsed().as_secs_f64(),
+                    finished: false,
+                    writing: true,
+                })
+            };
+            with_heartbeat(opts.progress_every.unwrap_or(PROGRESS_EVERY), &told, write)
+        }
+        None => write(),
+    }?;
     Ok(StudyOutcome {
         cache: r.cache_dir,
         ..outcome
@@ -402,9 +439,9 @@ fn check_cache_dir(dir: &Path) -> Result<(), StudyError> {
 /// target is claimed).
 fn open_cache(dir: Option<PathBuf>) -> Result<Option<Cache>, StudyError> {
     let Some(dir) = dir else { return Ok(None) };
-    Cache::new(&dir).map(Some).map_err(|e| StudyError::Write {
+    Cache::new(&dir).map(Some).map_err(|e| StudyError::Cache {
         path: dir.display().to_string(),
-        message: format!("cannot open the run cache: {e}"),
+        why: format!("cannot be created or opened ({e})"),
     })
 }
 
@@ -477,6 +514,7 @@ fn finish(
         stats,
         wall_s,
         top: written.top,
+        answer: written.answer,
         cache: None,
     })
 }
@@ -498,10 +536,23 @@ pub fn merge(partials: &[PathBuf], out: &Path, force: bool, warn: &Warn) -> Resu
     let file = parse_study(Path::new(&first.study_file), first.study_source.clone())?;
     let threads = first.threads;
     let plan = plan(file)?;
+    let search = match plan.kind {
+        StudyKind::Optimization(_) => Some("an optimisation"),
+        StudyKind::Calibration(_) => Some("a calibration"),
+        StudyKind::Ranking | StudyKind::TypeTest(_) => None,
+    };
+    if let Some(kind) = search {
+        return Err(ReportError::NotMergeable {
+            dir: partials[0].display().to_string(),
+            kind,
+        }
+        .into());
+    }
     let measured = measure::load(&plan)?;
     let (results, stats, wall) = merged_runs(partials, reports, &plan)?;
     // the merged report replaces its directory whole, as a run's does
     check_outside(out, &study_inputs(&plan), "an input of the study")?;
+    // `force` replaces a partial report at `out`, never files the user edited
     let target = output::claim(out, hands_file(&plan), warn)?;
     finish(&plan, &results, &measured, &target, None, threads, stats, wall)
 }
@@ -513,6 +564,10 @@ fn check_partials(partials: &[PathBuf], reports: &[VerifiedReport]) -> Result<()
     if let Some((dir, _)) = partials.iter().zip(reports).find(|(_, r)| !r.sealed) {
         let dir = dir.display().to_string();
         return Err(ReportError::Unsealed { dir }.into());
+    }
+    if let Some((dir, _)) = partials.iter().zip(reports).find(|(_, r)| !r.authentic) {
+        let dir = dir.display().to_string();
+        return Err(ReportError::Unauthenticated { dir }.into());
     }
     let (first_dir, first) = (&partials[0], &reports[0].manifest);
     for (dir, r) in partials.iter().zip(reports) {

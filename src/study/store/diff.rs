@@ -8,6 +8,8 @@
 //! compared after a warning told to the caller.
 
 use crate::metrics::AXES;
+use crate::study::analysis::changes::uncertainty_pct;
+use crate::study::run::result::RunResult;
 use crate::study::store::output::MANIFEST;
 use crate::study::store::stored::{verify_report, VerifiedReport, RESULTS_FILE};
 use crate::study::warning::{Warn, Warning};
@@ -32,7 +34,126 @@ pub struct Change {
     pub new: Option<f64>,
     /// Relative change, %.
     pub change_pct: Option<f64>,
+    /// The change's 95 % error bar, in the value's unit: the two runs'
+    /// uncertainties in quadrature (`None` where the reports carry none).
+    pub error: Option<f64>,
     pub note: String,
+}
+
+/// The values a designer reads first (a run's a_hv, Wh RMS and energy per
+/// blow, each with its error bar): a change of one of them beyond its error
+/// bar is shown by default.
+const HEADLINE: [&str; 5] = [
+    "metrics.a_hv",
+    "metrics.wh_rms.x",
+    "metrics.wh_rms.y",
+    "metrics.wh_rms.z",
+    "summary.energy_per_blow_j",
+];
+
+impl Change {
+    /// Whether the value moved by more than its error bar (a change without
+    /// one, or of a text, counts as beyond it).
+    pub fn beyond_error(&self) -> bool {
+        match (self.old, self.new, self.error) {
+            (Some(o), Some(n), Some(e)) if o.is_finite() && n.is_finite() => (n - o).abs() > e,
+            _ => true,
+        }
+    }
+
+    /// Whether the change is one `diff` shows by default: a report's or a
+    /// variant's, a run that appeared, vanished or changed its status, or
+    /// one of a run's [`HEADLINE`] values — and beyond its error bar.
+    pub fn shown_by_default(&self) -> bool {
+        let headline = match self.level.as_str() {
+            "run" => {
+                self.metric == "run" || self.metric.starts_with("status") || HEADLINE.contains(&self.metric.as_str())
+            }
+            _ => true,
+        };
+        headline && self.beyond_error()
+    }
+
+    /// The family a detail change is counted in: a parameter by its path, a
+    /// metric by its first two segments without indices (`metrics.bands`,
+    /// `spectra.x`).
+    pub fn family(&self) -> String {
+        if self.metric.starts_with("params.") {
+            return self.metric.clone();
+        }
+        let bare: String = self.metric.split('[').next().unwrap_or_default().to_string();
+        bare.split('.').take(2).collect::<Vec<_>>().join(".")
+    }
+}
+
+/// Which of [`crate::simulation::REPLICA_VALUES`] a run's value is (its
+/// uncertainty is that value's), by its path in `results.json`.
+fn replica_value(metric: &str) -> Option<usize> {
+    Some(match metric {
+        "metrics.wh_rms.x" | "metrics.wh_rms_g.x" => 0,
+        "metrics.wh_rms.y" | "metrics.wh_rms_g.y" => 1,
+        "metrics.wh_rms.z" | "metrics.wh_rms_g.z" => 2,
+        "metrics.a_hv" | "metrics.a_hv_g" => 3,
+        "summary.energy_per_blow_j" => 4,
+        "summary.peak_torque_nm" => 5,
+        "summary.impulse_per_blow_nms" => 6,
+        "summary.time_to_target_s" => 7,
+        _ => return None,
+    })
+}
+
+/// Two errors in quadrature, either alone when the other is unknown.
+fn quadrature(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (None, None) => None,
+        (a, b) => Some(a.unwrap_or(0.0).hypot(b.unwrap_or(0.0))),
+    }
+}
+
+/// Natural order of two paths: digit runs compared as numbers, so that
+/// `bands[2]` comes before `bands[10]` and `20` before `100`.
+fn natural(a: &str, b: &str) -> std::cmp::Ordering {
+    fn tokens(s: &str) -> Vec<(bool, &str)> {
+        let mut out = vec![];
+        let mut start = 0;
+        let bytes = s.as_bytes();
+        for i in 1..=bytes.len() {
+            if i == bytes.len() || bytes[i].is_ascii_digit() != bytes[start].is_ascii_digit() {
+                out.push((bytes[start].is_ascii_digit(), &s[start..i]));
+                start = i;
+            }
+        }
+        out
+    }
+    let (ta, tb) = (tokens(a), tokens(b));
+    for (x, y) in ta.iter().zip(&tb) {
+        let o = match (x, y) {
+            ((true, p), (true, q)) => {
+                let (p, q) = (p.trim_start_matches('0'), q.trim_start_matches('0'));
+                p.len().cmp(&q.len()).then_with(|| p.cmp(q))
+            }
+            ((_, p), (_, q)) => p.cmp(q),
+        };
+        if o.is_ne() {
+            return o;
+        }
+    }
+    ta.len().cmp(&tb.len())
+}
+
+/// The order changes are listed in: the report's, the variants', then the
+/// runs'; by variant and hand; paths in natural order.
+fn listing_order(a: &Change, b: &Change) -> std::cmp::Ordering {
+    let rank = |l: &str| match l {
+        "report" => 0,
+        "variant" => 1,
+        _ => 2,
+    };
+    rank(&a.level)
+        .cmp(&rank(&b.level))
+        .then_with(|| natural(&a.variant, &b.variant))
+        .then_with(|| natural(&a.hand, &b.hand))
+        .then_with(|| natural(&a.metric, &b.metric))
 }
 
 fn moved(old: f64, new: f64, rel_tol: f64) -> bool {
@@ -100,6 +221,7 @@ impl Ctx<'_> {
                 (Some(o), Some(n)) => pct(o, n),
                 _ => None,
             },
+            error: None,
             note,
         }
     }
@@ -233,6 +355,8 @@ pub fn diff(new_dir: &Path, old_dir: &Path, rel_tol: f64, warn: &Warn) -> Result
     for (dir, r) in [(new_dir, &new_report), (old_dir, &old_report)] {
         if !r.sealed {
             warn.say(Warning::UnsealedReport { dir: dir.to_path_buf() });
+        } else if !r.authentic {
+            warn.say(Warning::UnauthenticatedReport { dir: dir.to_path_buf() });
         }
     }
     let new = read_json(new_dir, RESULTS_FILE)?;
@@ -260,6 +384,15 @@ pub fn diff(new_dir: &Path, old_dir: &Path, rel_tol: f64, warn: &Warn) -> Result
         spectra_by_key(&new_report, &new_runs),
     );
     let (old_par, new_par) = (params_by_key(old_dir)?, params_by_key(new_dir)?);
+    let (old_typed, new_typed) = (typed_by_key(&old_report), typed_by_key(&new_report));
+    // a run's value `k`'s absolute uncertainty in the old and the new report
+    let abs_err = |key: &Key, k: usize, old: Option<f64>, new: Option<f64>| {
+        let of = |typed: &BTreeMap<Key, &RunResult>, v: Option<f64>| {
+            let u = uncertainty_pct(typed.get(key)?, k)?;
+            Some(v?.abs() * u / 100.0).filter(|e| e.is_finite())
+        };
+        (of(&old_typed, old), of(&new_typed, new))
+    };
     for (key, o) in &old_runs {
         let ctx = Ctx {
             level: "run",
@@ -280,7 +413,14 @@ pub fn diff(new_dir: &Path, old_dir: &Path, rel_tol: f64, warn: &Warn) -> Result
             }
             v
         };
+        let from = changes.len();
         ctx.leaves("", &strip(o), &strip(n), &mut changes);
+        for c in &mut changes[from..] {
+            if let Some(k) = replica_value(&c.metric) {
+                let (eo, en) = abs_err(key, k, c.old, c.new);
+                c.error = quadrature(eo, en);
+            }
+        }
         if let (Some(po), Some(pn)) = (old_par.get(key), new_par.get(key)) {
             ctx.leaves("params", po, pn, &mut changes);
         }
@@ -307,27 +447,61 @@ pub fn diff(new_dir: &Path, old_dir: &Path, rel_tol: f64, warn: &Warn) -> Result
             changes.push(ctx.change("run", None, None, "run new in this report".into()));
         }
     }
-    variant_changes(&old_runs, &new_runs, rel_tol, &mut changes);
+    variant_changes(
+        &old_runs,
+        &new_runs,
+        rel_tol,
+        &|key, o, n| abs_err(key, 3, o, n),
+        &mut changes,
+    );
+    changes.sort_by(listing_order);
     Ok(changes)
 }
 
-/// The variant level: the mean a_hv over the hands both reports have.
+/// A report's runs by (variant, hand), as read.
+fn typed_by_key(report: &VerifiedReport) -> BTreeMap<Key, &RunResult> {
+    report
+        .results
+        .runs
+        .iter()
+        .map(|r| {
+            let hand = if r.form.is_empty() {
+                r.hand.clone()
+            } else {
+                format!("{} [{}]", r.hand, r.form)
+            };
+            ((r.variant.clone(), hand), r)
+        })
+        .collect()
+}
+
+/// The errors of a run's a_hv (absolute) in the old and the new report,
+/// given its key and its two values.
+type AHvErrors<'a> = dyn Fn(&Key, Option<f64>, Option<f64>) -> (Option<f64>, Option<f64>) + 'a;
+
+/// The variant level: the mean a_hv over the hands both reports have, its
+/// error bar the runs' errors in quadrature over the mean.
 fn variant_changes(
     old_runs: &BTreeMap<Key, Value>,
     new_runs: &BTreeMap<Key, Value>,
     rel_tol: f64,
+    errors: &AHvErrors,
     changes: &mut Vec<Change>,
 ) {
     let a_hv = |r: &Value| r.pointer("/metrics/a_hv").and_then(Value::as_f64);
-    let mut by_variant: BTreeMap<String, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    // per variant: the old and new a_hv, and the sums of squared errors (None once one is unknown)
+    type Acc = (Vec<f64>, Vec<f64>, Option<f64>);
+    let mut by_variant: BTreeMap<String, Acc> = BTreeMap::new();
     for (key, o) in old_runs {
         if let (Some(a), Some(b)) = (a_hv(o), new_runs.get(key).and_then(a_hv)) {
-            let e = by_variant.entry(key.0.clone()).or_default();
+            let e = by_variant.entry(key.0.clone()).or_insert((vec![], vec![], Some(0.0)));
             e.0.push(a);
             e.1.push(b);
+            let (eo, en) = errors(key, Some(a), Some(b));
+            e.2 = e.2.zip(quadrature(eo, en)).map(|(s, x)| s + x * x);
         }
     }
-    for (v, (a, b)) in by_variant {
+    for (v, (a, b, ss)) in by_variant {
         let (ma, mb) = (
             a.iter().sum::<f64>() / a.len() as f64,
             b.iter().sum::<f64>() / b.len() as f64,
@@ -339,7 +513,9 @@ fn variant_changes(
             rel_tol,
         };
         if moved(ma, mb, rel_tol) {
-            changes.push(ctx.change("a_hv_mean", Some(ma), Some(mb), String::new()));
+            let mut c = ctx.change("a_hv_mean", Some(ma), Some(mb), String::new());
+            c.error = ss.map(|ss| ss.sqrt() / a.len() as f64);
+            changes.push(c);
         }
     }
 }
@@ -421,6 +597,38 @@ mod tests {
         let y = out.iter().find(|c| c.metric == "metrics.wh_rms.y").unwrap();
         assert_eq!((y.old, y.new), (Some(2.0), Some(2.5)));
         assert!((y.change_pct.unwrap() - 25.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn paths_sort_in_natural_order_and_errors_decide_what_is_shown() {
+        let mut v = vec!["metrics.bands[10].rms.x", "metrics.bands[2].rms.x", "b100", "b20", "a"];
+        v.sort_by(|a, b| natural(a, b));
+        assert_eq!(
+            v,
+            ["a", "b20", "b100", "metrics.bands[2].rms.x", "metrics.bands[10].rms.x"]
+        );
+        let ctx = Ctx {
+            level: "run",
+            variant: "v",
+            hand: "h",
+            rel_tol: 0.01,
+        };
+        let mut c = ctx.change("metrics.a_hv", Some(10.0), Some(10.5), String::new());
+        assert!(c.beyond_error() && c.shown_by_default(), "no error bar: shown");
+        c.error = Some(0.6);
+        assert!(!c.beyond_error() && !c.shown_by_default());
+        c.error = Some(0.4);
+        assert!(c.shown_by_default());
+        let band = ctx.change("metrics.bands[3].rms.x", Some(1.0), Some(2.0), String::new());
+        assert!(!band.shown_by_default(), "a detail");
+        assert_eq!(band.family(), "metrics.bands");
+        assert_eq!(
+            ctx.change("params.grip.x_hz", None, None, String::new()).family(),
+            "params.grip.x_hz"
+        );
+        assert_eq!(quadrature(Some(3.0), Some(4.0)), Some(5.0));
+        assert_eq!(quadrature(None, Some(4.0)), Some(4.0));
+        assert_eq!(quadrature(None, None), None);
     }
 
     #[test]

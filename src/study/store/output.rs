@@ -113,6 +113,8 @@ pub struct Target {
     name: String,
     /// The calibrated-hands file the study declares.
     hands: Option<String>,
+    /// Whether files the user edited since mitigate wrote them are replaced (`--force`).
+    replace_edited: bool,
     lock_path: PathBuf,
     _lock: File,
     /// Told what the target's upkeep could not finish (a leftover kept).
@@ -444,11 +446,72 @@ fn resolve(out: &Path) -> Result<(PathBuf, PathBuf, String), StudyError> {
 /// `hands` is the calibrated-hands file the study declares (a name the
 /// report may hold). Warnings (a wait for another run, a leftover kept)
 /// are told to `warn`, as they happen.
+/// A report whose files were edited since mitigate wrote them is refused
+/// (they are the user's; see [`claim_replacing`]).
 pub fn claim(out: &Path, hands: Option<&str>, warn: &Warn) -> Result<Target, StudyError> {
+    claim_replacing(out, hands, false, warn)
+}
+
+/// The files of the report in `dir` whose content no longer matches the
+/// digest its manifest recorded when mitigate wrote them: edited since, so
+/// the user's. Empty for a directory that is no report, or a report of an
+/// earlier mitigate that recorded no digests.
+pub fn edited_files(dir: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(dir.join(MANIFEST)) else {
+        return vec![];
+    };
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return vec![];
+    };
+    let Some(digests) = v.get("digests").and_then(|d| d.as_object()) else {
+        return vec![];
+    };
+    digests
+        .iter()
+        .filter(|(name, want)| {
+            let p = dir.join(name.as_str());
+            // a file that is gone holds nothing to lose; one that cannot be read is not proven the same
+            std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file())
+                && crate::study::digest::sha256_file(&p).ok().as_deref() != want.as_str()
+        })
+        .map(|(name, _)| name.clone())
+        .collect()
+}
+
+/// Refuses (unless `replace_edited`) a report at `out` holding files the
+/// user edited since mitigate wrote them; `then` says what was done.
+fn refuse_edited(out: &Path, replace_edited: bool, then: &str) -> Result<(), StudyError> {
+    if replace_edited {
+        return Ok(());
+    }
+    let edited = edited_files(out);
+    if edited.is_empty() {
+        return Ok(());
+    }
+    Err(refused(
+        out,
+        format!(
+            "these of its files were changed since mitigate wrote them (their content no longer matches the digests \
+             in its {MANIFEST}), so they are yours: {}. Copy what you need elsewhere, choose another --out, or give \
+             --force to replace them; {then}",
+            sample(&edited.into_iter().map(|n| (n, true)).collect::<Vec<_>>())
+        ),
+    ))
+}
+
+/// [`claim`], and with `replace_edited` a report whose files were edited
+/// since mitigate wrote them is replaced as well (`--force`).
+pub fn claim_replacing(
+    out: &Path,
+    hands: Option<&str>,
+    replace_edited: bool,
+    warn: &Warn,
+) -> Result<Target, StudyError> {
     // refuse before creating anything
     if let Some(why) = why_not_replaceable(out, hands) {
         return Err(refused(out, format!("{why}; nothing was run or written")));
     }
+    refuse_edited(out, replace_edited, "nothing was run or written")?;
     let (canonical, parent, name) = resolve(out)?;
     if let Some(why) = why_not_replaceable(&canonical, hands) {
         return Err(refused(out, format!("{why}; nothing was run or written")));
@@ -459,11 +522,13 @@ pub fn claim(out: &Path, hands: Option<&str>, warn: &Warn) -> Result<Target, Stu
     if let Some(why) = why_not_replaceable(&canonical, hands) {
         return Err(refused(out, format!("{why}; nothing was run or written")));
     }
+    refuse_edited(&canonical, replace_edited, "nothing was run or written")?;
     let t = Target {
         out: canonical,
         parent,
         name,
         hands: hands.map(str::to_string),
+        replace_edited,
         lock_path,
         _lock: lock,
         warn: warn.clone(),
@@ -601,6 +666,12 @@ impl Staging<'_> {
                 format!("{why} (it changed while the study ran); the previous content is untouched"),
             ));
         }
+        // a file edited while the study ran is the user's too
+        refuse_edited(
+            out,
+            self.target.replace_edited,
+            "they were edited while the study ran; the previous content is untouched (the runs are in the cache)",
+        )?;
         let old = self
             .target
             .parent
@@ -670,6 +741,28 @@ mod tests {
         for e in extra {
             std::fs::write(dir.join(e), "x").unwrap();
         }
+    }
+
+    #[test]
+    fn a_report_file_edited_since_it_was_written_is_not_replaced_without_force() {
+        let d = tempfile::tempdir().unwrap();
+        let r = d.path().join("r");
+        std::fs::create_dir_all(&r).unwrap();
+        std::fs::write(r.join("report.md"), "# r").unwrap();
+        let digest = crate::study::digest::sha256_hex(b"# r");
+        std::fs::write(
+            r.join(MANIFEST),
+            format!(r#"{{"tool":"mitigate","files":["report.md"],"digests":{{"report.md":"{digest}"}}}}"#),
+        )
+        .unwrap();
+        assert!(edited_files(&r).is_empty());
+        drop(claim(&r, None, &Warn::default()).unwrap());
+        std::fs::write(r.join("report.md"), "# r\n\nmy notes").unwrap();
+        assert_eq!(edited_files(&r), ["report.md"]);
+        let e = claim(&r, None, &Warn::default()).unwrap_err().to_string();
+        assert!(e.contains("report.md") && e.contains("--force"), "{e}");
+        assert_eq!(std::fs::read_to_string(r.join("report.md")).unwrap(), "# r\n\nmy notes");
+        drop(claim_replacing(&r, None, true, &Warn::default()).unwrap());
     }
 
     #[test]

@@ -70,6 +70,34 @@ pub struct Manifest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rerun_error_levels: Option<u8>,
     pub runs: Vec<ManifestRun>,
+    /// The manifest sealed under the key of the user who wrote it
+    /// (`digest::user_key`): a plain digest anyone can recompute after an
+    /// edit, this seal only the key's owner. `None`: written where no key
+    /// could be had, or by an earlier mitigate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seal: Option<Seal>,
+}
+
+/// A manifest's seal: the id of the key and the HMAC-SHA256 under it of
+/// the manifest without its seal (which lists every file's digest).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Seal {
+    pub key_id: String,
+    pub hmac: String,
+}
+
+impl Manifest {
+    /// The manifest's seal under `key`: of its JSON without the seal.
+    pub fn seal_under(&self, key: &crate::study::digest::UserKey) -> Seal {
+        let bare = Manifest {
+            seal: None,
+            ..self.clone()
+        };
+        Seal {
+            key_id: key.id.clone(),
+            hmac: key.seal(serde_json::to_string(&bare).expect("manifest serialises").as_bytes()),
+        }
+    }
 }
 
 /// `results.json`: the numbers of every run, without timings (so that two
@@ -189,6 +217,10 @@ pub struct VerifiedReport {
     /// Whether every file was checked against its digest in the manifest
     /// (false: a report of an earlier mitigate, only its structure checked).
     pub sealed: bool,
+    /// Whether the manifest's seal was checked under this user's key (false:
+    /// no seal, no key, or another user's key: an edit with its digests
+    /// recomputed could not be told).
+    pub authentic: bool,
 }
 
 /// Reads the report in `dir` and checks that it is whole: the manifest is
@@ -209,6 +241,7 @@ pub fn verify_report(dir: &Path) -> Result<VerifiedReport, StudyError> {
     check_study_hash(dir, &manifest)?;
     let mut results = read_results(dir)?;
     check_runs(dir, &manifest, &results)?;
+    check_derived(dir, &results)?;
     for file in [RUNS_CSV, RUNS_PARQUET] {
         check_runs_table(&dir.join(file), &results)?;
     }
@@ -254,6 +287,8 @@ pub fn verify_report(dir: &Path) -> Result<VerifiedReport, StudyError> {
     for name in &manifest.files {
         check_file_content(&dir.join(name), name, &results)?;
     }
+    // last: a structural damage is named as such, an edit that keeps the structure by the seal
+    let authentic = check_seal(dir, &manifest)?;
     results.runs = std::mem::take(&mut results.runs)
         .into_iter()
         .map(|run| {
@@ -265,7 +300,45 @@ pub fn verify_report(dir: &Path) -> Result<VerifiedReport, StudyError> {
         manifest,
         results,
         sealed,
+        authentic,
     })
+}
+
+/// Whether the manifest's seal holds under this user's key: `true` when it
+/// does, `false` when it cannot be checked (no seal, no key, another key);
+/// a seal of this key that does not hold is an edit (damaged).
+fn check_seal(dir: &Path, manifest: &Manifest) -> Result<bool, StudyError> {
+    let (Some(seal), Some(key)) = (&manifest.seal, crate::study::digest::user_key()) else {
+        return Ok(false);
+    };
+    if seal.key_id != key.id {
+        return Ok(false);
+    }
+    if manifest.seal_under(key).hmac != seal.hmac {
+        return Err(damaged(
+            &dir.join(MANIFEST),
+            "its seal under your key does not match what it lists: the report was edited after mitigate wrote it \
+             (its digests recomputed)"
+                .to_string(),
+        ));
+    }
+    Ok(true)
+}
+
+/// Every run's numbers derive as the metrics derive them (a_hv from its Wh
+/// RMS, g from m/s², the exposure from a_hv): a `results.json` edited with
+/// its digest recomputed (and `runs.csv` and `runs.parquet` edited alike)
+/// is still damaged.
+fn check_derived(dir: &Path, results: &StoredResults) -> Result<(), StudyError> {
+    for r in &results.runs {
+        if let Some(why) = r.metrics().and_then(crate::metrics::Metrics::inconsistency) {
+            return Err(damaged(
+                &dir.join(RESULTS_FILE),
+                format!("run {} ({}, {}): {why}", r.index, r.variant, r.hand),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every listed file is what the report wrote: its SHA-256 is the one the

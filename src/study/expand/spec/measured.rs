@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct Measurement {
     /// Name of the sample; in a validation the hand model of the same name
-    /// (or the `hand` given) is compared with it.
+    /// (or the `hand` given) is compared with it. One line of text.
+    #[serde(deserialize_with = "crate::text::measurement_name")]
     pub name: String,
     /// Hand model that models this operator (validation). Default: `name`.
     #[serde(default)]

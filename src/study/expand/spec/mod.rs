@@ -22,7 +22,7 @@ pub use measured::{
 pub use numbers::MAX_WINDOW_S;
 pub use population::{HandRef, People, MAX_PEOPLE};
 pub use sweep::{LhsDim, Sweep};
-pub use transform::{Retired, Transform};
+pub use transform::{Retired, Transform, RETIRED};
 
 use crate::metrics::MetricsConfig;
 use crate::params::IntegrationScheme;
@@ -34,10 +34,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Study {
-    /// Short title of the report.
+    /// Short title of the report: one line of at most 200 characters.
+    #[serde(deserialize_with = "crate::text::study_title")]
     pub title: String,
-    /// The question the study answers.
-    #[serde(default)]
+    /// The question the study answers (at most 4 000 characters).
+    #[serde(default, deserialize_with = "crate::text::study_purpose")]
     pub purpose: String,
     /// The configuration every variant starts from.
     pub baseline: Baseline,
@@ -212,9 +213,10 @@ fn variant_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<String, D::Err
             "the variant name `baseline` is reserved for the implicit baseline; rename the variant",
         ));
     }
-    if s.chars().any(char::is_control) {
+    if let Some(why) = crate::text::name_problem(&s) {
         return Err(serde::de::Error::custom(format!(
-            "variant name {s:?} holds a control character (a line break, tab …); a variant name is one line of text"
+            "`Variant.name` = {}: {why}",
+            crate::text::shown(&s)
         )));
     }
     Ok(s)
@@ -252,7 +254,8 @@ pub struct Form {
     /// Unique, a plain name (letters, digits, `-`, `_`); checked when read.
     #[serde(deserialize_with = "form_name")]
     pub name: String,
-    #[serde(default)]
+    /// At most 4 000 characters.
+    #[serde(default, deserialize_with = "crate::text::form_description")]
     pub description: String,
     /// Applied in order after the baseline's overrides, before the hand
     /// model (e.g. `[Mechanism(FloatingAnvil)]`).
@@ -445,10 +448,12 @@ impl RankBy {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Variant {
-    /// Unique, not empty, not `baseline`; checked when read.
+    /// Unique, not empty, not `baseline`, one line of at most 100
+    /// characters; checked when read.
     #[serde(deserialize_with = "variant_name")]
     pub name: String,
-    #[serde(default)]
+    /// At most 4 000 characters.
+    #[serde(default, deserialize_with = "crate::text::variant_description")]
     pub description: String,
     /// The variant its changes are measured against (reductions, tightening
     /// ratio): `baseline` (default) or an earlier, unswept variant — e.g. the

@@ -44,8 +44,8 @@ pub struct People {
     /// Seed of the draws. Default 1.
     #[serde(default = "default_seed")]
     pub seed: u64,
-    /// Name prefix. Default `person`.
-    #[serde(default = "default_people_prefix")]
+    /// Name prefix, one line of text. Default `person`.
+    #[serde(default = "default_people_prefix", deserialize_with = "crate::text::people_prefix")]
     pub prefix: String,
     /// Grip force range, N. Default the chains' whole range (70, 95).
     #[serde(default = "default_grip_range")]

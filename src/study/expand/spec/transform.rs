@@ -133,6 +133,10 @@ pub enum Transform {
     },
 }
 
+/// The transformations that are retired: read only to say what replaces
+/// them, never offered as a name to use.
+pub const RETIRED: [&str; 2] = ["RotationalDamping", "HandleImpedance"];
+
 /// A retired transformation: no value of it exists.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Retired {}

@@ -11,12 +11,26 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
+/// One variant's per-axis changes (%), each with its 95 % error bar
+/// (percentage points) where the study estimates one.
+pub type AxisChanges = (String, [(f64, Option<f64>); 3]);
+
 /// Grouped bars of the per-axis change (%) of the Wh RMS of each variant
-/// against the baseline: below zero is less vibration.
-pub fn changes(stem: &Path, title: &str, rows: &[(String, [f64; 3])]) -> Result<(), StudyError> {
+/// against the baseline, each with its error bar as a whisker: below zero
+/// is less vibration.
+pub fn changes(stem: &Path, title: &str, rows: &[AxisChanges]) -> Result<(), StudyError> {
     let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
     let series: Vec<IndexSeries> = (0..3)
-        .map(|k| (AXIS_NAMES[k].to_string(), rows.iter().map(|r| (r.1[k], None)).collect()))
+        .map(|k| {
+            let bars = rows
+                .iter()
+                .map(|r| {
+                    let (v, e) = r.1[k];
+                    (v, e.map(|e| (v - e, v + e)))
+                })
+                .collect();
+            (AXIS_NAMES[k].to_string(), bars)
+        })
         .collect();
     grouped_bars(
         stem,

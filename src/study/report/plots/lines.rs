@@ -1,4 +1,5 @@
-//! Line figures: amplitude spectra per axis on a logarithmic amplitude axis,
+//! Line figures: amplitude spectra per axis on logarithmic frequency and
+//! amplitude axes with the blow rate's orders marked,
 //! one-third-octave band spectra (one panel per axis, Wh-weighted and
 //! unweighted), and a quantity against the time step (convergence).
 
@@ -18,11 +19,31 @@ pub struct Series<'a> {
     pub spectrum: &'a Spectrum,
 }
 
-/// Amplitude spectra up to `max_hz` overlaid, for one axis, on a
-/// logarithmic amplitude axis ([`LOG_DECADES`] decades below the largest
-/// line): the reference (first) drawn first, beneath the variants, so no
-/// variant hides under it; values below the axis are left out.
-pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Result<(), StudyError> {
+/// Lowest frequency of a spectrum figure, Hz (the lowest band ISO 5349-1's
+/// Wh weighting counts, 6.3 Hz, lies above it).
+pub const SPECTRA_MIN_HZ: f64 = 5.0;
+
+/// The orders of `blow_rate_hz` up to `max_hz` that are labelled: 1× to 5×,
+/// then every fifth (the others are marked without a label).
+fn labelled_order(n: usize) -> bool {
+    n <= 5 || n.is_multiple_of(5)
+}
+
+/// Amplitude spectra from [`SPECTRA_MIN_HZ`] to `max_hz` overlaid, for one
+/// axis, on logarithmic frequency and amplitude axes ([`LOG_DECADES`]
+/// decades below the largest line), the orders of the blow rate (1×, 2×, …
+/// `blow_rate_hz`) marked by dashed lines: the reference (first) drawn
+/// first, beneath the variants, so no variant hides under it; values below
+/// the axis are left out.
+pub fn spectra(
+    stem: &Path,
+    title: &str,
+    series: &[Series],
+    max_hz: f64,
+    blow_rate_hz: Option<f64>,
+) -> Result<(), StudyError> {
+    // a log axis needs room above its lowest frequency
+    let max_hz = max_hz.max(2.0 * SPECTRA_MIN_HZ);
     let y_max = series
         .iter()
         .flat_map(|s| {
@@ -49,12 +70,31 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
         .enumerate()
         .map(|(i, s)| Key::new(s.label.clone(), color(i), Mark::Line(if i == 0 { 3 } else { 2 })))
         .collect();
+    let orders: Vec<(usize, f64)> = blow_rate_hz
+        .filter(|f| *f > 0.0 && f.is_finite())
+        .map(|f| {
+            (1..)
+                .map(|n| (n, n as f64 * f))
+                .take_while(|(_, h)| *h <= max_hz)
+                .filter(|(_, h)| *h >= SPECTRA_MIN_HZ)
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut keys = keys;
+    if let Some(f) = blow_rate_hz.filter(|_| !orders.is_empty()) {
+        keys.push(Key::new(
+            format!("orders of the blow rate {f:.1} Hz"),
+            RGBColor(120, 120, 120),
+            Mark::Dashed,
+        ));
+    }
     struct Draw<'a> {
         title: &'a str,
         series: &'a [Series<'a>],
         keys: Vec<Key>,
         max_hz: f64,
         y: (f64, f64),
+        orders: Vec<(usize, f64)>,
     }
     impl Draw<'_> {
         fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -64,16 +104,46 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
                 .margin_right(24)
                 .x_label_area_size(45)
                 .y_label_area_size(75)
-                .build_cartesian_2d(0.0..self.max_hz, (self.y.0..self.y.1).log_scale())
+                .build_cartesian_2d(
+                    (SPECTRA_MIN_HZ..self.max_hz).log_scale(),
+                    (self.y.0..self.y.1).log_scale(),
+                )
                 .map_err(|e| e.to_string())?;
+            // only the round frequencies labelled: a log axis's every key point would collide
+            let round = |f: &f64| {
+                [5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0]
+                    .iter()
+                    .any(|r| (f / r - 1.0).abs() < 1e-6)
+            };
             chart
                 .configure_mesh()
-                .x_desc("Frequency (Hz)")
+                .x_label_formatter(&|f| if round(f) { format!("{f:.0}") } else { String::new() })
+                .x_desc("Frequency (Hz, log)")
                 .y_desc("Wh-weighted amplitude (m/s², log)")
                 .label_style(("sans-serif", 15))
                 .axis_desc_style(("sans-serif", 17))
                 .draw()
                 .map_err(|e| e.to_string())?;
+            let grey = RGBColor(120, 120, 120);
+            for &(n, f) in &self.orders {
+                // dashed: short strokes, each a decade's twentieth
+                let steps = (LOG_DECADES + 1.0) * 20.0;
+                let ratio = (self.y.1 / self.y.0).powf(1.0 / steps);
+                let dashes = (0..steps as usize).step_by(2).map(|k| {
+                    let lo = self.y.0 * ratio.powi(k as i32);
+                    PathElement::new(vec![(f, lo), (f, lo * ratio)], grey.stroke_width(1))
+                });
+                chart.draw_series(dashes).map_err(|e| e.to_string())?;
+                if labelled_order(n) {
+                    chart
+                        .draw_series([Text::new(
+                            format!("{n}×"),
+                            (f * 1.02, self.y.1 / 1.25),
+                            ("sans-serif", 12).into_font().color(&grey),
+                        )])
+                        .map_err(|e| e.to_string())?;
+                }
+            }
             for (i, (s, key)) in self.series.iter().zip(&self.keys).enumerate() {
                 let pts: Vec<(f64, f64)> = s
                     .spectrum
@@ -81,7 +151,7 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
                     .iter()
                     .enumerate()
                     .map(|(k, a)| (s.spectrum.frequency(k), *a))
-                    .filter(|(f, _)| *f <= self.max_hz)
+                    .filter(|(f, _)| *f >= SPECTRA_MIN_HZ && *f <= self.max_hz)
                     .collect();
                 // the reference wide and grey beneath, the variants narrow above it
                 let style = if i == 0 {
@@ -106,6 +176,7 @@ pub fn spectra(stem: &Path, title: &str, series: &[Series], max_hz: f64) -> Resu
         keys,
         max_hz,
         y,
+        orders,
     };
     both_dyn(stem, &|r| d.go(r), &|r| d.go(r))
 }

@@ -18,8 +18,8 @@ pub mod bars;
 pub mod lines;
 pub mod scatter;
 
-pub use bars::{changes, form_changes, sensitivity, validation_errors, IndexSeries};
-pub use lines::{bands, spectra, step_convergence, BandSeries, Series, StepSeries};
+pub use bars::{changes, form_changes, sensitivity, validation_errors, AxisChanges, IndexSeries};
+pub use lines::{bands, spectra, step_convergence, BandSeries, Series, StepSeries, SPECTRA_MIN_HZ};
 pub use scatter::{pareto, xy_points, Marked, TradeOff};
 
 static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
@@ -88,16 +88,26 @@ impl Key {
 /// on average (DejaVu Sans at 13 px), px.
 const KEY_FONT: u32 = 13;
 const KEY_CHAR_PX: u32 = 7;
-/// Longest legend label, characters (the full names are in the report).
+/// Widest legend line, characters: a longer label goes on more lines.
 const KEY_MAX_CHARS: usize = 44;
 
-/// A label cut to `max` characters with an ellipsis.
-fn clipped(label: &str, max: usize) -> String {
-    if label.chars().count() <= max {
-        label.to_string()
-    } else {
-        format!("{}…", label.chars().take(max.saturating_sub(1)).collect::<String>())
+/// A label in lines of at most `max` characters (at least 8), broken after
+/// a `[`, `,`, `]`, space or `_` where one falls in the line's second half,
+/// else at `max`: every character is kept.
+fn wrapped(label: &str, max: usize) -> Vec<String> {
+    let max = max.max(8);
+    let mut lines = vec![];
+    let mut rest: Vec<char> = label.chars().collect();
+    while rest.len() > max {
+        let cut = (max / 2..max)
+            .rev()
+            .find(|&k| matches!(rest[k - 1], '[' | ',' | ']' | ' ' | '_'))
+            .unwrap_or(max);
+        lines.push(rest[..cut].iter().collect::<String>().trim_end().to_string());
+        rest.drain(..cut);
     }
+    lines.push(rest.into_iter().collect());
+    lines
 }
 
 /// Splits `root` into the chart's area (left) and a strip on the right that
@@ -124,8 +134,9 @@ fn with_legend<DB: DrawingBackend>(
         .into_font()
         .color(&BLACK)
         .pos(Pos::new(HPos::Left, VPos::Center));
-    for (i, k) in keys.iter().enumerate() {
-        let (x, y) = (6, 56 + 20 * i as i32);
+    let mut y = 56;
+    for k in keys {
+        let x = 6;
         let c = k.color;
         match k.mark {
             Mark::Line(width) => legend.draw(&PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(width))),
@@ -136,9 +147,13 @@ fn with_legend<DB: DrawingBackend>(
             Mark::Dot => legend.draw(&Circle::new((x + 12, y), 5, c.filled())),
         }
         .map_err(|e| e.to_string())?;
-        legend
-            .draw(&Text::new(clipped(&k.label, chars), (x + 32, y), font.clone()))
-            .map_err(|e| e.to_string())?;
+        for line in wrapped(&k.label, chars) {
+            legend
+                .draw(&Text::new(line, (x + 32, y), font.clone()))
+                .map_err(|e| e.to_string())?;
+            y += 16;
+        }
+        y += 4;
     }
     Ok(chart)
 }
@@ -265,10 +280,13 @@ mod tests {
     }
 
     #[test]
-    fn a_legend_label_is_cut_with_an_ellipsis() {
-        assert_eq!(clipped("short", 10), "short");
-        assert_eq!(clipped("carrier-isolator[isolator_hz=40]", 10), "carrier-i…");
-        assert_eq!(clipped("carrier-isolator[isolator_hz=40]", 10).chars().count(), 10);
+    fn a_legend_label_is_wrapped_whole() {
+        assert_eq!(wrapped("short", 10), ["short"]);
+        let long = "carrier-isolator[isolator_hz=40,zeta=0.2]";
+        let lines = wrapped(long, 20);
+        assert_eq!(lines, ["carrier-isolator[", "isolator_hz=40,", "zeta=0.2]"]);
+        assert!(lines.iter().all(|l| l.chars().count() <= 20));
+        assert_eq!(lines.concat(), long, "every character kept");
     }
 
     #[test]
@@ -290,7 +308,7 @@ mod tests {
             },
         ];
         let stem = dir.join("spectra_z.form-a");
-        spectra(&stem, "t", &series, 250.0).unwrap();
+        spectra(&stem, "t", &series, 250.0, Some(43.8)).unwrap();
         for ext in ["png", "svg"] {
             let f = dir.join(format!("spectra_z.form-a.{ext}"));
             assert!(std::fs::metadata(&f).unwrap().len() > 1000, "{f:?}");
@@ -304,8 +322,14 @@ mod tests {
             let x = tag.split("x=\"").nth(1).unwrap();
             x[..x.find('"').unwrap()].parse().unwrap()
         };
-        // the rightmost tick label sits at the plot area's right edge
-        assert!(x_of("baseline") > x_of("250.0"), "{svg}");
+        // the rightmost tick label (a round frequency of the log axis) lies left of the legend
+        assert!(x_of("baseline") > x_of("200"), "{svg}");
+        // the blow rate's orders up to 250 Hz, the first five labelled
+        assert!(
+            svg.contains(">\n1×\n") && svg.contains(">\n5×\n") && !svg.contains(">\n6×\n"),
+            "{svg}"
+        );
+        assert!(!svg.contains(">\n30\n"), "only round frequencies are labelled");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

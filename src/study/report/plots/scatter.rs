@@ -1,7 +1,8 @@
-//! Scatter figures: vibration (a_hv reduction) against tightening with its
-//! Pareto front, and x/y points with marked points and a limit line.
+//! Scatter figures: vibration (a_hv change, with its error bar) against
+//! tightening with its Pareto front, and x/y points with marked points and a
+//! limit line.
 
-use super::{both_dyn, clipped, frame, plot_err, segments, xy_chart, Key, Mark, PALETTE};
+use super::{both_dyn, frame, plot_err, segments, xy_chart, Key, Mark, PALETTE};
 use crate::study::StudyError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -11,31 +12,40 @@ use std::path::Path;
 /// A point of the vibration-against-tightening scatter.
 pub struct TradeOff {
     pub label: String,
-    /// a_hv reduction against the reference, %.
-    pub reduction_pct: f64,
+    /// a_hv change against the reference, % (negative: less vibration, as
+    /// the tables sign it).
+    pub change_pct: f64,
+    /// Its 95 % error bar, percentage points.
+    pub change_err_pct: Option<f64>,
     /// Tightening ratio against the reference, -.
     pub tightening_ratio: f64,
     /// On the Pareto front.
     pub front: bool,
 }
 
-/// a_hv reduction (x) against tightening ratio (y), every point labelled,
-/// the front joined in order of reduction, the reference at (0, 1) marked
-/// by the cross of its lines.
+/// a_hv change (x, with its error bar) against tightening ratio (y), every
+/// point labelled with its whole name, the front joined in order of change,
+/// the reference at (0, 1) marked by the cross of its lines.
 pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Result<(), StudyError> {
     let span = |v: &mut dyn Iterator<Item = f64>, must: (f64, f64)| {
         let (lo, hi) = v.fold(must, |(lo, hi), x| (lo.min(x), hi.max(x)));
         let pad = 0.1 * (hi - lo).max(1e-3);
         (lo - pad, hi + pad)
     };
-    let x = span(&mut points.iter().map(|p| p.reduction_pct), (0.0, 0.0));
+    let x = span(
+        &mut points.iter().flat_map(|p| {
+            let e = p.change_err_pct.unwrap_or(0.0);
+            [p.change_pct - e, p.change_pct + e]
+        }),
+        (0.0, 0.0),
+    );
     // room on the right for the labels written beside the points
     let x = (x.0, x.1 + 0.3 * (x.1 - x.0));
     let y = span(&mut points.iter().map(|p| p.tightening_ratio), (1.0, 1.0));
     let mut front: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| p.front)
-        .map(|p| (p.reduction_pct, p.tightening_ratio))
+        .map(|p| (p.change_pct, p.tightening_ratio))
         .collect();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
     let keys = vec![
@@ -58,7 +68,7 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
                 &area,
                 self.x.0..self.x.1,
                 self.y.0..self.y.1,
-                "a_hv reduction against the reference (%)",
+                "a_hv change against the reference (%), below 0 = less vibration",
                 &format!("tightening ratio ({})", self.metric),
             )?;
             let grey = RGBColor(150, 150, 150);
@@ -73,13 +83,19 @@ pub fn pareto(stem: &Path, title: &str, metric: &str, points: &[TradeOff]) -> Re
                 .map_err(|e| e.to_string())?;
             for p in self.points {
                 let color = if p.front { PALETTE[1] } else { PALETTE[2] };
-                let at = (p.reduction_pct, p.tightening_ratio);
+                let at = (p.change_pct, p.tightening_ratio);
+                if let Some(e) = p.change_err_pct.filter(|e| *e > 0.0) {
+                    let (lo, hi) = (at.0 - e, at.0 + e);
+                    chart
+                        .draw_series([PathElement::new(vec![(lo, at.1), (hi, at.1)], color.stroke_width(1))])
+                        .map_err(|e| e.to_string())?;
+                }
                 chart
                     .draw_series([Circle::new(at, 5, color.filled())])
                     .map_err(|e| e.to_string())?;
                 chart
                     .draw_series([plotters::element::Text::new(
-                        clipped(&p.label, 28),
+                        p.label.clone(),
                         at,
                         ("sans-serif", 12)
                             .into_font()
