@@ -729,6 +729,35 @@ impl Replicas {
         self.at_dt.iter().map(|v| v[k]).sum::<f64>() / self.at_dt.len().max(1) as f64
     }
 
+    /// What in a configuration's metrics `m` (its replicas' means,
+    /// [`Replicas::with_means`]) or in its replicas is not derived as they
+    /// derive it, if anything (a record edited by hand): each replica's
+    /// a_hv against the root-sum-square of its Wh RMS, the metrics' Wh RMS
+    /// and a_hv against the replicas' means.
+    pub fn inconsistency(&self, m: &crate::metrics::Metrics) -> Option<String> {
+        use crate::metrics::same;
+        let checks = self.check.iter().flat_map(|c| &c.values);
+        for (r, v) in self.at_dt.iter().chain(checks).enumerate() {
+            let total = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if !same(v[3], total) {
+                return Some(format!(
+                    "replica {r}'s a_hv {} is not the root-sum-square {total} of its Wh RMS",
+                    v[3]
+                ));
+            }
+        }
+        let means = m.wh_rms.to_array();
+        if let Some(k) = (0..3).find(|&k| !same(means[k], self.mean(k))) {
+            return Some(format!(
+                "the Wh RMS {} is not the mean {} of its replicas",
+                means[k],
+                self.mean(k)
+            ));
+        }
+        (!same(m.a_hv, self.mean(3)))
+            .then(|| format!("a_hv {} is not the mean {} of its replicas", m.a_hv, self.mean(3)))
+    }
+
     /// `o` (replica 0's outcome) with the configuration's values: the
     /// replicas' means of the Wh RMS per axis and a_hv (in m/s² and g, and
     /// the exposure from that a_hv) and of the per-blow values (none when a
@@ -812,6 +841,36 @@ pub fn run(params: &Params, cfg: &MetricsConfig, daily_hours: f64) -> Result<Out
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A configuration's metrics are its replicas' means, so its a_hv is
+    /// not the root-sum-square of its mean Wh RMS, yet consistent; an edit
+    /// of a replica or of a mean is found.
+    #[test]
+    fn replica_means_are_consistent_and_an_edit_of_either_is_found() {
+        let row = |x: f64, y: f64, z: f64| [x, y, z, (x * x + y * y + z * z).sqrt(), 1.0, 2.0, 3.0, f64::NAN];
+        let reps = Replicas {
+            nudges: vec![0.0, 1e-7],
+            at_dt: vec![row(3.0, 1.0, 2.0), row(1.0, 2.0, 2.5)],
+            check: None,
+        };
+        let x = crate::metrics::Xyz::from_array([2.0, 1.5, 2.25]);
+        let fs = 20_000.0;
+        let sig: Vec<f64> = (0..40_000).map(|i| (i as f64 / fs * 250.0).sin()).collect();
+        let (mut m, _) = crate::metrics::analyze_record(&sig, &sig, &sig, fs, 1.0, 1.0, Default::default()).unwrap();
+        m.wh_rms = x;
+        m.a_hv = reps.mean(3);
+        assert_eq!(reps.inconsistency(&m), None);
+        assert!(
+            m.a_hv != crate::metrics::vibration_total_value(x),
+            "the mean of a_hv is not the a_hv of the means"
+        );
+        let mut edited = reps.clone();
+        edited.at_dt[1][3] *= 1.01;
+        assert!(edited.inconsistency(&m).unwrap().contains("replica 1"));
+        let mut m2 = m.clone();
+        m2.a_hv *= 0.5;
+        assert!(reps.inconsistency(&m2).unwrap().contains("mean"));
+    }
     use crate::model::batch::supported_widths;
     use crate::params::MechanismForm;
     use crate::presets::{hand, preset};

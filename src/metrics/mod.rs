@@ -228,20 +228,26 @@ pub fn vibration_total_value(wh: Xyz) -> f64 {
     (wh.x * wh.x + wh.y * wh.y + wh.z * wh.z).sqrt()
 }
 
+/// Two derived numbers the same to a relative 1e-9: far above the
+/// round-off of a JSON round trip or of a different order of summation,
+/// far below any edit that means something (NaN equals NaN).
+pub fn same(a: f64, b: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+}
+
 impl Metrics {
     /// What in these metrics is not derived from the rest as the metrics
     /// derive it, if anything (a record edited by hand): a_hv against its
-    /// per-axis Wh RMS, every value in g against its m/s², the exposure
-    /// against a_hv. The numbers are compared to a relative 1e-9, far above
-    /// the round-off of a JSON round trip and far below any edit that means
-    /// something.
-    pub fn inconsistency(&self) -> Option<String> {
-        let close =
-            |a: f64, b: f64| (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
-        let rss = vibration_total_value(self.wh_rms);
-        if !close(self.a_hv, rss) {
+    /// per-axis Wh RMS (when `rss`; a configuration's replica means are
+    /// checked replica by replica instead, `simulation::Replicas`), every
+    /// value in g against its m/s², the exposure against a_hv, each to a
+    /// relative 1e-9 ([`same`]).
+    pub fn inconsistency(&self, rss: bool) -> Option<String> {
+        let close = same;
+        let total = vibration_total_value(self.wh_rms);
+        if rss && !close(self.a_hv, total) {
             return Some(format!(
-                "a_hv {} is not the root-sum-square {rss} of its Wh RMS x, y, z",
+                "a_hv {} is not the root-sum-square {total} of its Wh RMS x, y, z",
                 self.a_hv
             ));
         }
@@ -795,19 +801,19 @@ mod tests {
             .map(|i| (2.0 * std::f64::consts::PI * 40.0 * i as f64 / fs).sin())
             .collect();
         let (m, _) = analyze_record(&x, &x, &x, fs, 1.0, 1.0, MetricsConfig::default()).unwrap();
-        assert_eq!(m.inconsistency(), None);
+        assert_eq!(m.inconsistency(true), None);
         let mut forged = m.clone();
         forged.a_hv *= 0.5;
-        assert!(forged.inconsistency().unwrap().contains("root-sum-square"));
+        assert!(forged.inconsistency(true).unwrap().contains("root-sum-square"));
         let mut forged = m.clone();
         forged.wh_rms.x *= 2.0;
-        assert!(forged.inconsistency().is_some());
+        assert!(forged.inconsistency(true).is_some());
         let mut forged = m.clone();
         forged.exposure.a8 += 1.0;
-        assert!(forged.inconsistency().unwrap().contains("A(8)"));
+        assert!(forged.inconsistency(false).unwrap().contains("A(8)"));
         // a JSON round trip keeps them consistent
         let back: Metrics = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
-        assert_eq!(back.inconsistency(), None);
+        assert_eq!(back.inconsistency(true), None);
     }
     use std::f64::consts::PI;
 

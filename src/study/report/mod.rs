@@ -24,7 +24,7 @@ use crate::metrics::Spectrum;
 use crate::study::analysis::measure::{self, Measured};
 use crate::study::expand::{Plan, StudyKind};
 use crate::study::report::content::{document, rank_rows, Figures};
-use crate::study::report::document::{Document, Section};
+use crate::study::report::document::{Block, Document, Section, Text};
 use crate::study::report::figures::{draw_axis_spectra, draw_figures, draw_sensitivity, mean_blow_rate};
 use crate::study::report::render::{Html, Markdown, Renderer};
 use crate::study::run::result::{ExecStats, RunResult, MODEL_VERSION};
@@ -292,7 +292,7 @@ fn ranking_report(
         out,
     )?;
     insert_declaration(&mut doc, declared);
-    insert_paths(&mut doc, plan, results, &|_| true);
+    insert_paths(&mut doc, plan, results, &|_| true, None);
     // the answer first, for a study that compares concepts (a sensitivity study's design points are not concepts)
     if plan.design.is_none() && plan.variants.len() > 1 {
         let model = forms::Part {
@@ -329,8 +329,17 @@ fn declaration_part(plan: &Plan, results: &[RunResult], dir: &Path) -> Result<Op
 
 /// Where the vibration comes from, for the forms `shown` keeps, goes after
 /// the baseline and the declaration.
-fn insert_paths(doc: &mut Document, plan: &Plan, results: &[RunResult], shown: &dyn Fn(&str) -> bool) {
-    if let Some(s) = transfer::section(plan, results, shown) {
+fn insert_paths(
+    doc: &mut Document,
+    plan: &Plan,
+    results: &[RunResult],
+    shown: &dyn Fn(&str) -> bool,
+    note: Option<&str>,
+) {
+    if let Some(mut s) = transfer::section(plan, results, shown) {
+        if let Some(n) = note {
+            s.blocks.insert(0, Block::Paragraph(Text::from(n)));
+        }
         let at = ["Declaration", "Baseline"]
             .iter()
             .find_map(|h| doc.sections.iter().position(|s| s.heading == *h))
@@ -431,9 +440,18 @@ fn forms_report(
     let mut doc = content::forms_document(plan, results, &parts, &figures, out)?;
     insert_declaration(&mut doc, declared);
     // where the vibration comes from, in the supported forms (the rejected ones' paths are in paths.csv)
-    insert_paths(&mut doc, plan, results, &|form| {
-        admissible.iter().any(|a| a.form.name == form)
-    });
+    // (no form supported: every form's, for orientation, said so)
+    let none = admissible.is_empty();
+    insert_paths(
+        &mut doc,
+        plan,
+        results,
+        &|form| none || admissible.iter().any(|a| a.form.name == form),
+        none.then_some(
+            "No form of the model is supported by the measurements: the paths of every form are shown for \
+             orientation only; none of them is validated.",
+        ),
+    );
     figure_to_answer(&mut doc, names::FORMS_FIGURE);
     let answer = write_documents(&doc, dir)?;
     let mut top = vec![];
@@ -452,7 +470,6 @@ fn forms_report(
 /// it comes first), right after the Answer's table (or its first paragraph,
 /// when it has no table): the first figure a reader sees is the answer's.
 fn figure_to_answer(doc: &mut Document, stem: &str) {
-    use crate::study::report::document::Block;
     if doc.sections.first().is_none_or(|s| s.heading != answer::HEADING) {
         return;
     }

@@ -182,7 +182,7 @@ impl Cache {
             },
         };
         match serde_json::from_str::<RunResult>(&rec.payload) {
-            Ok(r) if r.hash == hash => match r.metrics().and_then(crate::metrics::Metrics::inconsistency) {
+            Ok(r) if r.hash == hash => match r.inconsistency() {
                 // a record edited with its checksum recomputed is still caught by what its numbers derive
                 Some(why) => Lookup::Corrupt(format!("edited: {why}")),
                 None => {

@@ -88,6 +88,17 @@ impl RunResult {
     pub fn replicas(&self) -> Option<&Replicas> {
         self.computed().and_then(|c| c.replicas.as_ref())
     }
+
+    /// What in the run's numbers is not derived as the run derives them, if
+    /// anything (an edit): its metrics ([`crate::metrics::Metrics::inconsistency`]),
+    /// and with replicas each replica and their means (`Replicas::inconsistency`).
+    pub fn inconsistency(&self) -> Option<String> {
+        let c = self.computed()?;
+        match &c.replicas {
+            None => c.metrics.inconsistency(true),
+            Some(r) => c.metrics.inconsistency(false).or_else(|| r.inconsistency(&c.metrics)),
+        }
+    }
     pub fn tightening(&self) -> Option<Tightening> {
         self.computed().map(|c| c.summary.tightening)
     }

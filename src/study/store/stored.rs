@@ -331,7 +331,7 @@ fn check_seal(dir: &Path, manifest: &Manifest) -> Result<bool, StudyError> {
 /// is still damaged.
 fn check_derived(dir: &Path, results: &StoredResults) -> Result<(), StudyError> {
     for r in &results.runs {
-        if let Some(why) = r.metrics().and_then(crate::metrics::Metrics::inconsistency) {
+        if let Some(why) = r.inconsistency() {
             return Err(damaged(
                 &dir.join(RESULTS_FILE),
                 format!("run {} ({}, {}): {why}", r.index, r.variant, r.hand),
