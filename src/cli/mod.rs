@@ -61,7 +61,9 @@ pub enum Command {
     /// Compare two reports: what changed beyond its error bar, the rest
     /// counted; exit 1 when anything moved beyond the tolerance.
     Diff {
+        /// The new report's directory.
         report: PathBuf,
+        /// The report it is compared with (the earlier one).
         baseline: PathBuf,
         /// Relative tolerance.
         #[arg(long, default_value_t = 0.01)]
