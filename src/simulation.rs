@@ -738,7 +738,7 @@ impl Replicas {
         use crate::metrics::same;
         let checks = self.check.iter().flat_map(|c| &c.values);
         for (r, v) in self.at_dt.iter().chain(checks).enumerate() {
-            let total = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let total = crate::metrics::vibration_total_value(crate::metrics::Xyz::from_array([v[0], v[1], v[2]]));
             if !same(v[3], total) {
                 return Some(format!(
                     "replica {r}'s a_hv {} is not the root-sum-square {total} of its Wh RMS",

@@ -126,11 +126,7 @@ fn line(c: &Change) -> String {
         return format!("{at}: {}", c.note);
     }
     format!(
-        "  {:<7} {} {} {}: {} → {} {}{err}{}",
-        c.level,
-        if c.variant.is_empty() { "-" } else { &c.variant },
-        if c.hand.is_empty() { "-" } else { &c.hand },
-        c.metric,
+        "{at}: {} → {} {}{err}{}",
         value(c.old),
         value(c.new),
         c.change_pct.map(|p| format!("{p:+.2} %")).unwrap_or_default(),

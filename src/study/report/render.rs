@@ -187,16 +187,15 @@ pub struct Terminal {
 
 /// A text's characters as a terminal shows them (code between backticks, as typed).
 fn term_text(t: &Text) -> String {
-    t.0.iter()
-        .map(|s| match s {
-            Span::Plain(p) | Span::Strong(p) => p.clone(),
-            Span::Code(c) => format!("`{c}`"),
-        })
-        .collect::<String>()
-        // one line per paragraph or cell; control characters shown, not obeyed
-        .chars()
-        .map(|c| if c.is_control() { ' ' } else { c })
-        .collect()
+    let text =
+        t.0.iter()
+            .map(|s| match s {
+                Span::Plain(p) | Span::Strong(p) => p.clone(),
+                Span::Code(c) => format!("`{c}`"),
+            })
+            .collect::<String>();
+    // one line per paragraph or cell; control characters shown, not obeyed
+    one_line(&text)
 }
 
 /// `text` wrapped at `width` columns, every line after the first indented by `indent`.

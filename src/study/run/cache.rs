@@ -199,11 +199,12 @@ impl Cache {
     pub fn store(&self, r: &RunResult) -> std::io::Result<()> {
         let bin = r.spectra().map(spectra_bytes).unwrap_or_default();
         let payload = serde_json::to_string(&r.clone().with_spectra(None)).expect("result serialises");
+        let sum = checksum(&payload, &bin);
         let rec = Record {
             hash: r.hash.clone(),
             model_version: MODEL_VERSION.into(),
-            seal: crate::study::digest::user_key().map(|k| seal_of(k, &checksum(&payload, &bin))),
-            checksum: checksum(&payload, &bin),
+            seal: crate::study::digest::user_key().map(|k| seal_of(k, &sum)),
+            checksum: sum,
             payload,
             spectra: r
                 .spectra()

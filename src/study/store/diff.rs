@@ -271,17 +271,21 @@ fn number(v: &Value) -> Option<f64> {
 /// model form, `hand [form]`, in a study with `forms`).
 type Key = (String, String);
 
-fn key_of(r: &Value) -> Key {
-    let s = |k: &str| r.get(k).and_then(Value::as_str).unwrap_or_default().to_string();
-    let (hand, form) = (s("hand"), s("form"));
+fn key(variant: &str, hand: &str, form: &str) -> Key {
     (
-        s("variant"),
+        variant.to_string(),
         if form.is_empty() {
-            hand
+            hand.to_string()
         } else {
             format!("{hand} [{form}]")
         },
     )
+}
+
+/// The key of a run as `results.json` and `manifest.json` hold it.
+fn key_of(r: &Value) -> Key {
+    let s = |k: &str| r.get(k).and_then(Value::as_str).unwrap_or_default();
+    key(s("variant"), s("hand"), s("form"))
 }
 
 fn runs_by_key(v: &Value, dir: &Path) -> Result<BTreeMap<Key, Value>, StudyError> {
@@ -464,14 +468,7 @@ fn typed_by_key(report: &VerifiedReport) -> BTreeMap<Key, &RunResult> {
         .results
         .runs
         .iter()
-        .map(|r| {
-            let hand = if r.form.is_empty() {
-                r.hand.clone()
-            } else {
-                format!("{} [{}]", r.hand, r.form)
-            };
-            ((r.variant.clone(), hand), r)
-        })
+        .map(|r| (key(&r.variant, &r.hand, &r.form), r))
         .collect()
 }
 

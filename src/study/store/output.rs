@@ -350,9 +350,14 @@ pub fn is_mitigate_report(dir: &Path) -> bool {
 }
 
 /// The files a report's manifest says the report wrote (the manifest included).
-fn manifest_files(dir: &Path) -> Result<Vec<String>, String> {
+/// The manifest in `dir` as JSON, or why there is none to read.
+fn manifest_json(dir: &Path) -> Result<serde_json::Value, String> {
     let text = std::fs::read_to_string(dir.join(MANIFEST)).map_err(|_| format!("no readable {MANIFEST}"))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|_| format!("{MANIFEST} is not JSON"))?;
+    serde_json::from_str(&text).map_err(|_| format!("{MANIFEST} is not JSON"))
+}
+
+fn manifest_files(dir: &Path) -> Result<Vec<String>, String> {
+    let v = manifest_json(dir)?;
     if v.get("tool").and_then(|t| t.as_str()) != Some(TOOL) {
         return Err(format!("{MANIFEST} was not written by mitigate"));
     }
@@ -457,10 +462,7 @@ pub fn claim(out: &Path, hands: Option<&str>, warn: &Warn) -> Result<Target, Stu
 /// the user's. Empty for a directory that is no report, or a report of an
 /// earlier mitigate that recorded no digests.
 pub fn edited_files(dir: &Path) -> Vec<String> {
-    let Ok(text) = std::fs::read_to_string(dir.join(MANIFEST)) else {
-        return vec![];
-    };
-    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+    let Ok(v) = manifest_json(dir) else {
         return vec![];
     };
     let Some(digests) = v.get("digests").and_then(|d| d.as_object()) else {

@@ -199,12 +199,7 @@ pub fn partial_shard(dir: &Path) -> Option<(usize, usize)> {
 pub fn file_digests(dir: &Path, files: &[String]) -> std::io::Result<BTreeMap<String, String>> {
     files
         .iter()
-        .map(|f| {
-            Ok((
-                f.clone(),
-                crate::study::digest::sha256_hex(&std::fs::read(dir.join(f))?),
-            ))
-        })
+        .map(|f| Ok((f.clone(), crate::study::digest::sha256_file(&dir.join(f))?)))
         .collect()
 }
 
@@ -363,11 +358,10 @@ fn check_digests(dir: &Path, manifest: &Manifest) -> Result<bool, StudyError> {
                 format!("lists {name} but records no digest of it"),
             ));
         };
-        let bytes = std::fs::read(&path).map_err(|e| StudyError::Io {
+        let now = crate::study::digest::sha256_file(&path).map_err(|e| StudyError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        let now = crate::study::digest::sha256_hex(&bytes);
         if &now != recorded {
             return Err(damaged(
                 &path,
