@@ -136,9 +136,69 @@ impl PredictionBand {
     }
 }
 
+/// The share of a population outside its central 90 % band, -: the chance
+/// that one measured value lies outside its axis's band when the form
+/// predicts the population (before the band is widened by the
+/// uncertainties, which only lowers it).
+pub const BAND_OUTSIDE: f64 = 0.10;
+
+/// The level at which a form is rejected by prediction, -: the measured
+/// operators outside their bands are more than chance explains at 5 %.
+pub const REJECT_ALPHA: f64 = 0.05;
+
+/// P(X ≥ k) for X ~ Binomial(n, p): the chance of at least `k` successes in
+/// `n` independent trials of chance `p` (summed exactly; n is a handful of
+/// operators).
+pub fn binomial_tail(k: usize, n: usize, p: f64) -> f64 {
+    if k == 0 {
+        return 1.0;
+    }
+    if k > n {
+        return 0.0;
+    }
+    let p = p.clamp(0.0, 1.0);
+    let mut choose = 1.0f64;
+    let mut below = 0.0;
+    for j in 0..k {
+        // C(n, j) p^j (1−p)^(n−j), C built up term by term
+        if j > 0 {
+            choose *= (n - j + 1) as f64 / j as f64;
+        }
+        below += choose * p.powi(j as i32) * (1.0 - p).powi((n - j) as i32);
+    }
+    (1.0 - below).max(0.0)
+}
+
+/// The chance, when a form predicts the population, that at least
+/// `outside` of `operators` measured operators lie outside their band on
+/// at least one of `axes` axes: each operator is a person of the
+/// population, independent of the others; one operator is outside with a
+/// chance of at most `axes`·[`BAND_OUTSIDE`] (the union bound, whatever the
+/// correlation between its axes), so the count is bounded by a binomial.
+/// A form is rejected by prediction when this is below [`REJECT_ALPHA`].
+pub fn operators_outside_p(outside: usize, operators: usize, axes: usize) -> f64 {
+    binomial_tail(outside, operators, axes as f64 * BAND_OUTSIDE)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn binomial_tails_match_their_sums() {
+        // scipy.stats.binom.sf(k - 1, n, p)
+        assert!((binomial_tail(4, 15, 0.1) - 0.055_555_63).abs() < 1e-8);
+        assert!((binomial_tail(5, 15, 0.1) - 0.012_720_48).abs() < 1e-8);
+        assert!((binomial_tail(3, 5, 0.3) - 0.163_08).abs() < 1e-9);
+        assert!((binomial_tail(4, 5, 0.3) - 0.030_78).abs() < 1e-9);
+        assert_eq!(binomial_tail(0, 5, 0.3), 1.0);
+        assert_eq!(binomial_tail(6, 5, 0.3), 0.0);
+        assert!((binomial_tail(5, 5, 0.3) - 0.3f64.powi(5)).abs() < 1e-15);
+        // five operators on three axes: three outside is chance, four is not
+        assert!(operators_outside_p(3, 5, 3) >= REJECT_ALPHA);
+        assert!(operators_outside_p(4, 5, 3) < REJECT_ALPHA);
+        assert_eq!(operators_outside_p(0, 5, 3), 1.0);
+    }
 
     #[test]
     fn quantiles_and_bands_follow_their_definitions() {

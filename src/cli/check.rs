@@ -43,7 +43,14 @@ pub fn check(study: PathBuf) -> Result<u8> {
             plan.forms.len(),
             plan.forms
                 .iter()
-                .map(|f| format!("{}: {}", f.name, population(f.hands.len())))
+                .map(|f| match f.population.len() {
+                    0 => format!("{}: {}", f.name, population(f.hands.len())),
+                    n => format!(
+                        "{}: {} + {n} people drawn, baseline only",
+                        f.name,
+                        population(f.hands.len())
+                    ),
+                })
                 .collect::<Vec<_>>()
                 .join(", "),
             checked.runs,

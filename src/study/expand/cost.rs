@@ -62,6 +62,9 @@ pub(super) struct Costed<'a> {
     pub(super) base: &'a Params,
     pub(super) probes: Vec<Params>,
     pub(super) hands: usize,
+    /// A form's population: people who run its baseline only (no paths,
+    /// no step-bias check).
+    pub(super) population: usize,
 }
 
 /// The study's size and cost estimate, refused when it does not fit in the
@@ -121,6 +124,11 @@ pub(super) fn study_cost(
                     } else {
                         add_variant_runs(&mut work, v, p, *n, h, factor_of(p, &v.name));
                     }
+                }
+                if c.population > 0 {
+                    // in the baseline's batches where they share its structure
+                    let replicas = s.replicas.as_ref().map_or(factor, |r| r.count as f64);
+                    work.add(c.base, c.base.steps() as f64 * replicas, c.population as u128);
                 }
             }
             for (n, v) in counts.iter().zip(&s.variants) {

@@ -45,6 +45,7 @@ pub(super) fn resolve_forms(
         let hands = hand_names(file, &hand_models)?;
         let t = type_test_population(file, hand_models, hands, &format!("form `{}`'s", f.name))?;
         left_out.extend(t.left_out);
+        let (population, population_models) = population_of(file, f, &t.names)?;
         out.push((
             FormInfo {
                 name: f.name.clone(),
@@ -52,11 +53,48 @@ pub(super) fn resolve_forms(
                 hands: t.names,
                 hand_models: t.models,
                 trials: t.trials,
+                population,
+                population_models,
             },
             p,
         ));
     }
     Ok(out)
+}
+
+/// The people of form `f`'s `population`: names and models, refused when
+/// the study has no measurements to judge them against, with a type test or
+/// a calibration, or when a name is one of the form's operators'.
+fn population_of(
+    file: &StudyFile,
+    f: &crate::study::expand::spec::Form,
+    operators: &[String],
+) -> Result<(Vec<String>, Vec<Option<Hand>>), StudyError> {
+    let Some(people) = &f.population else {
+        return Ok((vec![], vec![]));
+    };
+    let s = &file.study;
+    let refuse = |why: String| Err(file.error_at(&f.name, 0, format!("form `{}`: population: {why}", f.name)));
+    if s.measurements.is_empty() {
+        return refuse(
+            "a population judges the form against the study's measurements, and the study has none; add              `measurements` or leave `population` out"
+                .into(),
+        );
+    }
+    if s.type_test.is_some() || s.calibration.is_some() {
+        return refuse(
+            "a population judges a ranking's forms; a type test or a calibration has its own operators; leave              `population` out"
+                .into(),
+        );
+    }
+    let drawn = people.draw();
+    let names: Vec<String> = drawn.iter().map(|p| p.name.clone()).collect();
+    if let Some(n) = names.iter().find(|n| operators.contains(n)) {
+        return refuse(format!(
+            "person `{n}` has the name of one of the form's operators; give the population its own `prefix`"
+        ));
+    }
+    Ok((names, drawn.into_iter().map(|p| Some(Hand::Person(p))).collect()))
 }
 
 /// The run matrix of a study with `forms`: form × variant × the form's
@@ -118,7 +156,12 @@ pub(super) fn forms_matrix(
                 trials: &form.trials,
             };
             match variant_runs(file, base, v, transforms, &population, &form.name) {
-                Ok(rs) => runs.extend(rs),
+                Ok(rs) => {
+                    runs.extend(rs);
+                    if v.name == BASELINE {
+                        runs.extend(population_runs(file, base, v, transforms, form)?);
+                    }
+                }
                 Err(e) if v.name == BASELINE => {
                     return Err(file.error_at(
                         &form.name,
@@ -140,6 +183,36 @@ pub(super) fn forms_matrix(
         r.index = k;
     }
     Ok((runs, undefined))
+}
+
+/// The baselines of the form's population (they judge the form by
+/// prediction): no transfer paths, no step-bias check (the form's
+/// operators' baselines check the step; a person's u_num is its replicas'
+/// scatter).
+fn population_runs(
+    file: &StudyFile,
+    base: &Params,
+    v: &crate::study::expand::run_list::VariantInfo,
+    transforms: &[Transform],
+    form: &FormInfo,
+) -> Result<Vec<RunSpec>, StudyError> {
+    let population = Population {
+        models: &form.population_models,
+        names: &form.population,
+        trials: &[],
+    };
+    let mut runs = variant_runs(file, base, v, transforms, &population, &form.name).map_err(|e| {
+        file.error_at(
+            &form.name,
+            0,
+            format!("form `{}`: its population's baseline cannot run: {e}", form.name),
+        )
+    })?;
+    for r in &mut runs {
+        r.paths = false;
+        r.step_bias = false;
+    }
+    Ok(runs)
 }
 
 /// Why a form's parameters do not take a variant's transforms (with `hand`,
@@ -266,5 +339,59 @@ mod tests {
                variants: [Variant(name: "stiff-grip", transforms: [Scale(path: "grip.z_hz", factor: 250)])])"#
         ));
         assert!(e.contains("stiff-grip") && e.contains("integration.dt_s"), "{e}");
+    }
+
+    #[test]
+    fn a_population_runs_the_baseline_only_and_is_not_among_the_operators() {
+        let measured =
+            r#"measurements: [Measurement(name: "sample-1", x_g: Some(0.5), y_g: Some(0.4), z_g: Some(0.6))],"#;
+        let p = parse(&format!(
+            r#"{BASE} {measured} forms: [
+                Form(name: "a", overrides: [Mechanism(Consistent)], population: Some(People(count: 3, seed: 2))),
+                Form(name: "b", overrides: [Mechanism(FloatingAnvil)]),
+            ], paths: Baseline, replicas: Some(Replicas(count: 2)),
+            variants: [Variant(name: "iso", transforms: [AxialIsolator(hz: 30, zeta: 0.2)])])"#
+        ))
+        .unwrap();
+        let a = &p.forms[0];
+        assert_eq!(a.population, ["person-1", "person-2", "person-3"]);
+        assert_eq!(a.hands, ["sample-1", "sample-2"]);
+        assert!(p.forms[1].population.is_empty());
+        let people: Vec<_> = p.runs.iter().filter(|r| a.in_population(&r.hand)).collect();
+        // three people × the baseline, in form a alone, without paths or a step-bias check
+        assert_eq!(people.len(), 3);
+        assert!(people
+            .iter()
+            .all(|r| r.variant == super::BASELINE && r.form == "a" && !r.paths && !r.step_bias));
+        assert!(people.iter().all(|r| r.params.operator.is_person()));
+        // the form's own plan (its ranking) holds its operators' runs only: baseline and iso × 2
+        let sub = p.for_form(a);
+        assert_eq!(sub.runs.len(), 4);
+        assert!(sub.runs.iter().all(|r| !a.in_population(&r.hand)));
+        // indices stay the run order
+        assert!(p.runs.iter().enumerate().all(|(k, r)| r.index == k));
+    }
+
+    #[test]
+    fn a_population_is_refused_where_it_judges_nothing() {
+        let e = |src: String| parse(&src).unwrap_err().to_string();
+        // no measurements to judge the form against
+        let msg = e(format!(
+            r#"{BASE} forms: [Form(name: "a", population: Some(People(count: 3)))], variants: [])"#
+        ));
+        assert!(msg.contains("population") && msg.contains("measurements"), "{msg}");
+        // its people named as an operator
+        let msg = e(format!(
+            r#"{BASE} measurements: [Measurement(name: "m", x_g: Some(0.5))], forms: [Form(name: "a",
+               hands: Some([Person(Person(name: "person-1", grip_force_n: 80, push_force_n: 50, subject_factor: 1))]),
+               population: Some(People(count: 2)))], variants: [])"#
+        ));
+        assert!(msg.contains("person-1") && msg.contains("prefix"), "{msg}");
+        // a bad draw, checked when read
+        let msg = e(format!(
+            r#"{BASE} measurements: [Measurement(name: "m", x_g: Some(0.5))], forms: [Form(name: "a",
+               population: Some(People(count: 0)))], variants: [])"#
+        ));
+        assert!(msg.contains("People.count"), "{msg}");
     }
 }

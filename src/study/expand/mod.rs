@@ -138,6 +138,7 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
             base: &base,
             probes,
             hands: hands.len(),
+            population: 0,
         }]
     } else {
         forms
@@ -146,6 +147,7 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
                 base: p,
                 probes: form_probes(&file, p),
                 hands: f.hands.len(),
+                population: f.population.len(),
             })
             .collect()
     };

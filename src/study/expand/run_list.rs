@@ -71,6 +71,18 @@ pub struct FormInfo {
     pub hand_models: Vec<Option<Hand>>,
     /// A type test's run of each of `hands` (empty without `type_test`).
     pub trials: Vec<trials::Trial>,
+    /// The people of the form's `population` (none fitted; baseline runs
+    /// only, judging the form by prediction), by name; not among `hands`.
+    pub population: Vec<String>,
+    /// Their hand models, parallel to `population`.
+    pub population_models: Vec<Option<Hand>>,
+}
+
+impl FormInfo {
+    /// Whether `hand` is one of the form's population (not an operator).
+    pub fn in_population(&self, hand: &str) -> bool {
+        self.population.iter().any(|p| p == hand)
+    }
 }
 
 /// What a study does, decided once by `expand` from its file; the kinds
@@ -296,7 +308,13 @@ impl Plan {
             kind: self.kind.clone(),
             hands: form.hands.clone(),
             variants: self.variants.iter().filter(|v| defined(&v.name)).cloned().collect(),
-            runs: self.runs.iter().filter(|r| r.form == form.name).cloned().collect(),
+            // the form's operators' runs (its population's baselines judge it, in `validate`)
+            runs: self
+                .runs
+                .iter()
+                .filter(|r| r.form == form.name && !form.in_population(&r.hand))
+                .cloned()
+                .collect(),
             swept_paths: self.swept_paths.clone(),
             estimate: self.estimate,
             tightening_metric: self.tightening_metric,

@@ -278,7 +278,7 @@ fn validity(plan: &Plan, supported: &[&Part]) -> Option<Text> {
         .filter_map(|r| r.computed().map(|c| c.summary.max_hammer_lift_m * 1e3))
         .collect();
     let operators =
-        if people == baselines.len() && people > 0 && v.prediction.is_some() {
+        if people == baselines.len() && people > 0 && v.prediction.is_some() && v.samples.is_empty() {
             format!(
                 "its {people} operators are people drawn from a population (the KIT hand-arm chains with the postural \
              hold{})",
@@ -319,11 +319,23 @@ fn validity(plan: &Plan, supported: &[&Part]) -> Option<Text> {
     let validated = match &v.prediction {
         Some(p) => {
             let (inside, of) = p.inside_count();
+            let (out, n) = p.operators_outside();
+            let people = p.bands.iter().flatten().map(|b| b.people).max().unwrap_or(0);
+            let off: Vec<String> = p
+                .bias()
+                .iter()
+                .zip(["x", "y", "z"])
+                .filter_map(|(b, axis)| b.map(|b| format!("{axis} {:+.0} %", 100.0 * b)))
+                .collect();
             format!(
-                "its baseline's Wh RMS per axis predicted over a population of people drawn as the literature \
-                 states it (none fitted), against the {} measured operators (Table 2): {inside} of {of} measured \
-                 values inside the population's central 90 % widened by 2·√(u_num² + u_D²)",
-                p.measured.len()
+                "its baseline's Wh RMS per axis predicted over {people} people drawn as the literature states them \
+                 (none fitted), against the {n} measured operators (Table 2): {out} of {n} operators outside the \
+                 population's central 90 % widened by 2·√(u_num² + u_D²) on some axis ({inside} of {of} values \
+                 inside), as many as chance explains (p = {:.2}; rejected below {}, a weak test with five \
+                 operators); the population's median against the operators' mean: {}",
+                p.p_value(),
+                crate::validation::REJECT_ALPHA,
+                off.join(", ")
             )
         }
         None => format!(
@@ -560,6 +572,8 @@ mod screen_tests {
                 hands: vec!["h".into()],
                 hand_models: vec![],
                 trials: vec![],
+                population: vec![],
+                population_models: vec![],
             },
             plan: plan.clone(),
             results: vec![],

@@ -63,7 +63,7 @@ impl FormValidation {
     /// |E| ≤ 2·u_val on every axis of every operator, hands inside the bounds.
     pub fn admissible(&self) -> bool {
         if let Some(p) = &self.prediction {
-            return self.outside.is_empty() && p.admits_all();
+            return self.outside.is_empty() && p.supports();
         }
         self.outside.is_empty()
             && self.missing.is_empty()
@@ -95,17 +95,29 @@ pub fn parts(
         .iter()
         .map(|form| {
             let sub = plan.for_form(form);
-            let results_f: Vec<RunResult> = results.iter().filter(|r| r.form == form.name).cloned().collect();
+            // the form's operators rank; its population's baselines judge it
+            let (population, results_f): (Vec<RunResult>, Vec<RunResult>) = results
+                .iter()
+                .filter(|r| r.form == form.name)
+                .cloned()
+                .partition(|r| form.in_population(&r.hand));
             let runs_f = runs
                 .clone()
                 .lazy()
                 .filter(col(R::FORM).eq(lit(form.name.as_str())))
                 .collect()?
                 .drop(R::FORM)?;
+            let operator: BooleanChunked = runs_f
+                .column(R::HAND)?
+                .str()?
+                .iter()
+                .map(|h| Some(!h.is_some_and(|h| form.in_population(h))))
+                .collect();
+            let runs_f = runs_f.filter(&operator)?;
             let ranking =
                 tables::ranking_frame(&sub, &runs_f, &results_f, study.rank_by, study.tightening_tolerance_pct)?;
             let rows = rank_rows(&ranking)?;
-            let validation = validate(&sub, &results_f, measured);
+            let validation = validate(&sub, &results_f, &population, measured);
             Ok(Part {
                 form: form.clone(),
                 plan: sub,
@@ -118,8 +130,16 @@ pub fn parts(
         .collect()
 }
 
-/// The form's baseline runs against the measurements (`None` without any).
-fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option<FormValidation> {
+/// The form's baseline runs against the measurements (`None` without any):
+/// by prediction over its population's baselines (`population`) or over its
+/// operators when they are drawn people none fitted to a measured operator,
+/// with its operators' fit as the second view.
+fn validate(
+    plan: &Plan,
+    results: &[RunResult],
+    population: &[RunResult],
+    measured: &[Measured],
+) -> Option<FormValidation> {
     let study = &plan.file.study;
     if study.measurements.is_empty() {
         return None;
@@ -130,9 +150,9 @@ fn validate(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option
             .find(|r| r.variant == BASELINE && r.hand == hand && r.is_ok())
     };
     let mut u_num_estimated = false;
-    let prediction = super::prediction::of(plan, results, measured);
-    let samples: Vec<SampleComparison> = if prediction.is_some() {
-        // judged by prediction: no operator is fitted to a measured one
+    let prediction = super::prediction::of(plan, results, population, measured);
+    let samples: Vec<SampleComparison> = if prediction.is_some() && population.is_empty() {
+        // judged by prediction over its operators: none is fitted to a measured one
         vec![]
     } else {
         study
@@ -561,9 +581,18 @@ fn answer_intro(parts: &[Part], admissible: &[&Part]) -> Text {
     let has_measurements = parts.iter().any(|p| p.validation.is_some());
     let names = form_names;
     let rejected = rejected(parts, admissible);
+    let predicted = parts
+        .iter()
+        .any(|p| p.validation.as_ref().is_some_and(|v| v.prediction.is_some()));
+    let rule = if predicted {
+        "by prediction over a population of people none fitted: no more measured operators outside the \
+         population's band than chance explains"
+    } else {
+        "every operator within 2·u_val on every axis, every operator a person"
+    };
     Text::from(if has_measurements {
         format!(
-            "Forms the measurements support (every operator within 2·u_val on every axis, every operator a person; \
+            "Forms the measurements support ({rule}; \
              section \"Which forms the measurements support\"): {}.{} Each concept is measured against its reference in the \
              same form; a conclusion is stated only where all admissible forms agree in sign and their spread lies within \
              the numerical error (the sum of the error bars of the two extreme forms).",
@@ -779,7 +808,9 @@ pub fn validation_section(plan: &Plan, parts: &[Part]) -> Option<Section> {
          the KIT hand-arm chains give people on every axis (grip 70–95 N, push 30–65 N, subject factor 0.55–1.82). \
          u_D = {} % of the measured value ({}). u_num: the run's discretization error estimate read as a 95 % bound \
          (k = 2), with the window's statistical error (one standard error, batch means over whole blows) in quadrature{}. u_input is not estimated here (counts as 0, which makes the test stricter): the calibration \
-         studies estimate it from the spread of the people that fit as well.",
+         studies estimate it from the spread of the people that fit as well. A form with a population of people \
+         drawn and none fitted is judged by prediction over them instead (below); its operators' fit is then the \
+         second view.",
         s.measurement_uncertainty_pct,
         s.measurement_uncertainty_source,
         if parts
@@ -813,7 +844,11 @@ pub fn validation_section(plan: &Plan, parts: &[Part]) -> Option<Section> {
         }
         match &val.prediction {
             Some(pr) => {
-                sentences.push(super::prediction::verdict(&p.form.name, pr));
+                let mut v = super::prediction::verdict(&p.form.name, pr);
+                if !val.samples.is_empty() {
+                    v.push_str(&format!("; its operators' fit, the second view: {}", fit_summary(val)));
+                }
+                sentences.push(v);
                 predicted.push((p.form.name.as_str(), pr));
             }
             None => sentences.push(form_verdict(&p.form.name, val)),
@@ -862,6 +897,28 @@ fn comparison_row(form: &str, smp: &SampleComparison) -> Vec<String> {
         .into(),
     );
     cells
+}
+
+/// The per-operator fit in one clause: how many operators lie within
+/// 2·u_val, the worst |E| and how many sit on a bound of the people's range.
+fn fit_summary(val: &FormValidation) -> String {
+    let within = val
+        .samples
+        .iter()
+        .filter(|s| s.axes.iter().all(|c| c.is_some_and(|c| c.within(COVERAGE))))
+        .count();
+    format!(
+        "{within} of {} operators within 2·u_val (worst |E| {} %), {} of them with grip, push or subject factor on a \
+         bound of the people's range{}",
+        val.samples.len(),
+        fmt::num(val.worst_pct(), 1),
+        val.on_bound.len(),
+        if val.on_bound.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", val.on_bound.join(", "))
+        }
+    )
 }
 
 /// What the measurements say about one form: supported (and whether its
@@ -1008,6 +1065,8 @@ mod tests {
                 hands: vec![],
                 hand_models: vec![],
                 trials: vec![],
+                population: vec![],
+                population_models: vec![],
             },
             plan,
             results: vec![],

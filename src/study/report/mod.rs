@@ -302,6 +302,8 @@ fn ranking_report(
                 hands: plan.hands.clone(),
                 hand_models: vec![],
                 trials: vec![],
+                population: vec![],
+                population_models: vec![],
             },
             plan: plan.clone(),
             results: results.to_vec(),

@@ -1,14 +1,17 @@
-//! A form judged by prediction, not by fit: when a form's operators are a
-//! population of people drawn as the literature states it (`People`: grip
-//! and push uniform over the forces the KIT chains were fitted over, the
-//! subject factor log-normal with the spread between the KIT subjects) and
-//! none of them is fitted to a measured operator, the form's baseline gives
-//! per axis a predicted distribution of the Table 2 quantity (Wh RMS, g):
-//! its median and central 90 %. The form is supported when every measured
-//! operator lies inside that band widened by 2·√(u_num² + u_D²) on each
-//! axis ([`crate::validation::PredictionBand`]). The per-operator fit (a
-//! form whose operators are named after the measured ones) stays the
-//! second view, in [`super::forms`].
+//! A form judged by prediction, not by fit: people drawn from the
+//! population the literature states (`People`: grip and push uniform over
+//! the forces the KIT chains were fitted over, the subject factor
+//! log-normal with the spread between the KIT subjects), none fitted to a
+//! measured operator — the form's `population` beside its operators, or its
+//! operators themselves when they are such people — give, from the form's
+//! baseline, per axis a predicted distribution of the Table 2 quantity (Wh
+//! RMS, g): its median and central 90 %. A measured value counts as inside
+//! when it lies within that band widened by 2·√(u_num² + u_D²)
+//! ([`crate::validation::PredictionBand`]); an operator is outside when one
+//! of its axes is. The form is rejected when more operators are outside
+//! than chance explains ([`crate::validation::operators_outside_p`] below
+//! [`crate::validation::REJECT_ALPHA`]), else supported. The per-operator
+//! fit stays the second view, in [`super::forms`].
 
 use crate::metrics::G;
 use crate::study::analysis::calibrate::numerical_uncertainty;
@@ -16,7 +19,7 @@ use crate::study::analysis::measure::Measured;
 use crate::study::expand::{Plan, BASELINE};
 use crate::study::report::document::{Align, Block, Table, Text};
 use crate::study::run::result::RunResult;
-use crate::validation::{from_pct, PredictionBand};
+use crate::validation::{from_pct, operators_outside_p, PredictionBand, REJECT_ALPHA};
 
 /// A form's prediction over its population and the measured operators against it.
 #[derive(Debug, Clone)]
@@ -31,9 +34,32 @@ pub struct FormPrediction {
 }
 
 impl FormPrediction {
-    /// Whether every measured operator lies inside every axis's band.
-    pub fn admits_all(&self) -> bool {
-        self.bands.iter().all(Option::is_some) && self.measured.iter().all(|(_, _, inside)| inside.iter().all(|i| *i))
+    /// How many measured operators lie outside the band on some axis, of how many.
+    pub fn operators_outside(&self) -> (usize, usize) {
+        let out = self
+            .measured
+            .iter()
+            .filter(|(_, _, inside)| inside.iter().any(|i| !*i))
+            .count();
+        (out, self.measured.len())
+    }
+
+    /// The chance that as many operators as are outside (or more) are so
+    /// when the form predicts the population ([`operators_outside_p`]).
+    pub fn p_value(&self) -> f64 {
+        let (out, n) = self.operators_outside();
+        operators_outside_p(out, n, 3)
+    }
+
+    /// Whether every axis has its band (enough people ran).
+    pub fn decided(&self) -> bool {
+        self.bands.iter().all(Option::is_some)
+    }
+
+    /// Supported: decided, and no more operators outside than chance
+    /// explains at [`REJECT_ALPHA`].
+    pub fn supports(&self) -> bool {
+        self.decided() && self.p_value() >= REJECT_ALPHA
     }
 
     /// How many of the measured operators' axes lie inside, of how many.
@@ -46,28 +72,52 @@ impl FormPrediction {
             .count();
         (inside, 3 * self.measured.len())
     }
+
+    /// Per axis, the population's median over the measured operators' mean,
+    /// less one (positive: the form predicts more than was measured).
+    pub fn bias(&self) -> [Option<f64>; 3] {
+        std::array::from_fn(|k| {
+            let b = self.bands[k]?;
+            if self.measured.is_empty() {
+                return None;
+            }
+            let mean = self.measured.iter().map(|(_, g, _)| g[k]).sum::<f64>() / self.measured.len() as f64;
+            (mean > 0.0).then(|| b.median / mean - 1.0)
+        })
+    }
 }
 
-/// The prediction of a form whose operators are a population of people
-/// none of whom is named after a measured operator; `None` for a form of
-/// fitted operators (or spring hands), or without measurements.
-pub fn of(plan: &Plan, results: &[RunResult], measured: &[Measured]) -> Option<FormPrediction> {
+/// The prediction of a form by its `population`'s baselines, or, without
+/// one, by its operators' when they are drawn people none of whom is named
+/// after a measured operator; `None` otherwise (a form of fitted operators
+/// or spring hands alone), or without measurements.
+pub fn of(
+    plan: &Plan,
+    operators: &[RunResult],
+    population: &[RunResult],
+    measured: &[Measured],
+) -> Option<FormPrediction> {
     let study = &plan.file.study;
     if study.measurements.is_empty() {
         return None;
     }
-    let fitted = study
-        .measurements
-        .iter()
-        .any(|m| plan.hands.contains(m.hand.as_ref().unwrap_or(&m.name)));
-    let people = plan
-        .runs
-        .iter()
-        .filter(|r| r.variant == BASELINE)
-        .all(|r| r.params.operator.is_person());
-    if fitted || !people {
-        return None;
-    }
+    let results = if population.is_empty() {
+        let fitted = study
+            .measurements
+            .iter()
+            .any(|m| plan.hands.contains(m.hand.as_ref().unwrap_or(&m.name)));
+        let people = plan
+            .runs
+            .iter()
+            .filter(|r| r.variant == BASELINE)
+            .all(|r| r.params.operator.is_person());
+        if fitted || !people {
+            return None;
+        }
+        operators
+    } else {
+        population
+    };
     let mut values: [Vec<f64>; 3] = Default::default();
     let mut u_num: [Vec<f64>; 3] = Default::default();
     for r in results.iter().filter(|r| r.variant == BASELINE && r.is_ok()) {
@@ -116,9 +166,10 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
             "median (g)",
             "90 % of people (g)",
             "band with 2·u (g)",
+            "median vs measured mean",
             "measured inside",
         ],
-        &Align::columns("llrrrrl"),
+        &Align::columns("llrrrrrl"),
     );
     for (form, p) in forms {
         for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
@@ -128,6 +179,7 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
                     axis.into(),
                     "—".into(),
                     "too few people ran".into(),
+                    String::new(),
                     String::new(),
                     String::new(),
                     String::new(),
@@ -150,6 +202,7 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
                 format!("{:.3}", b.median),
                 format!("{:.3}–{:.3}", b.q05, b.q95),
                 format!("{:.3}–{:.3}", lo.max(0.0), hi),
+                p.bias()[k].map_or("—".into(), |b| format!("{:+.0} %", 100.0 * b)),
                 inside.join(", "),
             ]);
         }
@@ -160,29 +213,109 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
 /// The sentence on one form's prediction.
 pub fn verdict(form: &str, p: &FormPrediction) -> String {
     let (inside, of) = p.inside_count();
-    if p.admits_all() {
-        format!("`{form}`: supported by prediction ({inside} of {of} measured values inside the population's band)")
-    } else if p.bands.iter().any(Option::is_none) {
-        format!(
+    let (out, n) = p.operators_outside();
+    if !p.decided() {
+        return format!(
             "`{form}`: not decided: fewer than {} people ran",
             crate::validation::MIN_PREDICTION_PEOPLE
-        )
+        );
+    }
+    let counts = format!(
+        "{out} of {n} measured operators outside the population's band on some axis ({inside} of {of} values \
+         inside); as many or more by chance: p = {:.3}",
+        p.p_value()
+    );
+    // an axis predicted off by more than u_D on average, said beside the verdict
+    let off: Vec<String> = p
+        .bias()
+        .iter()
+        .zip(["x", "y", "z"])
+        .filter_map(|(b, axis)| {
+            b.filter(|b| 100.0 * b.abs() > p.u_d_pct)
+                .map(|b| format!("{axis} {:+.0} %", 100.0 * b))
+        })
+        .collect();
+    let off = if off.is_empty() {
+        String::new()
     } else {
-        format!("`{form}`: not supported by prediction ({inside} of {of} measured values inside the population's band)")
+        format!(
+            "; the population's median against the operators' mean, beyond u_D = {} %: {}",
+            crate::study::format::shortest(p.u_d_pct),
+            off.join(", ")
+        )
+    };
+    if p.supports() {
+        format!("`{form}`: supported by prediction ({counts}){off}")
+    } else {
+        format!("`{form}`: not supported by prediction ({counts}, below {REJECT_ALPHA}){off}")
     }
 }
 
 /// The paragraph that says how the bands are made.
 pub fn method(u_d_pct: f64, source: &str) -> Block {
     Block::Paragraph(Text::from(format!(
-        "Judged by prediction, not by fit: each form's operators are people drawn from the population the literature \
-         states (grip and push force uniform over the forces the KIT hand-arm chains were fitted over, 70–95 N and \
-         30–65 N; subject factor log-normal with σ_ln = 0.3, the spread between the KIT subjects, kept within its \
-         bounds), none fitted to a measured operator. Per axis the baseline's Wh RMS over them gives a median and a \
-         central 90 % (5 % to 95 % quantiles); a measured operator of Table 2 counts as inside when it lies within \
-         that band widened on each side by 2·√(u_num² + u_D²), u_D = {} % of the measured value ({source}), u_num the \
-         median over the people of one run's numerical uncertainty (0 when not estimated); the table's band is widened \
-         with u_D of a value at each edge. A form is supported when every measured value is inside.",
+        "Judged by prediction, not by fit: each form's baseline runs with people drawn from the population the \
+         literature states (grip and push force uniform over the forces the KIT hand-arm chains were fitted over, \
+         70–95 N and 30–65 N; subject factor log-normal with σ_ln = 0.3, the spread between the KIT subjects, kept \
+         within its bounds), none fitted to a measured operator. Per axis the baseline's Wh RMS over them gives a \
+         median and a central 90 % (5 % to 95 % quantiles); a measured value of Table 2 counts as inside when it \
+         lies within that band widened on each side by 2·√(u_num² + u_D²), u_D = {} % of the measured value \
+         ({source}), u_num the median over the people of one run's numerical uncertainty (0 when not estimated); the \
+         table's band is widened with u_D of a value at each edge. An operator is outside when one of its axes is. \
+         If the form predicts the population, each measured operator (a person of it, independent of the others) \
+         is outside with a chance of at most 3 × 10 % (the union bound over the three axes, whatever their \
+         correlation), so the count outside is at most binomial: the form is rejected when as many or more \
+         operators would be outside by chance with p < {REJECT_ALPHA}, else supported (with five operators: \
+         rejected from four outside). Five operators make this a weak test: a form it supports is not rejected, \
+         not proven; the column \"median vs measured mean\" shows an axis the form predicts off on average.",
         crate::study::format::shortest(u_d_pct)
     )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn prediction(outside: &[[bool; 3]]) -> FormPrediction {
+        let band = PredictionBand::of(&(1..=20).map(|k| 0.5 + 0.01 * k as f64).collect::<Vec<_>>(), 0.0);
+        FormPrediction {
+            bands: [band; 3],
+            measured: outside
+                .iter()
+                .enumerate()
+                .map(|(k, o)| (format!("m{k}"), [0.5; 3], o.map(|o| !o)))
+                .collect(),
+            u_d_pct: 15.0,
+        }
+    }
+
+    #[test]
+    fn a_form_is_rejected_only_when_more_operators_are_outside_than_chance_explains() {
+        let inside = [false; 3];
+        let one = [true, false, false];
+        let all = [true; 3];
+        // five operators: up to three outside (on any number of axes) is chance at 5 %
+        let p = prediction(&[all, one, one, inside, inside]);
+        assert_eq!(p.operators_outside(), (3, 5));
+        assert_eq!(p.inside_count(), (10, 15));
+        assert!(p.supports(), "p = {}", p.p_value());
+        assert!(verdict("f", &p).contains("supported by prediction (3 of 5"));
+        let p = prediction(&[one, one, one, one, inside]);
+        assert!(!p.supports(), "p = {}", p.p_value());
+        assert!(verdict("f", &p).starts_with("`f`: not supported by prediction (4 of 5"));
+        // without a band on every axis nothing is decided
+        let mut p = prediction(&[inside; 5]);
+        p.bands[1] = None;
+        assert!(!p.supports() && verdict("f", &p).contains("not decided"));
+    }
+
+    #[test]
+    fn the_bias_is_the_median_against_the_measured_mean() {
+        let p = prediction(&[[false; 3]; 5]);
+        // median of 0.51 … 0.70 is 0.605, every operator measured 0.5
+        let b = p.bias()[0].unwrap();
+        assert!((b - (0.605 / 0.5 - 1.0)).abs() < 1e-12, "{b}");
+        // beyond u_D (15 %): said in the verdict
+        assert!(verdict("f", &p).contains("x +21 %"), "{}", verdict("f", &p));
+    }
 }

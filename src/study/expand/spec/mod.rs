@@ -265,6 +265,14 @@ pub struct Form {
     /// the hands calibrated for it). Default: the study's `hands`.
     #[serde(default)]
     pub hands: Option<Vec<HandRef>>,
+    /// People drawn from the population the literature states (`People`),
+    /// none fitted to a measured operator, whose baselines judge the form by
+    /// prediction against the study's `measurements`
+    /// ([`crate::validation::PredictionBand`]): they run the baseline only,
+    /// never a variant, and are not among the form's operators. Default none
+    /// (the form is judged by its operators' fit).
+    #[serde(default, deserialize_with = "population::optional_people")]
+    pub population: Option<People>,
 }
 
 /// Longest form name, bytes.

@@ -20,15 +20,20 @@ fn person<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Person, D::Error> {
     Ok(p)
 }
 
-fn people<'de, D: serde::Deserializer<'de>>(d: D) -> Result<People, D::Error> {
-    let p = People::deserialize(d)?;
+fn checked<E: serde::de::Error>(p: People) -> Result<People, E> {
     if let Some((field, value, fix)) = p.check() {
-        return Err(serde::de::Error::custom(format!(
-            "People.{field} = {}: {fix}",
-            round_trip(value)
-        )));
+        return Err(E::custom(format!("People.{field} = {}: {fix}", round_trip(value))));
     }
     Ok(p)
+}
+
+fn people<'de, D: serde::Deserializer<'de>>(d: D) -> Result<People, D::Error> {
+    checked(People::deserialize(d)?)
+}
+
+/// A form's `population: Some(People(…))`, checked as a `People` of the hands is.
+pub(super) fn optional_people<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<People>, D::Error> {
+    Option::<People>::deserialize(d)?.map(checked).transpose()
 }
 
 /// A population of people drawn with a seed: `count` persons named

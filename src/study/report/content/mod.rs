@@ -257,6 +257,11 @@ fn baseline_section(plan: &Plan) -> Section {
             .iter()
             .find(|i| i.name == f.name)
             .map_or(0, |i| i.hands.len());
+        let population = plan
+            .forms
+            .iter()
+            .find(|i| i.name == f.name)
+            .map_or(0, |i| i.population.len());
         t = match &f.hands {
             Some(h) => {
                 let files: Vec<&str> = h
@@ -278,10 +283,23 @@ fn baseline_section(plan: &Plan) -> Section {
             }
             None => t.plain(", the study's hands"),
         };
+        if let Some(p) = &f.population {
+            t = t.plain(format!(
+                "; judged by the baselines of {population} people drawn (seed {}, grip {}–{} N, push {}–{} N, none \
+                 fitted), who run no variant",
+                p.seed, p.grip_force_n.0, p.grip_force_n.1, p.push_force_n.0, p.push_force_n.1
+            ));
+        }
         base.push(t);
     }
+    let people: usize = plan.forms.iter().map(|f| f.population.len()).sum();
     let matrix = if s.forms.is_empty() {
         population(plan.hands.len()).replace(" hand models", " hands")
+    } else if people > 0 {
+        format!(
+            "{} forms × their hands, and {people} people's baselines",
+            plan.forms.len()
+        )
     } else {
         format!("{} forms × their hands", plan.forms.len())
     };
