@@ -129,6 +129,41 @@ impl PredictionBand {
         (self.q05 - COVERAGE * u, self.q95 + COVERAGE * u)
     }
 
+    /// The measured values the band admits when each carries u_D = `pct` %
+    /// of itself: the m with m + k·√(u_num² + (pct/100·m)²) ≥ q05 and
+    /// m − k·√(…) ≤ q95 (by bisection; the upper one infinite when
+    /// k·pct/100 ≥ 1, where every large value is admitted).
+    pub fn admitted(&self, pct: f64) -> (f64, f64) {
+        let c = pct / 100.0;
+        let spread = |m: f64| COVERAGE * (self.u_num.powi(2) + (c * m).powi(2)).sqrt();
+        let root = |f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64| {
+            for _ in 0..200 {
+                let mid = 0.5 * (a + b);
+                if f(mid) < 0.0 {
+                    a = mid
+                } else {
+                    b = mid
+                }
+            }
+            0.5 * (a + b)
+        };
+        let low = |m: f64| m + spread(m) - self.q05;
+        let lo = if low(0.0) >= 0.0 {
+            0.0
+        } else {
+            root(&low, 0.0, self.q05.max(0.0))
+        };
+        if COVERAGE * c >= 1.0 {
+            return (lo, f64::INFINITY);
+        }
+        let high = |m: f64| m - spread(m) - self.q95;
+        let mut top = self.q95.max(1e-12) * 2.0;
+        while high(top) < 0.0 {
+            top *= 2.0;
+        }
+        (lo, root(&high, self.q95.min(top), top))
+    }
+
     /// Whether `measured` (standard uncertainty `u_d`) lies inside the widened band.
     pub fn admits(&self, measured: f64, u_d: f64) -> bool {
         let (lo, hi) = self.widened(u_d);
@@ -136,48 +171,70 @@ impl PredictionBand {
     }
 }
 
-/// The share of a population outside its central 90 % band, -: the chance
-/// that one measured value lies outside its axis's band when the form
-/// predicts the population (before the band is widened by the
-/// uncertainties, which only lowers it).
-pub const BAND_OUTSIDE: f64 = 0.10;
-
 /// The level at which a form is rejected by prediction, -: the measured
 /// operators outside their bands are more than chance explains at 5 %.
 pub const REJECT_ALPHA: f64 = 0.05;
 
-/// P(X ≥ k) for X ~ Binomial(n, p): the chance of at least `k` successes in
-/// `n` independent trials of chance `p` (summed exactly; n is a handful of
-/// operators).
-pub fn binomial_tail(k: usize, n: usize, p: f64) -> f64 {
-    if k == 0 {
-        return 1.0;
-    }
-    if k > n {
-        return 0.0;
-    }
-    let p = p.clamp(0.0, 1.0);
-    let mut choose = 1.0f64;
-    let mut below = 0.0;
-    for j in 0..k {
-        // C(n, j) p^j (1−p)^(n−j), C built up term by term
-        if j > 0 {
-            choose *= (n - j + 1) as f64 / j as f64;
-        }
-        below += choose * p.powi(j as i32) * (1.0 - p).powi((n - j) as i32);
-    }
-    (1.0 - below).max(0.0)
-}
+/// Draws of the prediction test's distribution under its hypothesis.
+/// 40 000 draws put the Monte Carlo's own 95 % half-width at p = 0.05 near
+/// 0.002 (1.96·√(p(1 − p)/draws)).
+pub const PREDICTION_TEST_DRAWS: usize = 40_000;
 
-/// The chance, when a form predicts the population, that at least
-/// `outside` of `operators` measured operators lie outside their band on
-/// at least one of `axes` axes: each operator is a person of the
-/// population, independent of the others; one operator is outside with a
-/// chance of at most `axes`·[`BAND_OUTSIDE`] (the union bound, whatever the
-/// correlation between its axes), so the count is bounded by a binomial.
-/// A form is rejected by prediction when this is below [`REJECT_ALPHA`].
-pub fn operators_outside_p(outside: usize, operators: usize, axes: usize) -> f64 {
-    binomial_tail(outside, operators, axes as f64 * BAND_OUTSIDE)
+/// The chance, if the form predicts the population, that `outside` or more
+/// of `operators` measured operators lie outside their band on some axis,
+/// by Monte Carlo from the simulated `people` (one [x, y, z] per person)
+/// themselves. Each draw takes `operators` of the people (without
+/// replacement) as pseudo-operators, measures each of their axes with an
+/// error N(0, u_D) (u_D = `u_d_pct` % of the value), builds each axis's
+/// band from the other people exactly as the test builds it from all of
+/// them ([`PredictionBand`], widened with `u_num`), and counts the
+/// pseudo-operators outside on some axis. So the band's own sampling error,
+/// the correlation between a person's axes and the band the operators share
+/// enter as they do in the test itself (the band from fewer people makes it
+/// conservative). p = (1 + #{count ≥ outside}) / (1 + `draws`), seeded:
+/// the same on every machine. `None` with fewer than
+/// [`MIN_PREDICTION_PEOPLE`] + `operators` people or no operator.
+pub fn prediction_p_value(
+    people: &[[f64; 3]],
+    u_num: [f64; 3],
+    u_d_pct: f64,
+    operators: usize,
+    outside: usize,
+    draws: usize,
+    seed: u64,
+) -> Option<f64> {
+    use rand::{Rng, SeedableRng};
+    let n = people.len();
+    if operators == 0 || n < MIN_PREDICTION_PEOPLE + operators || people.iter().flatten().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut rest: Vec<f64> = Vec::with_capacity(n);
+    let mut hits = 0usize;
+    for _ in 0..draws {
+        for i in 0..operators {
+            let j = rng.random_range(i..n);
+            order.swap(i, j);
+        }
+        let mut out = vec![false; operators];
+        for k in 0..3 {
+            rest.clear();
+            rest.extend(order[operators..].iter().map(|&p| people[p][k]));
+            let band = PredictionBand::of(&rest, u_num[k])?;
+            for (o, &p) in order[..operators].iter().enumerate() {
+                // a standard normal by Box–Muller from two uniforms in (0, 1]
+                let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+                let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                let m = people[p][k] * (1.0 + u_d_pct / 100.0 * z);
+                out[o] |= !band.admits(m, from_pct(m, u_d_pct));
+            }
+        }
+        if out.iter().filter(|o| **o).count() >= outside {
+            hits += 1;
+        }
+    }
+    Some((1 + hits) as f64 / (1 + draws) as f64)
 }
 
 #[cfg(test)]
@@ -185,19 +242,80 @@ mod tests {
     use super::*;
 
     #[test]
-    fn binomial_tails_match_their_sums() {
-        // scipy.stats.binom.sf(k - 1, n, p)
-        assert!((binomial_tail(4, 15, 0.1) - 0.055_555_63).abs() < 1e-8);
-        assert!((binomial_tail(5, 15, 0.1) - 0.012_720_48).abs() < 1e-8);
-        assert!((binomial_tail(3, 5, 0.3) - 0.163_08).abs() < 1e-9);
-        assert!((binomial_tail(4, 5, 0.3) - 0.030_78).abs() < 1e-9);
-        assert_eq!(binomial_tail(0, 5, 0.3), 1.0);
-        assert_eq!(binomial_tail(6, 5, 0.3), 0.0);
-        assert!((binomial_tail(5, 5, 0.3) - 0.3f64.powi(5)).abs() < 1e-15);
-        // five operators on three axes: three outside is chance, four is not
-        assert!(operators_outside_p(3, 5, 3) >= REJECT_ALPHA);
-        assert!(operators_outside_p(4, 5, 3) < REJECT_ALPHA);
-        assert_eq!(operators_outside_p(0, 5, 3), 1.0);
+    fn the_prediction_test_holds_its_level_and_finds_a_form_that_is_off() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        fn draw(rng: &mut rand_chacha::ChaCha8Rng, scale: f64) -> [f64; 3] {
+            std::array::from_fn(|k| scale * (0.5 + 0.1 * k as f64) * (0.2 * (rng.random::<f64>() - 0.5)).exp())
+        }
+        // nobody outside: p = 1; the same seed, the same p
+        let people: Vec<[f64; 3]> = (0..24).map(|_| draw(&mut rng, 1.0)).collect();
+        assert_eq!(prediction_p_value(&people, [0.0; 3], 15.0, 5, 0, 500, 1), Some(1.0));
+        let a = prediction_p_value(&people, [0.0; 3], 15.0, 5, 2, 500, 1);
+        assert_eq!(a, prediction_p_value(&people, [0.0; 3], 15.0, 5, 2, 500, 1));
+        // five of five outside is far beyond chance
+        let p = prediction_p_value(&people, [0.0; 3], 15.0, 5, 5, 2000, 1).unwrap();
+        assert!(p < 0.01, "{p}");
+        // too few people, or a NaN among them: no test
+        assert_eq!(prediction_p_value(&people[..14], [0.0; 3], 15.0, 5, 1, 100, 1), None);
+        let mut nan = people.clone();
+        nan[3][1] = f64::NAN;
+        assert_eq!(prediction_p_value(&nan, [0.0; 3], 15.0, 5, 1, 100, 1), None);
+        // its level: a form that predicts its population (operators drawn from
+        // it, measured with the error u_D) is rejected in at most about 5 % of
+        // trials (200 trials: 5 % ± 3·1.5 %)
+        let mut rejected = 0;
+        for t in 0..200u64 {
+            let people: Vec<[f64; 3]> = (0..24).map(|_| draw(&mut rng, 1.0)).collect();
+            let mut bands: Vec<PredictionBand> = vec![];
+            for k in 0..3 {
+                let v: Vec<f64> = people.iter().map(|p| p[k]).collect();
+                bands.push(PredictionBand::of(&v, 0.0).unwrap());
+            }
+            let outside = (0..5)
+                .filter(|_| {
+                    let truth = draw(&mut rng, 1.0);
+                    (0..3).any(|k| {
+                        let z: f64 = (0..12).map(|_| rng.random::<f64>()).sum::<f64>() - 6.0;
+                        let m = truth[k] * (1.0 + 0.15 * z);
+                        !bands[k].admits(m, from_pct(m, 15.0))
+                    })
+                })
+                .count();
+            let p = prediction_p_value(&people, [0.0; 3], 15.0, 5, outside, 400, t).unwrap();
+            if p < REJECT_ALPHA {
+                rejected += 1;
+            }
+        }
+        assert!(rejected <= 20, "{rejected} of 200 rejected");
+        // and its power: a form 60 % high on every axis is rejected
+        let high: Vec<[f64; 3]> = (0..24).map(|_| draw(&mut rng, 1.6)).collect();
+        let mut bands = vec![];
+        for k in 0..3 {
+            let v: Vec<f64> = high.iter().map(|p| p[k]).collect();
+            bands.push(PredictionBand::of(&v, 0.0).unwrap());
+        }
+        let outside = (0..5)
+            .filter(|_| {
+                let truth = draw(&mut rng, 1.0);
+                (0..3).any(|k| !bands[k].admits(truth[k], from_pct(truth[k], 15.0)))
+            })
+            .count();
+        let p = prediction_p_value(&high, [0.0; 3], 15.0, 5, outside, 2000, 1).unwrap();
+        assert!(p < REJECT_ALPHA, "{outside} outside, p = {p}");
+    }
+
+    #[test]
+    fn the_admitted_range_is_where_the_test_admits_a_measured_value() {
+        let v: Vec<f64> = (1..=24).map(|k| 0.5 + 0.01 * k as f64).collect();
+        let b = PredictionBand::of(&v, 0.01).unwrap();
+        let (lo, hi) = b.admitted(15.0);
+        for m in [lo * 0.999, lo * 1.001, hi * 0.999, hi * 1.001] {
+            let inside = m >= lo && m <= hi;
+            assert_eq!(b.admits(m, from_pct(m, 15.0)), inside, "{m} in {lo}–{hi}");
+        }
+        // u_D at least half the value: every large value is admitted
+        assert_eq!(b.admitted(50.0).1, f64::INFINITY);
     }
 
     #[test]

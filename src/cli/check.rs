@@ -46,7 +46,7 @@ pub fn check(study: PathBuf) -> Result<u8> {
                 .map(|f| match f.population.len() {
                     0 => format!("{}: {}", f.name, population(f.hands.len())),
                     n => format!(
-                        "{}: {} + {n} people drawn, baseline only",
+                        "{}: {} and {n} people drawn (baseline only)",
                         f.name,
                         population(f.hands.len())
                     ),

@@ -124,7 +124,6 @@ pub fn design_value(
     runs: &[(&RunSpec, &RunResult)],
     base: &[(&RunSpec, &RunResult)],
 ) -> (Value, Vec<f64>) {
-    let base_of = |s: &RunSpec| base.iter().find(|(b, _)| b.form == s.form && b.hand == s.hand);
     // the objective: over each form's operators, then the worst form
     let mut forms: Vec<&str> = vec![];
     for (s, _) in runs {
@@ -164,13 +163,33 @@ pub fn design_value(
     if failed {
         objective = f64::NAN;
     }
+    let (values, margins) = constraint_values(&opt.constraints, runs, base).into_iter().unzip();
+    (
+        Value {
+            objective,
+            error,
+            margins,
+        },
+        values,
+    )
+}
+
+/// Each constraint's value over `runs` (the worst operator's, in every
+/// form) and its margin (negative: broken), each run against the `base` run
+/// of the same form and hand: the optimiser's feasibility and the Answer's
+/// design check.
+pub fn constraint_values(
+    constraints: &[Constraint],
+    runs: &[(&RunSpec, &RunResult)],
+    base: &[(&RunSpec, &RunResult)],
+) -> Vec<(f64, f64)> {
+    let base_of = |s: &RunSpec| base.iter().find(|(b, _)| b.form == s.form && b.hand == s.hand);
     let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) if b > 0.0 => a / b,
         _ => 0.0,
     };
-    let mut values = vec![];
-    let mut margins = vec![];
-    for c in &opt.constraints {
+    let mut out = vec![];
+    for c in constraints {
         let fold_min = |it: &mut dyn Iterator<Item = f64>| it.fold(f64::INFINITY, f64::min);
         let (value, margin) = match *c {
             Constraint::TighteningRatio(lim) | Constraint::PeakTorqueRatio(lim) => {
@@ -206,17 +225,9 @@ pub fn design_value(
                 (v, lim - v)
             }
         };
-        values.push(value);
-        margins.push(margin);
+        out.push((value, margin));
     }
-    (
-        Value {
-            objective,
-            error,
-            margins,
-        },
-        values,
-    )
+    out
 }
 
 /// The baseline's objective (and constraint values) as a design's are

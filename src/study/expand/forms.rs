@@ -77,15 +77,26 @@ fn population_of(
     let refuse = |why: String| Err(file.error_at(&f.name, 0, format!("form `{}`: population: {why}", f.name)));
     if s.measurements.is_empty() {
         return refuse(
-            "a population judges the form against the study's measurements, and the study has none; add              `measurements` or leave `population` out"
+            "a population judges the form against the study's measurements, and the study has none; add `measurements` or leave `population` out"
                 .into(),
         );
     }
     if s.type_test.is_some() || s.calibration.is_some() {
         return refuse(
-            "a population judges a ranking's forms; a type test or a calibration has its own operators; leave              `population` out"
+            "a population judges a ranking's forms; a type test or a calibration has its own operators; leave `population` out"
                 .into(),
         );
+    }
+    // the test draws the operators' number of pseudo-operators from the people
+    // and builds the band from the rest (crate::validation::prediction_p_value)
+    let least = crate::validation::MIN_PREDICTION_PEOPLE + s.measurements.len();
+    if people.count < least {
+        return refuse(format!(
+            "People.count = {}: the prediction needs at least {least} people ({} for the band and one per measured \
+             operator for the test's own calibration); draw more",
+            people.count,
+            crate::validation::MIN_PREDICTION_PEOPLE
+        ));
     }
     let drawn = people.draw();
     let names: Vec<String> = drawn.iter().map(|p| p.name.clone()).collect();
@@ -347,22 +358,23 @@ mod tests {
             r#"measurements: [Measurement(name: "sample-1", x_g: Some(0.5), y_g: Some(0.4), z_g: Some(0.6))],"#;
         let p = parse(&format!(
             r#"{BASE} {measured} forms: [
-                Form(name: "a", overrides: [Mechanism(Consistent)], population: Some(People(count: 3, seed: 2))),
+                Form(name: "a", overrides: [Mechanism(Consistent)], population: Some(People(count: 11, seed: 2))),
                 Form(name: "b", overrides: [Mechanism(FloatingAnvil)]),
             ], paths: Baseline, replicas: Some(Replicas(count: 2)),
             variants: [Variant(name: "iso", transforms: [AxialIsolator(hz: 30, zeta: 0.2)])])"#
         ))
         .unwrap();
         let a = &p.forms[0];
-        assert_eq!(a.population, ["person-1", "person-2", "person-3"]);
+        assert_eq!(a.population.len(), 11);
+        assert_eq!(a.population[..3], ["person-1", "person-2", "person-3"]);
         assert_eq!(a.hands, ["sample-1", "sample-2"]);
         assert!(p.forms[1].population.is_empty());
         let people: Vec<_> = p.runs.iter().filter(|r| a.in_population(&r.hand)).collect();
-        // three people × the baseline, in form a alone, without paths or a step-bias check
-        assert_eq!(people.len(), 3);
+        // eleven people × the baseline, in form a alone, without paths or a step-bias check
+        assert_eq!(people.len(), 11);
         assert!(people
             .iter()
-            .all(|r| r.variant == super::BASELINE && r.form == "a" && !r.paths && !r.step_bias));
+            .all(|r| r.variant == crate::study::expand::spec::BASELINE && r.form == "a" && !r.paths && !r.step_bias));
         assert!(people.iter().all(|r| r.params.operator.is_person()));
         // the form's own plan (its ranking) holds its operators' runs only: baseline and iso × 2
         let sub = p.for_form(a);
@@ -384,7 +396,7 @@ mod tests {
         let msg = e(format!(
             r#"{BASE} measurements: [Measurement(name: "m", x_g: Some(0.5))], forms: [Form(name: "a",
                hands: Some([Person(Person(name: "person-1", grip_force_n: 80, push_force_n: 50, subject_factor: 1))]),
-               population: Some(People(count: 2)))], variants: [])"#
+               population: Some(People(count: 11)))], variants: [])"#
         ));
         assert!(msg.contains("person-1") && msg.contains("prefix"), "{msg}");
         // a bad draw, checked when read
@@ -393,5 +405,41 @@ mod tests {
                population: Some(People(count: 0)))], variants: [])"#
         ));
         assert!(msg.contains("People.count"), "{msg}");
+        // too few for the band and the test
+        let msg = e(format!(
+            r#"{BASE} measurements: [Measurement(name: "m", x_g: Some(0.5))], forms: [Form(name: "a",
+               population: Some(People(count: 9)))], variants: [])"#
+        ));
+        assert!(msg.contains("People.count = 9") && msg.contains("at least 11"), "{msg}");
+        assert!(!msg.contains("  "), "{msg}");
+    }
+
+    #[test]
+    fn design_constraints_are_checked_before_anything_runs() {
+        let e = |extra: &str| {
+            parse(&format!(
+                r#"{BASE} {extra} variants: [Variant(name: "iso", transforms: [AxialIsolator(hz: 30, zeta: 0.2)])])"#
+            ))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+        };
+        let msg = e("design_constraints: [BlowRateHz(30), BlowRateHz(20)],");
+        assert!(
+            msg.contains("design_constraints") && msg.contains("listed twice"),
+            "{msg}"
+        );
+        let msg = e("design_constraints: [TighteningRatio(3)],");
+        assert!(
+            msg.contains("design_constraints") && msg.contains("out of range"),
+            "{msg}"
+        );
+        let msg = e("design_constraints: [IsolatorTravelMm(-1)],");
+        assert!(msg.contains("out of range"), "{msg}");
+        let ok = parse(&format!(
+            r#"{BASE} design_constraints: [TighteningRatio(0.8), BlowRateHz(30), IsolatorTravelMm(2.0)], variants: [])"#
+        ))
+        .unwrap();
+        assert_eq!(ok.file.study.design_constraints.len(), 3);
     }
 }

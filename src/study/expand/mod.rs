@@ -109,6 +109,7 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     let base = baseline_params(&file)?;
     check_run_length(&file)?;
     let kind = study_kind(&file)?;
+    check_design_constraints(&file, &kind)?;
     check_forms_use(&file, &kind)?;
     if let StudyKind::TypeTest(tt) = &kind {
         check_type_test(&file, tt)?;
@@ -155,6 +156,15 @@ fn expand(file: StudyFile, every: bool) -> Result<Checked, StudyError> {
     let sample =
         (!every && cost.planned_runs > CHECK_EVERY_RUN_LIMIT).then(|| points_per_sampled_sweep(&file, hands_total));
     let expanded = expand_variants(&file, sample)?;
+    if expanded.design.is_some() && !file.study.design_constraints.is_empty() {
+        return Err(file.error_at(
+            "design_constraints",
+            0,
+            "design_constraints: a Morris or Sobol design screens parameters and ranks no concept, so nothing would \
+             be checked against them; leave them out"
+                .into(),
+        ));
+    }
     check_variant_names_unique(&file, &expanded.variants)?;
     check_references(&file)?;
     let tightening_metric = resolve_tightening_metric(&file, &base)?;
@@ -225,6 +235,30 @@ fn study_kind(file: &StudyFile) -> Result<StudyKind, StudyError> {
         (None, Some(o), None) => Ok(StudyKind::Optimization(o.clone())),
         (None, None, Some(t)) => Ok(StudyKind::TypeTest(t.clone())),
         (None, None, None) => Ok(StudyKind::Ranking),
+    }
+}
+
+/// The study's `design_constraints`: a ranking's only, each kind once, each
+/// limit in range.
+fn check_design_constraints(file: &StudyFile, kind: &StudyKind) -> Result<(), StudyError> {
+    let list = &file.study.design_constraints;
+    let err = |m: String| Err(file.error_at("design_constraints", 0, format!("design_constraints: {m}")));
+    if list.is_empty() {
+        return Ok(());
+    }
+    if !matches!(kind, StudyKind::Ranking) {
+        return err(
+            "they check the concepts a ranking compares; an optimisation's constraints are `optimize.constraints`, \
+             a type test and a calibration rank nothing: leave them out"
+                .into(),
+        );
+    }
+    if let Some(m) = optimize_spec::Constraint::listed_twice(list) {
+        return err(m);
+    }
+    match list.iter().find_map(optimize_spec::Constraint::limit_problem) {
+        Some(m) => err(m),
+        None => Ok(()),
     }
 }
 

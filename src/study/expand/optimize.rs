@@ -287,16 +287,8 @@ fn not_the_concepts(opt: &Optimize, template: &[&RunSpec], path: &str) -> Option
 /// Each constraint's limit in range, and defined for the concept.
 fn check_constraints(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Result<(), StudyError> {
     let err = |needle: &str, message: String| field_error(plan, needle, message);
-    for (i, c) in opt.constraints.iter().enumerate() {
-        if opt.constraints[..i]
-            .iter()
-            .any(|d| std::mem::discriminant(d) == std::mem::discriminant(c))
-        {
-            return Err(err(
-                "constraints",
-                format!("constraint {c:?}: a constraint of this kind is listed twice; keep one (the stricter limit)"),
-            ));
-        }
+    if let Some(m) = Constraint::listed_twice(&opt.constraints) {
+        return Err(err("constraints", m));
     }
     for c in &opt.constraints {
         if matches!(c, Constraint::IsolatorTravelMm(_))
@@ -315,19 +307,8 @@ fn check_constraints(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Resu
                 ),
             ));
         }
-        let (v, ok) = match *c {
-            Constraint::TighteningRatio(r) | Constraint::PeakTorqueRatio(r) => (r, r > 0.0 && r <= 2.0),
-            Constraint::BlowRateHz(b) => (b, b > 0.0 && b < 1000.0),
-            Constraint::IsolatorTravelMm(t) => (t, t > 0.0 && t < 1000.0),
-            Constraint::AddedMassKg(m) => (m, (0.0..100.0).contains(&m)),
-        };
-        if !(v.is_finite() && ok) {
-            return Err(err(
-                "constraints",
-                format!(
-                    "constraint {c:?}: limit {v} is out of range; give a ratio in (0, 2], a blow rate in Hz, a travel in mm or a mass in kg"
-                ),
-            ));
+        if let Some(m) = c.limit_problem() {
+            return Err(err("constraints", m));
         }
     }
     Ok(())

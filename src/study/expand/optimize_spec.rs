@@ -143,6 +143,35 @@ impl Constraint {
         }
     }
 
+    /// What is wrong with the constraint's limit, if anything.
+    pub fn limit_problem(&self) -> Option<String> {
+        let (v, ok) = match *self {
+            Constraint::TighteningRatio(r) | Constraint::PeakTorqueRatio(r) => (r, r > 0.0 && r <= 2.0),
+            Constraint::BlowRateHz(b) => (b, b > 0.0 && b < 1000.0),
+            Constraint::IsolatorTravelMm(t) => (t, t > 0.0 && t < 1000.0),
+            Constraint::AddedMassKg(m) => (m, (0.0..100.0).contains(&m)),
+        };
+        (!(v.is_finite() && ok)).then(|| {
+            format!(
+                "constraint {self:?}: limit {v} is out of range; give a ratio in (0, 2], a blow rate in Hz, a travel in mm or a mass in kg"
+            )
+        })
+    }
+
+    /// The first constraint of `list` whose kind is listed before it, with the message.
+    pub fn listed_twice(list: &[Constraint]) -> Option<String> {
+        list.iter().enumerate().find_map(|(i, c)| {
+            list[..i]
+                .iter()
+                .any(|d| std::mem::discriminant(d) == std::mem::discriminant(c))
+                .then(|| {
+                    format!(
+                        "constraint {c:?}: a constraint of this kind is listed twice; keep one (the stricter limit)"
+                    )
+                })
+        })
+    }
+
     /// A column name for the constraint's margin.
     pub fn column(&self) -> &'static str {
         match self {

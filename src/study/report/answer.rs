@@ -30,6 +30,9 @@ struct ConceptAnswer<'a> {
     /// change (%) over the concept's points with a result.
     forms: Vec<InForm<'a>>,
     verdict: Verdict,
+    /// The study's design constraints the best point breaks in the
+    /// supported forms (`None`: the study has none).
+    breaks: Option<Vec<String>>,
 }
 
 impl ConceptAnswer<'_> {
@@ -99,6 +102,70 @@ fn point_label(v: &VariantInfo) -> String {
         .join(", ")
 }
 
+/// The study's design constraints variant `variant` breaks in `forms`, for
+/// its worst operator (each against the baseline of the same operator and
+/// form, as the optimiser reads them), as "limit (value)"; a constraint on
+/// hardware the variant does not have (an isolator's travel without one)
+/// does not apply; a failed run leaves the variant unchecked, said so.
+/// `None` without constraints.
+fn design_breaks(plan: &Plan, variant: &str, forms: &[&Part]) -> Option<Vec<String>> {
+    use crate::study::expand::optimize_spec::Constraint;
+    let constraints = &plan.file.study.design_constraints;
+    if constraints.is_empty() {
+        return None;
+    }
+    let mut out = vec![];
+    for p in forms {
+        let pairs = |v: &str| -> Vec<(&crate::study::expand::RunSpec, &crate::study::run::result::RunResult)> {
+            p.plan
+                .runs
+                .iter()
+                .filter(|s| s.variant == v)
+                .filter_map(|s| p.results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
+                .collect()
+        };
+        let runs = pairs(variant);
+        if runs.is_empty() {
+            continue;
+        }
+        let base = pairs(BASELINE);
+        let form = if forms.len() > 1 {
+            format!(" in `{}`", p.form.name)
+        } else {
+            String::new()
+        };
+        if runs.iter().chain(&base).any(|(_, r)| !r.is_ok()) {
+            out.push(format!("not checked{form}: a run of it or of the baseline failed"));
+            continue;
+        }
+        let values = crate::study::analysis::optimize::constraint_values(constraints, &runs, &base);
+        for (c, (value, margin)) in constraints.iter().zip(values) {
+            let applies = match c {
+                Constraint::IsolatorTravelMm(_) => runs.iter().any(|(s, _)| s.params.mitigation.isolator_hz > 0.0),
+                _ => true,
+            };
+            if !applies || margin >= 0.0 {
+                continue;
+            }
+            let at = match c {
+                Constraint::TighteningRatio(_) | Constraint::PeakTorqueRatio(_) => format!("×{value:.2}"),
+                Constraint::BlowRateHz(_) => format!("{value:.1} Hz"),
+                Constraint::IsolatorTravelMm(_) => format!("{value:.2} mm"),
+                Constraint::AddedMassKg(_) => format!("{value:.2} kg"),
+            };
+            out.push(format!("{} ({at}, worst operator{form})", c.describe()));
+        }
+    }
+    Some(out)
+}
+
+/// Whether variant `variant`'s runs have a carrier isolator.
+fn has_isolator(plan: &Plan, variant: &str) -> bool {
+    plan.runs
+        .iter()
+        .any(|s| s.variant == variant && s.params.mitigation.isolator_hz > 0.0)
+}
+
 /// Every concept of the plan (in plan order) summarised over `forms`.
 fn concepts<'a>(plan: &'a Plan, forms: &[&'a Part]) -> Vec<ConceptAnswer<'a>> {
     let mut names: Vec<&str> = vec![];
@@ -120,12 +187,18 @@ fn concepts<'a>(plan: &'a Plan, forms: &[&'a Part]) -> Vec<ConceptAnswer<'a>> {
                     .collect();
                 (!c.is_empty()).then(|| -c.iter().sum::<f64>() / c.len() as f64)
             };
-            let best = points
-                .iter()
-                .copied()
-                .filter_map(|v| mean(v).map(|m| (v, m)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map_or(points[0], |(v, _)| v);
+            // with design constraints, the best point that meets them (if one does)
+            let admissible = |v: &VariantInfo| design_breaks(plan, &v.name, forms).is_none_or(|b| b.is_empty());
+            let ranked = |only: bool| {
+                points
+                    .iter()
+                    .copied()
+                    .filter(|v| !only || admissible(v))
+                    .filter_map(|v| mean(v).map(|m| (v, m)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(v, _)| v)
+            };
+            let best = ranked(true).or_else(|| ranked(false)).unwrap_or(points[0]);
             let per_form = forms
                 .iter()
                 .map(|p| {
@@ -148,6 +221,7 @@ fn concepts<'a>(plan: &'a Plan, forms: &[&'a Part]) -> Vec<ConceptAnswer<'a>> {
                 points: points.len(),
                 forms: per_form,
                 verdict: verdict(&best.name, forms),
+                breaks: design_breaks(plan, &best.name, forms),
             }
         })
         .collect()
@@ -331,9 +405,9 @@ fn validity(plan: &Plan, supported: &[&Part]) -> Option<Text> {
                 "its baseline's Wh RMS per axis predicted over {people} people drawn as the literature states them \
                  (none fitted), against the {n} measured operators (Table 2): {out} of {n} operators outside the \
                  population's central 90 % widened by 2·√(u_num² + u_D²) on some axis ({inside} of {of} values \
-                 inside), as many as chance explains (p = {:.2}; rejected below {}, a weak test with five \
+                 inside), as many as chance explains ({}; rejected below {}, a weak test with {n} \
                  operators); the population's median against the operators' mean: {}",
-                p.p_value(),
+                p.p_text(),
                 crate::validation::REJECT_ALPHA,
                 off.join(", ")
             )
@@ -374,6 +448,31 @@ fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text
              support\"), so the study gives no answer; the forms' numbers are in section \"Forms the measurements \
              reject\".",
         );
+        if let Some(c) = crate::study::report::forms::closest(parts) {
+            let why = c
+                .validation
+                .as_ref()
+                .and_then(|v| v.prediction.as_ref())
+                .filter(|p| p.decided())
+                .map(|p| {
+                    let (out, n) = p.operators_outside();
+                    let off = p.off_axes();
+                    format!(
+                        " ({out} of {n} measured operators outside its predicted band, {}{})",
+                        p.p_text(),
+                        if off.is_empty() {
+                            String::new()
+                        } else {
+                            format!("; its people's median against the operators' mean: {}", off.join(", "))
+                        }
+                    )
+                })
+                .unwrap_or_default();
+            para.push_str(&format!(
+                " The closest form is `{}`{why}: its sections below are shown for orientation only.",
+                c.form.name
+            ));
+        }
     } else {
         // a study without forms has one unnamed part: the model
         let unnamed = supported.len() == 1 && supported[0].form.name.is_empty();
@@ -434,14 +533,43 @@ fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text
                 .plain("Most effective: ")
                 .strong(best.concept)
                 .plain(format!(
-                    "{at}{}.",
+                    "{at}{}{}.",
                     if best.flagged() {
                         ", at the cost of a weaker blow (tightening column)"
                     } else {
                         ", without weakening the blow"
+                    },
+                    match &best.breaks {
+                        Some(b) if !b.is_empty() => format!(
+                            "; it breaks the design constraints ({}), and none of its points meets them",
+                            b.join("; ")
+                        ),
+                        Some(_) => "; it meets the design constraints".to_string(),
+                        None => String::new(),
                     }
                 ));
             para.clear();
+            // a most effective concept that breaks the design constraints: the best one that meets them
+            let breaks = |a: &ConceptAnswer| a.breaks.as_ref().is_some_and(|b| !b.is_empty());
+            if breaks(best) {
+                let admissible = answers.iter().find(|a| {
+                    a.breaks.as_ref().is_some_and(|b| b.is_empty())
+                        && matches!(a.verdict, Verdict::Agree { high, .. } if high < 0.0)
+                });
+                para.push_str(&match admissible {
+                    Some(a) => format!(
+                        " The most effective concept that meets them: {}{} ({} % a_hv).",
+                        a.concept,
+                        if a.points > 1 {
+                            format!(" at {}", point_label(a.best))
+                        } else {
+                            String::new()
+                        },
+                        a.mean_change().map_or("–".into(), signed)
+                    ),
+                    None => " No concept that meets them reduces a_hv beyond its error bar.".into(),
+                });
+            }
         } else {
             para.push_str(if unnamed {
                 "No concept reduces a_hv beyond its error bar."
@@ -460,7 +588,44 @@ fn intro(parts: &[Part], supported: &[&Part], answers: &[ConceptAnswer]) -> Text
             ));
         }
     }
+    let answered: Vec<&str> = answers
+        .iter()
+        .filter(|a| a.forms.iter().any(|(r, _)| r.is_some()))
+        .map(|a| a.concept)
+        .collect();
+    if let Some(f) = families(supported.first().map(|p| &p.plan), &answered) {
+        para.push_str(&f);
+    }
     text.plain(para)
+}
+
+/// The sentence naming the concept families the study answers, each with
+/// its concepts (by their transforms) among `answered` (those with a result
+/// in a supported form), or `None` when none has one.
+fn families(plan: Option<&Plan>, answered: &[&str]) -> Option<String> {
+    use crate::study::expand::spec::ConceptFamily;
+    let study = &plan?.file.study;
+    let mut by: Vec<(ConceptFamily, Vec<&str>)> = vec![];
+    for v in study.variants.iter().filter(|v| answered.contains(&v.name.as_str())) {
+        let mut fs: Vec<ConceptFamily> = v.transforms.iter().filter_map(|t| t.family()).collect();
+        fs.sort();
+        fs.dedup();
+        for f in fs {
+            match by.iter_mut().find(|(g, _)| *g == f) {
+                Some((_, names)) => names.push(&v.name),
+                None => by.push((f, vec![&v.name])),
+            }
+        }
+    }
+    if by.is_empty() {
+        return None;
+    }
+    by.sort_by_key(|(f, _)| *f);
+    let list: Vec<String> = by
+        .iter()
+        .map(|(f, names)| format!("{} ({})", f.name(), names.join(", ")))
+        .collect();
+    Some(format!(" Concept families this study answers: {}.", list.join("; ")))
 }
 
 /// The answer table: per concept its best point, the change ± error and the
@@ -488,13 +653,17 @@ fn table(plan: &Plan, answers: &[ConceptAnswer], supported: &[&Part]) -> Table {
         "tightening ({} vs baseline)",
         metric_words(plan.tightening_metric)
     ));
+    let constrained = !plan.file.study.design_constraints.is_empty();
+    if constrained {
+        header.push("design constraints".into());
+    }
     header.push("answer".into());
     let mut align = String::from("l");
     if swept {
         align.push('l');
     }
     align.push_str(&if swept { "rr" } else { "r" }.repeat(supported.len()));
-    align.push_str("ll");
+    align.push_str(if constrained { "lll" } else { "ll" });
     let header_refs: Vec<&str> = header.iter().map(String::as_str).collect();
     let mut table = Table::new(&header_refs, &Align::columns(&align));
     for a in answers {
@@ -516,6 +685,30 @@ fn table(plan: &Plan, answers: &[ConceptAnswer], supported: &[&Part]) -> Table {
             }
         }
         cells.push(tightening_cell(plan, a));
+        if constrained {
+            cells.push(match &a.breaks {
+                _ if a.forms.iter().all(|(r, _)| r.is_none()) => "–".into(),
+                Some(b) if b.iter().any(|b| b.starts_with("not checked")) => b.join("; "),
+                Some(b) if !b.is_empty() => format!("⚠ breaks {}", b.join("; ")),
+                _ => {
+                    let n = plan.file.study.design_constraints.len();
+                    let travel = plan
+                        .file
+                        .study
+                        .design_constraints
+                        .iter()
+                        .any(|c| matches!(c, crate::study::expand::optimize_spec::Constraint::IsolatorTravelMm(_)));
+                    if travel && !a.best.name.is_empty() && !has_isolator(plan, &a.best.name) {
+                        format!(
+                            "meets the {} that apply (no carrier isolator: its travel does not)",
+                            n - 1
+                        )
+                    } else {
+                        format!("meets all {n}")
+                    }
+                }
+            });
+        }
         cells.push(answer_cell(plan, a, supported));
         table.row(cells);
     }
@@ -673,6 +866,39 @@ mod screen_tests {
         assert!(
             md.contains("No concept reduces a_hv beyond its error bar in every supported form."),
             "{md}"
+        );
+    }
+
+    #[test]
+    fn a_concept_that_breaks_a_design_constraint_is_marked() {
+        // 20 ms runs strike no blow: a blow rate of 0 Hz breaks a 30 Hz limit
+        let plan = crate::study::testutil::plan_of(&crate::study::testutil::STUDY.replace(
+            "hands: [",
+            "design_constraints: [BlowRateHz(30), AddedMassKg(1)], hands: [",
+        ));
+        let results = crate::study::testutil::results(&plan);
+        let mut p = part(&plan, "", true, &[("cut", -10.0, 1.0)]);
+        p.results = results;
+        let b = design_breaks(&plan, "cut", &[&p]).unwrap();
+        assert_eq!(b.len(), 1, "{b:?}");
+        assert!(b[0].starts_with("blow rate ≥ 30 Hz (0.0 Hz, worst operator"), "{b:?}");
+        // without design constraints nothing is checked
+        let none = crate::study::testutil::plan();
+        assert!(design_breaks(&none, "cut", &[&p]).is_none());
+        // the Answer's table says it
+        let answers = concepts(&plan, &[&p]);
+        let t = table(&plan, &answers, &[&p]);
+        let text = Markdown.render(&crate::study::report::document::Document {
+            title: String::new(),
+            sections: vec![{
+                let mut s = Section::new("x");
+                s.push(Block::Table(t));
+                s
+            }],
+        });
+        assert!(
+            text.contains("design constraints") && text.contains("⚠ breaks blow rate ≥ 30 Hz"),
+            "{text}"
         );
     }
 }

@@ -248,6 +248,26 @@ pub fn form_names(ps: &[&Part]) -> String {
         .join(", ")
 }
 
+/// When no form is supported: of the forms judged by prediction that rank
+/// variants, the one the measurements reject least (the largest p), shown
+/// in detail for orientation only; `None` when no form was judged so (a
+/// form of spring hands, rejected for not being people, is not shown).
+pub fn closest(parts: &[Part]) -> Option<&Part> {
+    let p_of = |p: &Part| {
+        p.validation
+            .as_ref()
+            .and_then(|v| v.prediction.as_ref())
+            .filter(|pr| pr.decided() && p.validation.as_ref().is_some_and(|v| v.outside.is_empty()))
+            .map(|pr| pr.p_value())
+    };
+    parts
+        .iter()
+        .filter(|p| p.plan.variants.len() > 1)
+        .filter_map(|p| p_of(p).map(|v| (p, v)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(p, _)| p)
+}
+
 /// The parts not among `supported`: the forms the measurements reject.
 pub fn rejected<'a>(parts: &'a [Part], supported: &[&Part]) -> Vec<&'a Part> {
     parts

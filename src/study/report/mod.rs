@@ -385,9 +385,8 @@ fn forms_report(
     let mut shown: Vec<&forms::Part> = admissible.iter().copied().filter(ranks).collect();
     if shown.is_empty() {
         shown.extend(
-            parts
-                .iter()
-                .find(ranks)
+            forms::closest(&parts)
+                .or_else(|| parts.iter().find(ranks))
                 .or(admissible.first().copied())
                 .or(parts.first()),
         );

@@ -9,7 +9,7 @@
 //! when it lies within that band widened by 2·√(u_num² + u_D²)
 //! ([`crate::validation::PredictionBand`]); an operator is outside when one
 //! of its axes is. The form is rejected when more operators are outside
-//! than chance explains ([`crate::validation::operators_outside_p`] below
+//! than chance explains ([`crate::validation::prediction_p_value`] below
 //! [`crate::validation::REJECT_ALPHA`]), else supported. The per-operator
 //! fit stays the second view, in [`super::forms`].
 
@@ -19,7 +19,7 @@ use crate::study::analysis::measure::Measured;
 use crate::study::expand::{Plan, BASELINE};
 use crate::study::report::document::{Align, Block, Table, Text};
 use crate::study::run::result::RunResult;
-use crate::validation::{from_pct, operators_outside_p, PredictionBand, REJECT_ALPHA};
+use crate::validation::{from_pct, prediction_p_value, PredictionBand, PREDICTION_TEST_DRAWS, REJECT_ALPHA};
 
 /// A form's prediction over its population and the measured operators against it.
 #[derive(Debug, Clone)]
@@ -31,6 +31,11 @@ pub struct FormPrediction {
     pub measured: Vec<(String, [f64; 3], [bool; 3])>,
     /// u_D, % of the measured value.
     pub u_d_pct: f64,
+    /// The chance of as many operators outside or more if the form predicts
+    /// the population ([`prediction_p_value`]); `None`: too few people.
+    pub p: Option<f64>,
+    /// The people whose baseline failed or gave no finite value.
+    pub failed: usize,
 }
 
 impl FormPrediction {
@@ -45,15 +50,26 @@ impl FormPrediction {
     }
 
     /// The chance that as many operators as are outside (or more) are so
-    /// when the form predicts the population ([`operators_outside_p`]).
+    /// when the form predicts the population ([`prediction_p_value`]; NaN
+    /// when not decided).
     pub fn p_value(&self) -> f64 {
-        let (out, n) = self.operators_outside();
-        operators_outside_p(out, n, 3)
+        self.p.unwrap_or(f64::NAN)
     }
 
-    /// Whether every axis has its band (enough people ran).
+    /// The test's p as the report writes it: `p < 0.001`, or `p = 0.048 ±
+    /// 0.002` with the Monte Carlo's own 95 % half-width.
+    pub fn p_text(&self) -> String {
+        let p = self.p_value();
+        if p < 1e-3 {
+            return "p < 0.001".into();
+        }
+        let half = 1.96 * (p * (1.0 - p) / PREDICTION_TEST_DRAWS as f64).sqrt();
+        format!("p = {p:.3} ± {half:.3}")
+    }
+
+    /// Whether every axis has its band and the test its p (enough people ran).
     pub fn decided(&self) -> bool {
-        self.bands.iter().all(Option::is_some)
+        self.bands.iter().all(Option::is_some) && self.p.is_some()
     }
 
     /// Supported: decided, and no more operators outside than chance
@@ -71,6 +87,18 @@ impl FormPrediction {
             .filter(|i| **i)
             .count();
         (inside, 3 * self.measured.len())
+    }
+
+    /// The axes predicted off by more than u_D on average, `x +36 %`.
+    pub fn off_axes(&self) -> Vec<String> {
+        self.bias()
+            .iter()
+            .zip(["x", "y", "z"])
+            .filter_map(|(b, axis)| {
+                b.filter(|b| 100.0 * b.abs() > self.u_d_pct)
+                    .map(|b| format!("{axis} {:+.0} %", 100.0 * b))
+            })
+            .collect()
     }
 
     /// Per axis, the population's median over the measured operators' mean,
@@ -118,25 +146,30 @@ pub fn of(
     } else {
         population
     };
-    let mut values: [Vec<f64>; 3] = Default::default();
+    // each person's Wh RMS per axis, g (a failed run or a non-finite value leaves the person out)
+    let mut people: Vec<[f64; 3]> = vec![];
     let mut u_num: [Vec<f64>; 3] = Default::default();
-    for r in results.iter().filter(|r| r.variant == BASELINE && r.is_ok()) {
-        let Some(c) = r.computed() else { continue };
-        let wh = c.metrics.wh_rms.to_array();
+    let baselines: Vec<&RunResult> = results.iter().filter(|r| r.variant == BASELINE).collect();
+    for c in baselines.iter().filter_map(|r| r.computed()) {
+        let wh = c.metrics.wh_rms.to_array().map(|v| v / G);
+        if wh.iter().any(|v| !v.is_finite()) {
+            continue;
+        }
+        people.push(wh);
         for k in 0..3 {
-            let s = wh[k] / G;
-            values[k].push(s);
-            if let Some(u) = numerical_uncertainty(c, k, s) {
+            if let Some(u) = numerical_uncertainty(c, k, wh[k]) {
                 u_num[k].push(u);
             }
         }
     }
+    let failed = baselines.len() - people.len();
+    // one person's numerical uncertainty: the median over the people (0 when not estimated)
+    let u: [f64; 3] = std::array::from_fn(|k| crate::validation::quantile(&mut u_num[k].clone(), 0.5).unwrap_or(0.0));
     let bands: [Option<PredictionBand>; 3] = std::array::from_fn(|k| {
-        // one person's numerical uncertainty: the median over the people (0 when not estimated)
-        let u = crate::validation::quantile(&mut u_num[k].clone(), 0.5).unwrap_or(0.0);
-        PredictionBand::of(&values[k], u)
+        let values: Vec<f64> = people.iter().map(|p| p[k]).collect();
+        PredictionBand::of(&values, u[k])
     });
-    let measured = study
+    let measured: Vec<(String, [f64; 3], [bool; 3])> = study
         .measurements
         .iter()
         .zip(measured)
@@ -147,10 +180,25 @@ pub fn of(
             (m.name.clone(), d.g, inside)
         })
         .collect();
+    let outside = measured
+        .iter()
+        .filter(|(_, _, inside)| inside.iter().any(|i| !*i))
+        .count();
+    let p = prediction_p_value(
+        &people,
+        u,
+        study.measurement_uncertainty_pct,
+        measured.len(),
+        outside,
+        PREDICTION_TEST_DRAWS,
+        1,
+    );
     Some(FormPrediction {
         bands,
         measured,
         u_d_pct: study.measurement_uncertainty_pct,
+        p,
+        failed,
     })
 }
 
@@ -165,7 +213,7 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
             "people",
             "median (g)",
             "90 % of people (g)",
-            "band with 2·u (g)",
+            "measured values admitted (g)",
             "median vs measured mean",
             "measured inside",
         ],
@@ -186,10 +234,8 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
                 ]);
                 continue;
             };
-            // widened at each edge with u_D of a value at that edge (each
-            // measured value is judged with its own u_D)
-            let lo = b.widened(from_pct(b.q05, p.u_d_pct)).0;
-            let hi = b.widened(from_pct(b.q95, p.u_d_pct)).1;
+            // the measured values admitted, each with its own u_D
+            let (lo, hi) = b.admitted(p.u_d_pct);
             let inside: Vec<String> = p
                 .measured
                 .iter()
@@ -201,7 +247,11 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
                 b.people.to_string(),
                 format!("{:.3}", b.median),
                 format!("{:.3}–{:.3}", b.q05, b.q95),
-                format!("{:.3}–{:.3}", lo.max(0.0), hi),
+                if hi.is_finite() {
+                    format!("{lo:.3}–{hi:.3}")
+                } else {
+                    format!("from {lo:.3}")
+                },
                 p.bias()[k].map_or("—".into(), |b| format!("{:+.0} %", 100.0 * b)),
                 inside.join(", "),
             ]);
@@ -214,27 +264,24 @@ pub fn table(forms: &[(&str, &FormPrediction)]) -> Table {
 pub fn verdict(form: &str, p: &FormPrediction) -> String {
     let (inside, of) = p.inside_count();
     let (out, n) = p.operators_outside();
+    let failed = if p.failed > 0 {
+        format!(" ({} of the people's baselines failed)", p.failed)
+    } else {
+        String::new()
+    };
     if !p.decided() {
         return format!(
-            "`{form}`: not decided: fewer than {} people ran",
-            crate::validation::MIN_PREDICTION_PEOPLE
+            "`{form}`: not decided: fewer than {} people ran{failed}",
+            crate::validation::MIN_PREDICTION_PEOPLE + p.measured.len()
         );
     }
     let counts = format!(
         "{out} of {n} measured operators outside the population's band on some axis ({inside} of {of} values \
-         inside); as many or more by chance: p = {:.3}",
-        p.p_value()
+         inside); as many or more by chance: {}{failed}",
+        p.p_text()
     );
     // an axis predicted off by more than u_D on average, said beside the verdict
-    let off: Vec<String> = p
-        .bias()
-        .iter()
-        .zip(["x", "y", "z"])
-        .filter_map(|(b, axis)| {
-            b.filter(|b| 100.0 * b.abs() > p.u_d_pct)
-                .map(|b| format!("{axis} {:+.0} %", 100.0 * b))
-        })
-        .collect();
+    let off = p.off_axes();
     let off = if off.is_empty() {
         String::new()
     } else {
@@ -261,13 +308,15 @@ pub fn method(u_d_pct: f64, source: &str) -> Block {
          median and a central 90 % (5 % to 95 % quantiles); a measured value of Table 2 counts as inside when it \
          lies within that band widened on each side by 2·√(u_num² + u_D²), u_D = {} % of the measured value \
          ({source}), u_num the median over the people of one run's numerical uncertainty (0 when not estimated); the \
-         table's band is widened with u_D of a value at each edge. An operator is outside when one of its axes is. \
-         If the form predicts the population, each measured operator (a person of it, independent of the others) \
-         is outside with a chance of at most 3 × 10 % (the union bound over the three axes, whatever their \
-         correlation), so the count outside is at most binomial: the form is rejected when as many or more \
-         operators would be outside by chance with p < {REJECT_ALPHA}, else supported (with five operators: \
-         rejected from four outside). Five operators make this a weak test: a form it supports is not rejected, \
-         not proven; the column \"median vs measured mean\" shows an axis the form predicts off on average.",
+         table gives the measured values admitted, each with its own u_D. An operator is outside when one of its \
+         axes is. The chance of as many operators outside or more if the form predicts the population is found by \
+         Monte Carlo from the simulated people themselves ({PREDICTION_TEST_DRAWS} draws, seeded): each draw takes \
+         as many people as there are measured operators as pseudo-operators, measures them with the error u_D, \
+         builds the band from the other people as above and counts the pseudo-operators outside, so the band's own \
+         sampling error, the correlation between a person's axes and the band the operators share enter as they \
+         do in the test. The form is rejected when that chance is below {REJECT_ALPHA}, else supported. A handful \
+         of operators makes this a weak test: a form it supports is not rejected, not proven; the column \
+         \"median vs measured mean\" shows an axis the form predicts off on average.",
         crate::study::format::shortest(u_d_pct)
     )))
 }
@@ -276,7 +325,7 @@ pub fn method(u_d_pct: f64, source: &str) -> Block {
 mod tests {
     use super::*;
 
-    fn prediction(outside: &[[bool; 3]]) -> FormPrediction {
+    fn prediction(outside: &[[bool; 3]], p: f64) -> FormPrediction {
         let band = PredictionBand::of(&(1..=20).map(|k| 0.5 + 0.01 * k as f64).collect::<Vec<_>>(), 0.0);
         FormPrediction {
             bands: [band; 3],
@@ -286,6 +335,8 @@ mod tests {
                 .map(|(k, o)| (format!("m{k}"), [0.5; 3], o.map(|o| !o)))
                 .collect(),
             u_d_pct: 15.0,
+            p: Some(p),
+            failed: 0,
         }
     }
 
@@ -294,24 +345,28 @@ mod tests {
         let inside = [false; 3];
         let one = [true, false, false];
         let all = [true; 3];
-        // five operators: up to three outside (on any number of axes) is chance at 5 %
-        let p = prediction(&[all, one, one, inside, inside]);
+        // the verdict follows the test's p
+        let p = prediction(&[all, one, one, inside, inside], 0.2);
         assert_eq!(p.operators_outside(), (3, 5));
         assert_eq!(p.inside_count(), (10, 15));
-        assert!(p.supports(), "p = {}", p.p_value());
+        assert!(p.supports());
         assert!(verdict("f", &p).contains("supported by prediction (3 of 5"));
-        let p = prediction(&[one, one, one, one, inside]);
-        assert!(!p.supports(), "p = {}", p.p_value());
+        let p = prediction(&[one, one, one, one, inside], 0.01);
+        assert!(!p.supports());
         assert!(verdict("f", &p).starts_with("`f`: not supported by prediction (4 of 5"));
-        // without a band on every axis nothing is decided
-        let mut p = prediction(&[inside; 5]);
+        // without a band on every axis, or a p, nothing is decided
+        let mut p = prediction(&[inside; 5], 1.0);
         p.bands[1] = None;
         assert!(!p.supports() && verdict("f", &p).contains("not decided"));
+        let mut p = prediction(&[inside; 5], 1.0);
+        p.p = None;
+        p.failed = 3;
+        assert!(!p.supports() && verdict("f", &p).contains("3 of the people's baselines failed"));
     }
 
     #[test]
     fn the_bias_is_the_median_against_the_measured_mean() {
-        let p = prediction(&[[false; 3]; 5]);
+        let p = prediction(&[[false; 3]; 5], 1.0);
         // median of 0.51 … 0.70 is 0.605, every operator measured 0.5
         let b = p.bias()[0].unwrap();
         assert!((b - (0.605 / 0.5 - 1.0)).abs() < 1e-12, "{b}");

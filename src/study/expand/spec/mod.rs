@@ -22,7 +22,7 @@ pub use measured::{
 pub use numbers::MAX_WINDOW_S;
 pub use population::{HandRef, People, MAX_PEOPLE};
 pub use sweep::{LhsDim, Sweep};
-pub use transform::{Retired, Transform, RETIRED};
+pub use transform::{ConceptFamily, Retired, Transform, RETIRED};
 
 use crate::metrics::MetricsConfig;
 use crate::params::IntegrationScheme;
@@ -124,6 +124,14 @@ pub struct Study {
     /// Calibration of hand models against `measurements`, instead of a comparison.
     #[serde(default)]
     pub calibration: Option<Calibration>,
+    /// The constraints a concept must meet to be an admissible design (the
+    /// design study's own, e.g. `[TighteningRatio(0.8), BlowRateHz(30),
+    /// IsolatorTravelMm(2.0)]`): each concept's best point in a ranking is
+    /// checked against them, for every operator in the supported forms, and
+    /// one that breaks any is marked in the Answer. Default: none. Not with
+    /// `optimize` (its `constraints` are the design's).
+    #[serde(default)]
+    pub design_constraints: Vec<crate::study::expand::optimize_spec::Constraint>,
     /// A design optimisation of one concept's parameters, instead of a
     /// ranking of the variants as written. Default: none.
     #[serde(default)]

@@ -137,6 +137,66 @@ pub enum Transform {
 /// them, never offered as a name to use.
 pub const RETIRED: [&str; 2] = ["RotationalDamping", "HandleImpedance"];
 
+/// The named families of concepts a designer asks about (the brief's
+/// "decouple the axial hammer blow, add rotational damping, use the motor to
+/// cancel housing roll, soften the handle").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ConceptFamily {
+    AxialDecoupling,
+    RotationalDamping,
+    MotorTorqueControl,
+    HandleImpedance,
+}
+
+impl ConceptFamily {
+    /// The family's name as the report writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ConceptFamily::AxialDecoupling => "axial decoupling",
+            ConceptFamily::RotationalDamping => "rotational damping",
+            ConceptFamily::MotorTorqueControl => "motor-torque control",
+            ConceptFamily::HandleImpedance => "handle impedance",
+        }
+    }
+
+    /// The family a parameter path belongs to, by the element it sets.
+    fn of_path(path: &str) -> Option<ConceptFamily> {
+        const BY_PREFIX: [(&str, ConceptFamily); 8] = [
+            ("mitigation.axial_", ConceptFamily::AxialDecoupling),
+            ("mitigation.isolator_", ConceptFamily::AxialDecoupling),
+            ("mitigation.carrier_", ConceptFamily::AxialDecoupling),
+            ("anvil.thrust_", ConceptFamily::AxialDecoupling),
+            ("mitigation.absorber_", ConceptFamily::RotationalDamping),
+            ("impact.", ConceptFamily::RotationalDamping),
+            ("control.", ConceptFamily::MotorTorqueControl),
+            ("mitigation.handle_", ConceptFamily::HandleImpedance),
+        ];
+        BY_PREFIX
+            .iter()
+            .find(|(prefix, _)| path.starts_with(prefix))
+            .map(|(_, f)| *f)
+            .or_else(|| path.starts_with("grip.").then_some(ConceptFamily::HandleImpedance))
+    }
+}
+
+impl Transform {
+    /// The concept family the transform's hardware belongs to (`None`: a
+    /// change of the model, not a concept, e.g. `Mechanism`).
+    pub fn family(&self) -> Option<ConceptFamily> {
+        match self {
+            Transform::RemoveAxialImpact
+            | Transform::AxialIsolator { .. }
+            | Transform::ThrustFaces { .. }
+            | Transform::AxialAbsorber { .. } => Some(ConceptFamily::AxialDecoupling),
+            Transform::RollAbsorber { .. } | Transform::ContactModel { .. } => Some(ConceptFamily::RotationalDamping),
+            Transform::MotorTorqueControl { .. } => Some(ConceptFamily::MotorTorqueControl),
+            Transform::IsolatedHandle { .. } => Some(ConceptFamily::HandleImpedance),
+            Transform::Set { path, .. } | Transform::Scale { path, .. } => ConceptFamily::of_path(path.as_str()),
+            Transform::Mechanism(_) | Transform::RotationalDamping(_) | Transform::HandleImpedance(_) => None,
+        }
+    }
+}
+
 /// A retired transformation: no value of it exists.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum Retired {}
@@ -271,5 +331,57 @@ mod tests {
         assert!(e.code.to_string().contains("low < high"), "{e}");
         let ok: Transform = ron::from_str("MotorTorqueControl(kp_wcg: -1, kp_dwcg: 0.01)").unwrap();
         assert_eq!(ok.name(), "MotorTorqueControl");
+    }
+
+    #[test]
+    fn every_concept_belongs_to_its_named_family() {
+        use ConceptFamily::*;
+        let family = |t: &str| ron::from_str::<Transform>(t).unwrap().family();
+        assert_eq!(family("RemoveAxialImpact"), Some(AxialDecoupling));
+        assert_eq!(family("AxialIsolator(hz: 40, zeta: 0.2)"), Some(AxialDecoupling));
+        assert_eq!(family("ThrustFaces(stiffness_n_per_m: 2e7)"), Some(AxialDecoupling));
+        assert_eq!(
+            family("AxialAbsorber(mass_kg: 0.2, hz: 42, zeta: 0.1)"),
+            Some(AxialDecoupling)
+        );
+        assert_eq!(
+            family("RollAbsorber(inertia_kgm2: 0.003, hz: 60, zeta: 0.1)"),
+            Some(RotationalDamping)
+        );
+        assert_eq!(family("ContactModel(law: ClampedLinear)"), Some(RotationalDamping));
+        assert_eq!(
+            family("MotorTorqueControl(kp_wcg: 1, kp_dwcg: 0)"),
+            Some(MotorTorqueControl)
+        );
+        assert_eq!(
+            family("IsolatedHandle(mass_kg: 0.3, hz: (60, 60, 60), zeta: 0.2)"),
+            Some(HandleImpedance)
+        );
+        // a Set or Scale by the element its path sets
+        assert_eq!(
+            family("Set(path: \"mitigation.axial_transmission\", value: 0.5)"),
+            Some(AxialDecoupling)
+        );
+        assert_eq!(family("Scale(path: \"grip.z_hz\", factor: 0.5)"), Some(HandleImpedance));
+        assert_eq!(
+            family("Set(path: \"control.kp_wcg\", value: 10)"),
+            Some(MotorTorqueControl)
+        );
+        assert_eq!(
+            family("Set(path: \"impact.damping_ratio\", value: 0.1)"),
+            Some(RotationalDamping)
+        );
+        // a change of the model is no concept
+        assert_eq!(family("Mechanism(Consistent)"), None);
+        assert_eq!(family("Set(path: \"tip.hz\", value: 100)"), None);
+        assert_eq!(
+            [AxialDecoupling, RotationalDamping, MotorTorqueControl, HandleImpedance].map(ConceptFamily::name),
+            [
+                "axial decoupling",
+                "rotational damping",
+                "motor-torque control",
+                "handle impedance"
+            ]
+        );
     }
 }

@@ -108,11 +108,32 @@ pub(crate) fn forms_document(
     let mut sections = vec![forms::answer_section(plan, parts)];
     sections.extend(forms::validation_section(plan, parts));
     // a form with only its baseline has nothing to rank: the validation and hammer sections say what it does
-    for p in supported.iter().filter(|p| p.plan.variants.len() > 1) {
+    // no form supported: the closest one in detail, for orientation only, said so in each section
+    let orientation = supported.is_empty().then(|| forms::closest(parts)).flatten();
+    let detailed: Vec<&forms::Part> = match orientation {
+        Some(p) => vec![p],
+        None => supported
+            .iter()
+            .copied()
+            .filter(|p| p.plan.variants.len() > 1)
+            .collect(),
+    };
+    for p in detailed {
         let mut own = ranking_sections(&p.plan, &p.ranking, &p.results)?;
         own.push(hardware_section(&p.plan, &p.results));
         for s in &mut own {
             s.heading = format!("{} — form `{}`", s.heading, p.form.name);
+            if orientation.is_some() {
+                s.blocks.insert(
+                    0,
+                    Block::Paragraph(Text::from(format!(
+                        "Form `{}` is rejected by the measurements, as every form is (section \"Which forms the \
+                         measurements support\"); it is the closest of them, shown here for orientation only: none \
+                         of its numbers is validated.",
+                        p.form.name
+                    ))),
+                );
+            }
         }
         sections.extend(own);
     }
