@@ -248,6 +248,10 @@ mod tests {
         fn draw(rng: &mut rand_chacha::ChaCha8Rng, scale: f64) -> [f64; 3] {
             std::array::from_fn(|k| scale * (0.5 + 0.1 * k as f64) * (0.2 * (rng.random::<f64>() - 0.5)).exp())
         }
+        // each axis's band of `people`, without u_num
+        fn bands_of(people: &[[f64; 3]]) -> [PredictionBand; 3] {
+            std::array::from_fn(|k| PredictionBand::of(&people.iter().map(|p| p[k]).collect::<Vec<_>>(), 0.0).unwrap())
+        }
         // nobody outside: p = 1; the same seed, the same p
         let people: Vec<[f64; 3]> = (0..24).map(|_| draw(&mut rng, 1.0)).collect();
         assert_eq!(prediction_p_value(&people, [0.0; 3], 15.0, 5, 0, 500, 1), Some(1.0));
@@ -267,11 +271,7 @@ mod tests {
         let mut rejected = 0;
         for t in 0..200u64 {
             let people: Vec<[f64; 3]> = (0..24).map(|_| draw(&mut rng, 1.0)).collect();
-            let mut bands: Vec<PredictionBand> = vec![];
-            for k in 0..3 {
-                let v: Vec<f64> = people.iter().map(|p| p[k]).collect();
-                bands.push(PredictionBand::of(&v, 0.0).unwrap());
-            }
+            let bands = bands_of(&people);
             let outside = (0..5)
                 .filter(|_| {
                     let truth = draw(&mut rng, 1.0);
@@ -290,11 +290,7 @@ mod tests {
         assert!(rejected <= 20, "{rejected} of 200 rejected");
         // and its power: a form 60 % high on every axis is rejected
         let high: Vec<[f64; 3]> = (0..24).map(|_| draw(&mut rng, 1.6)).collect();
-        let mut bands = vec![];
-        for k in 0..3 {
-            let v: Vec<f64> = high.iter().map(|p| p[k]).collect();
-            bands.push(PredictionBand::of(&v, 0.0).unwrap());
-        }
+        let bands = bands_of(&high);
         let outside = (0..5)
             .filter(|_| {
                 let truth = draw(&mut rng, 1.0);

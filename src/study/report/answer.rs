@@ -140,10 +140,7 @@ fn design_breaks(plan: &Plan, variant: &str, forms: &[&Part]) -> Option<Vec<Stri
         }
         let values = crate::study::analysis::optimize::constraint_values(constraints, &runs, &base);
         for (c, (value, margin)) in constraints.iter().zip(values) {
-            let applies = match c {
-                Constraint::IsolatorTravelMm(_) => runs.iter().any(|(s, _)| s.params.mitigation.isolator_hz > 0.0),
-                _ => true,
-            };
+            let applies = !matches!(c, Constraint::IsolatorTravelMm(_)) || has_isolator(plan, variant);
             if !applies || margin >= 0.0 {
                 continue;
             }
