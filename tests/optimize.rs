@@ -101,6 +101,84 @@ fn the_optimum_matches_a_fine_grid_within_its_error_bar_with_a_fifth_of_its_runs
 }
 
 #[test]
+fn the_global_search_matches_the_fine_grid_within_its_error_bar_with_a_fifth_of_its_runs() {
+    let d = tempfile::tempdir().unwrap();
+    run(&data("optimize-grid.ron"), &d.path().join("grid"), &["--no-cache"]);
+    let body = read(&data("optimize.ron")).replace("starts: 1,", "starts: 1, method: Global,");
+    let f = study(d.path(), "global.ron", &body);
+    let printed = run(&f, &d.path().join("opt"), &["--no-cache"]);
+    assert!(printed.contains("Best design of `iso`"), "{printed}");
+    assert!(printed.contains("its surrogate"), "{printed}");
+    // the grid's best design (the mean over its operators) with its error bar
+    let runs = csv_rows(&d.path().join("grid/runs.csv"));
+    let mut by: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
+    for r in runs.iter().filter(|r| r["variant"] != "baseline") {
+        let a = num(&r["a_hv"]);
+        by.entry(r["variant"].clone())
+            .or_default()
+            .push((a, a * num(&r["a_hv_err_pct"]) / 100.0));
+    }
+    let (g, g_err) = by
+        .values()
+        .map(|v| {
+            let n = v.len() as f64;
+            (
+                v.iter().map(|x| x.0).sum::<f64>() / n,
+                v.iter().map(|x| x.1).sum::<f64>() / n,
+            )
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap();
+    let designs = csv_rows(&d.path().join("opt/optimization.csv"));
+    assert!(5 * 2 * designs.len() <= runs.len() - 2, "{} designs", designs.len());
+    let best: Vec<_> = designs.iter().filter(|r| r["best"] == "true").collect();
+    assert_eq!(best.len(), 1);
+    let (o, o_err) = (
+        num(&best[0]["objective_a_hv_m_s2"]),
+        num(&best[0]["objective_err_m_s2"]),
+    );
+    assert!(
+        o - g <= o_err + g_err,
+        "optimum {o} ± {o_err} against the grid's {g} ± {g_err}"
+    );
+    // every design carries its operators' blow regimes
+    assert!(designs.iter().all(|r| r["regimes"].contains("sample-1")), "{designs:?}");
+    // the design map: a grid of the surrogates' predictions, the objective inside the designs' range
+    let map = csv_rows(&d.path().join("opt/design_map.csv"));
+    assert_eq!(map.len(), 30 * 24);
+    let objectives: Vec<f64> = designs.iter().map(|r| num(&r["objective_a_hv_m_s2"])).collect();
+    let (lo, hi) = objectives
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
+    for r in &map {
+        let p = num(&r["predicted_a_hv_m_s2"]);
+        assert!(p > lo - (hi - lo) && p < hi + (hi - lo), "{p} outside {lo} … {hi}");
+        let pf = num(&r["probability_feasible"]);
+        assert!((0.0..=1.0).contains(&pf));
+    }
+    for ext in ["png", "svg"] {
+        assert!(d.path().join(format!("opt/design_map.{ext}")).is_file());
+    }
+    // a budget below the initial design, and no uncertainty to read: refused, naming the field
+    for (from, to, says) in [
+        (
+            "budget_runs: 32",
+            "budget_runs: 20",
+            "the global search runs an initial design of 10 designs",
+        ),
+        (
+            "error_estimate: true",
+            "error_estimate: false",
+            "method: Global reads each design's uncertainty",
+        ),
+    ] {
+        let bad = study(d.path(), "bad.ron", &body.replace(from, to));
+        let a = mitigate().arg("check").arg(&bad).assert().code(2);
+        assert!(stderr_of(&a).contains(says), "{to}: {}", stderr_of(&a));
+    }
+}
+
+#[test]
 fn the_same_seed_gives_the_same_designs_on_one_and_two_threads_and_from_the_cache() {
     let d = tempfile::tempdir().unwrap();
     let cache = d.path().join("cache");

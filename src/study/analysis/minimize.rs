@@ -30,6 +30,10 @@ pub struct Evaluation {
     pub objective: f64,
     /// The objective's error bar (same unit), when the evaluation gives one.
     pub error: Option<f64>,
+    /// The objective's standard uncertainty (same unit): the noise the
+    /// global search's surrogate reads (the error bar is its 95 % reach,
+    /// t(df) of these with few replicas).
+    pub noise_sd: Option<f64>,
     /// Each constraint's margin: ≥ 0 where the constraint holds.
     pub margins: Vec<f64>,
     /// The start (0-based) whose search made the evaluation.
@@ -54,7 +58,10 @@ pub fn feasible(objective: f64, margins: &[f64]) -> bool {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Value {
     pub objective: f64,
+    /// The objective's 95 % error bar.
     pub error: Option<f64>,
+    /// The objective's standard uncertainty.
+    pub noise_sd: Option<f64>,
     /// One margin per constraint, ≥ 0 where it holds.
     pub margins: Vec<f64>,
 }
@@ -138,12 +145,28 @@ impl Trace {
         let Some(best) = self.best().filter(|b| b.feasible()) else {
             return vec![];
         };
-        let eb = best.error.unwrap_or(0.0);
-        self.evaluations
-            .iter()
-            .filter(|e| e.feasible() && e.objective - best.objective <= eb + e.error.unwrap_or(0.0))
-            .collect()
+        let best = self.evaluations.iter().position(|e| std::ptr::eq(e, best));
+        best.map_or(vec![], |b| {
+            ties_of(&self.evaluations, b)
+                .into_iter()
+                .map(|i| &self.evaluations[i])
+                .collect()
+        })
     }
+}
+
+/// The feasible evaluations (indices) whose objective lies within the
+/// combined error bars of evaluation `best` (itself included), at or
+/// below it or above: designs the numerical error cannot tell from it.
+pub fn ties_of(evaluations: &[Evaluation], best: usize) -> Vec<usize> {
+    let b = &evaluations[best];
+    let eb = b.error.unwrap_or(0.0);
+    (0..evaluations.len())
+        .filter(|i| {
+            let e = &evaluations[*i];
+            *i == best || (e.feasible() && (e.objective - b.objective).abs() <= eb + e.error.unwrap_or(0.0))
+        })
+        .collect()
 }
 
 /// The starts: the box's centre, then a Latin hypercube of `n − 1` points
@@ -215,6 +238,7 @@ pub fn minimize(problem: &Problem, f: &mut dyn FnMut(&[f64]) -> Value) -> Trace 
                 return Some(Value {
                     objective: e.objective,
                     error: e.error,
+                    noise_sd: e.noise_sd,
                     margins: e.margins.clone(),
                 });
             }
@@ -228,6 +252,7 @@ pub fn minimize(problem: &Problem, f: &mut dyn FnMut(&[f64]) -> Value) -> Trace 
                 x,
                 objective: v.objective,
                 error: v.error,
+                noise_sd: v.noise_sd,
                 margins: v.margins.clone(),
                 start: s,
             });
@@ -300,6 +325,7 @@ mod tests {
             x: vec![0.0],
             objective,
             error: None,
+            noise_sd: None,
             margins,
             start: 0,
         };
@@ -353,6 +379,7 @@ mod tests {
             Value {
                 objective: branin(x),
                 error: None,
+                noise_sd: None,
                 margins: vec![],
             }
         });
@@ -394,6 +421,7 @@ mod tests {
         let trace = minimize(&problem, &mut |x| Value {
             objective: (x[0] - 2.0).powi(2) + (x[1] - 1.0).powi(2),
             error: None,
+            noise_sd: None,
             margins: vec![2.0 - x[0] - x[1], x[0] - 0.2],
         });
         let best = trace.best().unwrap();
@@ -424,6 +452,7 @@ mod tests {
             minimize(&problem, &mut |x| Value {
                 objective: branin(x),
                 error: None,
+                noise_sd: None,
                 margins: vec![],
             })
         };
@@ -438,6 +467,7 @@ mod tests {
             &mut |x| Value {
                 objective: branin(x),
                 error: None,
+                noise_sd: None,
                 margins: vec![],
             },
         );
@@ -450,6 +480,7 @@ mod tests {
             x: vec![x],
             objective,
             error: Some(error),
+            noise_sd: None,
             margins: vec![margin],
             start: 0,
         };

@@ -5,9 +5,11 @@
 
 pub mod calibrate;
 pub mod changes;
+pub mod global;
 pub mod measure;
 pub mod minimize;
 pub mod optimize;
 pub mod pareto;
 pub mod sensitivity;
+pub mod surrogate;
 pub mod transfer;

@@ -6,8 +6,9 @@
 
 use crate::params::{ParamPath, Params};
 use crate::study::analysis::calibrate::{Executor, Searched};
-use crate::study::analysis::minimize::{minimize, Problem, Value};
-use crate::study::expand::optimize::{Constraint, Metric, Optimize, Over};
+use crate::study::analysis::global::{minimize_global, recommend};
+use crate::study::analysis::minimize::{minimize, Evaluation, Problem, Trace, Value};
+use crate::study::expand::optimize::{Constraint, Method, Metric, Optimize, Over};
 use crate::study::expand::{Plan, Point, RunSpec, VariantInfo, BASELINE};
 use crate::study::run::result::{ExecStats, RunResult};
 use crate::study::StudyError;
@@ -21,6 +22,160 @@ pub struct Design {
     pub value: Value,
     /// Each constraint's value (ratio, Hz, mm, kg), worst over the runs.
     pub constraint_values: Vec<f64>,
+    /// Each run's blow regime (its form, its hand, the regime), in run order.
+    pub regimes: Vec<(String, String, Regime)>,
+}
+
+/// The period of a run's blow pattern in blows, read from its spectrum. A blow train that repeats every blow has its
+/// spectral lines at whole orders of the blow rate; one that alternates
+/// (a strong blow, a weak one: period doubling, the first step of the
+/// chaotic train) has lines at half orders too.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Period {
+    /// The dominant lines at whole orders only: every blow alike.
+    EveryBlow,
+    /// A dominant line at a half order: the pattern repeats every second blow.
+    EverySecondBlow,
+    /// A dominant line at neither: no period of one or two blows.
+    Irregular,
+}
+
+/// How close to a whole or half order a line must lie to count as one, orders.
+const ORDER_TOLERANCE: f64 = 0.08;
+/// The dominant lines per axis the regime reads.
+const REGIME_LINES: usize = 3;
+
+impl Period {
+    /// The period of a run (`None` when it failed or made no blows).
+    pub fn of(r: &RunResult) -> Option<Period> {
+        let c = r.computed()?;
+        let rate = r.tightening()?.blow_rate_hz;
+        if rate.is_nan() || rate <= 0.0 {
+            return None;
+        }
+        let p = &c.metrics.peaks_hz;
+        let orders: Vec<f64> = [&p.x, &p.y, &p.z]
+            .iter()
+            .flat_map(|axis| axis.iter().take(REGIME_LINES))
+            .map(|hz| hz / rate)
+            .collect();
+        Some(Self::of_orders(&orders))
+    }
+
+    /// The period of a spectrum's dominant lines, in orders of the blow rate.
+    pub fn of_orders(orders: &[f64]) -> Period {
+        let near = |o: f64, step: f64| ((o / step).round() * step - o).abs() <= ORDER_TOLERANCE;
+        if orders.iter().any(|o| !near(*o, 1.0) && near(*o, 0.5)) {
+            Period::EverySecondBlow
+        } else if orders.iter().all(|o| near(*o, 1.0)) {
+            Period::EveryBlow
+        } else {
+            Period::Irregular
+        }
+    }
+
+    /// The period as the report and `optimization.csv` write it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Period::EveryBlow => "every blow",
+            Period::EverySecondBlow => "every second blow",
+            Period::Irregular => "irregular",
+        }
+    }
+}
+
+/// How often the blow regime changed between neighbouring designs: the
+/// designs at which some operator is in another regime than at the design
+/// nearest to it (distance in the box scaled to a unit cube), and the
+/// designs compared (those with a regime for every run). A regime change is
+/// what makes the objective jump.
+pub fn regime_changes(opt: &Optimize, designs: &[Design]) -> (usize, usize) {
+    let unit = |d: &Design| -> Vec<f64> {
+        d.x.iter()
+            .zip(&opt.variables)
+            .map(|(x, v)| (x - v.low) / (v.high - v.low))
+            .collect()
+    };
+    let full: Vec<&Design> = designs
+        .iter()
+        .filter(|d| !d.regimes.is_empty() && d.value.objective.is_finite())
+        .collect();
+    let mut changed = 0;
+    for (i, d) in full.iter().enumerate() {
+        let u = unit(d);
+        let nearest = full
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, e)| {
+                let dist: f64 = unit(e).iter().zip(&u).map(|(a, b)| (a - b).powi(2)).sum();
+                (dist, *e)
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((_, e)) = nearest {
+            let differs = d.regimes.iter().any(|(f, h, g)| {
+                e.regimes
+                    .iter()
+                    .find(|(f2, h2, _)| f2 == f && h2 == h)
+                    .is_some_and(|(_, _, g2)| g2.differs(g))
+            });
+            changed += usize::from(differs);
+        }
+    }
+    (changed, if full.len() > 1 { full.len() } else { 0 })
+}
+
+/// A blow keeps its full energy when it delivers at least this share of
+/// the baseline's (same operator and form): the mount then takes no part in
+/// the blow (the design's other regime delivers about 0.75 of it).
+pub const FULL_BLOW_RATIO: f64 = 0.9;
+
+/// The blow regime a run is in: the period of its blow pattern and whether
+/// its blows keep the baseline's energy. An operator whose regime changes
+/// between neighbouring designs makes the objective jump (a full blow
+/// brings the baseline's vibration back).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Regime {
+    pub period: Period,
+    /// Energy per blow against the baseline's of the same operator and form.
+    pub energy_ratio: Option<f64>,
+}
+
+impl Regime {
+    /// The regime of run `r` against its baseline run `base`.
+    pub fn of(r: &RunResult, base: Option<&RunResult>) -> Option<Regime> {
+        let energy = |r: &RunResult| r.tightening().and_then(|t| t.energy_per_blow_j);
+        Some(Regime {
+            period: Period::of(r)?,
+            energy_ratio: match (energy(r), base.and_then(energy)) {
+                (Some(a), Some(b)) if b > 0.0 => Some(a / b),
+                _ => None,
+            },
+        })
+    }
+
+    /// Whether the blows keep their full energy (`None`: not known).
+    pub fn full_blow(&self) -> Option<bool> {
+        self.energy_ratio.map(|e| e >= FULL_BLOW_RATIO)
+    }
+
+    /// Whether two runs are in different regimes.
+    pub fn differs(&self, other: &Regime) -> bool {
+        self.period != other.period || self.full_blow() != other.full_blow()
+    }
+
+    /// The regime as the report and `optimization.csv` write it.
+    pub fn label(&self) -> String {
+        match self.energy_ratio {
+            Some(e) => format!(
+                "{}, {} blow (energy ×{:.2})",
+                self.period.label(),
+                if e >= FULL_BLOW_RATIO { "full" } else { "softened" },
+                e
+            ),
+            None => self.period.label().to_string(),
+        }
+    }
 }
 
 /// The variant name of the `k`-th design of `concept`.
@@ -28,38 +183,39 @@ pub fn design_name(concept: &str, k: usize) -> String {
     format!("{concept}#{k}")
 }
 
-/// The objective's metric of one run, m/s².
-fn metric_of(m: Metric, r: &RunResult) -> Option<(f64, Option<f64>)> {
+/// A value, its 95 % error bar and its standard uncertainty.
+type Metered = (f64, Option<f64>, Option<f64>);
+
+/// The objective's metric of one run, m/s², with its 95 % error bar and
+/// its standard uncertainty.
+fn metric_of(m: Metric, r: &RunResult) -> Option<Metered> {
     let c = r.computed()?;
-    let (v, err_pct) = match m {
-        Metric::AHv | Metric::AHdPlusK => (
-            c.metrics.a_hv,
-            c.errors.as_ref().and_then(|e| e.a_hv.map(|x| x.err_pct)),
-        ),
-        Metric::WhRmsX | Metric::WhRmsY | Metric::WhRmsZ => {
-            let k = match m {
-                Metric::WhRmsX => 0,
-                Metric::WhRmsY => 1,
-                _ => 2,
-            };
-            (
-                c.metrics.wh_rms.to_array()[k],
-                c.errors.as_ref().and_then(|e| e.wh_rms[k].map(|x| x.err_pct)),
-            )
-        }
-    };
-    // replicated: the value's 95 % half-width over its replicas (its step bias where checked)
     let k = match m {
         Metric::AHv | Metric::AHdPlusK => crate::study::analysis::changes::A_HV,
         Metric::WhRmsX => 0,
         Metric::WhRmsY => 1,
         Metric::WhRmsZ => 2,
     };
+    let v = if k == crate::study::analysis::changes::A_HV {
+        c.metrics.a_hv
+    } else {
+        c.metrics.wh_rms.to_array()[k]
+    };
+    // replicated: the value's 95 % half-width over its replicas (its step bias where checked), and its u
     if let Some(rep) = &c.replicas {
-        let half = crate::study::analysis::changes::value_of(rep, k).map(|(i, _)| i.half_width());
-        return Some((v, half));
+        let i = crate::study::analysis::changes::value_of(rep, k).map(|(i, _)| i);
+        return Some((v, i.map(|i| i.half_width()), i.map(|i| i.u)));
     }
-    Some((v, err_pct.map(|p| (p / 100.0 * v).abs())))
+    // the older estimate: its bar read at about 95 %, so about two standard uncertainties
+    let err_pct = c.errors.as_ref().and_then(|e| {
+        if k == crate::study::analysis::changes::A_HV {
+            e.a_hv.map(|x| x.err_pct)
+        } else {
+            e.wh_rms[k].map(|x| x.err_pct)
+        }
+    });
+    let half = err_pct.map(|p| (p / 100.0 * v).abs());
+    Some((v, half, half.map(|h| h / 2.0)))
 }
 
 /// The largest of values with error bars, and its error bar: how far the
@@ -132,9 +288,23 @@ pub fn design_value(
         }
     }
     let mut failed = runs.is_empty();
+    // each form's value with its error bar, and with its standard uncertainty (the same combination of either)
     let mut per_form: Vec<(f64, Option<f64>)> = vec![];
+    let mut per_form_sd: Vec<(f64, Option<f64>)> = vec![];
+    let combine = |vals: &[(f64, Option<f64>)]| match opt.objective.over {
+        _ if opt.objective.metric == Metric::AHdPlusK => declared(vals),
+        Over::Mean => {
+            let n = vals.len() as f64;
+            let errs: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
+            (
+                vals.iter().map(|x| x.0).sum::<f64>() / n,
+                errs.map(|e| e.iter().sum::<f64>() / n),
+            )
+        }
+        Over::Worst => worst_of(vals),
+    };
     for f in &forms {
-        let vals: Vec<Option<(f64, Option<f64>)>> = runs
+        let vals: Vec<Option<Metered>> = runs
             .iter()
             .filter(|(s, _)| s.form == *f)
             .map(|(_, r)| metric_of(opt.objective.metric, r))
@@ -143,23 +313,15 @@ pub fn design_value(
             failed = true;
             continue;
         }
-        let vals: Vec<(f64, Option<f64>)> = vals.into_iter().flatten().collect();
-        let (v, e) = match opt.objective.over {
-            _ if opt.objective.metric == Metric::AHdPlusK => declared(&vals),
-            Over::Mean => {
-                let n = vals.len() as f64;
-                let errs: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
-                (
-                    vals.iter().map(|x| x.0).sum::<f64>() / n,
-                    errs.map(|e| e.iter().sum::<f64>() / n),
-                )
-            }
-            Over::Worst => worst_of(&vals),
-        };
+        let vals: Vec<Metered> = vals.into_iter().flatten().collect();
+        let (v, e) = combine(&vals.iter().map(|x| (x.0, x.1)).collect::<Vec<_>>());
+        let (_, u) = combine(&vals.iter().map(|x| (x.0, x.2)).collect::<Vec<_>>());
         failed |= v.is_nan();
         per_form.push((v, e));
+        per_form_sd.push((v, u));
     }
     let (mut objective, error) = worst_of(&per_form);
+    let (_, noise_sd) = worst_of(&per_form_sd);
     if failed {
         objective = f64::NAN;
     }
@@ -168,6 +330,7 @@ pub fn design_value(
         Value {
             objective,
             error,
+            noise_sd,
             margins,
         },
         values,
@@ -266,6 +429,16 @@ pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design
                 x: v.swept.iter().map(|(_, x)| *x).collect(),
                 value,
                 constraint_values,
+                regimes: runs
+                    .iter()
+                    .filter_map(|(s, r)| {
+                        let b = base
+                            .iter()
+                            .find(|(b, _)| b.form == s.form && b.hand == s.hand)
+                            .map(|(_, b)| *b);
+                        Regime::of(r, b).map(|g| (s.form.clone(), s.hand.clone(), g))
+                    })
+                    .collect(),
             }
         })
         .collect()
@@ -308,49 +481,65 @@ pub fn search(
     let paths: Vec<ParamPath> = opt.variables.iter().map(|v| v.path.clone()).collect();
     let mut failure: Option<StudyError> = None;
     let problem = search_problem(opt, per_design);
-    let mut evaluate = |x: &[f64]| -> Value {
-        let k = variants.len();
-        let name = design_name(&opt.concept, k);
-        let swept: Point = paths.iter().cloned().zip(x.iter().copied()).collect();
-        let (specs, invalid) = design_runs(opt, &template, &swept, &name, runs.len());
-        let refused = invalid.is_some();
-        if let Some(e) = invalid {
-            failure.get_or_insert(e);
+    // a batch of designs: their runs made together (in parallel, with the cache), each design's value read back
+    let mut evaluate = |xs: &[Vec<f64>]| -> Vec<Value> {
+        let mut batch: Vec<(usize, Vec<RunSpec>)> = vec![];
+        let mut values: Vec<Option<Value>> = vec![];
+        let mut next_index = runs.len();
+        for x in xs {
+            let k = variants.len();
+            let name = design_name(&opt.concept, k);
+            let swept: Point = paths.iter().cloned().zip(x.iter().copied()).collect();
+            let (specs, invalid) = design_runs(opt, &template, &swept, &name, next_index);
+            // hardware the parameters forbid is not run: the search sees it as infeasible and the study fails after
+            if let Some(e) = invalid {
+                failure.get_or_insert(e);
+                values.push(Some(Value {
+                    objective: f64::NAN,
+                    error: None,
+                    noise_sd: None,
+                    margins: vec![-1.0; opt.constraints.len()],
+                }));
+                continue;
+            }
+            variants.push(VariantInfo {
+                name: name.clone(),
+                concept: opt.concept.clone(),
+                description: format!("design {k} of the optimisation"),
+                swept,
+                reference: BASELINE.into(),
+            });
+            next_index += specs.len();
+            batch.push((values.len(), specs));
+            values.push(None);
         }
-        // hardware the parameters forbid is not run: the search sees it as infeasible and the study fails after
-        if refused {
-            return Value {
-                objective: f64::NAN,
-                error: None,
-                margins: vec![-1.0; opt.constraints.len()],
-            };
+        let all: Vec<RunSpec> = batch.iter().flat_map(|(_, s)| s.iter().cloned()).collect();
+        if !all.is_empty() {
+            let (res, st) = execute(&all);
+            stats += st;
+            let base: Vec<(&RunSpec, &RunResult)> = base_pairs.iter().map(|(s, r)| (s, r)).collect();
+            let mut at = 0;
+            for (slot, specs) in &batch {
+                let mine: Vec<(&RunSpec, &RunResult)> = specs.iter().zip(&res[at..at + specs.len()]).collect();
+                values[*slot] = Some(design_value(opt, &mine, &base).0);
+                at += specs.len();
+            }
+            runs.extend(all);
+            results.extend(res);
         }
-        let (res, st) = execute(&specs);
-        stats += st;
-        variants.push(VariantInfo {
-            name: name.clone(),
-            concept: opt.concept.clone(),
-            description: format!("design {k} of the optimisation"),
-            swept,
-            reference: BASELINE.into(),
-        });
-        let base: Vec<(&RunSpec, &RunResult)> = base_pairs.iter().map(|(s, r)| (s, r)).collect();
-        let mine: Vec<(&RunSpec, &RunResult)> = specs.iter().zip(&res).collect();
-        let (value, _) = design_value(opt, &mine, &base);
-        runs.extend(specs);
-        results.extend(res);
-        value
+        values.into_iter().flatten().collect()
     };
-    let trace = minimize(&problem, &mut evaluate);
+    let trace = match opt.method {
+        Method::Cobyla => minimize(&problem, &mut |x: &[f64]| {
+            evaluate(&[x.to_vec()]).pop().expect("one value per design")
+        }),
+        Method::Global => minimize_global(&problem, &mut evaluate),
+    };
     if let Some(e) = failure {
         return Err(e);
     }
     // the variants after the baseline are the trace's designs, in order (an invalid design failed above)
-    let best = trace
-        .best()
-        .filter(|b| b.feasible())
-        .and_then(|b| trace.evaluations.iter().position(|e| std::ptr::eq(e, b)))
-        .map(|k| variants[k + 1].name.clone());
+    let best = chosen(opt, &trace.evaluations).map(|k| variants[k + 1].name.clone());
     if let (Some(rerun), Some(best)) = (rerun, best) {
         let again: Vec<RunSpec> = runs
             .iter()
@@ -372,9 +561,27 @@ pub fn search(
     })
 }
 
-/// The problem COBYLA solves: the variables' bounds, the constraints, the
+/// The design a search answers with, of its evaluations (in the order
+/// made), feasible only: COBYLA's lowest objective; the global search's
+/// lowest *predicted* objective ([`recommend`]; the lowest observed one is
+/// biased low by its noise). The one decision the search's rerun and the
+/// report read.
+pub fn chosen(opt: &Optimize, evaluations: &[Evaluation]) -> Option<usize> {
+    match opt.method {
+        Method::Cobyla => {
+            let trace = Trace {
+                evaluations: evaluations.to_vec(),
+            };
+            let best = trace.best().filter(|b| b.feasible())?;
+            trace.evaluations.iter().position(|e| std::ptr::eq(e, best))
+        }
+        Method::Global => recommend(&search_problem(opt, 1), evaluations).map(|(i, _, _)| i),
+    }
+}
+
+/// The problem the search solves: the variables' bounds, the constraints, the
 /// budget in designs (`per_design` runs each), the seed and the starts.
-fn search_problem(opt: &Optimize, per_design: usize) -> Problem {
+pub fn search_problem(opt: &Optimize, per_design: usize) -> Problem {
     Problem {
         bounds: opt.variables.iter().map(|v| (v.low, v.high)).collect(),
         constraints: opt.constraints.len(),
@@ -426,6 +633,28 @@ fn design_runs(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_blow_train_s_regime_is_read_from_its_orders() {
+        // lines at 2 and 4 times the blow rate: every blow alike
+        assert_eq!(Period::of_orders(&[2.0, 3.99, 1.02]), Period::EveryBlow);
+        // a line at 3.5 (153 Hz at 43.8 Hz): every second blow
+        assert_eq!(Period::of_orders(&[3.494, 4.0]), Period::EverySecondBlow);
+        // a line at 2.3: neither
+        assert_eq!(Period::of_orders(&[2.3, 4.0]), Period::Irregular);
+        // the tolerance: 0.08 of an order
+        assert_eq!(Period::of_orders(&[3.07]), Period::EveryBlow);
+        assert_eq!(Period::of_orders(&[3.1]), Period::Irregular);
+        // the blow's energy: full at 0.9 of the baseline's and above
+        let g = |e: f64| Regime {
+            period: Period::EverySecondBlow,
+            energy_ratio: Some(e),
+        };
+        assert!(g(0.77).differs(&g(1.01)));
+        assert!(!g(0.77).differs(&g(0.74)));
+        assert_eq!(g(0.9).full_blow(), Some(true));
+        assert_eq!(g(0.77).label(), "every second blow, softened blow (energy ×0.77)");
+    }
 
     #[test]
     fn the_worst_of_values_with_error_bars_reaches_the_highest_upper_end() {

@@ -108,16 +108,32 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
     if opt.objective.metric == Metric::AHdPlusK {
         check_declared(plan, opt, &template)?;
     }
+    if opt.method == Method::Global && !s.error_estimate && s.replicas.is_none() {
+        return Err(err(
+            "method",
+            "method: Global reads each design's uncertainty as the noise of its surrogate, and the study gives none: \
+             add `replicas: Some(Replicas(count: 2))` (or `error_estimate: true`), or use method: Cobyla"
+                .into(),
+        ));
+    }
     let per_design = template.len();
-    let least = per_design * (opt.variables.len() + 2);
+    let designs = opt.method.least_designs(opt.variables.len());
+    let least = per_design * designs;
     if opt.budget_runs < least || opt.budget_runs > MAX_BUDGET_RUNS {
+        let why = match opt.method {
+            Method::Cobyla => format!("COBYLA needs at least {designs} designs (its simplex, variables + 2)"),
+            Method::Global => format!(
+                "the global search runs an initial design of {} designs (4 per variable + 2) and then chooses at \
+                 least one itself",
+                designs - 1
+            ),
+        };
         return Err(err(
             "budget_runs",
             format!(
-                "budget_runs = {}: a design costs {per_design} runs (every operator of every form) and the search \
-                 needs at least {} designs; give {least} to {MAX_BUDGET_RUNS}",
+                "budget_runs = {}: a design costs {per_design} runs (every operator of every form) and {why}; give \
+                 {least} to {MAX_BUDGET_RUNS}",
                 opt.budget_runs,
-                opt.variables.len() + 2
             ),
         ));
     }

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 /// Largest budget of runs an optimisation may ask for.
 pub const MAX_BUDGET_RUNS: usize = 1_000_000;
-/// Most variables (COBYLA's simplex has one more vertex than variables).
+/// Most variables (COBYLA's simplex has one more vertex than variables;
+/// the global search's initial design has 4·variables + 2 designs).
 pub const MAX_VARIABLES: usize = 8;
 /// Most starts of the search.
 pub const MAX_STARTS: usize = 50;
@@ -29,7 +30,7 @@ pub struct Optimize {
     /// What every design must satisfy (all operators, all forms). Default none.
     #[serde(default)]
     pub constraints: Vec<Constraint>,
-    /// The optimiser. Default (and only) `Cobyla`.
+    /// The optimiser: `Cobyla` (default, local) or `Global` (surrogate-based, noise-aware).
     #[serde(default)]
     pub method: Method,
     /// Most simulation runs the search may spend (each design runs every
@@ -121,6 +122,15 @@ pub enum Constraint {
 }
 
 impl Constraint {
+    /// The constraint's value from its margin (the margin is value − limit
+    /// for a lower bound, limit − value for an upper one).
+    pub fn value_of_margin(&self, margin: f64) -> f64 {
+        match self {
+            Constraint::IsolatorTravelMm(_) | Constraint::AddedMassKg(_) => self.limit() - margin,
+            _ => self.limit() + margin,
+        }
+    }
+
     /// The constraint's name and limit as the report writes them.
     pub fn describe(&self) -> String {
         match self {
@@ -187,7 +197,33 @@ impl Constraint {
 /// The optimiser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Method {
-    /// Powell's COBYLA (the `cobyla` crate), restarted from seeded starts.
+    /// Powell's COBYLA (the `cobyla` crate), restarted from seeded starts:
+    /// local, reads no error bars.
     #[default]
     Cobyla,
+    /// Efficient global optimisation on Gaussian-process surrogates of the
+    /// objective and the constraints, each design's error bar its noise
+    /// ([`crate::study::analysis::global`]): global, noise-aware, the
+    /// answer the design with the lowest predicted objective.
+    Global,
+}
+
+impl Method {
+    /// The designs the method runs before it chooses one itself: COBYLA's
+    /// simplex (variables + 2), the global search's Latin hypercube
+    /// (4·variables + 2) and one design it chooses.
+    pub fn least_designs(self, variables: usize) -> usize {
+        match self {
+            Method::Cobyla => variables + 2,
+            Method::Global => 4 * variables + 3,
+        }
+    }
+
+    /// The method's name as the report writes it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::Cobyla => "Cobyla",
+            Method::Global => "Global",
+        }
+    }
 }

@@ -9,6 +9,7 @@ pub mod answer;
 pub mod calibration;
 pub mod content;
 pub mod declaration;
+pub mod design_map;
 pub mod document;
 mod figures;
 pub mod forms;
@@ -236,7 +237,14 @@ fn optimization_report(
 ) -> Result<Option<Section>, StudyError> {
     let found = optimization::searched(plan, opt, results);
     tables::write_csv(&mut optimization::frame(opt, &found)?, &dir.join(names::OPTIMIZATION))?;
-    let figures = optimization::figures(opt, &found, dir)?;
+    let mut figures = optimization::figures(opt, &found, dir)?;
+    // the design map first: it is the figure a designer reads the answer from
+    if let Some(m) = design_map::map(opt, &found) {
+        tables::write_csv(&mut design_map::frame(opt, &m)?, &dir.join(names::DESIGN_MAP))?;
+        let mut map = design_map::figures(plan, opt, &found, &m, dir)?;
+        map.items.append(&mut figures.items);
+        figures = map;
+    }
     let mut doc = content::framed(
         plan,
         results,

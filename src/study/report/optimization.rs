@@ -5,9 +5,9 @@
 //! best objective against the runs spent; the objective against each
 //! constraint for every design).
 
-use crate::study::analysis::minimize::feasible;
-use crate::study::analysis::optimize::{designs, Design};
-use crate::study::expand::optimize::{Constraint, Optimize, Over};
+use crate::study::analysis::minimize::{feasible, ties_of, Evaluation, Trace};
+use crate::study::analysis::optimize::{chosen, designs, search_problem, Design};
+use crate::study::expand::optimize::{Constraint, Method, Optimize, Over};
 use crate::study::expand::Plan;
 use crate::study::format as fmt;
 use crate::study::report::content::Figures;
@@ -33,33 +33,60 @@ pub struct Found {
     pub convergence: Vec<f64>,
     /// The baseline's objective, computed as a design's.
     pub baseline: crate::study::analysis::minimize::Value,
+    /// The global search's surrogate at the best design.
+    pub prediction: Option<Prediction>,
 }
 
-/// Reads the search back from the runs (the same function the search ran).
+/// The surrogate's prediction of the objective at a design, m/s²: its mean
+/// and standard deviation, and the scatter between neighbouring designs no
+/// error bar explains (the fitted nugget's standard deviation).
+#[derive(Debug, Clone, Copy)]
+pub struct Prediction {
+    pub mean: f64,
+    pub sd: f64,
+    pub nugget_sd: f64,
+}
+
+/// Reads the search back from the runs (the same function the search ran)
+/// and the design it answers with ([`chosen`]).
 pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
     let designs = designs(plan, opt, results);
-    let trace = crate::study::analysis::minimize::Trace {
-        evaluations: designs
-            .iter()
-            .map(|d| crate::study::analysis::minimize::Evaluation {
-                x: d.x.clone(),
-                objective: d.value.objective,
-                error: d.value.error,
-                margins: d.value.margins.clone(),
-                start: 0,
+    let evaluations: Vec<Evaluation> = designs
+        .iter()
+        .map(|d| Evaluation {
+            x: d.x.clone(),
+            objective: d.value.objective,
+            error: d.value.error,
+            noise_sd: d.value.noise_sd,
+            margins: d.value.margins.clone(),
+            start: 0,
+        })
+        .collect();
+    let best = chosen(opt, &evaluations);
+    let ties = best.map_or(vec![], |b| ties_of(&evaluations, b));
+    let prediction = match (opt.method, best) {
+        (Method::Global, Some(b)) => {
+            let problem = search_problem(opt, 1);
+            let s = crate::study::analysis::global::fit(&problem, &evaluations);
+            s.objective.map(|g| {
+                let u = crate::study::analysis::global::to_unit(&evaluations[b].x, &problem.bounds);
+                let (m, sd) = g.predict(&u);
+                Prediction {
+                    mean: m,
+                    sd,
+                    nugget_sd: g.nugget_sd(),
+                }
             })
-            .collect(),
+        }
+        _ => None,
     };
-    let index =
-        |e: &crate::study::analysis::minimize::Evaluation| trace.evaluations.iter().position(|x| std::ptr::eq(x, e));
-    let best = trace.best().filter(|b| b.feasible()).and_then(index);
-    let ties = trace.ties().into_iter().filter_map(index).collect();
     Found {
         baseline: crate::study::analysis::optimize::baseline_value(plan, opt, results).0,
-        convergence: trace.convergence(),
+        convergence: Trace { evaluations }.convergence(),
         designs,
         best,
         ties,
+        prediction,
     }
 }
 
@@ -94,6 +121,22 @@ pub fn frame(opt: &Optimize, s: &Found) -> Result<DataFrame, StudyError> {
             s.designs.iter().map(|d| d.value.margins[k]).collect::<Vec<_>>(),
         ));
     }
+    cols.push(Column::new(
+        "regimes".into(),
+        s.designs
+            .iter()
+            .map(|d| {
+                d.regimes
+                    .iter()
+                    .map(|(f, h, g)| {
+                        let who = if f.is_empty() { h.clone() } else { format!("{f}/{h}") };
+                        format!("{who}: {}", g.label())
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            })
+            .collect::<Vec<_>>(),
+    ));
     cols.push(Column::new(
         "feasible".into(),
         s.designs
@@ -205,6 +248,19 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
             )
         }
     ))));
+    if let Some(p) = &s.prediction {
+        sec.push(Block::Paragraph(Text::from(format!(
+            "The global search answers with the design whose predicted objective is lowest (the lowest observed one \
+             is biased low by its noise): its surrogate (a Gaussian process fitted to the {} designs, each with its \
+             own error bar) predicts {} ± {} m/s² there (95 %); the scatter between neighbouring designs that their \
+             error bars do not explain is {} m/s² (one standard deviation).",
+            s.designs.len(),
+            fmt::num(Some(p.mean), 3),
+            fmt::num(Some(1.96 * p.sd), 2),
+            fmt::num(Some(p.nugget_sd), 2),
+        ))));
+    }
+    sec.push(Block::Paragraph(Text::from(regime_text(opt, s, b))));
     let mut t = Table::new(
         &["constraint", "value at the best design", "margin", "active"],
         &Align::columns("lrrl"),
@@ -232,6 +288,46 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
     }
     sec.push(Block::Paragraph(ties));
     sec
+}
+
+/// The blow regime of each operator at the best design, and how often it
+/// changed between neighbouring designs.
+fn regime_text(opt: &Optimize, s: &Found, b: &Design) -> String {
+    let forms =
+        b.regimes.iter().any(|(f, _, _)| !f.is_empty()) && b.regimes.iter().any(|(f, _, _)| f != &b.regimes[0].0);
+    let at: Vec<String> = b
+        .regimes
+        .iter()
+        .map(|(f, h, g)| {
+            if forms {
+                format!("{h} ({f}): {}", g.label())
+            } else {
+                format!("{h}: {}", g.label())
+            }
+        })
+        .collect();
+    let (changed, compared) = crate::study::analysis::optimize::regime_changes(opt, &s.designs);
+    format!(
+        "Blow regime at the best design (the period of the blow pattern its spectrum shows: lines at whole orders of \
+         the blow rate only, or at half orders too; and whether a blow keeps its full energy, ≥ {} × the \
+         baseline's, or is softened by the concept): {}. {}",
+        crate::study::analysis::optimize::FULL_BLOW_RATIO,
+        if at.is_empty() {
+            "not known (no blows)".to_string()
+        } else {
+            at.join("; ")
+        },
+        if compared == 0 {
+            String::new()
+        } else if changed == 0 {
+            format!("No operator changed regime between neighbouring designs ({compared} designs compared).")
+        } else {
+            format!(
+                "At {changed} of {compared} designs an operator is in another regime than at the nearest design: \
+                 there the objective can jump (column `regimes` of `optimization.csv`)."
+            )
+        }
+    )
 }
 
 /// The first screen's paragraph when no design met every constraint: the
@@ -335,12 +431,30 @@ fn tie_span(opt: &Optimize, s: &Found) -> String {
 /// The search: method, budget, every design.
 pub fn search_section(opt: &Optimize, s: &Found) -> Section {
     let mut sec = Section::new("The search");
+    let method = match opt.method {
+        Method::Cobyla => format!(
+            "COBYLA (Powell's constrained optimisation by linear approximation, the `cobyla` crate) from up to {} \
+             starts (the box's centre, then a Latin hypercube drawn with seed {}; a start the budget does not reach is \
+             not made), budget {} runs; each design runs every operator of every form that defines the concept. The \
+             optimiser reads the objective and the constraint margins; the error bars go to the report and decide the \
+             ties.",
+            opt.starts, opt.seed, opt.budget_runs
+        ),
+        Method::Global => format!(
+            "Efficient global optimisation (Jones, Schonlau & Welch 1998): {} designs of a Latin hypercube (the box's \
+             centre and a hypercube drawn with seed {}) run at once, then one design at a time where the expected \
+             improvement times the probability that every constraint holds is largest, on Gaussian-process surrogates \
+             of the objective (each design's standard uncertainty its noise, a fitted nugget for the scatter the error \
+             bars do not explain, such as a change of blow regime) and of each constraint; budget {} runs; each design \
+             runs every operator of every form that defines the concept. The answer is the feasible design with the \
+             lowest predicted objective.",
+            crate::study::analysis::global::initial_designs(&search_problem(opt, 1)),
+            opt.seed,
+            opt.budget_runs
+        ),
+    };
     sec.push(Block::Paragraph(Text::from(format!(
-        "COBYLA (Powell's constrained optimisation by linear approximation, the `cobyla` crate) from up to {} starts \
-         (the box's centre, then a Latin hypercube drawn with seed {}; a start the budget does not reach is not made), \
-         budget {} runs; each design runs every operator of every form that defines the concept. The optimiser reads the objective and the constraint margins; the error bars go to the report and \
-         decide the ties. Every design is in `optimization.csv`.",
-        opt.starts, opt.seed, opt.budget_runs
+        "{method} Every design is in `optimization.csv`."
     ))));
     let mut header: Vec<String> = vec!["design".into()];
     header.extend(opt.variables.iter().map(|v| v.path.to_string()));

@@ -23,6 +23,8 @@ pub const PATHS_CSV: &str = "paths.csv";
 pub const PATH_BANDS_CSV: &str = "path_bands.csv";
 /// Every evaluated design of an optimisation.
 pub const OPTIMIZATION: &str = "optimization.csv";
+/// An optimisation's design map: the surrogates' predictions on a grid of its first two variables.
+pub const DESIGN_MAP: &str = "design_map.csv";
 /// Sensitivity indices and the design's samples (sensitivity studies).
 pub const SENSITIVITY: &str = "sensitivity.csv";
 pub const SAMPLES: &str = "samples.csv";
@@ -35,9 +37,10 @@ pub const MANIFEST: &str = "manifest.json";
 pub const CALIBRATED_HANDS: &str = "calibrated-hands.ron";
 
 /// The fixed data and document files of a report.
-pub const FILES: [&str; 16] = [
+pub const FILES: [&str; 17] = [
     RESULTS,
     OPTIMIZATION,
+    DESIGN_MAP,
     SPECTRA,
     RUNS_CSV,
     RUNS_PARQUET,
@@ -63,6 +66,9 @@ pub const VALIDATION_FIGURE: &str = "validation_errors";
 pub const CONVERGENCE_FIGURE: &str = "convergence";
 /// An optimisation's objective against one constraint (`objective_vs.<margin column>`).
 pub const TRADE_FIGURE: &str = "objective_vs";
+/// An optimisation's design map: the objective (`design_map`) and each
+/// constraint (`design_map.<constraint column>`) over two variables.
+pub const MAP_FIGURE: &str = "design_map";
 
 /// The Wh-weighted spectra, one per axis (x, y, z).
 pub const SPECTRA_FIGURES: [&str; 3] = ["spectra_x", "spectra_y", "spectra_z"];
@@ -76,9 +82,10 @@ pub const PARETO_FIGURE: &str = "pareto";
 pub const SENSITIVITY_FIGURE: &str = "sensitivity";
 
 /// The stems of the figures; each is written as `<stem>.png` and `<stem>.svg`.
-pub const FIGURE_STEMS: [&str; 11] = [
+pub const FIGURE_STEMS: [&str; 12] = [
     CONVERGENCE_FIGURE,
     TRADE_FIGURE,
+    MAP_FIGURE,
     FORMS_FIGURE,
     VALIDATION_FIGURE,
     SPECTRA_FIGURES[0],
@@ -101,7 +108,8 @@ pub fn form_figure(stem: &str, form: &str) -> String {
 
 /// The figures drawn once per form (a study with forms) or per constraint
 /// (an optimisation's `objective_vs`): the stems that take a suffix.
-const SUFFIXED_STEMS: [&str; 7] = [
+const SUFFIXED_STEMS: [&str; 8] = [
+    MAP_FIGURE,
     SPECTRA_FIGURES[0],
     SPECTRA_FIGURES[1],
     SPECTRA_FIGURES[2],

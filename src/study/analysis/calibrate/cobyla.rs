@@ -191,6 +191,7 @@ fn sample_search(
         Value {
             objective: t,
             error: None,
+            noise_sd: None,
             margins: match model {
                 Some(g) => relative_errors(g, meas).iter().flat_map(|e| [t - e, t + e]).collect(),
                 None => vec![f64::NAN; 6],
