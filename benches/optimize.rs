@@ -1,5 +1,6 @@
 //! What the optimiser saves, measured: the two-variable isolator problem of
-//! `tests/data/optimize.ron` (COBYLA, 16 designs) against the fine grid of
+//! `tests/data/optimize.ron` (COBYLA and the global search, 16 designs each)
+//! against the fine grid of
 //! `tests/data/optimize-grid.ron` (80 designs), and the calibration of
 //! `tests/data/calibration.ron` by its grid search against `method: Cobyla`
 //! — whole studies (runs, analysis and report), every run computed (no
@@ -39,6 +40,12 @@ fn optimize(c: &mut Criterion) {
     let studies = [
         ("isolator: fine grid", study("optimize-grid.ron", &same)),
         ("isolator: COBYLA", study("optimize.ron", &same)),
+        (
+            "isolator: global",
+            study("optimize.ron", &|s| {
+                s.replace("starts: 1,", "starts: 1, method: Global,")
+            }),
+        ),
         ("calibration: grid", study("calibration.ron", &same)),
         (
             "calibration: COBYLA",

@@ -44,6 +44,28 @@ fn run(study: &Path, out: &Path, extra: &[&str]) -> String {
     String::from_utf8_lossy(&a.get_output().stdout).to_string()
 }
 
+/// The grid's best design: the lowest a_hv of a design as the mean over
+/// its operators, with its error bar (the operators' mean).
+fn grid_best(runs: &[std::collections::HashMap<String, String>]) -> (f64, f64) {
+    let mut by: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
+    for r in runs.iter().filter(|r| r["variant"] != "baseline") {
+        let a = num(&r["a_hv"]);
+        by.entry(r["variant"].clone())
+            .or_default()
+            .push((a, a * num(&r["a_hv_err_pct"]) / 100.0));
+    }
+    by.values()
+        .map(|v| {
+            let n = v.len() as f64;
+            (
+                v.iter().map(|x| x.0).sum::<f64>() / n,
+                v.iter().map(|x| x.1).sum::<f64>() / n,
+            )
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap()
+}
+
 #[test]
 fn the_optimum_matches_a_fine_grid_within_its_error_bar_with_a_fifth_of_its_runs() {
     let d = tempfile::tempdir().unwrap();
@@ -56,25 +78,8 @@ fn the_optimum_matches_a_fine_grid_within_its_error_bar_with_a_fifth_of_its_runs
     assert!(printed[answer..].contains("Best design of `iso`"), "{printed}");
     // the grid: each design's a_hv as the mean over its operators, with its error bar
     let runs = csv_rows(&d.path().join("grid/runs.csv"));
-    let mut by: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
-    for r in runs.iter().filter(|r| r["variant"] != "baseline") {
-        let a = num(&r["a_hv"]);
-        by.entry(r["variant"].clone())
-            .or_default()
-            .push((a, a * num(&r["a_hv_err_pct"]) / 100.0));
-    }
-    let grid: Vec<(f64, f64)> = by
-        .values()
-        .map(|v| {
-            let n = v.len() as f64;
-            (
-                v.iter().map(|x| x.0).sum::<f64>() / n,
-                v.iter().map(|x| x.1).sum::<f64>() / n,
-            )
-        })
-        .collect();
     let grid_runs = runs.len() - 2;
-    let (g, g_err) = grid.iter().copied().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+    let (g, g_err) = grid_best(&runs);
     // the optimisation
     let designs = csv_rows(&d.path().join("opt/optimization.csv"));
     let opt_runs = 2 * designs.len();
@@ -104,31 +109,28 @@ fn the_optimum_matches_a_fine_grid_within_its_error_bar_with_a_fifth_of_its_runs
 fn the_global_search_matches_the_fine_grid_within_its_error_bar_with_a_fifth_of_its_runs() {
     let d = tempfile::tempdir().unwrap();
     run(&data("optimize-grid.ron"), &d.path().join("grid"), &["--no-cache"]);
-    let body = read(&data("optimize.ron")).replace("starts: 1,", "starts: 1, method: Global,");
+    let body = read(&data("optimize.ron"))
+        .replace("starts: 1,", "starts: 1, method: Global,")
+        .replace(
+            "over: Mean),",
+            "over: Mean), constraints: [BlowRateHz(30), IsolatorTravelMm(2.0)],",
+        );
     let f = study(d.path(), "global.ron", &body);
-    let printed = run(&f, &d.path().join("opt"), &["--no-cache"]);
+    let printed = run(&f, &d.path().join("opt"), &["--no-cache", "--threads", "2"]);
     assert!(printed.contains("Best design of `iso`"), "{printed}");
     assert!(printed.contains("its surrogate"), "{printed}");
+    // the same designs, map and answer on one thread
+    run(&f, &d.path().join("one"), &["--no-cache", "--threads", "1"]);
+    for file in ["optimization.csv", "design_map.csv"] {
+        assert_eq!(
+            read(&d.path().join("opt").join(file)),
+            read(&d.path().join("one").join(file)),
+            "{file}"
+        );
+    }
     // the grid's best design (the mean over its operators) with its error bar
     let runs = csv_rows(&d.path().join("grid/runs.csv"));
-    let mut by: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
-    for r in runs.iter().filter(|r| r["variant"] != "baseline") {
-        let a = num(&r["a_hv"]);
-        by.entry(r["variant"].clone())
-            .or_default()
-            .push((a, a * num(&r["a_hv_err_pct"]) / 100.0));
-    }
-    let (g, g_err) = by
-        .values()
-        .map(|v| {
-            let n = v.len() as f64;
-            (
-                v.iter().map(|x| x.0).sum::<f64>() / n,
-                v.iter().map(|x| x.1).sum::<f64>() / n,
-            )
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .unwrap();
+    let (g, g_err) = grid_best(&runs);
     let designs = csv_rows(&d.path().join("opt/optimization.csv"));
     assert!(5 * 2 * designs.len() <= runs.len() - 2, "{} designs", designs.len());
     let best: Vec<_> = designs.iter().filter(|r| r["best"] == "true").collect();
@@ -137,13 +139,16 @@ fn the_global_search_matches_the_fine_grid_within_its_error_bar_with_a_fifth_of_
         num(&best[0]["objective_a_hv_m_s2"]),
         num(&best[0]["objective_err_m_s2"]),
     );
+    assert!(o.is_finite() && o_err > 0.0, "{:?}", best[0]);
+    assert_eq!(best[0]["feasible"], "true");
     assert!(
         o - g <= o_err + g_err,
         "optimum {o} ± {o_err} against the grid's {g} ± {g_err}"
     );
     // every design carries its operators' blow regimes
     assert!(designs.iter().all(|r| r["regimes"].contains("sample-1")), "{designs:?}");
-    // the design map: a grid of the surrogates' predictions, the objective inside the designs' range
+    // the design map: a grid of the surrogates' predictions, the objective near the designs' range,
+    // feasible where every constraint holds with probability 1/2 or more
     let map = csv_rows(&d.path().join("opt/design_map.csv"));
     assert_eq!(map.len(), 30 * 24);
     let objectives: Vec<f64> = designs.iter().map(|r| num(&r["objective_a_hv_m_s2"])).collect();
@@ -152,29 +157,55 @@ fn the_global_search_matches_the_fine_grid_within_its_error_bar_with_a_fifth_of_
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| (l.min(*v), h.max(*v)));
     for r in &map {
         let p = num(&r["predicted_a_hv_m_s2"]);
-        assert!(p > lo - (hi - lo) && p < hi + (hi - lo), "{p} outside {lo} … {hi}");
+        assert!(
+            p > lo - 0.5 * (hi - lo) && p < hi + 0.5 * (hi - lo),
+            "{p} outside {lo} … {hi}"
+        );
         let pf = num(&r["probability_feasible"]);
         assert!((0.0..=1.0).contains(&pf));
+        assert_eq!(r["feasible"] == "true", pf >= 0.5, "{r:?}");
+        assert!(num(&r["predicted_blow_rate_hz"]).is_finite());
+        assert!(num(&r["predicted_isolator_travel_mm"]).is_finite());
     }
-    for ext in ["png", "svg"] {
-        assert!(d.path().join(format!("opt/design_map.{ext}")).is_file());
+    for stem in ["design_map", "design_map.blow_rate_hz", "design_map.isolator_travel_mm"] {
+        for ext in ["png", "svg"] {
+            assert!(d.path().join(format!("opt/{stem}.{ext}")).is_file(), "{stem}.{ext}");
+        }
     }
-    // a budget below the initial design, and no uncertainty to read: refused, naming the field
+    // refused before any run, naming the field, no report written
     for (from, to, says) in [
         (
             "budget_runs: 32",
             "budget_runs: 20",
             "the global search runs an initial design of 10 designs",
         ),
+        ("budget_runs: 32", "budget_runs: 700", "give at most 300 designs"),
         (
             "error_estimate: true",
             "error_estimate: false",
             "method: Global reads each design's uncertainty",
         ),
+        (
+            "low: 20, high: 120",
+            "low: 0, high: 120",
+            "at 0 Hz there is no isolator",
+        ),
     ] {
+        assert!(body.contains(from), "{from}");
         let bad = study(d.path(), "bad.ron", &body.replace(from, to));
         let a = mitigate().arg("check").arg(&bad).assert().code(2);
         assert!(stderr_of(&a).contains(says), "{to}: {}", stderr_of(&a));
+        let out = d.path().join("refused");
+        let a = mitigate()
+            .arg("run")
+            .arg(&bad)
+            .arg("--out")
+            .arg(&out)
+            .args(["--quiet", "--no-cache"])
+            .assert()
+            .code(2);
+        assert!(stderr_of(&a).contains(says), "run, {to}");
+        assert!(!out.exists(), "{to}: a report was written");
     }
 }
 

@@ -34,10 +34,10 @@ const LOCAL_SPREAD: f64 = 0.04;
 const MIN_SEPARATION: f64 = 0.005;
 
 /// The initial design's size: 4·d + 2 (ten designs for two variables), at
-/// least a simplex and at most the budget.
+/// most the budget.
 pub fn initial_designs(problem: &Problem) -> usize {
     let d = problem.bounds.len();
-    (4 * d + 2).max(d + 2).min(problem.budget.max(1))
+    (4 * d + 2).min(problem.budget.max(1))
 }
 
 /// A point of the box in the unit box.
@@ -53,18 +53,39 @@ fn from_unit(u: &[f64], bounds: &[(f64, f64)]) -> Vec<f64> {
 }
 
 /// The surrogates of a trace: the objective's and each constraint
-/// margin's (a failed design counts at the worst objective and the worst
-/// margin seen, so the search keeps away from it).
+/// margin's.
 pub struct Surrogates {
     pub objective: Option<Gp>,
     pub margins: Vec<Option<Gp>>,
 }
 
-/// Fits the surrogates to the trace's evaluations.
-pub fn fit(problem: &Problem, evaluations: &[Evaluation]) -> Surrogates {
-    let unit: Vec<Vec<f64>> = evaluations.iter().map(|e| to_unit(&e.x, &problem.bounds)).collect();
-    // a failed design counts at the worst objective computed (the search keeps away from it)
-    let worst = evaluations
+/// The noise of each design: its standard uncertainty's variance pooled
+/// over the designs that have one (the replicas of one design alone give it
+/// one degree of freedom per replica less one, so two replicas that happen
+/// to agree would otherwise read as a noise-free design), `None` where no
+/// design has one.
+fn pooled_noise(evaluations: &[&Evaluation]) -> Vec<Option<f64>> {
+    let known: Vec<f64> = evaluations
+        .iter()
+        .filter_map(|e| e.noise_sd)
+        .filter(|u| u.is_finite())
+        .collect();
+    let pooled = (!known.is_empty()).then(|| (known.iter().map(|u| u * u).sum::<f64>() / known.len() as f64).sqrt());
+    evaluations.iter().map(|e| e.noise_sd.and(pooled)).collect()
+}
+
+/// Fits the surrogates to the trace's evaluations. With `avoid_failed` (the
+/// search's own model) a failed design counts at the worst objective and
+/// the worst margin seen, so the search keeps away from it; without (the
+/// model the answer and the report read), failed designs are left out.
+pub fn fit(problem: &Problem, evaluations: &[Evaluation], avoid_failed: bool) -> Surrogates {
+    let kept: Vec<&Evaluation> = evaluations
+        .iter()
+        .filter(|e| avoid_failed || e.objective.is_finite())
+        .collect();
+    let unit: Vec<Vec<f64>> = kept.iter().map(|e| to_unit(&e.x, &problem.bounds)).collect();
+    let noise = pooled_noise(&kept);
+    let worst = kept
         .iter()
         .map(|e| e.objective)
         .filter(|v| v.is_finite())
@@ -72,11 +93,11 @@ pub fn fit(problem: &Problem, evaluations: &[Evaluation]) -> Surrogates {
     let objective = if worst.is_finite() {
         Gp::fit(
             &unit,
-            &evaluations
+            &kept
                 .iter()
                 .map(|e| if e.objective.is_finite() { e.objective } else { worst })
                 .collect::<Vec<_>>(),
-            &evaluations.iter().map(|e| e.noise_sd).collect::<Vec<_>>(),
+            &noise,
             problem.seed,
         )
     } else {
@@ -84,14 +105,14 @@ pub fn fit(problem: &Problem, evaluations: &[Evaluation]) -> Surrogates {
     };
     let margins = (0..problem.constraints)
         .map(|k| {
-            let seen: Vec<f64> = evaluations
+            let seen: Vec<f64> = kept
                 .iter()
                 .filter_map(|e| e.margins.get(k).copied())
                 .filter(|m| m.is_finite())
                 .collect();
             let worst = seen.iter().copied().fold(f64::INFINITY, f64::min);
             let worst = if worst.is_finite() { worst.min(-1e-9) } else { -1.0 };
-            let y: Vec<f64> = evaluations
+            let y: Vec<f64> = kept
                 .iter()
                 .map(|e| {
                     let m = e.margins.get(k).copied().unwrap_or(f64::NAN);
@@ -139,7 +160,7 @@ impl Surrogates {
 /// (mean, standard deviation); without a surrogate, the lowest observed.
 /// `None` when no design run is feasible.
 pub fn recommend(problem: &Problem, evaluations: &[Evaluation]) -> Option<(usize, f64, f64)> {
-    let s = fit(problem, evaluations);
+    let s = fit(problem, evaluations, false);
     evaluations
         .iter()
         .enumerate()
@@ -190,7 +211,7 @@ pub fn minimize_global(problem: &Problem, f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<
         {
             break;
         }
-        let s = fit(problem, &trace.evaluations);
+        let s = fit(problem, &trace.evaluations, true);
         let run: Vec<Vec<f64>> = trace
             .evaluations
             .iter()
@@ -262,6 +283,7 @@ pub fn minimize_global(problem: &Problem, f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::study::analysis::minimize::tests::branin;
 
     fn problem(bounds: Vec<(f64, f64)>, constraints: usize, budget: usize) -> Problem {
         Problem {
@@ -276,16 +298,6 @@ mod tests {
             x_tolerance: None,
             f_tolerance: 0.0,
         }
-    }
-
-    fn branin(x: &[f64]) -> f64 {
-        let (a, b, c) = (
-            1.0,
-            5.1 / (4.0 * std::f64::consts::PI.powi(2)),
-            5.0 / std::f64::consts::PI,
-        );
-        let (r, s, t) = (6.0, 10.0, 1.0 / (8.0 * std::f64::consts::PI));
-        a * (x[1] - b * x[0] * x[0] + c * x[0] - r).powi(2) + s * (1.0 - t) * x[0].cos() + s
     }
 
     #[test]

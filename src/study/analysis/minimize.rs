@@ -314,7 +314,7 @@ fn finite_margin(v: f64) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A design whose runs failed (objective NaN) is never feasible and
@@ -349,7 +349,7 @@ mod tests {
 
     /// Branin-Hoo on x1 ∈ [−5, 10], x2 ∈ [0, 15]: global minimum
     /// 0.397887 at (−π, 12.275), (π, 2.275) and (9.42478, 2.475).
-    fn branin(x: &[f64]) -> f64 {
+    pub(crate) fn branin(x: &[f64]) -> f64 {
         let (a, b, c) = (
             1.0,
             5.1 / (4.0 * std::f64::consts::PI.powi(2)),

@@ -58,8 +58,10 @@ impl Period {
             .iter()
             .flat_map(|axis| axis.iter().take(REGIME_LINES))
             .map(|hz| hz / rate)
+            .filter(|o| *o >= 0.5)
             .collect();
-        Some(Self::of_orders(&orders))
+        // no line recorded at half an order or above: the period is not known
+        (!orders.is_empty()).then(|| Self::of_orders(&orders))
     }
 
     /// The period of a spectrum's dominant lines, in orders of the blow rate.
@@ -178,6 +180,20 @@ impl Regime {
     }
 }
 
+impl Design {
+    /// The design as the search saw it (its trace's evaluation).
+    pub fn evaluation(&self) -> Evaluation {
+        Evaluation {
+            x: self.x.clone(),
+            objective: self.value.objective,
+            error: self.value.error,
+            noise_sd: self.value.noise_sd,
+            margins: self.value.margins.clone(),
+            start: 0,
+        }
+    }
+}
+
 /// The variant name of the `k`-th design of `concept`.
 pub fn design_name(concept: &str, k: usize) -> String {
     format!("{concept}#{k}")
@@ -230,6 +246,15 @@ pub fn worst_of(vals: &[(f64, Option<f64>)]) -> (f64, Option<f64>) {
         .filter(|u| !u.is_empty())
         .map(|u| u.iter().copied().fold(f64::NEG_INFINITY, f64::max) - top);
     (top, error)
+}
+
+/// The largest of values and the uncertainty of that one (`None` when it
+/// has none, NaN for no values).
+fn top_of(vals: &[(f64, Option<f64>)]) -> (f64, Option<f64>) {
+    vals.iter()
+        .copied()
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap_or((f64::NAN, None))
 }
 
 /// a_hd + K of the operators' a_hv values (one run each, m/s²) as a type
@@ -291,6 +316,19 @@ pub fn design_value(
     // each form's value with its error bar, and with its standard uncertainty (the same combination of either)
     let mut per_form: Vec<(f64, Option<f64>)> = vec![];
     let mut per_form_sd: Vec<(f64, Option<f64>)> = vec![];
+    // the standard uncertainty: the top operator's (worst), √Σu²/n (mean), the bar's bound (declared)
+    let combine_sd = |vals: &[(f64, Option<f64>)]| match opt.objective.over {
+        _ if opt.objective.metric == Metric::AHdPlusK => declared(vals),
+        Over::Mean => {
+            let n = vals.len() as f64;
+            let u: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
+            (
+                vals.iter().map(|x| x.0).sum::<f64>() / n,
+                u.map(|u| u.iter().map(|v| v * v).sum::<f64>().sqrt() / n),
+            )
+        }
+        Over::Worst => top_of(vals),
+    };
     let combine = |vals: &[(f64, Option<f64>)]| match opt.objective.over {
         _ if opt.objective.metric == Metric::AHdPlusK => declared(vals),
         Over::Mean => {
@@ -315,13 +353,13 @@ pub fn design_value(
         }
         let vals: Vec<Metered> = vals.into_iter().flatten().collect();
         let (v, e) = combine(&vals.iter().map(|x| (x.0, x.1)).collect::<Vec<_>>());
-        let (_, u) = combine(&vals.iter().map(|x| (x.0, x.2)).collect::<Vec<_>>());
+        let (_, u) = combine_sd(&vals.iter().map(|x| (x.0, x.2)).collect::<Vec<_>>());
         failed |= v.is_nan();
         per_form.push((v, e));
         per_form_sd.push((v, u));
     }
     let (mut objective, error) = worst_of(&per_form);
-    let (_, noise_sd) = worst_of(&per_form_sd);
+    let (_, noise_sd) = top_of(&per_form_sd);
     if failed {
         objective = f64::NAN;
     }

@@ -117,6 +117,19 @@ pub fn check(plan: &Plan, opt: &Optimize) -> Result<usize, StudyError> {
         ));
     }
     let per_design = template.len();
+    if opt.method == Method::Global && opt.budget_runs / per_design.max(1) > MAX_GLOBAL_DESIGNS {
+        return Err(err(
+            "budget_runs",
+            format!(
+                "budget_runs = {}: {} designs of {per_design} runs; the global search fits its surrogates to every \
+                 design each round (the cost grows with the cube of the designs), so give at most \
+                 {MAX_GLOBAL_DESIGNS} designs ({} runs), or use method: Cobyla",
+                opt.budget_runs,
+                opt.budget_runs / per_design.max(1),
+                MAX_GLOBAL_DESIGNS * per_design
+            ),
+        ));
+    }
     let designs = opt.method.least_designs(opt.variables.len());
     let least = per_design * designs;
     if opt.budget_runs < least || opt.budget_runs > MAX_BUDGET_RUNS {
@@ -319,6 +332,38 @@ fn check_constraints(plan: &Plan, opt: &Optimize, template: &[&RunSpec]) -> Resu
                 format!(
                     "constraint {c:?}: concept `{}` has no carrier isolator, so its travel is not defined; remove the \
                      constraint or add AxialIsolator to the concept",
+                    opt.concept
+                ),
+            ));
+        }
+        if matches!(c, Constraint::IsolatorTravelMm(_))
+            && opt
+                .variables
+                .iter()
+                .any(|v| v.path.as_str() == "mitigation.isolator_hz" && v.low <= 0.0)
+        {
+            return Err(err(
+                "constraints",
+                format!(
+                    "constraint {c:?} with variable `mitigation.isolator_hz` down to 0: at 0 Hz there is no isolator \
+                     and its travel is not defined; give the variable a low bound above 0"
+                ),
+            ));
+        }
+        if matches!(c, Constraint::AddedMassKg(_))
+            && template
+                .iter()
+                .all(|r| r.params.mitigation.axial_absorber_mass_kg == 0.0)
+            && !opt
+                .variables
+                .iter()
+                .any(|v| v.path.as_str() == "mitigation.axial_absorber_mass_kg")
+        {
+            return Err(err(
+                "constraints",
+                format!(
+                    "constraint {c:?}: concept `{}` adds no mass (no axial absorber), so the constraint always holds; \
+                     remove it",
                     opt.concept
                 ),
             ));

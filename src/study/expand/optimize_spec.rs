@@ -12,6 +12,10 @@ pub const MAX_BUDGET_RUNS: usize = 1_000_000;
 /// Most variables (COBYLA's simplex has one more vertex than variables;
 /// the global search's initial design has 4·variables + 2 designs).
 pub const MAX_VARIABLES: usize = 8;
+/// Most designs of a global search (its surrogates are refitted to every
+/// design each round: a Cholesky factorisation of that many rows, a few
+/// hundred times).
+pub const MAX_GLOBAL_DESIGNS: usize = 300;
 /// Most starts of the search.
 pub const MAX_STARTS: usize = 50;
 
@@ -39,7 +43,8 @@ pub struct Optimize {
     /// Seed of the search's starts after the first (the box's centre). Default 0.
     #[serde(default)]
     pub seed: u64,
-    /// Number of starts the budget is shared among. Default 2.
+    /// Number of starts the budget is shared among (COBYLA; the global
+    /// search has one Latin hypercube). Default 2.
     #[serde(default = "default_starts")]
     pub starts: usize,
 }

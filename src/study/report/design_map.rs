@@ -47,22 +47,12 @@ pub fn map(opt: &Optimize, s: &Found) -> Option<DesignMap> {
         return None;
     }
     let problem = search_problem(opt, 1);
-    let evaluations: Vec<crate::study::analysis::minimize::Evaluation> = s
-        .designs
-        .iter()
-        .map(|d| crate::study::analysis::minimize::Evaluation {
-            x: d.x.clone(),
-            objective: d.value.objective,
-            error: d.value.error,
-            noise_sd: d.value.noise_sd,
-            margins: d.value.margins.clone(),
-            start: 0,
-        })
-        .collect();
+    let evaluations: Vec<crate::study::analysis::minimize::Evaluation> =
+        s.designs.iter().map(|d| d.evaluation()).collect();
     if evaluations.iter().filter(|e| e.objective.is_finite()).count() < 3 {
         return None;
     }
-    let sur = fit(&problem, &evaluations);
+    let sur = fit(&problem, &evaluations, false);
     let gp = sur.objective.as_ref()?;
     let (vx, vy) = (&opt.variables[0], &opt.variables[1]);
     let xs = linspace(vx.low, vx.high, MAP_X);
@@ -231,8 +221,7 @@ pub fn figures(plan: &Plan, opt: &Optimize, s: &Found, m: &DesignMap, dir: &Path
         names::MAP_FIGURE.into(),
         format!(
             "The design map: the objective {label} as the surrogate fitted to the {} designs run predicts it over the \
-             box{fixed}; grey where a constraint is predicted broken (every constraint holds with probability below \
-             1/2), dots the designs run, the ring the optimum, crosses the study's concepts as written; the grid is \
+             box{fixed}; grey where the probability that every constraint holds is below 1/2, dots the designs run, the ring the optimum, crosses the study's concepts as written; the grid is \
              in `{}`",
             s.designs.len(),
             names::DESIGN_MAP

@@ -51,23 +51,13 @@ pub struct Prediction {
 /// and the design it answers with ([`chosen`]).
 pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
     let designs = designs(plan, opt, results);
-    let evaluations: Vec<Evaluation> = designs
-        .iter()
-        .map(|d| Evaluation {
-            x: d.x.clone(),
-            objective: d.value.objective,
-            error: d.value.error,
-            noise_sd: d.value.noise_sd,
-            margins: d.value.margins.clone(),
-            start: 0,
-        })
-        .collect();
+    let evaluations: Vec<Evaluation> = designs.iter().map(|d| d.evaluation()).collect();
     let best = chosen(opt, &evaluations);
     let ties = best.map_or(vec![], |b| ties_of(&evaluations, b));
     let prediction = match (opt.method, best) {
         (Method::Global, Some(b)) => {
             let problem = search_problem(opt, 1);
-            let s = crate::study::analysis::global::fit(&problem, &evaluations);
+            let s = crate::study::analysis::global::fit(&problem, &evaluations, false);
             s.objective.map(|g| {
                 let u = crate::study::analysis::global::to_unit(&evaluations[b].x, &problem.bounds);
                 let (m, sd) = g.predict(&u);
@@ -251,10 +241,10 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
     if let Some(p) = &s.prediction {
         sec.push(Block::Paragraph(Text::from(format!(
             "The global search answers with the design whose predicted objective is lowest (the lowest observed one \
-             is biased low by its noise): its surrogate (a Gaussian process fitted to the {} designs, each with its \
-             own error bar) predicts {} ± {} m/s² there (95 %); the scatter between neighbouring designs that their \
+             is biased low by its noise): its surrogate (a Gaussian process fitted to the {} designs computed, their \
+             replicas' variance pooled as the noise) predicts {} ± {} m/s² there (95 %); the scatter between neighbouring designs that their \
              error bars do not explain is {} m/s² (one standard deviation).",
-            s.designs.len(),
+            s.designs.iter().filter(|d| d.value.objective.is_finite()).count(),
             fmt::num(Some(p.mean), 3),
             fmt::num(Some(1.96 * p.sd), 2),
             fmt::num(Some(p.nugget_sd), 2),
