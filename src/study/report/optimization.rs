@@ -242,8 +242,9 @@ pub fn best_section(plan: &Plan, opt: &Optimize, s: &Found) -> Section {
         sec.push(Block::Paragraph(Text::from(format!(
             "The global search answers with the design whose predicted objective is lowest (the lowest observed one \
              is biased low by its noise): its surrogate (a Gaussian process fitted to the {} designs computed, their \
-             replicas' variance pooled as the noise) predicts {} ± {} m/s² there (95 %); the scatter between neighbouring designs that their \
-             error bars do not explain is {} m/s² (one standard deviation).",
+             replicas' variance pooled as the noise) predicts {} ± {} m/s² there (95 %); the scatter between neighbouring designs that this \
+             noise does not explain (the fitted nugget: a change of blow regime, a trend the surrogate cannot \
+             follow) is {} m/s² (one standard deviation).",
             s.designs.iter().filter(|d| d.value.objective.is_finite()).count(),
             fmt::num(Some(p.mean), 3),
             fmt::num(Some(1.96 * p.sd), 2),
