@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{mitigate, read, stderr_of, study};
+use common::{mitigate, read, run_fresh, stderr_of, study};
 use std::path::{Path, PathBuf};
 
 fn data(name: &str) -> PathBuf {
@@ -191,21 +191,7 @@ fn the_global_search_matches_the_fine_grid_within_its_error_bar_with_a_fifth_of_
             "at 0 Hz there is no isolator",
         ),
     ] {
-        assert!(body.contains(from), "{from}");
-        let bad = study(d.path(), "bad.ron", &body.replace(from, to));
-        let a = mitigate().arg("check").arg(&bad).assert().code(2);
-        assert!(stderr_of(&a).contains(says), "{to}: {}", stderr_of(&a));
-        let out = d.path().join("refused");
-        let a = mitigate()
-            .arg("run")
-            .arg(&bad)
-            .arg("--out")
-            .arg(&out)
-            .args(["--quiet", "--no-cache"])
-            .assert()
-            .code(2);
-        assert!(stderr_of(&a).contains(says), "run, {to}");
-        assert!(!out.exists(), "{to}: a report was written");
+        assert_refused(d.path(), &body, from, to, says);
     }
 }
 
@@ -295,23 +281,22 @@ fn bad_optimisations_are_refused_before_any_run() {
         ),
     ];
     for (from, to, says) in cases {
-        assert!(base.contains(from), "{from}");
-        let f = study(d.path(), "bad.ron", &base.replace(from, to));
-        let out = d.path().join("out");
-        let a = mitigate()
-            .arg("run")
-            .arg(&f)
-            .arg("--out")
-            .arg(&out)
-            .args(["--quiet", "--no-cache"])
-            .assert()
-            .code(2);
-        let e = stderr_of(&a);
-        assert!(e.contains(says), "{to}: {e}");
-        assert!(!out.exists(), "{to}: a report was written");
-        let c = mitigate().arg("check").arg(&f).assert().code(2);
-        assert!(stderr_of(&c).contains(says), "check, {to}");
+        assert_refused(d.path(), &base, from, to, says);
     }
+}
+
+/// The study `base` with `from` replaced by `to` is refused by `run` (exit
+/// 2, no report written) and by `check`, both saying `says`.
+fn assert_refused(dir: &Path, base: &str, from: &str, to: &str, says: &str) {
+    assert!(base.contains(from), "{from}");
+    let f = study(dir, "bad.ron", &base.replace(from, to));
+    let out = dir.join("refused");
+    let a = run_fresh(&f, &out).code(2);
+    let e = stderr_of(&a);
+    assert!(e.contains(says), "{to}: {e}");
+    assert!(!out.exists(), "{to}: a report was written");
+    let c = mitigate().arg("check").arg(&f).assert().code(2);
+    assert!(stderr_of(&c).contains(says), "check, {to}: {}", stderr_of(&c));
 }
 
 #[test]

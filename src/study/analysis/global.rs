@@ -18,7 +18,7 @@
 //! noise. Pure: no I/O, no threads of its own; the study layer makes the
 //! evaluations run the model.
 
-use crate::study::analysis::minimize::{feasible, starts, Evaluation, Problem, Trace, Value};
+use crate::study::analysis::minimize::{starts, Evaluation, Problem, Trace, Value};
 use crate::study::analysis::surrogate::{expected_improvement, normal_cdf, Gp};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -160,7 +160,12 @@ impl Surrogates {
 /// (mean, standard deviation); without a surrogate, the lowest observed.
 /// `None` when no design run is feasible.
 pub fn recommend(problem: &Problem, evaluations: &[Evaluation]) -> Option<(usize, f64, f64)> {
-    let s = fit(problem, evaluations, false);
+    recommend_with(problem, evaluations, &fit(problem, evaluations, false))
+}
+
+/// [`recommend`] with the surrogates already fitted to the evaluations
+/// (`fit(problem, evaluations, false)`).
+pub fn recommend_with(problem: &Problem, evaluations: &[Evaluation], s: &Surrogates) -> Option<(usize, f64, f64)> {
     evaluations
         .iter()
         .enumerate()
@@ -223,7 +228,7 @@ pub fn minimize_global(problem: &Problem, f: &mut dyn FnMut(&[Vec<f64>]) -> Vec<
             .evaluations
             .iter()
             .zip(&run)
-            .filter(|(e, _)| feasible(e.objective, &e.margins))
+            .filter(|(e, _)| e.feasible())
             .filter_map(|(_, u)| predicted(u).map(|p| p.0))
             .fold(f64::INFINITY, f64::min);
         // candidates: uniform over the box, and near the best designs so far
@@ -285,6 +290,16 @@ mod tests {
     use super::*;
     use crate::study::analysis::minimize::tests::branin;
 
+    /// A value known exactly (no error bar, no noise).
+    fn exact(objective: f64, margins: Vec<f64>) -> Value {
+        Value {
+            objective,
+            error: None,
+            noise_sd: None,
+            margins,
+        }
+    }
+
     fn problem(bounds: Vec<(f64, f64)>, constraints: usize, budget: usize) -> Problem {
         Problem {
             bounds,
@@ -304,16 +319,7 @@ mod tests {
     fn branin_reaches_its_global_minimum_within_thirty_designs() {
         // three global minima of 0.397887 (Dixon & Szegő 1978)
         let p = problem(vec![(-5.0, 10.0), (0.0, 15.0)], 0, 30);
-        let mut f = |xs: &[Vec<f64>]| -> Vec<Value> {
-            xs.iter()
-                .map(|x| Value {
-                    objective: branin(x),
-                    error: None,
-                    noise_sd: None,
-                    margins: vec![],
-                })
-                .collect()
-        };
+        let mut f = |xs: &[Vec<f64>]| -> Vec<Value> { xs.iter().map(|x| exact(branin(x), vec![])).collect() };
         let t = minimize_global(&p, &mut f);
         assert_eq!(t.evaluations.len(), 30);
         let best = t.best().unwrap().objective;
@@ -357,12 +363,7 @@ mod tests {
         let p = problem(vec![(0.0, 2.0), (0.0, 2.0)], 1, 30);
         let mut f = |xs: &[Vec<f64>]| -> Vec<Value> {
             xs.iter()
-                .map(|x| Value {
-                    objective: x[0] + x[1],
-                    error: None,
-                    noise_sd: None,
-                    margins: vec![x[0] * x[0] + x[1] * x[1] - 1.0],
-                })
+                .map(|x| exact(x[0] + x[1], vec![x[0] * x[0] + x[1] * x[1] - 1.0]))
                 .collect()
         };
         let t = minimize_global(&p, &mut f);
@@ -378,14 +379,7 @@ mod tests {
         let mut batches = vec![];
         let mut f = |xs: &[Vec<f64>]| -> Vec<Value> {
             batches.push(xs.len());
-            xs.iter()
-                .map(|x| Value {
-                    objective: x[0] + x[1],
-                    error: None,
-                    noise_sd: None,
-                    margins: vec![],
-                })
-                .collect()
+            xs.iter().map(|x| exact(x[0] + x[1], vec![])).collect()
         };
         let t = minimize_global(&p, &mut f);
         assert_eq!(t.evaluations.len(), 12);
@@ -403,12 +397,7 @@ mod tests {
         let p = problem(vec![(0.0, 1.0), (0.0, 1.0)], 0, 20);
         let mut f = |xs: &[Vec<f64>]| -> Vec<Value> {
             xs.iter()
-                .map(|x| Value {
-                    objective: if x[0] < 0.5 { f64::NAN } else { x[0] + x[1] },
-                    error: None,
-                    noise_sd: None,
-                    margins: vec![],
-                })
+                .map(|x| exact(if x[0] < 0.5 { f64::NAN } else { x[0] + x[1] }, vec![]))
                 .collect()
         };
         let t = minimize_global(&p, &mut f);

@@ -102,25 +102,10 @@ pub struct Trace {
 }
 
 impl Trace {
-    /// The best feasible evaluation (the lowest objective; ties go to the
-    /// first found), else the least infeasible one whose objective was
-    /// computed; `None` when every evaluation failed.
+    /// The best feasible evaluation, else the least infeasible one whose
+    /// objective was computed ([`best_of`]).
     pub fn best(&self) -> Option<&Evaluation> {
-        let feasible = self.evaluations.iter().filter(|e| e.feasible());
-        feasible.min_by(|a, b| a.objective.total_cmp(&b.objective)).or_else(|| {
-            self.evaluations
-                .iter()
-                .filter(|e| e.objective.is_finite())
-                .min_by(|a, b| {
-                    // a NaN margin (a constraint that could not be computed) is the worst violation
-                    let worst = |e: &Evaluation| {
-                        e.margins
-                            .iter()
-                            .fold(0.0f64, |m, v| if v.is_nan() { f64::NEG_INFINITY } else { m.min(*v) })
-                    };
-                    worst(b).total_cmp(&worst(a))
-                })
-        })
+        best_of(&self.evaluations).map(|i| &self.evaluations[i])
     }
 
     /// The best feasible objective after each evaluation (NaN before the
@@ -142,17 +127,34 @@ impl Trace {
     /// error bars of the best one (the best included): designs the
     /// numerical error cannot tell apart.
     pub fn ties(&self) -> Vec<&Evaluation> {
-        let Some(best) = self.best().filter(|b| b.feasible()) else {
-            return vec![];
-        };
-        let best = self.evaluations.iter().position(|e| std::ptr::eq(e, best));
-        best.map_or(vec![], |b| {
-            ties_of(&self.evaluations, b)
+        match best_of(&self.evaluations).filter(|b| self.evaluations[*b].feasible()) {
+            Some(b) => ties_of(&self.evaluations, b)
                 .into_iter()
                 .map(|i| &self.evaluations[i])
-                .collect()
-        })
+                .collect(),
+            None => vec![],
+        }
     }
+}
+
+/// The index of the best feasible evaluation (the lowest objective; ties
+/// go to the first found), else of the least infeasible one whose
+/// objective was computed; `None` when every evaluation failed.
+pub fn best_of(evaluations: &[Evaluation]) -> Option<usize> {
+    let computed = || (0..evaluations.len()).filter(|i| evaluations[*i].objective.is_finite());
+    computed()
+        .filter(|i| evaluations[*i].feasible())
+        .min_by(|a, b| evaluations[*a].objective.total_cmp(&evaluations[*b].objective))
+        .or_else(|| {
+            // a NaN margin (a constraint that could not be computed) is the worst violation
+            let worst = |i: usize| {
+                evaluations[i]
+                    .margins
+                    .iter()
+                    .fold(0.0f64, |m, v| if v.is_nan() { f64::NEG_INFINITY } else { m.min(*v) })
+            };
+            computed().min_by(|a, b| worst(*b).total_cmp(&worst(*a)))
+        })
 }
 
 /// The feasible evaluations (indices) whose objective lies within the

@@ -6,8 +6,8 @@
 
 use crate::params::{ParamPath, Params};
 use crate::study::analysis::calibrate::{Executor, Searched};
-use crate::study::analysis::global::{minimize_global, recommend};
-use crate::study::analysis::minimize::{minimize, Evaluation, Problem, Trace, Value};
+use crate::study::analysis::global::{minimize_global, recommend, recommend_with, to_unit, Surrogates};
+use crate::study::analysis::minimize::{best_of, minimize, Evaluation, Problem, Value};
 use crate::study::expand::optimize::{Constraint, Method, Metric, Optimize, Over};
 use crate::study::expand::{Plan, Point, RunSpec, VariantInfo, BASELINE};
 use crate::study::run::result::{ExecStats, RunResult};
@@ -92,12 +92,8 @@ impl Period {
 /// designs compared (those with a regime for every run). A regime change is
 /// what makes the objective jump.
 pub fn regime_changes(opt: &Optimize, designs: &[Design]) -> (usize, usize) {
-    let unit = |d: &Design| -> Vec<f64> {
-        d.x.iter()
-            .zip(&opt.variables)
-            .map(|(x, v)| (x - v.low) / (v.high - v.low))
-            .collect()
-    };
+    let bounds = search_problem(opt, 1).bounds;
+    let unit = |d: &Design| to_unit(&d.x, &bounds);
     let full: Vec<&Design> = designs
         .iter()
         .filter(|d| !d.regimes.is_empty() && d.value.objective.is_finite())
@@ -316,29 +312,23 @@ pub fn design_value(
     // each form's value with its error bar, and with its standard uncertainty (the same combination of either)
     let mut per_form: Vec<(f64, Option<f64>)> = vec![];
     let mut per_form_sd: Vec<(f64, Option<f64>)> = vec![];
-    // the standard uncertainty: the top operator's (worst), √Σu²/n (mean), the bar's bound (declared)
-    let combine_sd = |vals: &[(f64, Option<f64>)]| match opt.objective.over {
-        _ if opt.objective.metric == Metric::AHdPlusK => declared(vals),
-        Over::Mean => {
-            let n = vals.len() as f64;
-            let u: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
-            (
-                vals.iter().map(|x| x.0).sum::<f64>() / n,
-                u.map(|u| u.iter().map(|v| v * v).sum::<f64>().sqrt() / n),
-            )
-        }
-        Over::Worst => top_of(vals),
-    };
-    let combine = |vals: &[(f64, Option<f64>)]| match opt.objective.over {
+    // the operators' values combined with their 95 % bars (`sd` false) or their standard uncertainties
+    // (`sd`: the top operator's for the worst, √Σu²/n for the mean; a_hd + K's bound either way)
+    let combine = |vals: &[(f64, Option<f64>)], sd: bool| match opt.objective.over {
         _ if opt.objective.metric == Metric::AHdPlusK => declared(vals),
         Over::Mean => {
             let n = vals.len() as f64;
             let errs: Option<Vec<f64>> = vals.iter().map(|x| x.1).collect();
-            (
-                vals.iter().map(|x| x.0).sum::<f64>() / n,
-                errs.map(|e| e.iter().sum::<f64>() / n),
-            )
+            let spread = |e: Vec<f64>| {
+                if sd {
+                    e.iter().map(|v| v * v).sum::<f64>().sqrt() / n
+                } else {
+                    e.iter().sum::<f64>() / n
+                }
+            };
+            (vals.iter().map(|x| x.0).sum::<f64>() / n, errs.map(spread))
         }
+        Over::Worst if sd => top_of(vals),
         Over::Worst => worst_of(vals),
     };
     for f in &forms {
@@ -352,8 +342,8 @@ pub fn design_value(
             continue;
         }
         let vals: Vec<Metered> = vals.into_iter().flatten().collect();
-        let (v, e) = combine(&vals.iter().map(|x| (x.0, x.1)).collect::<Vec<_>>());
-        let (_, u) = combine_sd(&vals.iter().map(|x| (x.0, x.2)).collect::<Vec<_>>());
+        let (v, e) = combine(&vals.iter().map(|x| (x.0, x.1)).collect::<Vec<_>>(), false);
+        let (_, u) = combine(&vals.iter().map(|x| (x.0, x.2)).collect::<Vec<_>>(), true);
         failed |= v.is_nan();
         per_form.push((v, e));
         per_form_sd.push((v, u));
@@ -384,7 +374,7 @@ pub fn constraint_values(
     runs: &[(&RunSpec, &RunResult)],
     base: &[(&RunSpec, &RunResult)],
 ) -> Vec<(f64, f64)> {
-    let base_of = |s: &RunSpec| base.iter().find(|(b, _)| b.form == s.form && b.hand == s.hand);
+    let base_of = |s: &RunSpec| base_of(base, s);
     let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) if b > 0.0 => a / b,
         _ => 0.0,
@@ -431,6 +421,11 @@ pub fn constraint_values(
     out
 }
 
+/// The baseline run of the same form and hand as `s`.
+fn base_of<'a>(base: &[(&'a RunSpec, &'a RunResult)], s: &RunSpec) -> Option<(&'a RunSpec, &'a RunResult)> {
+    base.iter().copied().find(|(b, _)| b.form == s.form && b.hand == s.hand)
+}
+
 /// The baseline's objective (and constraint values) as a design's are
 /// computed: the reference a designer compares the best design with.
 pub fn baseline_value(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> (Value, Vec<f64>) {
@@ -442,7 +437,7 @@ pub fn baseline_value(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> (Va
 }
 
 /// The plan's runs paired with their results (matched by run index).
-fn paired<'a>(plan: &'a Plan, results: &'a [RunResult]) -> Vec<(&'a RunSpec, &'a RunResult)> {
+pub fn paired<'a>(plan: &'a Plan, results: &'a [RunResult]) -> Vec<(&'a RunSpec, &'a RunResult)> {
     let by_index: std::collections::HashMap<usize, &RunResult> = results.iter().map(|r| (r.index, r)).collect();
     plan.runs
         .iter()
@@ -470,11 +465,7 @@ pub fn designs(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Vec<Design
                 regimes: runs
                     .iter()
                     .filter_map(|(s, r)| {
-                        let b = base
-                            .iter()
-                            .find(|(b, _)| b.form == s.form && b.hand == s.hand)
-                            .map(|(_, b)| *b);
-                        Regime::of(r, b).map(|g| (s.form.clone(), s.hand.clone(), g))
+                        Regime::of(r, base_of(&base, s).map(|(_, b)| b)).map(|g| (s.form.clone(), s.hand.clone(), g))
                     })
                     .collect(),
             }
@@ -577,7 +568,7 @@ pub fn search(
         return Err(e);
     }
     // the variants after the baseline are the trace's designs, in order (an invalid design failed above)
-    let best = chosen(opt, &trace.evaluations).map(|k| variants[k + 1].name.clone());
+    let best = chosen(opt, &trace.evaluations, None).map(|k| variants[k + 1].name.clone());
     if let (Some(rerun), Some(best)) = (rerun, best) {
         let again: Vec<RunSpec> = runs
             .iter()
@@ -602,18 +593,20 @@ pub fn search(
 /// The design a search answers with, of its evaluations (in the order
 /// made), feasible only: COBYLA's lowest objective; the global search's
 /// lowest *predicted* objective ([`recommend`]; the lowest observed one is
-/// biased low by its noise). The one decision the search's rerun and the
-/// report read.
-pub fn chosen(opt: &Optimize, evaluations: &[Evaluation]) -> Option<usize> {
+/// biased low by its noise), from `fitted` when the caller has fitted the
+/// surrogates to the evaluations already. The one decision the search's
+/// rerun and the report read.
+pub fn chosen(opt: &Optimize, evaluations: &[Evaluation], fitted: Option<&Surrogates>) -> Option<usize> {
     match opt.method {
-        Method::Cobyla => {
-            let trace = Trace {
-                evaluations: evaluations.to_vec(),
-            };
-            let best = trace.best().filter(|b| b.feasible())?;
-            trace.evaluations.iter().position(|e| std::ptr::eq(e, best))
+        Method::Cobyla => best_of(evaluations).filter(|b| evaluations[*b].feasible()),
+        Method::Global => {
+            let problem = search_problem(opt, 1);
+            match fitted {
+                Some(s) => recommend_with(&problem, evaluations, s),
+                None => recommend(&problem, evaluations),
+            }
+            .map(|(i, _, _)| i)
         }
-        Method::Global => recommend(&search_problem(opt, 1), evaluations).map(|(i, _, _)| i),
     }
 }
 

@@ -116,13 +116,9 @@ fn design_breaks(plan: &Plan, variant: &str, forms: &[&Part]) -> Option<Vec<Stri
     }
     let mut out = vec![];
     for p in forms {
+        let paired = crate::study::analysis::optimize::paired(&p.plan, &p.results);
         let pairs = |v: &str| -> Vec<(&crate::study::expand::RunSpec, &crate::study::run::result::RunResult)> {
-            p.plan
-                .runs
-                .iter()
-                .filter(|s| s.variant == v)
-                .filter_map(|s| p.results.iter().find(|r| r.index == s.index).map(|r| (s, r)))
-                .collect()
+            paired.iter().copied().filter(|(s, _)| s.variant == v).collect()
         };
         let runs = pairs(variant);
         if runs.is_empty() {
@@ -184,18 +180,17 @@ fn concepts<'a>(plan: &'a Plan, forms: &[&'a Part]) -> Vec<ConceptAnswer<'a>> {
                     .collect();
                 (!c.is_empty()).then(|| -c.iter().sum::<f64>() / c.len() as f64)
             };
-            // with design constraints, the best point that meets them (if one does)
-            let admissible = |v: &VariantInfo| design_breaks(plan, &v.name, forms).is_none_or(|b| b.is_empty());
+            // with design constraints, the best point that meets them (if one does); each point checked once
+            let breaks: Vec<Option<Vec<String>>> = points.iter().map(|v| design_breaks(plan, &v.name, forms)).collect();
             let ranked = |only: bool| {
-                points
-                    .iter()
-                    .copied()
-                    .filter(|v| !only || admissible(v))
-                    .filter_map(|v| mean(v).map(|m| (v, m)))
+                (0..points.len())
+                    .filter(|k| !only || breaks[*k].as_ref().is_none_or(|b| b.is_empty()))
+                    .filter_map(|k| mean(points[k]).map(|m| (k, m)))
                     .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(v, _)| v)
+                    .map(|(k, _)| k)
             };
-            let best = ranked(true).or_else(|| ranked(false)).unwrap_or(points[0]);
+            let best_k = ranked(true).or_else(|| ranked(false)).unwrap_or(0);
+            let best = points[best_k];
             let per_form = forms
                 .iter()
                 .map(|p| {
@@ -218,7 +213,7 @@ fn concepts<'a>(plan: &'a Plan, forms: &[&'a Part]) -> Vec<ConceptAnswer<'a>> {
                 points: points.len(),
                 forms: per_form,
                 verdict: verdict(&best.name, forms),
-                breaks: design_breaks(plan, &best.name, forms),
+                breaks: breaks[best_k].clone(),
             }
         })
         .collect()

@@ -1,12 +1,11 @@
 //! The design map of an optimisation: the objective and each constraint
 //! over the first two variables (the others at the best design), as the
-//! surrogates fitted to every design run predict them
-//! ([`crate::study::analysis::global::fit`], the global search's own
-//! model), with the feasible region (every constraint predicted to hold
+//! surrogates fitted to every design computed predict them (the global
+//! search's own model, fitted once in [`Found`]), with the feasible region (every constraint predicted to hold
 //! with probability ≥ 1/2), the designs run, the optimum and the study's
 //! concepts as written marked; `design_map.csv` holds the same grid.
 
-use crate::study::analysis::global::{fit, to_unit};
+use crate::study::analysis::global::to_unit;
 use crate::study::analysis::optimize::search_problem;
 use crate::study::expand::optimize::Optimize;
 use crate::study::expand::{Plan, BASELINE};
@@ -47,12 +46,10 @@ pub fn map(opt: &Optimize, s: &Found) -> Option<DesignMap> {
         return None;
     }
     let problem = search_problem(opt, 1);
-    let evaluations: Vec<crate::study::analysis::minimize::Evaluation> =
-        s.designs.iter().map(|d| d.evaluation()).collect();
-    if evaluations.iter().filter(|e| e.objective.is_finite()).count() < 3 {
+    if s.designs.iter().filter(|d| d.value.objective.is_finite()).count() < 3 {
         return None;
     }
-    let sur = fit(&problem, &evaluations, false);
+    let sur = s.surrogates.as_ref()?;
     let gp = sur.objective.as_ref()?;
     let (vx, vy) = (&opt.variables[0], &opt.variables[1]);
     let xs = linspace(vx.low, vx.high, MAP_X);

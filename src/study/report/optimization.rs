@@ -35,6 +35,9 @@ pub struct Found {
     pub baseline: crate::study::analysis::minimize::Value,
     /// The global search's surrogate at the best design.
     pub prediction: Option<Prediction>,
+    /// The surrogates fitted to the designs computed (the global search's
+    /// answer and the design map read them; none for COBYLA over one variable).
+    pub surrogates: Option<crate::study::analysis::global::Surrogates>,
 }
 
 /// The surrogate's prediction of the objective at a design, m/s²: its mean
@@ -52,20 +55,22 @@ pub struct Prediction {
 pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
     let designs = designs(plan, opt, results);
     let evaluations: Vec<Evaluation> = designs.iter().map(|d| d.evaluation()).collect();
-    let best = chosen(opt, &evaluations);
+    // the surrogates fitted once: the global search's answer, its prediction and the design map read them
+    let problem = search_problem(opt, 1);
+    let surrogates = (opt.method == Method::Global || opt.variables.len() >= 2)
+        .then(|| crate::study::analysis::global::fit(&problem, &evaluations, false));
+    let best = chosen(opt, &evaluations, surrogates.as_ref());
     let ties = best.map_or(vec![], |b| ties_of(&evaluations, b));
-    let prediction = match (opt.method, best) {
-        (Method::Global, Some(b)) => {
-            let problem = search_problem(opt, 1);
-            let s = crate::study::analysis::global::fit(&problem, &evaluations, false);
-            s.objective.map(|g| {
-                let u = crate::study::analysis::global::to_unit(&evaluations[b].x, &problem.bounds);
-                let (m, sd) = g.predict(&u);
-                Prediction {
-                    mean: m,
-                    sd,
-                    nugget_sd: g.nugget_sd(),
-                }
+    let prediction = match (opt.method, best, surrogates.as_ref().and_then(|s| s.objective.as_ref())) {
+        (Method::Global, Some(b), Some(g)) => {
+            let (m, sd) = g.predict(&crate::study::analysis::global::to_unit(
+                &evaluations[b].x,
+                &problem.bounds,
+            ));
+            Some(Prediction {
+                mean: m,
+                sd,
+                nugget_sd: g.nugget_sd(),
             })
         }
         _ => None,
@@ -77,6 +82,7 @@ pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
         best,
         ties,
         prediction,
+        surrogates,
     }
 }
 
