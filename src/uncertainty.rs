@@ -109,6 +109,13 @@ pub fn mean_sd(values: &[f64]) -> Option<(f64, f64)> {
     Some((mean, (ss / (n as f64 - 1.0)).sqrt()))
 }
 
+/// A standard normal draw by Box–Muller from two uniforms in (0, 1] (the
+/// first for the radius, the second for the angle).
+pub fn standard_normal(rng: &mut impl rand::Rng) -> f64 {
+    let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
 /// A configuration's value from its replicas: the mean, the standard error
 /// sd/√R with R − 1 degrees of freedom.
 pub fn of_replicas(values: &[f64]) -> Option<Interval> {

@@ -212,20 +212,19 @@ pub fn prediction_p_value(
     let mut order: Vec<usize> = (0..n).collect();
     let mut rest: Vec<f64> = Vec::with_capacity(n);
     let mut hits = 0usize;
+    let mut out = vec![false; operators];
     for _ in 0..draws {
         for i in 0..operators {
             let j = rng.random_range(i..n);
             order.swap(i, j);
         }
-        let mut out = vec![false; operators];
+        out.fill(false);
         for k in 0..3 {
             rest.clear();
             rest.extend(order[operators..].iter().map(|&p| people[p][k]));
             let band = PredictionBand::of(&rest, u_num[k])?;
             for (o, &p) in order[..operators].iter().enumerate() {
-                // a standard normal by Box–Muller from two uniforms in (0, 1]
-                let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
-                let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                let z = crate::uncertainty::standard_normal(&mut rng);
                 let m = people[p][k] * (1.0 + u_d_pct / 100.0 * z);
                 out[o] |= !band.admits(m, from_pct(m, u_d_pct));
             }

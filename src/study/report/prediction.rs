@@ -180,26 +180,24 @@ pub fn of(
             (m.name.clone(), d.g, inside)
         })
         .collect();
-    let outside = measured
-        .iter()
-        .filter(|(_, _, inside)| inside.iter().any(|i| !*i))
-        .count();
-    let p = prediction_p_value(
+    let mut prediction = FormPrediction {
+        bands,
+        measured,
+        u_d_pct: study.measurement_uncertainty_pct,
+        p: None,
+        failed,
+    };
+    let (outside, operators) = prediction.operators_outside();
+    prediction.p = prediction_p_value(
         &people,
         u,
         study.measurement_uncertainty_pct,
-        measured.len(),
+        operators,
         outside,
         PREDICTION_TEST_DRAWS,
         1,
     );
-    Some(FormPrediction {
-        bands,
-        measured,
-        u_d_pct: study.measurement_uncertainty_pct,
-        p,
-        failed,
-    })
+    Some(prediction)
 }
 
 /// The table of the forms' predictions: per form and axis the median, the

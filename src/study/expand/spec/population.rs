@@ -118,9 +118,7 @@ impl People {
                 let mut u = |(a, b): (f64, f64)| if a == b { a } else { rng.random_range(a..=b) };
                 let grip = u(self.grip_force_n);
                 let push = u(self.push_force_n);
-                // a standard normal by Box–Muller from two uniforms in (0, 1]
-                let (u1, u2): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
-                let normal = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+                let normal = crate::uncertainty::standard_normal(&mut rng);
                 let factor = (crate::arm::SUBJECT_SIGMA_LN * normal).exp().clamp(lo, hi);
                 // rounded (forces to 0.01 N, the factor to 1e-4), so that a
                 // platform's last digit of ln, cos and exp does not change the
