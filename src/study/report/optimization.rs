@@ -57,7 +57,10 @@ pub fn searched(plan: &Plan, opt: &Optimize, results: &[RunResult]) -> Found {
     let evaluations: Vec<Evaluation> = designs.iter().map(|d| d.evaluation()).collect();
     // the surrogates fitted once: the global search's answer, its prediction and the design map read them
     let problem = search_problem(opt, 1);
-    let surrogates = (opt.method == Method::Global || opt.variables.len() >= 2)
+    // (beyond the global search's largest number of designs a fit would take hours: a COBYLA search that
+    // long gets no design map)
+    let surrogates = ((opt.method == Method::Global || opt.variables.len() >= 2)
+        && evaluations.len() <= crate::study::expand::optimize::MAX_GLOBAL_DESIGNS)
         .then(|| crate::study::analysis::global::fit(&problem, &evaluations, false));
     let best = chosen(opt, &evaluations, surrogates.as_ref());
     let ties = best.map_or(vec![], |b| ties_of(&evaluations, b));
