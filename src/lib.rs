@@ -11,6 +11,7 @@ pub mod declaration;
 pub mod error;
 pub mod hold;
 pub mod lanes;
+pub mod mechanism;
 pub mod metrics;
 pub mod model;
 pub mod params;

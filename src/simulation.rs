@@ -205,6 +205,8 @@ pub struct Outcome {
     pub spectra: Spectra,
     /// Where the vibration comes from (when the run decomposed it, [`run_paths`]).
     pub paths: Option<Vec<PathContribution>>,
+    /// Its vibration, paths and mounts by order of the blow rate (with `paths`).
+    pub orders: Option<crate::mechanism::RunOrders>,
 }
 
 /// One transfer path's contribution to the sensor's Wh-weighted vibration
@@ -232,6 +234,7 @@ pub struct PathContribution {
 struct PathsObserver {
     total: MetricsObserver,
     paths: Vec<MetricsStream>,
+    mounts: Vec<crate::mechanism::MountStreams>,
     dot: [[f64; 3]; crate::model::transfer::NPATHS],
     total_sq: [f64; 3],
     seen: u64,
@@ -261,6 +264,15 @@ impl Observer for PathsObserver {
                     d[k] += wp[k] * w[k];
                 }
             }
+        }
+    }
+
+    #[inline(always)]
+    fn observe_mounts(&mut self, i: u64, signals: &crate::model::MountSignals) {
+        for m in &mut self.mounts {
+            let [force, drive, blocked, q] = signals[m.named.index];
+            m.forces.push(i, [force, drive, blocked]);
+            m.deflection.push(i, [q, 0.0, 0.0]);
         }
     }
 }
@@ -307,19 +319,37 @@ pub fn run_paths(params: &Params, cfg: &MetricsConfig, daily_hours: f64) -> Resu
     let paths = (0..crate::model::transfer::NPATHS)
         .map(|_| stream_for(params, &model, cfg))
         .collect::<Result<Vec<_>, _>>()?;
+    let mounts = crate::model::mounts::NamedMount::of(params)
+        .into_iter()
+        .map(|named| {
+            Ok(crate::mechanism::MountStreams {
+                named,
+                forces: stream_for(params, &model, cfg)?,
+                deflection: stream_for(params, &model, cfg)?,
+            })
+        })
+        .collect::<Result<Vec<_>, SimError>>()?;
     let mut obs = PathsObserver {
         total,
         paths,
+        mounts,
         dot: [[0.0; 3]; crate::model::transfer::NPATHS],
         total_sq: [0.0; 3],
         seen: 0,
     };
     let summary = simulate(&model, &mut obs)?;
+    let orders = crate::mechanism::run_orders(
+        summary.tightening.blow_rate_hz,
+        &obs.total.stream,
+        &obs.paths,
+        &obs.mounts,
+    );
     let paths = std::mem::take(&mut obs.paths);
     // the run's own metrics first, as before: their error is the one to report
     let contributions = obs.contributions(paths, daily_hours);
     let mut outcome = finish(params, summary, obs.total.stream.finish(daily_hours))?;
     outcome.paths = Some(contributions.map_err(|e| window_error(params, e))?);
+    outcome.orders = Some(orders);
     Ok(outcome)
 }
 
@@ -387,6 +417,7 @@ fn finish(
         metrics,
         spectra,
         paths: None,
+        orders: None,
     })
 }
 

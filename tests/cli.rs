@@ -1548,6 +1548,92 @@ fn sensitivity_designs_write_their_samples_and_indices() {
     assert!(stderr_of(&a).contains("levels = 5") && stderr_of(&a).contains("even"));
 }
 
+// ------------------------------------------------- why the concepts work
+
+/// The single-degree-of-freedom force transmissibility (Den Hartog 1956, §2.8).
+fn sdof(f: f64, fn_hz: f64, zeta: f64) -> f64 {
+    let r = f / fn_hz;
+    let d = 2.0 * zeta * r;
+    ((1.0 + d * d) / ((1.0 - r * r).powi(2) + d * d)).sqrt()
+}
+
+#[test]
+fn the_orders_and_the_mounts_reach_the_report_and_agree_with_a_single_degree_of_freedom() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::copy(data("orders.ron"), dir.path().join("orders.ron")).unwrap();
+    let out = dir.path().join("orders");
+    run_fresh(dir.path().join("orders.ron"), &out).success();
+    // at every run, band and axis the paths sum to the sensor's own Wh RMS
+    let (h, rows) = csv_rows(&out.join("orders.csv"));
+    let mut sensor: std::collections::BTreeMap<(String, String, String), f64> = Default::default();
+    let mut sums: std::collections::BTreeMap<(String, String, String), f64> = Default::default();
+    for r in &rows {
+        let key = (
+            cell(&h, r, "variant").to_string(),
+            cell(&h, r, "order").to_string(),
+            cell(&h, r, "axis").to_string(),
+        );
+        let v: f64 = cell(&h, r, "wh_rms_ms2").parse().unwrap();
+        if cell(&h, r, "source") == "sensor" {
+            sensor.insert(key, v);
+        } else {
+            *sums.entry(key).or_default() += v;
+        }
+    }
+    assert!(sensor.len() > 40, "{}", sensor.len());
+    for (k, total) in &sensor {
+        let sum = sums[k];
+        assert!(
+            (sum - total).abs() <= 1e-9 * total.abs().max(1e-12),
+            "{k:?}: paths {sum}, sensor {total}"
+        );
+    }
+    // each mount: the transmissibility by order and the fitted resonance
+    // against the estimate from its stiffness and the inertia it carries
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let carried = [
+        ("carrier isolator", 0.25 + 0.18, 40.0, 0.2),
+        ("axial absorber", 0.2, 42.0, 0.1),
+        ("roll absorber", 3e-3, 40.0, 0.1),
+        // the spring hand has no skin on the handle: it carries the handle alone
+        ("isolated handle x", 0.3, 60.0, 0.2),
+        ("isolated handle y", 0.3, 50.0, 0.2),
+        ("isolated handle z", 0.3, 70.0, 0.2),
+    ];
+    let (h, rows) = csv_rows(&out.join("mounts.csv"));
+    for (mount, m, hz, zeta) in carried {
+        let k = m * (two_pi * hz).powi(2);
+        let fn_hz = (k / m).sqrt() / two_pi;
+        let of: Vec<&Vec<String>> = rows.iter().filter(|r| cell(&h, r, "mount") == mount).collect();
+        assert!(!of.is_empty(), "{mount}");
+        let num = |r: &Vec<String>, c: &str| cell(&h, r, c).parse::<f64>().unwrap();
+        for r in &of {
+            assert!((num(r, "stiffness") / k - 1.0).abs() < 1e-9, "{mount}");
+            let f = num(r, "fitted_resonance_hz");
+            assert!(
+                (f / fn_hz - 1.0).abs() < 0.05,
+                "{mount}: resonance {f} Hz against {fn_hz}"
+            );
+            if num(r, "order").fract() == 0.0 && num(r, "order") <= 3.0 {
+                let t = num(r, "transmissibility");
+                let want = sdof(num(r, "hz"), fn_hz, zeta);
+                assert!(
+                    (t / want - 1.0).abs() < 0.05,
+                    "{mount} at {}: {t} against {want}",
+                    num(r, "hz")
+                );
+            }
+        }
+    }
+    let md = read(&out.join("report.md"));
+    assert!(md.contains("## Why the concepts work"), "{md}");
+    assert!(
+        md.contains("The carrier isolator (`mitigation.isolator_hz` = 40 Hz"),
+        "{md}"
+    );
+    assert!(md.contains("transmissibility") && md.contains("blocked force"));
+}
+
 // ------------------------------------------------- where the vibration comes from
 
 #[test]

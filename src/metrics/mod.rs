@@ -15,6 +15,7 @@
 pub mod bands;
 pub mod batch_means;
 pub mod filters;
+pub mod orders;
 pub mod spectrum;
 
 use crate::error::MetricsError;
@@ -724,6 +725,19 @@ impl MetricsStream {
     #[inline(always)]
     pub fn mark_cycle(&mut self) {
         self.mark_cycles(true);
+    }
+
+    /// The window's low-passed channel per axis, as the spectra read it, as
+    /// complex spectra ([`orders::ComplexSpectrum`]), with the low-pass's
+    /// gain at a frequency (to undo it).
+    pub fn channel_spectra(&self) -> ([orders::ComplexSpectrum; 3], impl Fn(f64) -> f64) {
+        let fs = self.proc_fs / self.spec_decim as f64;
+        let lp = Butterworth4::new(self.cfg.lowpass_hz, self.proc_fs);
+        let proc_fs = self.proc_fs;
+        (
+            std::array::from_fn(|c| orders::ComplexSpectrum::of(&self.spec[c], fs)),
+            move |f| lp.magnitude(f, proc_fs),
+        )
     }
 
     /// Closes the record: RMS values, a_hv, exposure for `daily_hours`,

@@ -4,7 +4,10 @@
 //! [`PerLane`] makes single-run observers one lane observer. Observers watch
 //! the steps; they do not change how the model steps.
 
-use super::{transfer, StepRecord};
+use super::{mounts, transfer, StepRecord};
+
+/// Every mount's signals at a step ([`mounts`]).
+pub type MountSignals<T = f64> = [[T; mounts::SIGNALS]; mounts::MOUNTS];
 use crate::lanes::{Mask, Real};
 
 /// Receives every step of a simulation.
@@ -23,6 +26,11 @@ pub trait Observer {
     /// step `i` (see [`LaneObserver::observe_paths`]); by default ignored.
     #[inline(always)]
     fn observe_paths(&mut self, _i: u64, _contributions: &[[f64; 3]; transfer::NPATHS]) {}
+
+    /// The mounts' signals at step `i` (see [`LaneObserver::observe_mounts`]);
+    /// by default ignored.
+    #[inline(always)]
+    fn observe_mounts(&mut self, _i: u64, _signals: &MountSignals) {}
 }
 
 impl Observer for () {
@@ -48,6 +56,11 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.observe_paths(i, c);
         self.1.observe_paths(i, c);
     }
+    #[inline(always)]
+    fn observe_mounts(&mut self, i: u64, m: &MountSignals) {
+        self.0.observe_mounts(i, m);
+        self.1.observe_mounts(i, m);
+    }
 }
 
 impl<O: Observer> Observer for &mut O {
@@ -62,6 +75,10 @@ impl<O: Observer> Observer for &mut O {
     #[inline(always)]
     fn observe_paths(&mut self, i: u64, c: &[[f64; 3]; transfer::NPATHS]) {
         (**self).observe_paths(i, c);
+    }
+    #[inline(always)]
+    fn observe_mounts(&mut self, i: u64, m: &MountSignals) {
+        (**self).observe_mounts(i, m);
     }
 }
 
@@ -79,6 +96,11 @@ pub trait LaneObserver<T: Real> {
     /// records the paths ([`Model::with_paths`](super::Model::with_paths)).
     #[inline(always)]
     fn observe_paths(&mut self, _i: u64, _contributions: &[[T; 3]; transfer::NPATHS], _live: T::Mask) {}
+
+    /// The mounts' signals at step `i` ([`mounts`]), right after
+    /// [`LaneObserver::observe_paths`], when the model records the paths.
+    #[inline(always)]
+    fn observe_mounts(&mut self, _i: u64, _signals: &MountSignals<T>, _live: T::Mask) {}
 
     /// The lanes' runs have ended (an observer that holds lane state hands
     /// each run its own here).
@@ -133,6 +155,14 @@ impl<T: Real, O: Observer> LaneObserver<T> for PerLane<'_, O> {
         for (l, o) in self.0.iter_mut().enumerate() {
             if live.lane(l) {
                 o.observe_paths(i, &c.map(|p| p.map(|v| v.lane(l))));
+            }
+        }
+    }
+    #[inline(always)]
+    fn observe_mounts(&mut self, i: u64, m: &MountSignals<T>, live: T::Mask) {
+        for (l, o) in self.0.iter_mut().enumerate() {
+            if live.lane(l) {
+                o.observe_mounts(i, &m.map(|e| e.map(|v| v.lane(l))));
             }
         }
     }

@@ -252,6 +252,7 @@ fn simulate_with<T: Real, O: LaneObserver<T>, S: Step<T>, const L: usize>(
         obs.observe_lanes(i, &rec, live);
         if let Some(r) = &mut receivers {
             obs.observe_paths(i, &r.step(model, &s), live);
+            obs.observe_mounts(i, &s.mount_rec, live);
         }
         // outside strike events (and after the step that ended one, which
         // closed its blow) a step changes no lane's tally: only the live

@@ -97,6 +97,10 @@ pub struct State<T: Real = f64> {
     /// step, N and N m, when the model records them ([`Model::with_paths`];
     /// zeros otherwise). See [`transfer`].
     pub path_q: [[T; transfer::ROWS]; transfer::NPATHS],
+    /// Each mount's signals at the step, when the model records its paths
+    /// ([`super::mounts`]: mount force, drive, blocked force, deflection; 0
+    /// for an element the configuration has not).
+    pub mount_rec: [[T; super::mounts::SIGNALS]; super::mounts::MOUNTS],
     /// Revolution counters of the code [`n_ham`, `n_anv`, `n_anv2`].
     pub n_rev: [T; 3],
     /// Strike events in progress at the two teeth [`imp_event1`, `imp_event2`].
@@ -255,6 +259,7 @@ impl<T: Real> Model<T> {
             arm_x: [[z; crate::arm::MAX_MASSES]; 3],
             arm_v: [[z; crate::arm::MAX_MASSES]; 3],
             path_q: [[z; transfer::ROWS]; transfer::NPATHS],
+            mount_rec: [[z; super::mounts::SIGNALS]; super::mounts::MOUNTS],
             onset_speed: [z; 2],
             n_rev: [T::splat(1.0); 3],
             impact_event: [T::Mask::splat(false); 2],

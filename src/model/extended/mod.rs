@@ -127,6 +127,9 @@ pub(super) struct Extended<T: Real = f64> {
     /// The mass matrix's row of the housing's z (total axial momentum).
     z_row: [T; N],
     pub(super) carrier: Option<SpringDamper<T>>,
+    /// The mass matrix's diagonal at the carrier's deflection (carrier and
+    /// hammer), kg: the carrier isolator's body as a mount ([`super::mounts`]).
+    carrier_inertia: T,
     /// The carrier mount's preload, N: with a floating anvil and a work the
     /// operator's push, the mean load the mount carries in operation (the
     /// floor is on the anvil, the spring's seat on the carrier, and the cam
@@ -145,6 +148,9 @@ pub(super) struct Extended<T: Real = f64> {
     skin: [T; 3],
     /// An isolated handle's axial mass with the skin on it, kg (its entry of the mass matrix).
     handle_z_mass: T,
+    /// The mass matrix's diagonal at the isolated handle's x, y, z (handle
+    /// and skin), kg: the handle's body as a mount ([`super::mounts`]).
+    handle_inertia: [T; 3],
     /// The receiver of the path contributions (`super::transfer`): the inverse
     /// of the mass matrix's block of the housing and the handle
     /// ([`super::transfer::RECEIVER`] rows and columns), and the block coupling
@@ -323,6 +329,7 @@ impl Extended {
             carrier: inertias
                 .carrier_mass
                 .map(|mc| SpringDamper::tuned(mc + model.m_ham, mi.isolator_hz, mi.isolator_zeta)),
+            carrier_inertia: m[(CARRIER, CARRIER)],
             carrier_preload: if floating && inertias.carrier_mass.is_some() && p.work.stiffness_n_per_m > 0.0 {
                 // the mean load it carries in operation: the push and the
                 // weight towards the work, which the work returns through anvil
@@ -347,6 +354,7 @@ impl Extended {
             arm,
             skin: inertias.skin_mass.unwrap_or([0.0; 3]),
             handle_z_mass: m[(HANDLE[2], HANDLE[2])],
+            handle_inertia: HANDLE.map(|i| m[(i, i)]),
             receiver_inv: receiver_inverse(&m)?,
             receiver_mech: std::array::from_fn(|i| [MOT, HAM, CARRIER].map(|j| m[(transfer::RECEIVER[i], j)])),
             absorber: (mi.absorber_inertia_kgm2 > 0.0).then(|| {
@@ -470,6 +478,7 @@ impl<T: Real> Extended<T> {
             m_inv: matrix(&|e| &e.m_inv),
             z_row: std::array::from_fn(|j| g(&|e| e.z_row[j])),
             carrier: x.carrier.map(|_| sd(&|e| e.carrier.expect("one structure"))),
+            carrier_inertia: g(&|e| e.carrier_inertia),
             carrier_preload: g(&|e| e.carrier_preload),
             axial_absorber: x.axial_absorber.map(|_| {
                 let a = |e: &Extended| e.axial_absorber.expect("one structure");
@@ -504,6 +513,7 @@ impl<T: Real> Extended<T> {
             }),
             skin: std::array::from_fn(|k| g(&|e| e.skin[k])),
             handle_z_mass: g(&|e| e.handle_z_mass),
+            handle_inertia: std::array::from_fn(|k| g(&|e| e.handle_inertia[k])),
             receiver_inv: std::array::from_fn(|i| std::array::from_fn(|j| g(&|e| e.receiver_inv[i][j]))),
             receiver_mech: std::array::from_fn(|i| std::array::from_fn(|j| g(&|e| e.receiver_mech[i][j]))),
             anvil: x.anvil.map(|a0| {

@@ -8,8 +8,8 @@
 
 use super::{AnvilAxial, AxialAbsorber, Extended, SpringDamper};
 use crate::model::inertia::{CARRIER, HAM, HANDLE, MOT, N, PITCH, ROLL, X, Y, YAW, Z};
-use crate::model::published::{contact, sign, Rates};
-use crate::model::{transfer, Mask, Model, Real, State, StepRecord};
+use crate::model::published::{contact, sign, Rates, Velocities};
+use crate::model::{mounts, transfer, Mask, Model, Real, State, StepRecord};
 
 impl<T: Real> AxialAbsorber<T> {
     /// Its force on the housing along +z, N, for the velocity of the
@@ -334,6 +334,62 @@ impl<T: Real> Model<T> {
                 l_cg: self.l_cg,
                 lag_h: self.lag_h,
             });
+            // the elements as mounts: the carrier on the spindle axis, the
+            // axial absorber on it, the roll absorber about the roll axis
+            let a_axis = a[Z] + self.l_cg * a[PITCH];
+            if let Some(c) = x.carrier {
+                s.mount_rec[mounts::CARRIER_ISOLATOR] = mounts::signals(
+                    c.force(s.q_iso, s.v_carrier),
+                    x.carrier_inertia,
+                    a[CARRIER],
+                    a_axis,
+                    s.q_iso,
+                );
+            }
+            if let Some(ax) = x.axial_absorber {
+                s.mount_rec[mounts::AXIAL_ABSORBER] = mounts::signals(
+                    f_axial_absorber,
+                    ax.mass,
+                    -f_axial_absorber * ax.inv_mass - a_axis,
+                    a_axis,
+                    s.axial_absorber_q,
+                );
+            }
+            if x.handle.is_some() {
+                // the grip point's acceleration: its velocity's map applied to the rates' rates
+                let acc = Velocities {
+                    v_cg: a[Z],
+                    w_cg: a[ROLL],
+                    w_y: a[PITCH],
+                    vtran_cg: a[X],
+                    vvert_cg: a[Y],
+                    w_vert: a[YAW],
+                    w_mot: zero,
+                    w_ham: zero,
+                    w_anv: zero,
+                };
+                let a_grip = self.grip_point_velocity(&acc);
+                for k in 0..3 {
+                    // the mount's deflection is the grip point's less the handle's
+                    s.mount_rec[mounts::HANDLE[k]] = mounts::signals(
+                        -f_body[k],
+                        x.handle_inertia[k],
+                        a[HANDLE[k]] - a_grip[k],
+                        a_grip[k],
+                        -s.handle_q[k],
+                    );
+                }
+            }
+            if let Some((_, inv_j)) = x.absorber {
+                // the twist is the housing's less the absorber's
+                s.mount_rec[mounts::ROLL_ABSORBER] = mounts::signals(
+                    -tau_absorber,
+                    T::splat(1.0) / inv_j,
+                    tau_absorber * inv_j - a[ROLL],
+                    a[ROLL],
+                    -s.absorber_twist,
+                );
+            }
         }
         // the socket drives the joint; the joint's reaction goes to the workpiece
         let (tau_socket, w_joint) = x.joint.map_or((zero, zero), |j| {

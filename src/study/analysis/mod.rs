@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod changes;
 pub mod global;
 pub mod measure;
+pub mod mechanism;
 pub mod minimize;
 pub mod optimize;
 pub mod pareto;

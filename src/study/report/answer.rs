@@ -81,25 +81,9 @@ fn metric_words(m: crate::simulation::TighteningMetric) -> &'static str {
     }
 }
 
-/// A swept value: plain up to 1e5, else in powers of ten (`2e7`).
-fn value(x: f64) -> String {
-    if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
-        format!("{x:e}")
-    } else {
-        fmt::shortest(x)
-    }
-}
-
 /// The swept values of a sweep point, `isolator_hz = 40`.
 fn point_label(v: &VariantInfo) -> String {
-    v.swept
-        .iter()
-        .map(|(p, x)| {
-            let leaf = p.as_str().rsplit('.').next().unwrap_or(p.as_str());
-            format!("{leaf} = {}", value(*x))
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
+    fmt::point(&v.swept)
 }
 
 /// The study's design constraints variant `variant` breaks in `forms`, for

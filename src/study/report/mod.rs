@@ -13,6 +13,7 @@ pub mod design_map;
 pub mod document;
 mod figures;
 pub mod forms;
+pub mod mechanism;
 pub mod optimization;
 pub mod plots;
 pub mod prediction;
@@ -178,6 +179,10 @@ fn write_run_tables(
     if let Some((mut paths, mut bands)) = crate::study::analysis::transfer::frames(results)? {
         tables::write_csv(&mut paths, &dir.join(names::PATHS_CSV))?;
         tables::write_csv(&mut bands, &dir.join(names::PATH_BANDS_CSV))?;
+    }
+    if let Some((mut orders, mut mounts)) = crate::study::analysis::mechanism::frames(results)? {
+        tables::write_csv(&mut orders, &dir.join(names::ORDERS_CSV))?;
+        tables::write_csv(&mut mounts, &dir.join(names::MOUNTS_CSV))?;
     }
     Ok(runs)
 }
@@ -355,6 +360,10 @@ fn insert_paths(
             .find_map(|h| doc.sections.iter().position(|s| s.heading == *h))
             .map_or(0, |i| i + 1);
         doc.sections.insert(at, s);
+        // why the concepts work, right after where the vibration comes from
+        if let Some(m) = mechanism::section(results, shown) {
+            doc.sections.insert(at + 1, m);
+        }
     }
 }
 

@@ -119,6 +119,7 @@ fn result(
                 errors,
                 replicas,
                 paths: o.paths,
+                orders: o.orders,
             })),
             Err(e) => Outcome::Failed { reason: e.to_string() },
         },

@@ -48,6 +48,8 @@ pub struct Computed {
     pub replicas: Option<Replicas>,
     /// Where the vibration comes from, when the study asked (`paths: true`).
     pub paths: Option<Vec<crate::simulation::PathContribution>>,
+    /// Its vibration, paths and mounts by order of the blow rate (with `paths`).
+    pub orders: Option<crate::mechanism::RunOrders>,
 }
 
 /// Everything a study keeps of one run.
@@ -158,6 +160,8 @@ struct StoredRun {
     replicas: Option<Replicas>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     paths: Option<Vec<crate::simulation::PathContribution>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    orders: Option<crate::mechanism::RunOrders>,
     wall_s: f64,
     #[serde(default)]
     cached: bool,
@@ -165,7 +169,7 @@ struct StoredRun {
 
 impl From<RunResult> for StoredRun {
     fn from(r: RunResult) -> Self {
-        let (status, metrics, spectra, summary, errors, replicas, paths) = match r.outcome {
+        let (status, metrics, spectra, summary, errors, replicas, paths, orders) = match r.outcome {
             Outcome::Computed(c) => {
                 let c = *c;
                 (
@@ -176,9 +180,19 @@ impl From<RunResult> for StoredRun {
                     c.errors,
                     c.replicas,
                     c.paths,
+                    c.orders,
                 )
             }
-            Outcome::Failed { reason } => (StoredStatus::Failed { reason }, None, None, None, None, None, None),
+            Outcome::Failed { reason } => (
+                StoredStatus::Failed { reason },
+                None,
+                None,
+                None,
+                None,
+                None,
+                None,
+                None,
+            ),
         };
         StoredRun {
             index: r.index,
@@ -195,6 +209,7 @@ impl From<RunResult> for StoredRun {
             errors,
             replicas,
             paths,
+            orders,
             wall_s: r.wall_s,
             cached: r.cached,
         }
@@ -213,6 +228,7 @@ impl TryFrom<StoredRun> for RunResult {
                     errors: s.errors,
                     replicas: s.replicas,
                     paths: s.paths,
+                    orders: s.orders,
                 })),
                 _ => return Err(format!("run {} is marked ok but lacks its metrics", s.index)),
             },
@@ -266,7 +282,8 @@ pub fn run_hash(spec: &RunSpec, settings: &RunSettings) -> String {
         }
     }
     if spec.paths {
-        h.update(b"paths");
+        // v2: with the orders and the mounts (`crate::mechanism`)
+        h.update(b"paths-v2");
     }
     hex(&h.finalize())
 }

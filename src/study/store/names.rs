@@ -21,6 +21,11 @@ pub const DECLARATION: &str = "declaration.csv";
 /// path and axis, and the paths' one-third-octave bands.
 pub const PATHS_CSV: &str = "paths.csv";
 pub const PATH_BANDS_CSV: &str = "path_bands.csv";
+/// Why a concept works (the same runs): per run, band and axis the sensor
+/// and each path by order of the blow rate; per run, mount and band its
+/// forces and transmissibility.
+pub const ORDERS_CSV: &str = "orders.csv";
+pub const MOUNTS_CSV: &str = "mounts.csv";
 /// Every evaluated design of an optimisation.
 pub const OPTIMIZATION: &str = "optimization.csv";
 /// An optimisation's design map: the surrogates' predictions on a grid of its first two variables.
@@ -37,7 +42,7 @@ pub const MANIFEST: &str = "manifest.json";
 pub const CALIBRATED_HANDS: &str = "calibrated-hands.ron";
 
 /// The fixed data and document files of a report.
-pub const FILES: [&str; 17] = [
+pub const FILES: [&str; 19] = [
     RESULTS,
     OPTIMIZATION,
     DESIGN_MAP,
@@ -52,6 +57,8 @@ pub const FILES: [&str; 17] = [
     SAMPLES,
     PATHS_CSV,
     PATH_BANDS_CSV,
+    ORDERS_CSV,
+    MOUNTS_CSV,
     REPORT_MD,
     REPORT_HTML,
     MANIFEST,

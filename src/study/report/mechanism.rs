@@ -1,0 +1,354 @@
+//! The report's section "Why the concepts work", per form: for each
+//! decomposed configuration against its form's baseline, the sensor's
+//! a_hv by order of the blow rate with the paths that carry it, and for a
+//! concept with a mount its forces, its transmissibility against the
+//! single-degree-of-freedom estimate and its fitted resonance, with a
+//! paragraph that states what the numbers show. Rendered from
+//! `crate::study::analysis::mechanism`'s means; it decides no number.
+
+use crate::model::mounts::MOUNT_INFO;
+use crate::study::analysis::mechanism::{configurations, mount_means, order_means, MountMeans, OrderMeans};
+use crate::study::expand::BASELINE;
+use crate::study::format;
+use crate::study::report::document::{Align, Block, Section, Table, Text};
+use crate::study::run::result::RunResult;
+
+/// Orders shown: the fewest that hold this share of the baseline's and
+/// the concept's a_hv² over the orders, at most [`MAX_ORDERS`].
+const SHOWN_SHARE: f64 = 0.9;
+const MAX_ORDERS: usize = 10;
+/// Paths shown beside the sensor, the largest contributions first.
+const SHOWN_PATHS: usize = 3;
+
+fn n(v: f64, digits: usize) -> String {
+    format::num(Some(v), digits)
+}
+
+fn order_text(o: f64) -> String {
+    format!("{}×", format::trimmed(o, 1))
+}
+
+/// The orders that hold [`SHOWN_SHARE`] of either's a_hv², in order.
+fn shown_orders(base: &OrderMeans, concept: &OrderMeans) -> Vec<f64> {
+    let mut keep: Vec<f64> = vec![];
+    for m in [base, concept] {
+        let total: f64 = m.a_hv.iter().map(|a| a * a).sum();
+        let mut idx: Vec<usize> = (0..m.orders.len()).collect();
+        idx.sort_by(|a, b| m.a_hv[*b].total_cmp(&m.a_hv[*a]));
+        let mut acc = 0.0;
+        for i in idx {
+            if acc >= SHOWN_SHARE * total || keep.len() >= MAX_ORDERS {
+                break;
+            }
+            acc += m.a_hv[i] * m.a_hv[i];
+            if !keep.contains(&m.orders[i]) {
+                keep.push(m.orders[i]);
+            }
+        }
+    }
+    keep.retain(|o| base.orders.contains(o) && concept.orders.contains(o));
+    keep.sort_by(f64::total_cmp);
+    keep
+}
+
+/// A path's contribution to a_hv at the order, m/s² (its share × the order's a_hv).
+fn contribution(m: &OrderMeans, path: &str, order: f64) -> f64 {
+    let Some(j) = m.orders.iter().position(|o| *o == order) else {
+        return 0.0;
+    };
+    m.path_shares
+        .iter()
+        .find(|(p, _)| p == path)
+        .map_or(0.0, |(_, s)| s[j] * m.a_hv[j])
+}
+
+fn at(m: &OrderMeans, order: f64) -> f64 {
+    m.orders.iter().position(|o| *o == order).map_or(0.0, |j| m.a_hv[j])
+}
+
+/// The paths with the largest contributions at the shown orders.
+fn main_paths(base: &OrderMeans, concept: &OrderMeans, orders: &[f64]) -> Vec<String> {
+    let mut size: Vec<(String, f64)> = base
+        .path_shares
+        .iter()
+        .map(|(p, _)| {
+            let s = orders
+                .iter()
+                .map(|o| contribution(base, p, *o).abs().max(contribution(concept, p, *o).abs()))
+                .fold(0.0, f64::max);
+            (p.clone(), s)
+        })
+        .filter(|(_, s)| *s > 0.0)
+        .collect();
+    size.sort_by(|a, b| b.1.total_cmp(&a.1));
+    size.into_iter().take(SHOWN_PATHS).map(|(p, _)| p).collect()
+}
+
+/// The sensor's a_hv by order, baseline against concept, with the main paths.
+fn orders_table(base: &OrderMeans, concept: &OrderMeans, orders: &[f64], paths: &[String]) -> Table {
+    let mut header: Vec<String> = vec![
+        "order".into(),
+        "Hz".into(),
+        "a_hv baseline, m/s²".into(),
+        "concept".into(),
+        "change".into(),
+    ];
+    header.extend(paths.iter().map(|p| format!("{p}: baseline → concept")));
+    let h: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    let align = format!("lrrrr{}", "r".repeat(paths.len()));
+    let mut t = Table::new(&h, &Align::columns(&align));
+    for o in orders {
+        let (b, c) = (at(base, *o), at(concept, *o));
+        let mut row = vec![
+            order_text(*o),
+            n(o * concept.blow_rate_hz, 1),
+            n(b, 3),
+            n(c, 3),
+            if b > 0.0 {
+                format::signed_pct(100.0 * (c / b - 1.0))
+            } else {
+                "–".into()
+            },
+        ];
+        row.extend(paths.iter().map(|p| {
+            format!(
+                "{} → {}",
+                n(contribution(base, p, *o), 3),
+                n(contribution(concept, p, *o), 3)
+            )
+        }));
+        t.row(row);
+    }
+    t
+}
+
+/// A mount's forces and transmissibility by order.
+fn mount_table(m: &MountMeans, orders: &[f64]) -> Table {
+    let unit = MOUNT_INFO
+        .iter()
+        .find(|i| i.name == m.mount.mount)
+        .map_or("N", |i| i.force_unit);
+    let h = [
+        "order".to_string(),
+        "Hz".into(),
+        format!("drive, {unit}"),
+        format!("into the housing, {unit}"),
+        "transmissibility".into(),
+        "SDOF".into(),
+        format!("blocked force, {unit}"),
+        "in operation".into(),
+    ];
+    let h: Vec<&str> = h.iter().map(|s| s.as_str()).collect();
+    let mut t = Table::new(&h, &Align::columns("lrrrrrrr"));
+    for o in m.mount.orders.iter().filter(|x| orders.contains(&x.order)) {
+        t.row(vec![
+            order_text(o.order),
+            n(o.hz, 1),
+            n(o.drive_rms, 2),
+            n(o.mount_rms, 2),
+            n(o.transmissibility, 3),
+            n(o.sdof, 3),
+            o.operating.map_or("–".into(), |_| n(o.blocked_rms, 2)),
+            o.operating.map_or("–".into(), |v| n(v, 3)),
+        ]);
+    }
+    t
+}
+
+/// What a mount's numbers show, in a paragraph.
+fn mount_paragraph(m: &MountMeans) -> String {
+    let x = &m.mount;
+    let info = MOUNT_INFO.iter().find(|i| i.name == x.mount);
+    let (body, k_unit, m_unit) = info.map_or(("its body", "N/m", "kg"), |i| {
+        (i.body, i.stiffness_unit, i.inertia_unit)
+    });
+    let by = |o: f64| x.orders.iter().find(|v| v.order == o);
+    let mut s = format!(
+        "The {} (`{}` = {} Hz, damping ratio {}): stiffness {} {k_unit} carrying {} {m_unit} ({body}); the \
+         single-degree-of-freedom estimate √(k/m)/2π = {} Hz",
+        x.mount,
+        x.field,
+        format::shortest(x.named_hz),
+        format::shortest(x.zeta),
+        n(x.stiffness, 0),
+        n(x.carried, 4),
+        n(x.sdof_hz, 2),
+    );
+    if (x.carried / x.inertia - 1.0).abs() > 1e-9 {
+        s.push_str(&format!(
+            " (the named frequency is the one of {} {m_unit}, the body without what rides on it)",
+            format::shortest(x.inertia)
+        ));
+    }
+    match (x.fitted, m.resonance_hz) {
+        (Some(f), Some((lo, hi))) => s.push_str(&format!(
+            "; fitted to the runs' dynamic stiffness (drive over deflection, {}–{} × the named frequency): {} {k_unit}, \
+             {} {m_unit}, resonance {}–{} Hz over {} operators ({} from the estimate at most).",
+            format::trimmed(crate::mechanism::FIT_BAND.0, 2),
+            format::trimmed(crate::mechanism::FIT_BAND.1, 2),
+            n(f.stiffness, 0),
+            n(f.inertia, 4),
+            n(lo, 2),
+            n(hi, 2),
+            m.operators,
+            format!(
+                "{} %",
+                n(100.0 * ((lo / x.sdof_hz - 1.0).abs().max((hi / x.sdof_hz - 1.0).abs())), 2)
+            ),
+        )),
+        _ => s.push_str("; the runs gave no fit of its dynamic stiffness (the body hardly moved)."),
+    }
+    let cross = x.sdof_hz * std::f64::consts::SQRT_2;
+    s.push_str(&format!(
+        " A mount passes more than it receives below √2 × its resonance ({} Hz) and less above.",
+        n(cross, 1)
+    ));
+    let mut parts = vec![];
+    for o in [0.5, 1.0, 1.5, 2.0, 3.0] {
+        if let Some(v) = by(o) {
+            parts.push(format!(
+                "×{} at {} ({} Hz; SDOF ×{})",
+                n(v.transmissibility, 2),
+                order_text(o),
+                n(v.hz, 1),
+                n(v.sdof, 2)
+            ));
+        }
+    }
+    if !parts.is_empty() {
+        s.push_str(&format!(" The housing receives the drive {}.", parts.join(", ")));
+    }
+    let ops: Vec<String> = [1.0, 2.0, 3.0]
+        .iter()
+        .filter_map(|o| by(*o).and_then(|v| v.operating.map(|t| format!("×{} at {}", n(t, 2), order_text(*o)))))
+        .collect();
+    if !ops.is_empty() {
+        s.push_str(&format!(
+            " Against its blocked force (what the rest of the tool pushes the body with: the force it would put \
+             into a housing held still) the housing receives {} in operation, where the housing moves too.",
+            ops.join(", ")
+        ));
+    }
+    s
+}
+
+/// What the sensor's orders show, in a paragraph.
+fn sensor_paragraph(label: &str, base: &OrderMeans, concept: &OrderMeans, orders: &[f64], paths: &[String]) -> String {
+    let total = |m: &OrderMeans| m.a_hv.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let half = |m: &OrderMeans| {
+        let all: f64 = m.a_hv.iter().map(|a| a * a).sum();
+        let h: f64 = m
+            .orders
+            .iter()
+            .zip(&m.a_hv)
+            .filter(|(o, _)| o.fract() != 0.0)
+            .map(|(_, a)| a * a)
+            .sum();
+        if all > 0.0 {
+            h / all
+        } else {
+            0.0
+        }
+    };
+    let (tb, tc) = (total(base), total(concept));
+    let mut s = format!(
+        "{label}: over the orders from 0.5× to {} Hz the sensor's a_hv is {} m/s² in the baseline and {} m/s² with the \
+         concept ({}); {} and {} of a_hv² lie at the half orders (where every second blow differs).",
+        n(crate::mechanism::MAX_ORDER_HZ, 0),
+        n(tb, 2),
+        n(tc, 2),
+        if tb > 0.0 {
+            format::signed_pct(100.0 * (tc / tb - 1.0))
+        } else {
+            "–".into()
+        },
+        format!("{} %", n(100.0 * half(base), 0)),
+        format!("{} %", n(100.0 * half(concept), 0)),
+    );
+    // the order whose a_hv² changes most, and the path that changes most there
+    if let Some(o) = orders
+        .iter()
+        .max_by(|a, b| {
+            let d = |o: f64| (at(base, o).powi(2) - at(concept, o).powi(2)).abs();
+            d(**a).total_cmp(&d(**b))
+        })
+        .copied()
+    {
+        s.push_str(&format!(
+            " The largest change is at {} ({} Hz): {} → {} m/s²",
+            order_text(o),
+            n(o * concept.blow_rate_hz, 1),
+            n(at(base, o), 3),
+            n(at(concept, o), 3)
+        ));
+        if let Some(p) = paths.iter().max_by(|a, b| {
+            let d = |p: &str| (contribution(base, p, o) - contribution(concept, p, o)).abs();
+            d(a).total_cmp(&d(b))
+        }) {
+            s.push_str(&format!(
+                ", most of it through `{p}` ({} → {} m/s²)",
+                n(contribution(base, p, o), 3),
+                n(contribution(concept, p, o), 3)
+            ));
+        }
+        s.push('.');
+    }
+    s
+}
+
+/// The report's section "Why the concepts work", for the forms `shown`
+/// keeps, when their runs have their orders.
+pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<Section> {
+    let configs: Vec<_> = configurations(results).into_iter().filter(|c| shown(c.form)).collect();
+    let mut sec = Section::new("Why the concepts work");
+    sec.push(Block::Paragraph(Text::from(
+        "Where a concept changes the vibration, by order of the blow rate: each decomposed run's sensor signal and \
+         its transfer paths' contributions (section \"Where the vibration comes from\") in bands half an order wide \
+         centred on the orders 0.5×, 1×, 1.5×, … of the run's blow rate (lines at the whole orders; at the half \
+         orders too where every second blow differs). A path's contribution at an order is the projection of its \
+         Wh-weighted spectrum on the sensor's there, so that at every order the paths sum to the sensor's own \
+         (checked on every run to 1e-9). Means over each configuration's operators (a_hv at an order: the root \
+         mean square over the operators). A mount — the carrier isolator, an axial or a roll absorber, each a body \
+         on a spring-damper in the housing — is read from four signals each step: the force it puts into the \
+         housing (k·q + b·q̇), the force that drives its body relative to the housing (that force plus the body's \
+         inertia times its relative acceleration), the blocked force (what the rest of the tool pushes the body \
+         with) and its deflection. Its transmissibility at an order is the force into the housing over the drive \
+         (the band's RMS ratio), against the single-degree-of-freedom value √(1 + (2ζr)²)/√((1 − r²)² + (2ζr)²) \
+         at r = f/f_n (Den Hartog, Mechanical Vibrations, 1956, §2.8); its stiffness, inertia and resonance are \
+         fitted to its dynamic stiffness (drive over deflection, k − ω²m + jωb) over the runs' spectra. Every \
+         run's numbers are in `orders.csv` and `mounts.csv`.",
+    )));
+    let mut any = false;
+    for c in &configs {
+        if c.variant == BASELINE {
+            continue;
+        }
+        let Some(base) = configs
+            .iter()
+            .find(|b| b.form == c.form && b.variant == BASELINE)
+            .and_then(|b| order_means(&b.runs))
+        else {
+            continue;
+        };
+        let Some(concept) = order_means(&c.runs) else {
+            continue;
+        };
+        any = true;
+        // a swept point's variant name holds its values
+        let mut label = format!("`{}`", c.variant);
+        if !c.form.is_empty() {
+            label.push_str(&format!(", form `{}`", c.form));
+        }
+        let orders = shown_orders(&base, &concept);
+        let paths = main_paths(&base, &concept, &orders);
+        sec.push(Block::Paragraph(Text::from(sensor_paragraph(
+            &label, &base, &concept, &orders, &paths,
+        ))));
+        sec.push(Block::Table(orders_table(&base, &concept, &orders, &paths)));
+        for m in mount_means(&c.runs) {
+            sec.push(Block::Paragraph(Text::from(mount_paragraph(&m))));
+            sec.push(Block::Table(mount_table(&m, &orders)));
+        }
+    }
+    any.then_some(sec)
+}
