@@ -12,11 +12,11 @@
 
 use crate::metrics::filters::wh;
 use crate::metrics::orders::{
-    band_rms, centroid_hz, fit_mount, order_bands, projections, sdof_transmissibility, ComplexSpectrum, MountFit,
-    OrderBand,
+    centroid_hz, fit_mount, h1, line_range, order_bands, projections, range_rms, sdof_transmissibility,
+    ComplexSpectrum, MountFit, OrderBand,
 };
 use crate::metrics::{MetricsStream, Xyz};
-use crate::model::mounts::{NamedMount, MOUNT_INFO};
+use crate::model::mounts::{NamedMount, CARRIER_ISOLATOR, MOUNT_INFO};
 use serde::{Deserialize, Serialize};
 
 /// Highest line analysed, Hz (the Wh weighting falls by 3 dB an octave
@@ -39,6 +39,9 @@ pub struct RunOrders {
     pub paths: Vec<PathOrders>,
     /// The mounts the configuration has, by order.
     pub mounts: Vec<MountOrders>,
+    /// The largest relative miss of the paths' sum against the sensor's RMS
+    /// over the bands and axes with vibration (the decomposition's check).
+    pub closure: f64,
 }
 
 /// One path's contribution by order.
@@ -58,6 +61,9 @@ pub struct MountOrders {
     pub named_hz: f64,
     pub field: String,
     pub zeta: f64,
+    /// The damping ratio on the inertia carried (the tuned damping
+    /// 2ζ·ω·m over 2·√(k·carried)): ζ·√(inertia / carried).
+    pub zeta_carried: f64,
     /// Its stiffness, N/m (N m/rad), the inertia its named frequency is
     /// tuned with and the inertia it carries, kg (kg m²).
     pub stiffness: f64,
@@ -65,12 +71,13 @@ pub struct MountOrders {
     pub carried: f64,
     /// √(stiffness / carried) / 2π, Hz: the single-degree-of-freedom estimate.
     pub sdof_hz: f64,
-    /// Stiffness, inertia and damping fitted to the measured dynamic
-    /// stiffness (drive over deflection) from [`FIT_BAND`] × `named_hz`.
+    /// Stiffness, inertia and damping fitted to the dynamic stiffness
+    /// (drive over deflection) measured at the lines from [`FIT_BAND`] ×
+    /// `named_hz`: the element's own law, read back from the run.
     pub fitted: Option<MountFit>,
     /// The fitted undamped natural frequency, Hz: the measured resonance.
     pub resonance_hz: Option<f64>,
-    /// Per band of [`RunOrders::bands`].
+    /// Per band of [`RunOrders::bands`] with a line in its drive.
     pub orders: Vec<MountOrder>,
 }
 
@@ -78,19 +85,24 @@ pub struct MountOrders {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MountOrder {
     pub order: f64,
-    /// The drive's power-weighted mean frequency in the band, Hz.
+    /// The drive's line in the band (its power-weighted mean frequency
+    /// within [`LINE_HALF_WIDTH_HZ`] of its strongest bin), Hz.
     pub hz: f64,
-    /// RMS in the band of the drive, the force into the housing and the
+    /// RMS at the line of the drive, the force into the housing and the
     /// blocked force, N (N m).
     pub drive_rms: f64,
     pub mount_rms: f64,
     pub blocked_rms: f64,
-    /// Force into the housing over the drive: the measured transmissibility.
+    /// Force into the housing over the drive: the mount's transmissibility
+    /// (its own law: the drive includes the body's inertia, so this is the
+    /// single-degree-of-freedom value of the element as built).
     pub transmissibility: f64,
-    /// The single-degree-of-freedom transmissibility at `hz`.
+    /// The single-degree-of-freedom transmissibility at `hz`, from the
+    /// stiffness, the inertia carried and `zeta_carried`.
     pub sdof: f64,
-    /// Force into the housing over the blocked force (the transmissibility
-    /// in operation, with the housing's own motion); `None` for an absorber.
+    /// The carrier isolator's force into the housing over its blocked force
+    /// (what the mechanism pushes the carrier with): what it passes in
+    /// operation, where the housing moves too; `None` for the other mounts.
     pub operating: Option<f64>,
 }
 
@@ -101,10 +113,21 @@ pub struct MountStreams {
     pub deflection: MetricsStream,
 }
 
-/// The spectra of a stream with its low-pass undone.
+/// The spectra of a stream with its low-pass undone where the low-pass
+/// keeps at least 5 % (weight 0 beyond, as the one-third-octave bands do).
 fn spectra(s: &MetricsStream) -> ([ComplexSpectrum; 3], Box<dyn Fn(f64) -> f64>) {
     let (x, gain) = s.channel_spectra();
-    (x, Box::new(move |f| 1.0 / gain(f).max(1e-12)))
+    (
+        x,
+        Box::new(move |f| {
+            let g = gain(f);
+            if g >= 0.05 {
+                1.0 / g
+            } else {
+                0.0
+            }
+        }),
+    )
 }
 
 /// A run's orders from its sensor's stream, its paths' streams (in the
@@ -117,7 +140,8 @@ pub fn run_orders(
 ) -> RunOrders {
     let (total, unfilter) = spectra(sensor);
     let weight = |f: f64| wh::analog_magnitude(f) * unfilter(f);
-    let max_hz = MAX_ORDER_HZ.min(total[0].df * total[0].bins.len() as f64 / 2.0);
+    // up to the channel's Nyquist frequency
+    let max_hz = MAX_ORDER_HZ.min(total[0].df * total[0].bins.len().saturating_sub(1) as f64);
     let bands = order_bands(blow_rate_hz, max_hz);
     let parts: Vec<[ComplexSpectrum; 3]> = paths.iter().map(|p| p.channel_spectra().0).collect();
     let mut sensor_rms = vec![[0.0; 3]; bands.len()];
@@ -132,7 +156,7 @@ pub fn run_orders(
             }
         }
     }
-    RunOrders {
+    let mut orders = RunOrders {
         blow_rate_hz,
         sensor: sensor_rms.into_iter().map(Xyz::from_array).collect(),
         paths: path_rms
@@ -145,8 +169,15 @@ pub fn run_orders(
             .collect(),
         mounts: mounts.iter().map(|m| mount_orders(m, &bands)).collect(),
         bands,
-    }
+        closure: 0.0,
+    };
+    orders.closure = orders.miss();
+    orders
 }
+
+/// Half-width of a line's window around its strongest bin, Hz: a blow
+/// train's lines are a few tenths of a hertz wide (its rate wanders).
+pub const LINE_HALF_WIDTH_HZ: f64 = 1.0;
 
 fn mount_orders(m: &MountStreams, bands: &[OrderBand]) -> MountOrders {
     let n = m.named;
@@ -154,36 +185,49 @@ fn mount_orders(m: &MountStreams, bands: &[OrderBand]) -> MountOrders {
     let [mount, drive, blocked] = &f;
     let (q, _) = m.deflection.channel_spectra();
     let sdof_hz = (n.stiffness() / n.carried).sqrt() / (2.0 * std::f64::consts::PI);
-    let fitted = fit_mount(&q[0], drive, FIT_BAND.0 * n.hz, FIT_BAND.1 * n.hz);
-    let w = |f: f64| unfilter(f);
+    // the damping the tuning gives (2ζ·ω·m) on the inertia carried
+    let zeta_carried = n.zeta * (n.inertia / n.carried).sqrt();
+    let mut points = vec![];
     let orders = bands
         .iter()
-        .map(|band| {
+        .filter_map(|band| {
+            // at the drive's line in the band
+            let line = line_range(drive, band, LINE_HALF_WIDTH_HZ);
+            let hz = centroid_hz(drive, line.clone())?;
             let (d, t, bl) = (
-                band_rms(drive, band, &w),
-                band_rms(mount, band, &w),
-                band_rms(blocked, band, &w),
+                range_rms(drive, line.clone(), &*unfilter),
+                range_rms(mount, line.clone(), &*unfilter),
+                range_rms(blocked, line.clone(), &*unfilter),
             );
-            let hz = centroid_hz(drive, band);
-            let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
-            MountOrder {
+            if d.is_nan() || d <= 0.0 {
+                return None;
+            }
+            if (FIT_BAND.0 * n.hz..=FIT_BAND.1 * n.hz).contains(&hz) {
+                if let Some(z) = h1(drive, &q[0], line) {
+                    points.push((hz, z));
+                }
+            }
+            Some(MountOrder {
                 order: band.order,
                 hz,
                 drive_rms: d,
                 mount_rms: t,
                 blocked_rms: bl,
-                transmissibility: ratio(t, d),
-                sdof: sdof_transmissibility(hz, sdof_hz, n.zeta),
-                // an absorber's blocked force is zero to rounding
-                operating: (bl > 1e-9 * d).then(|| ratio(t, bl)),
-            }
+                transmissibility: t / d,
+                sdof: sdof_transmissibility(hz, sdof_hz, zeta_carried),
+                // only the carrier has a source of its own (the mechanism):
+                // an absorber's blocked force is zero, a handle's is the hand's pull
+                operating: (n.index == CARRIER_ISOLATOR && bl > 0.0).then(|| t / bl),
+            })
         })
         .collect();
+    let fitted = fit_mount(&points);
     MountOrders {
         mount: MOUNT_INFO[n.index].name.to_string(),
         named_hz: n.hz,
         field: n.field.to_string(),
         zeta: n.zeta,
+        zeta_carried,
         stiffness: n.stiffness(),
         inertia: n.inertia,
         carried: n.carried,
@@ -197,7 +241,7 @@ fn mount_orders(m: &MountStreams, bands: &[OrderBand]) -> MountOrders {
 impl RunOrders {
     /// The largest relative miss, over bands and axes with vibration, of
     /// the paths' sum against the sensor's own RMS.
-    pub fn closure(&self) -> f64 {
+    fn miss(&self) -> f64 {
         let mut worst: f64 = 0.0;
         for (b, s) in self.sensor.iter().enumerate() {
             for k in 0..3 {

@@ -1573,7 +1573,7 @@ fn the_orders_and_the_mounts_reach_the_report_and_agree_with_a_single_degree_of_
             cell(&h, r, "order").to_string(),
             cell(&h, r, "axis").to_string(),
         );
-        let v: f64 = cell(&h, r, "wh_rms_ms2").parse().unwrap();
+        let v: f64 = cell(&h, r, "wh_ms2").parse().unwrap();
         if cell(&h, r, "source") == "sensor" {
             sensor.insert(key, v);
         } else {
@@ -1616,11 +1616,11 @@ fn the_orders_and_the_mounts_reach_the_report_and_agree_with_a_single_degree_of_
             );
             if num(r, "order").fract() == 0.0 && num(r, "order") <= 3.0 {
                 let t = num(r, "transmissibility");
-                let want = sdof(num(r, "hz"), fn_hz, zeta);
+                let want = sdof(num(r, "line_hz"), fn_hz, zeta);
                 assert!(
                     (t / want - 1.0).abs() < 0.05,
                     "{mount} at {}: {t} against {want}",
-                    num(r, "hz")
+                    num(r, "line_hz")
                 );
             }
         }
@@ -1632,6 +1632,11 @@ fn the_orders_and_the_mounts_reach_the_report_and_agree_with_a_single_degree_of_
         "{md}"
     );
     assert!(md.contains("transmissibility") && md.contains("blocked force"));
+    // the decomposition's check is quoted, and no number is missing
+    assert!(md.contains("paths sum to the sensor's own (here within "), "{md}");
+    let section = &md[md.find("## Why the concepts work").unwrap()..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |i| i + 3)];
+    assert!(!section.contains("NaN"), "{section}");
 }
 
 // ------------------------------------------------- where the vibration comes from

@@ -2,8 +2,8 @@
 //! window, power-normalised), the half-order bands of a blow train, the
 //! projection of parts on their total in each band (parts that sum to the
 //! total in time project to the total's RMS, to rounding), the RMS ratio of
-//! two signals per band, and a mount's stiffness, inertia and damping fitted
-//! to its measured dynamic stiffness.
+//! two signals at a band's line, and a mount's stiffness, inertia and
+//! damping fitted to its dynamic stiffness measured at the lines.
 //!
 //! A blow train at f_b has its lines at the whole orders k·f_b; in the
 //! regime where every second blow differs, also at the half orders. The
@@ -84,10 +84,11 @@ pub fn order_bands(blow_hz: f64, max_hz: f64) -> Vec<OrderBand> {
     }
     let half = 0.5 * blow_hz;
     (1..)
-        .map(|j| j as f64 * half)
-        .take_while(|hz| *hz <= max_hz)
-        .map(|hz| OrderBand {
-            order: hz / blow_hz,
+        .map(|j| (0.5 * j as f64, j as f64 * half))
+        .take_while(|(_, hz)| *hz <= max_hz)
+        .map(|(order, hz)| OrderBand {
+            // exact halves, so that bands of runs at other rates match by order
+            order,
             hz,
             lo_hz: hz - 0.5 * half,
             hi_hz: hz + 0.5 * half,
@@ -130,62 +131,78 @@ pub fn projections(
     (rms, parts)
 }
 
-/// The power-weighted mean frequency of `x` in `band`, Hz (the band's line
-/// when `x` has no power there).
-pub fn centroid_hz(x: &ComplexSpectrum, band: &OrderBand) -> f64 {
+/// The bins of `x`'s line in `band`: its strongest bin there and the bins
+/// within `half_width_hz` of it, inside the band (empty for an empty band).
+pub fn line_range(x: &ComplexSpectrum, band: &OrderBand, half_width_hz: f64) -> std::ops::Range<usize> {
+    let r = x.range(band);
+    let Some(peak) = r
+        .clone()
+        .max_by(|a, b| x.bins[*a].norm_sqr().total_cmp(&x.bins[*b].norm_sqr()))
+    else {
+        return r;
+    };
+    let w = (half_width_hz / x.df).round() as usize;
+    peak.saturating_sub(w).max(r.start)..(peak + w + 1).min(r.end)
+}
+
+/// The RMS of `x` over `bins`, each weighted by `weight(f)`.
+pub fn range_rms(x: &ComplexSpectrum, bins: std::ops::Range<usize>, weight: &dyn Fn(f64) -> f64) -> f64 {
+    bins.map(|k| x.bins[k].norm_sqr() * weight(k as f64 * x.df).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The power-weighted mean frequency of `x` over `bins`, Hz (`None` without power).
+pub fn centroid_hz(x: &ComplexSpectrum, bins: std::ops::Range<usize>) -> Option<f64> {
     let (mut p, mut pf) = (0.0, 0.0);
-    for k in x.range(band) {
+    for k in bins {
         let w = x.bins[k].norm_sqr();
         p += w;
         pf += w * k as f64 * x.df;
     }
-    if p > 0.0 {
-        pf / p
-    } else {
-        band.hz
-    }
+    (p > 0.0).then(|| pf / p)
 }
 
-/// A mount's stiffness, inertia and damping fitted to its measured
-/// dynamic stiffness between `lo_hz` and `hi_hz`: per bin the drive over
-/// the deflection, F·conj(X)/|X|², is k − ω²m + jωb for a body of inertia
-/// m on a spring-damper (k, b); its real part is fitted in ω² and its
-/// imaginary part in ω by least squares weighted by |X|² (the bins where
-/// the body moves). `None` with fewer than three bins that move.
-pub fn fit_mount(deflection: &ComplexSpectrum, drive: &ComplexSpectrum, lo_hz: f64, hi_hz: f64) -> Option<MountFit> {
-    let df = drive.df;
-    let n = deflection.bins.len().min(drive.bins.len());
-    let lo = ((lo_hz / df).ceil() as usize).max(1);
-    let hi = ((hi_hz / df).floor() as usize).min(n.saturating_sub(1));
-    // weighted sums for re = k − m·ω² and im = b·ω
-    let (mut sw, mut sx, mut sxx, mut sy, mut sxy, mut sim, mut sww) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    let mut bins = 0;
-    for k in lo..=hi {
-        let x = deflection.bins[k];
-        let w = x.norm_sqr();
-        if w == 0.0 {
-            continue;
-        }
-        bins += 1;
-        let z = drive.bins[k] * x.conj() / w;
-        let om = 2.0 * std::f64::consts::PI * k as f64 * df;
-        let u = om * om;
-        sw += w;
-        sx += w * u;
-        sxx += w * u * u;
-        sy += w * z.re;
-        sxy += w * u * z.re;
-        sim += w * om * z.im;
-        sww += w * om * om;
+/// The H1 estimate of `output / input` over `bins`: Σ Y·conj(U) / Σ |U|²
+/// (`None` without input).
+pub fn h1(output: &ComplexSpectrum, input: &ComplexSpectrum, bins: std::ops::Range<usize>) -> Option<Complex<f64>> {
+    let (mut cross, mut auto) = (Complex::new(0.0, 0.0), 0.0);
+    for k in bins {
+        cross += output.bins[k] * input.bins[k].conj();
+        auto += input.bins[k].norm_sqr();
     }
-    let det = sw * sxx - sx * sx;
-    if bins < 3 || det <= 0.0 {
+    (auto > 0.0).then(|| cross / auto)
+}
+
+/// A mount's stiffness, inertia and damping fitted to its dynamic
+/// stiffness Z = drive / deflection measured at some frequencies (Hz):
+/// for a body of inertia m on a spring-damper (k, b), Z = k − ω²m + jωb;
+/// its real part is fitted in ω² and its imaginary part in ω by ordinary
+/// least squares, each frequency one equation. `None` with fewer than
+/// three frequencies or all at one.
+pub fn fit_mount(points: &[(f64, Complex<f64>)]) -> Option<MountFit> {
+    if points.len() < 3 {
         return None;
     }
-    let slope = (sw * sxy - sx * sy) / det;
-    let k = (sy - slope * sx) / sw;
+    let (mut sx, mut sxx, mut sy, mut sxy, mut sim, mut sww) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (hz, z) in points {
+        let om = 2.0 * std::f64::consts::PI * hz;
+        let u = om * om;
+        sx += u;
+        sxx += u * u;
+        sy += z.re;
+        sxy += u * z.re;
+        sim += om * z.im;
+        sww += om * om;
+    }
+    let n = points.len() as f64;
+    let det = n * sxx - sx * sx;
+    if det <= 1e-9 * n * sxx {
+        return None;
+    }
+    let slope = (n * sxy - sx * sy) / det;
     Some(MountFit {
-        stiffness: k,
+        stiffness: (sy - slope * sx) / n,
         inertia: -slope,
         damping: sim / sww,
     })
@@ -246,7 +263,7 @@ mod tests {
         let t = |i: usize| i as f64 / fs;
         let a: Vec<f64> = (0..n).map(|i| 3.0 * (2.0 * PI * 40.0 * t(i)).sin()).collect();
         let b: Vec<f64> = (0..n)
-            .map(|i| -1.0 * (2.0 * PI * 40.0 * t(i)).sin() + 2.0 * (2.0 * PI * 80.0 * t(i) + 0.3).cos())
+            .map(|i| -(2.0 * PI * 40.0 * t(i)).sin() + 2.0 * (2.0 * PI * 80.0 * t(i) + 0.3).cos())
             .collect();
         let total: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
         let [sa, sb, st] = [&a, &b, &total].map(|x| ComplexSpectrum::of(x, fs));
@@ -263,7 +280,10 @@ mod tests {
         }
         let (rms2, _) = projections(&st, &[&sa, &sb], &bands[3], &one);
         assert!((rms2 - 2.0 / 2f64.sqrt()).abs() < 1e-3);
-        assert!((centroid_hz(&st, &bands[3]) - 80.0).abs() < 0.01);
+        let line = line_range(&st, &bands[3], 1.0);
+        assert!((centroid_hz(&st, line.clone()).unwrap() - 80.0).abs() < 0.01);
+        assert!((range_rms(&st, line, &one) - 2.0 / 2f64.sqrt()).abs() < 2e-3);
+        assert_eq!(bands[2].order, 1.5);
     }
 
     /// A mass on a spring-damper driven by a broadband force, stepped in
@@ -302,11 +322,21 @@ mod tests {
         let [sd, sm, sq] = [&drive, &mount, &defl].map(|x| ComplexSpectrum::of(x, fs_out));
         for band in order_bands(25.0, 200.0).iter().filter(|b| b.order.fract() == 0.0) {
             let one = |_: f64| 1.0;
-            let t = band_rms(&sm, band, &one) / band_rms(&sd, band, &one);
+            let line = line_range(&sd, band, 1.0);
+            let t = range_rms(&sm, line.clone(), &one) / range_rms(&sd, line, &one);
             let want = sdof_transmissibility(band.hz, fn_hz, zeta);
             assert!((t / want - 1.0).abs() < 0.03, "{} Hz: {t} against {want}", band.hz);
         }
-        let fit = fit_mount(&sq, &sd, 10.0, 160.0).unwrap();
+        // the dynamic stiffness at the blow train's lines
+        let points: Vec<(f64, Complex<f64>)> = order_bands(25.0, 160.0)
+            .iter()
+            .filter(|b| b.order.fract() == 0.0)
+            .map(|b| {
+                let line = line_range(&sd, b, 1.0);
+                (centroid_hz(&sd, line.clone()).unwrap(), h1(&sd, &sq, line).unwrap())
+            })
+            .collect();
+        let fit = fit_mount(&points).unwrap();
         assert!((fit.natural_hz() / fn_hz - 1.0).abs() < 0.01, "{fit:?}");
         assert!(
             (fit.stiffness / k - 1.0).abs() < 0.02 && (fit.inertia / m - 1.0).abs() < 0.02,

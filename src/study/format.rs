@@ -105,6 +105,28 @@ pub fn shell_quote(s: &str) -> String {
     }
 }
 
+/// A swept value: plain from 1e-3 up to 1e5 ([`shortest`]), else in powers
+/// of ten (`2e7`).
+pub fn value(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        shortest(x)
+    }
+}
+
+/// The swept values of a sweep point by their fields' last names,
+/// `isolator_hz = 40` (empty for a point without sweep).
+pub fn point(p: &crate::study::expand::Point) -> String {
+    p.iter()
+        .map(|(path, x)| {
+            let leaf = path.as_str().rsplit('.').next().unwrap_or(path.as_str());
+            format!("{leaf} = {}", value(*x))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 #[cfg(test)]
 mod tests {
 
@@ -146,26 +168,4 @@ mod tests {
         assert_eq!(shell_quote("studies/z.ron"), "studies/z.ron");
         assert_eq!(shell_quote("it's"), "'it'\\''s'");
     }
-}
-
-/// A swept value: plain from 1e-3 up to 1e5 ([`shortest`]), else in powers
-/// of ten (`2e7`).
-pub fn value(x: f64) -> String {
-    if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
-        format!("{x:e}")
-    } else {
-        shortest(x)
-    }
-}
-
-/// The swept values of a sweep point by their fields' last names,
-/// `isolator_hz = 40` (empty for a point without sweep).
-pub fn point(p: &crate::study::expand::Point) -> String {
-    p.iter()
-        .map(|(path, x)| {
-            let leaf = path.as_str().rsplit('.').next().unwrap_or(path.as_str());
-            format!("{leaf} = {}", value(*x))
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
 }

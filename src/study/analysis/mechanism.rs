@@ -1,8 +1,9 @@
 //! Why a concept works, for a study's runs: each decomposed run's vibration,
 //! paths and mounts by order of its blow rate (`crate::mechanism`, computed
 //! by `crate::simulation::run_paths`) as tables (`orders.csv`: per run (its
-//! swept point in `point`), band
-//! and axis the sensor's Wh RMS and each path's contribution; `mounts.csv`:
+//! swept point in `point`), band and axis, `wh_ms2`: the sensor's Wh RMS
+//! (`source` = sensor) and each path's signed contribution, its projection
+//! on the sensor's signal (they sum to it); `mounts.csv`:
 //! per run, mount and band its forces, its transmissibility against the
 //! single-degree-of-freedom estimate, its fitted stiffness, inertia and
 //! resonance), and the means over a configuration's operators the report's
@@ -72,6 +73,10 @@ pub fn order_means(runs: &[(&RunResult, &RunOrders)]) -> Option<OrderMeans> {
         .map(|b| b.order)
         .filter(|o| runs.iter().all(|(_, r)| r.band(*o).is_some()))
         .collect();
+    if orders.is_empty() {
+        // an operator without blows in the window has no orders
+        return None;
+    }
     let n = runs.len() as f64;
     let mut sq = vec![0.0; orders.len()];
     let mut path_dot = vec![vec![0.0; orders.len()]; first.paths.len()];
@@ -108,15 +113,27 @@ pub fn order_means(runs: &[(&RunResult, &RunOrders)]) -> Option<OrderMeans> {
 }
 
 /// A mount's numbers over a configuration's operators: the first
-/// operator's named values, the fitted resonance's range, and per order
-/// the mean forces and transmissibilities.
+/// operator's named values, the ranges of the estimate and of the fitted
+/// resonance, and per order (those every operator has) the mean forces and
+/// transmissibilities.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MountMeans {
     pub mount: MountOrders,
-    /// Lowest and highest fitted resonance over the operators, Hz.
+    /// Lowest and highest single-degree-of-freedom estimate over the
+    /// operators, Hz (a person's skin rides on an isolated handle).
+    pub sdof_hz: (f64, f64),
+    /// Lowest and highest fitted resonance over the operators, Hz (`None`
+    /// unless every operator's fit has one).
     pub resonance_hz: Option<(f64, f64)>,
     /// How many operators the means are over (`mount.orders` holds the means).
     pub operators: usize,
+}
+
+fn range(v: &[f64]) -> (f64, f64) {
+    (
+        v.iter().cloned().fold(f64::INFINITY, f64::min),
+        v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    )
 }
 
 /// The mounts of `runs`, their values averaged over the operators.
@@ -132,28 +149,34 @@ pub fn mount_means(runs: &[(&RunResult, &RunOrders)]) -> Vec<MountMeans> {
                 .iter()
                 .filter_map(|(_, r)| r.mounts.iter().find(|m| m.mount == m0.mount))
                 .collect();
-            let n = same.len() as f64;
             let mut mean = m0.clone();
-            for (j, o) in mean.orders.iter_mut().enumerate() {
-                let avg = |f: &dyn Fn(&crate::mechanism::MountOrder) -> f64| {
-                    same.iter().filter_map(|m| m.orders.get(j)).map(f).sum::<f64>() / n
-                };
+            // the orders every operator has, each averaged over the operators
+            mean.orders
+                .retain(|o| same.iter().all(|m| m.orders.iter().any(|x| x.order == o.order)));
+            for o in mean.orders.iter_mut() {
+                let order = o.order;
+                let at: Vec<&crate::mechanism::MountOrder> = same
+                    .iter()
+                    .filter_map(|m| m.orders.iter().find(|x| x.order == order))
+                    .collect();
+                let n = at.len() as f64;
+                let avg = |f: &dyn Fn(&crate::mechanism::MountOrder) -> f64| at.iter().map(|x| f(x)).sum::<f64>() / n;
                 o.hz = avg(&|x| x.hz);
                 o.drive_rms = avg(&|x| x.drive_rms);
                 o.mount_rms = avg(&|x| x.mount_rms);
                 o.blocked_rms = avg(&|x| x.blocked_rms);
                 o.transmissibility = avg(&|x| x.transmissibility);
                 o.sdof = avg(&|x| x.sdof);
-                o.operating = o.operating.map(|_| avg(&|x| x.operating.unwrap_or(f64::NAN)));
+                o.operating = at
+                    .iter()
+                    .all(|x| x.operating.is_some())
+                    .then(|| avg(&|x| x.operating.unwrap_or(0.0)));
             }
             let res: Vec<f64> = same.iter().filter_map(|m| m.resonance_hz).collect();
+            let sdof: Vec<f64> = same.iter().map(|m| m.sdof_hz).collect();
             MountMeans {
-                resonance_hz: (!res.is_empty()).then(|| {
-                    (
-                        res.iter().cloned().fold(f64::INFINITY, f64::min),
-                        res.iter().cloned().fold(0.0, f64::max),
-                    )
-                }),
+                resonance_hz: (res.len() == same.len()).then(|| range(&res)),
+                sdof_hz: range(&sdof),
                 operators: same.len(),
                 mount: mean,
             }
@@ -185,8 +208,10 @@ pub fn frames(results: &[RunResult]) -> Result<Option<(DataFrame, DataFrame)>, S
         }
         for mount in &orders.mounts {
             let fit = mount.fitted;
+            let info = crate::model::mounts::MOUNT_INFO.iter().find(|i| i.name == mount.mount);
+            let (force_unit, inertia_unit) = info.map_or(("", ""), |i| (i.force_unit, i.inertia_unit));
             for x in &mount.orders {
-                m.key(r, &[&mount.mount]);
+                m.key(r, &[&mount.mount, force_unit, inertia_unit]);
                 m.num(&[
                     x.order,
                     x.hz,
@@ -197,6 +222,8 @@ pub fn frames(results: &[RunResult]) -> Result<Option<(DataFrame, DataFrame)>, S
                     x.sdof,
                     x.operating.unwrap_or(f64::NAN),
                     mount.named_hz,
+                    mount.zeta,
+                    mount.zeta_carried,
                     mount.stiffness,
                     mount.inertia,
                     mount.carried,
@@ -209,12 +236,12 @@ pub fn frames(results: &[RunResult]) -> Result<Option<(DataFrame, DataFrame)>, S
         }
     }
     Ok(Some((
-        o.frame(&["source", "axis"], &["order", "line_hz", "blow_rate_hz", "wh_rms_ms2"])?,
+        o.frame(&["source", "axis"], &["order", "line_hz", "blow_rate_hz", "wh_ms2"])?,
         m.frame(
-            &["mount"],
+            &["mount", "force_unit", "inertia_unit"],
             &[
                 "order",
-                "hz",
+                "line_hz",
                 "drive_rms",
                 "mount_force_rms",
                 "blocked_force_rms",
@@ -222,6 +249,8 @@ pub fn frames(results: &[RunResult]) -> Result<Option<(DataFrame, DataFrame)>, S
                 "sdof_transmissibility",
                 "operating_transmissibility",
                 "named_hz",
+                "zeta",
+                "zeta_carried",
                 "stiffness",
                 "tuned_inertia",
                 "carried_inertia",

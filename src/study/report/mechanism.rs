@@ -155,54 +155,61 @@ fn mount_table(m: &MountMeans, orders: &[f64]) -> Table {
     t
 }
 
-/// What a mount's numbers show, in a paragraph.
-fn mount_paragraph(m: &MountMeans) -> String {
+/// What a mount's numbers show, in a paragraph: what it is, its law read
+/// back from the runs, what it passes at the orders, and where the sensor's
+/// a_hv² sits against the orders it amplifies and those it isolates.
+fn mount_paragraph(m: &MountMeans, base: &OrderMeans, concept: &OrderMeans) -> String {
     let x = &m.mount;
     let info = MOUNT_INFO.iter().find(|i| i.name == x.mount);
     let (body, k_unit, m_unit) = info.map_or(("its body", "N/m", "kg"), |i| {
         (i.body, i.stiffness_unit, i.inertia_unit)
     });
     let by = |o: f64| x.orders.iter().find(|v| v.order == o);
+    let (lo_sdof, hi_sdof) = m.sdof_hz;
+    let sdof_text = if (hi_sdof - lo_sdof).abs() <= 1e-9 * hi_sdof {
+        format!("{} Hz", n(hi_sdof, 2))
+    } else {
+        format!("{}–{} Hz over the operators", n(lo_sdof, 2), n(hi_sdof, 2))
+    };
     let mut s = format!(
         "The {} (`{}` = {} Hz, damping ratio {}): stiffness {} {k_unit} carrying {} {m_unit} ({body}); the \
-         single-degree-of-freedom estimate √(k/m)/2π = {} Hz",
+         single-degree-of-freedom estimate √(k/m)/2π = {sdof_text}",
         x.mount,
         x.field,
         format::shortest(x.named_hz),
         format::shortest(x.zeta),
         n(x.stiffness, 0),
         n(x.carried, 4),
-        n(x.sdof_hz, 2),
     );
     if (x.carried / x.inertia - 1.0).abs() > 1e-9 {
         s.push_str(&format!(
-            " (the named frequency is the one of {} {m_unit}, the body without what rides on it)",
-            format::shortest(x.inertia)
+            " — the named frequency is that of {} {m_unit}, the body without what rides on it, and its damping \
+             ratio on what it carries is {}",
+            format::shortest(x.inertia),
+            n(x.zeta_carried, 3)
         ));
     }
+    s.push('.');
     match (x.fitted, m.resonance_hz) {
-        (Some(f), Some((lo, hi))) => s.push_str(&format!(
-            "; fitted to the runs' dynamic stiffness (drive over deflection, {}–{} × the named frequency): {} {k_unit}, \
-             {} {m_unit}, resonance {}–{} Hz over {} operators ({} from the estimate at most).",
-            format::trimmed(crate::mechanism::FIT_BAND.0, 2),
-            format::trimmed(crate::mechanism::FIT_BAND.1, 2),
-            n(f.stiffness, 0),
-            n(f.inertia, 4),
-            n(lo, 2),
-            n(hi, 2),
-            m.operators,
-            format!(
-                "{} %",
-                n(100.0 * ((lo / x.sdof_hz - 1.0).abs().max((hi / x.sdof_hz - 1.0).abs())), 2)
-            ),
-        )),
-        _ => s.push_str("; the runs gave no fit of its dynamic stiffness (the body hardly moved)."),
+        (Some(f), Some((lo, hi))) => {
+            let off = 100.0 * ((lo / hi_sdof - 1.0).abs().max((hi / lo_sdof - 1.0).abs()));
+            s.push_str(&format!(
+                " Read back from the runs (the drive over the deflection at the lines from {} to {} × the named \
+                 frequency, k − ω²m + jωb fitted): {} {k_unit}, {} {m_unit}, resonance {}–{} Hz over {} operators, \
+                 within {} % of the estimate: the element carries what its tuning says.",
+                format::trimmed(crate::mechanism::FIT_BAND.0, 2),
+                format::trimmed(crate::mechanism::FIT_BAND.1, 2),
+                n(f.stiffness, 0),
+                n(f.inertia, 4),
+                n(lo, 2),
+                n(hi, 2),
+                m.operators,
+                n(off, 2),
+            ));
+        }
+        _ => s.push_str(" The runs gave no fit of its law (fewer than three lines in the fitting band, or a fit without a resonance)."),
     }
-    let cross = x.sdof_hz * std::f64::consts::SQRT_2;
-    s.push_str(&format!(
-        " A mount passes more than it receives below √2 × its resonance ({} Hz) and less above.",
-        n(cross, 1)
-    ));
+    let cross = hi_sdof * std::f64::consts::SQRT_2;
     let mut parts = vec![];
     for o in [0.5, 1.0, 1.5, 2.0, 3.0] {
         if let Some(v) = by(o) {
@@ -216,7 +223,12 @@ fn mount_paragraph(m: &MountMeans) -> String {
         }
     }
     if !parts.is_empty() {
-        s.push_str(&format!(" The housing receives the drive {}.", parts.join(", ")));
+        s.push_str(&format!(
+            " Like every mount it passes more force than drives it below √2 × its resonance ({} Hz) and less above: \
+             the housing receives {}.",
+            n(cross, 1),
+            parts.join(", ")
+        ));
     }
     let ops: Vec<String> = [1.0, 2.0, 3.0]
         .iter()
@@ -224,9 +236,43 @@ fn mount_paragraph(m: &MountMeans) -> String {
         .collect();
     if !ops.is_empty() {
         s.push_str(&format!(
-            " Against its blocked force (what the rest of the tool pushes the body with: the force it would put \
-             into a housing held still) the housing receives {} in operation, where the housing moves too.",
+            " Against its blocked force (what the mechanism pushes the carrier with) the housing receives {} in \
+             operation, where the housing moves too.",
             ops.join(", ")
+        ));
+    }
+    // the sensor at the orders the mount amplifies and at those it isolates
+    let (mut below, mut above) = ([0.0, 0.0], [0.0, 0.0]);
+    for (j, o) in base.orders.iter().enumerate() {
+        let Some(k) = concept.orders.iter().position(|c| c == o) else {
+            continue;
+        };
+        let side = if o * concept.blow_rate_hz < cross {
+            &mut below
+        } else {
+            &mut above
+        };
+        side[0] += base.a_hv[j].powi(2);
+        side[1] += concept.a_hv[k].powi(2);
+    }
+    let total = below[0] + above[0];
+    if total > 0.0 {
+        let change = |v: [f64; 2]| {
+            if v[0] > 0.0 {
+                format::signed_pct(100.0 * ((v[1] / v[0]).sqrt() - 1.0))
+            } else {
+                "–".into()
+            }
+        };
+        s.push_str(&format!(
+            " At the sensor, the orders below {} Hz, where it amplifies, hold {} % of the baseline's a_hv² over the \
+             orders and change by {}; those above, where it isolates, hold {} % and change by {} (the change of \
+             their root-sum-square).",
+            n(cross, 1),
+            n(100.0 * below[0] / total, 0),
+            change(below),
+            n(100.0 * above[0] / total, 0),
+            change(above),
         ));
     }
     s
@@ -253,7 +299,7 @@ fn sensor_paragraph(label: &str, base: &OrderMeans, concept: &OrderMeans, orders
     let (tb, tc) = (total(base), total(concept));
     let mut s = format!(
         "{label}: over the orders from 0.5× to {} Hz the sensor's a_hv is {} m/s² in the baseline and {} m/s² with the \
-         concept ({}); {} and {} of a_hv² lie at the half orders (where every second blow differs).",
+         concept ({}); {} % and {} % of a_hv² lie at the half orders (where every second blow differs).",
         n(crate::mechanism::MAX_ORDER_HZ, 0),
         n(tb, 2),
         n(tc, 2),
@@ -262,8 +308,8 @@ fn sensor_paragraph(label: &str, base: &OrderMeans, concept: &OrderMeans, orders
         } else {
             "–".into()
         },
-        format!("{} %", n(100.0 * half(base), 0)),
-        format!("{} %", n(100.0 * half(concept), 0)),
+        n(100.0 * half(base), 0),
+        n(100.0 * half(concept), 0),
     );
     // the order whose a_hv² changes most, and the path that changes most there
     if let Some(o) = orders
@@ -301,23 +347,33 @@ fn sensor_paragraph(label: &str, base: &OrderMeans, concept: &OrderMeans, orders
 pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<Section> {
     let configs: Vec<_> = configurations(results).into_iter().filter(|c| shown(c.form)).collect();
     let mut sec = Section::new("Why the concepts work");
-    sec.push(Block::Paragraph(Text::from(
+    let closure = configs
+        .iter()
+        .flat_map(|c| c.runs.iter().map(|(_, o)| o.closure))
+        .fold(0.0, f64::max);
+    let closure = format!("{closure:.1e}");
+    sec.push(Block::Paragraph(Text::from(format!(
         "Where a concept changes the vibration, by order of the blow rate: each decomposed run's sensor signal and \
          its transfer paths' contributions (section \"Where the vibration comes from\") in bands half an order wide \
          centred on the orders 0.5×, 1×, 1.5×, … of the run's blow rate (lines at the whole orders; at the half \
          orders too where every second blow differs). A path's contribution at an order is the projection of its \
          Wh-weighted spectrum on the sensor's there, so that at every order the paths sum to the sensor's own \
-         (checked on every run to 1e-9). Means over each configuration's operators (a_hv at an order: the root \
-         mean square over the operators). A mount — the carrier isolator, an axial or a roll absorber, each a body \
-         on a spring-damper in the housing — is read from four signals each step: the force it puts into the \
-         housing (k·q + b·q̇), the force that drives its body relative to the housing (that force plus the body's \
-         inertia times its relative acceleration), the blocked force (what the rest of the tool pushes the body \
-         with) and its deflection. Its transmissibility at an order is the force into the housing over the drive \
-         (the band's RMS ratio), against the single-degree-of-freedom value √(1 + (2ζr)²)/√((1 − r²)² + (2ζr)²) \
-         at r = f/f_n (Den Hartog, Mechanical Vibrations, 1956, §2.8); its stiffness, inertia and resonance are \
-         fitted to its dynamic stiffness (drive over deflection, k − ω²m + jωb) over the runs' spectra. Every \
-         run's numbers are in `orders.csv` and `mounts.csv`.",
-    )));
+         (here within {} of it at worst, over every run, band and axis). Means over each configuration's operators \
+         (a_hv at an order: the root mean square over the operators). A mount — the carrier isolator, an axial or \
+         a roll absorber, an isolated handle per axis, each a body on a spring-damper in the housing — is read from \
+         four signals each step: the force it puts into the housing (k·q + b·q̇), its drive (the force that moves \
+         its body relative to the housing: that force plus the body's inertia times its relative acceleration), \
+         its blocked force (what the rest of the tool pushes the body with) and its deflection. Its \
+         transmissibility at an order is the force into the housing over the drive at the drive's line (within \
+         {} Hz of its strongest bin), beside the single-degree-of-freedom value √(1 + (2ζr)²)/√((1 − r²)² + \
+         (2ζr)²) at r = f/f_n (Den Hartog, Mechanical Vibrations, 1956, §2.8). The drive holds the body's \
+         inertia, so this ratio and the stiffness, inertia and resonance fitted to drive over deflection read the \
+         element's own law back from the runs: they show that the element carries the mass its tuning assumes; \
+         what it does in the tool is the carrier's force over its blocked force (in operation) and the sensor's \
+         orders. Every run's numbers are in `orders.csv` and `mounts.csv`.",
+        closure,
+        format::trimmed(crate::mechanism::LINE_HALF_WIDTH_HZ, 2),
+    ))));
     let mut any = false;
     for c in &configs {
         if c.variant == BASELINE {
@@ -346,7 +402,7 @@ pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<Se
         ))));
         sec.push(Block::Table(orders_table(&base, &concept, &orders, &paths)));
         for m in mount_means(&c.runs) {
-            sec.push(Block::Paragraph(Text::from(mount_paragraph(&m))));
+            sec.push(Block::Paragraph(Text::from(mount_paragraph(&m, &base, &concept))));
             sec.push(Block::Table(mount_table(&m, &orders)));
         }
     }

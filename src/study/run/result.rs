@@ -282,8 +282,8 @@ pub fn run_hash(spec: &RunSpec, settings: &RunSettings) -> String {
         }
     }
     if spec.paths {
-        // v2: with the orders and the mounts (`crate::mechanism`)
-        h.update(b"paths-v2");
+        // v3: with the orders and the mounts (`crate::mechanism`)
+        h.update(b"paths-v3");
     }
     hex(&h.finalize())
 }
