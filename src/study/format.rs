@@ -115,13 +115,13 @@ pub fn value(x: f64) -> String {
     }
 }
 
-/// The swept values of a sweep point by their fields' last names,
-/// `isolator_hz = 40` (empty for a point without sweep).
-pub fn point(p: &crate::study::expand::Point) -> String {
-    p.iter()
+/// The swept values of a sweep point (each field's path and value) by
+/// their fields' last names, `isolator_hz = 40` (empty without sweep).
+pub fn point<'a>(p: impl IntoIterator<Item = (&'a str, f64)>) -> String {
+    p.into_iter()
         .map(|(path, x)| {
-            let leaf = path.as_str().rsplit('.').next().unwrap_or(path.as_str());
-            format!("{leaf} = {}", value(*x))
+            let leaf = path.rsplit('.').next().unwrap_or(path);
+            format!("{leaf} = {}", value(x))
         })
         .collect::<Vec<_>>()
         .join(", ")

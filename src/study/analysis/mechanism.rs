@@ -279,7 +279,9 @@ impl Columns {
         self.form.push(r.form.clone());
         self.variant.push(r.variant.clone());
         self.hand.push(r.hand.clone());
-        self.point.push(crate::study::format::point(&r.swept));
+        self.point.push(crate::study::format::point(
+            r.swept.iter().map(|(p, x)| (p.as_str(), *x)),
+        ));
         self.keys.resize(keys.len(), vec![]);
         for (c, k) in self.keys.iter_mut().zip(keys) {
             c.push(k.to_string());

@@ -83,7 +83,7 @@ fn metric_words(m: crate::simulation::TighteningMetric) -> &'static str {
 
 /// The swept values of a sweep point, `isolator_hz = 40`.
 fn point_label(v: &VariantInfo) -> String {
-    fmt::point(&v.swept)
+    fmt::point(v.swept.iter().map(|(p, x)| (p.as_str(), *x)))
 }
 
 /// The study's design constraints variant `variant` breaks in `forms`, for

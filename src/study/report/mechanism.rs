@@ -166,7 +166,7 @@ fn mount_paragraph(m: &MountMeans, base: &OrderMeans, concept: &OrderMeans) -> S
     });
     let by = |o: f64| x.orders.iter().find(|v| v.order == o);
     let (lo_sdof, hi_sdof) = m.sdof_hz;
-    let sdof_text = if (hi_sdof - lo_sdof).abs() <= 1e-9 * hi_sdof {
+    let sdof_text = if n(hi_sdof, 2) == n(lo_sdof, 2) {
         format!("{} Hz", n(hi_sdof, 2))
     } else {
         format!("{}–{} Hz over the operators", n(lo_sdof, 2), n(hi_sdof, 2))
@@ -192,17 +192,20 @@ fn mount_paragraph(m: &MountMeans, base: &OrderMeans, concept: &OrderMeans) -> S
     s.push('.');
     match (x.fitted, m.resonance_hz) {
         (Some(f), Some((lo, hi))) => {
+            let range = if n(lo, 2) == n(hi, 2) {
+                n(hi, 2)
+            } else {
+                format!("{}–{}", n(lo, 2), n(hi, 2))
+            };
             let off = 100.0 * ((lo / hi_sdof - 1.0).abs().max((hi / lo_sdof - 1.0).abs()));
             s.push_str(&format!(
                 " Read back from the runs (the drive over the deflection at the lines from {} to {} × the named \
-                 frequency, k − ω²m + jωb fitted): {} {k_unit}, {} {m_unit}, resonance {}–{} Hz over {} operators, \
-                 within {} % of the estimate: the element carries what its tuning says.",
+                 frequency, k − ω²m + jωb fitted): {} {k_unit}, {} {m_unit}, resonance {range} Hz over {} operators, \
+                 within {} % of the estimate: the element carries the stiffness and the inertia above.",
                 format::trimmed(crate::mechanism::FIT_BAND.0, 2),
                 format::trimmed(crate::mechanism::FIT_BAND.1, 2),
                 n(f.stiffness, 0),
                 n(f.inertia, 4),
-                n(lo, 2),
-                n(hi, 2),
                 m.operators,
                 n(off, 2),
             ));
