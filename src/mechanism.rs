@@ -114,14 +114,15 @@ pub struct MountStreams {
 }
 
 /// The spectra of a stream with its low-pass undone where the low-pass
-/// keeps at least 5 % (weight 0 beyond, as the one-third-octave bands do).
+/// keeps at least [`crate::metrics::CHANNEL_GAIN_FLOOR`] (weight 0 beyond,
+/// as the one-third-octave bands do).
 fn spectra(s: &MetricsStream) -> ([ComplexSpectrum; 3], Box<dyn Fn(f64) -> f64>) {
     let (x, gain) = s.channel_spectra();
     (
         x,
         Box::new(move |f| {
             let g = gain(f);
-            if g >= 0.05 {
+            if g >= crate::metrics::CHANNEL_GAIN_FLOOR {
                 1.0 / g
             } else {
                 0.0

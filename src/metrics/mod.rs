@@ -38,6 +38,11 @@ pub const ELV: f64 = 5.0;
 /// whole band the weighting counts is in the record.
 pub const MIN_SAMPLE_RATE_HZ: f64 = 2.0 * 1403.08;
 
+/// Lowest gain of the spectral channel's low-pass at which a spectrum is
+/// read (its gain undone): the bands stop below it, and so do the orders
+/// ([`crate::mechanism`]).
+pub const CHANNEL_GAIN_FLOOR: f64 = 0.05;
+
 /// Settings of the metrics pipeline.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -610,7 +615,7 @@ impl<T: Real> MetricsStream<T> {
         let lp = Butterworth4::new(cfg.lowpass_hz, self.proc_fs);
         // bands are given where the low-pass keeps at least 5 % and below 45 % of the channel's rate
         let mut valid_hz = (0.45 * spec_fs).min(crate::metrics::bands::band_edges(23).1);
-        while lp.magnitude(valid_hz, self.proc_fs) < 0.05 {
+        while lp.magnitude(valid_hz, self.proc_fs) < CHANNEL_GAIN_FLOOR {
             valid_hz *= 0.9;
         }
         let bands = bands::third_octave_bands(
