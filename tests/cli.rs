@@ -1637,6 +1637,17 @@ fn the_orders_and_the_mounts_reach_the_report_and_agree_with_a_single_degree_of_
     let section = &md[md.find("## Why the concepts work").unwrap()..];
     let section = &section[..section[3..].find("\n## ").map_or(section.len(), |i| i + 3)];
     assert!(!section.contains("NaN"), "{section}");
+    // a figure of the paths by order per concept, both formats, shown in the section
+    for i in 1..=4 {
+        assert!(section.contains(&format!("](orders.{i}.png)")), "{i}: {section}");
+        for ext in ["png", "svg"] {
+            let f = out.join(format!("orders.{i}.{ext}"));
+            assert!(fs::metadata(&f).is_ok_and(|m| m.len() > 1000), "{}", f.display());
+        }
+    }
+    assert!(!out.join("orders.5.png").exists());
+    let svg = read(&out.join("orders.1.svg"));
+    assert!(svg.contains("other paths") && svg.contains("total") && svg.contains("Paths by order: carrier"));
 }
 
 // ------------------------------------------------- where the vibration comes from

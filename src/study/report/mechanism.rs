@@ -3,15 +3,18 @@
 //! a_hv by order of the blow rate with the paths that carry it, and for a
 //! concept with a mount its forces, its transmissibility against the
 //! single-degree-of-freedom estimate and its fitted resonance, with a
-//! paragraph that states what the numbers show. Rendered from
+//! paragraph that states what the numbers show, and a figure of the paths
+//! by order per concept (drawn by the writer). Rendered from
 //! `crate::study::analysis::mechanism`'s means; it decides no number.
 
 use crate::model::mounts::MOUNT_INFO;
+use crate::model::transfer;
 use crate::study::analysis::mechanism::{configurations, mount_means, order_means, MountMeans, OrderMeans};
 use crate::study::expand::BASELINE;
 use crate::study::format;
 use crate::study::report::document::{Align, Block, Section, Table, Text};
 use crate::study::run::result::RunResult;
+use crate::study::store::names;
 
 /// Orders shown: the fewest that hold this share of the baseline's and
 /// the concept's a_hv² over the orders, at most [`MAX_ORDERS`].
@@ -120,6 +123,135 @@ fn orders_table(base: &OrderMeans, concept: &OrderMeans, orders: &[f64], paths: 
         t.row(row);
     }
     t
+}
+
+/// A figure of the section, decided here and drawn by the report's writer:
+/// the paths' contributions to the sensor's a_hv at each shown order, the
+/// baseline's bar beside the concept's.
+pub struct OrdersFigure {
+    /// File stem (`orders.<n>`).
+    pub stem: String,
+    pub title: String,
+    pub caption: String,
+    /// The y axis's description.
+    pub y_desc: String,
+    /// The orders, as ("1×", "44 Hz").
+    pub groups: Vec<(String, String)>,
+    /// "B" (the baseline), "C" (the concept).
+    pub bars: Vec<String>,
+    /// The main paths and "other paths".
+    pub parts: Vec<String>,
+    /// Each part's colour slot: the path's index in
+    /// [`crate::model::transfer::PATHS`] (the same colour for a path in
+    /// every figure), `None` for the other paths together.
+    pub slots: Vec<Option<usize>>,
+    /// m/s², `[order][bar][part]`: each part's contribution (signed).
+    pub values: Vec<Vec<Vec<f64>>>,
+    /// m/s², `[order][bar]`: the sensor's a_hv at the order.
+    pub totals: Vec<Vec<f64>>,
+}
+
+/// A concept's name in the section's prose (a swept point's variant name
+/// holds its values).
+fn concept_label(variant: &str, form: &str) -> String {
+    if form.is_empty() {
+        format!("`{variant}`")
+    } else {
+        format!("`{variant}`, form `{form}`")
+    }
+}
+
+/// Longest title of a figure, characters (a 900 px figure's width).
+const TITLE_CHARS: usize = 72;
+
+/// `v` shortened to `max` characters by an ellipsis in its middle.
+fn middle_cut(v: &str, max: usize) -> String {
+    let n = v.chars().count();
+    if n <= max {
+        return v.to_string();
+    }
+    let head = (max.max(3) - 1) / 2;
+    let tail = max.max(3) - 1 - head;
+    let c: Vec<char> = v.chars().collect();
+    c[..head]
+        .iter()
+        .chain(std::iter::once(&'…'))
+        .chain(&c[n - tail..])
+        .collect()
+}
+
+/// The figure of the paths by order for one concept against its baseline:
+/// the main paths' contributions and the other paths' together, each as
+/// the runs stored it, so that a bar's parts sum to the sensor's a_hv at
+/// the order only as closely as the decomposition closes (the tick shows
+/// any miss).
+fn orders_figure(
+    stem: String,
+    variant: &str,
+    form: &str,
+    base: &OrderMeans,
+    concept: &OrderMeans,
+    orders: &[f64],
+    paths: &[String],
+) -> OrdersFigure {
+    let parts_of = |m: &OrderMeans, o: f64| {
+        let mut v: Vec<f64> = paths.iter().map(|p| contribution(m, p, o)).collect();
+        let others: f64 = m
+            .path_shares
+            .iter()
+            .filter(|(p, _)| !paths.contains(p))
+            .map(|(p, _)| contribution(m, p, o))
+            .sum();
+        v.push(others);
+        v
+    };
+    let mut parts = paths.to_vec();
+    parts.push("other paths".into());
+    let mut slots: Vec<Option<usize>> = paths.iter().map(|p| transfer::path_index(p)).collect();
+    slots.push(None);
+    let label = concept_label(variant, form);
+    // the title keeps the form whole and cuts the variant in its middle
+    let tail = if form.is_empty() {
+        String::new()
+    } else {
+        format!(", {form}")
+    };
+    let (lead, key) = ("Paths by order: ", " (B base, C concept)");
+    let fixed = lead.chars().count() + tail.chars().count() + key.chars().count();
+    let title = format!(
+        "{lead}{}{tail}{key}",
+        middle_cut(variant, TITLE_CHARS.saturating_sub(fixed).max(12))
+    );
+    // an order's frequency: the concept's, and the baseline's where it differs
+    let hz = |o: f64| {
+        let (b, c) = (n(o * base.blow_rate_hz, 0), n(o * concept.blow_rate_hz, 0));
+        if b == c {
+            format!("{c} Hz")
+        } else {
+            format!("{b} | {c} Hz")
+        }
+    };
+    OrdersFigure {
+        stem,
+        title,
+        caption: format!(
+            "{label}: the sensor's a_hv at each order of the blow rate (under it its frequency, the baseline's | the \
+             concept's where their blow rates differ), the baseline's bar (B) beside the concept's (C), \
+             stacked from the contributions of the main paths and of the other paths together (each the \
+             projection of the path's Wh spectrum on the sensor's: a part below zero cancels part of the others); \
+             the black tick is the sensor's own a_hv at the order, which the parts sum to"
+        ),
+        y_desc: "a_hv at the order (m/s²)".into(),
+        groups: orders.iter().map(|o| (order_text(*o), hz(*o))).collect(),
+        bars: vec!["B".into(), "C".into()],
+        parts,
+        slots,
+        values: orders
+            .iter()
+            .map(|o| vec![parts_of(base, *o), parts_of(concept, *o)])
+            .collect(),
+        totals: orders.iter().map(|o| vec![at(base, *o), at(concept, *o)]).collect(),
+    }
 }
 
 /// A mount's forces and transmissibility by order.
@@ -346,8 +478,8 @@ fn sensor_paragraph(label: &str, base: &OrderMeans, concept: &OrderMeans, orders
 }
 
 /// The report's section "Why the concepts work", for the forms `shown`
-/// keeps, when their runs have their orders.
-pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<Section> {
+/// keeps, when their runs have their orders, with the figures it shows.
+pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<(Section, Vec<OrdersFigure>)> {
     let configs: Vec<_> = configurations(results).into_iter().filter(|c| shown(c.form)).collect();
     let mut sec = Section::new("Why the concepts work");
     let closure = configs
@@ -377,7 +509,9 @@ pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<Se
         closure,
         format::trimmed(crate::mechanism::LINE_HALF_WIDTH_HZ, 2),
     ))));
-    let mut any = false;
+    let mut figures: Vec<OrdersFigure> = vec![];
+    // the concepts with orders to draw (a figure each, up to the cap)
+    let mut with_orders = 0usize;
     for c in &configs {
         if c.variant == BASELINE {
             continue;
@@ -392,22 +526,119 @@ pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<Se
         let Some(concept) = order_means(&c.runs) else {
             continue;
         };
-        any = true;
-        // a swept point's variant name holds its values
-        let mut label = format!("`{}`", c.variant);
-        if !c.form.is_empty() {
-            label.push_str(&format!(", form `{}`", c.form));
-        }
+        let label = concept_label(c.variant, c.form);
         let orders = shown_orders(&base, &concept);
         let paths = main_paths(&base, &concept, &orders);
         sec.push(Block::Paragraph(Text::from(sensor_paragraph(
             &label, &base, &concept, &orders, &paths,
         ))));
         sec.push(Block::Table(orders_table(&base, &concept, &orders, &paths)));
+        with_orders += usize::from(!orders.is_empty());
+        if !orders.is_empty() && figures.len() < names::MAX_ORDERS_FIGURES {
+            let stem = names::orders_figure(figures.len() + 1);
+            let f = orders_figure(stem, c.variant, c.form, &base, &concept, &orders, &paths);
+            sec.push(Block::Figure {
+                stem: f.stem.clone(),
+                caption: f.caption.clone(),
+            });
+            figures.push(f);
+        }
         for m in mount_means(&c.runs) {
             sec.push(Block::Paragraph(Text::from(mount_paragraph(&m, &base, &concept))));
             sec.push(Block::Table(mount_table(&m, &orders)));
         }
     }
-    any.then_some(sec)
+    if with_orders > figures.len() {
+        sec.push(Block::Paragraph(Text::from(format!(
+            "The figures of the paths by order are drawn for the first {} concepts; the other {} have their \
+             tables in this section, and every run's orders are in `{}`.",
+            figures.len(),
+            with_orders - figures.len(),
+            names::ORDERS_CSV
+        ))));
+    }
+    let any = sec.blocks.len() > 1;
+    any.then_some((sec, figures))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn means(a_hv: Vec<f64>, shares: [(&str, [f64; 3]); 3]) -> OrderMeans {
+        OrderMeans {
+            orders: vec![0.5, 1.0, 2.0],
+            blow_rate_hz: 40.0,
+            a_hv,
+            path_shares: shares.into_iter().map(|(p, s)| (p.to_string(), s.to_vec())).collect(),
+        }
+    }
+
+    #[test]
+    fn the_figure_s_parts_sum_to_the_sensor_at_every_order_and_bar() {
+        let base = means(
+            vec![1.0, 4.0, 2.0],
+            [
+                ("a", [0.5, 0.7, 0.2]),
+                ("b", [0.6, 0.5, 0.9]),
+                ("c", [-0.1, -0.2, -0.1]),
+            ],
+        );
+        let concept = means(
+            vec![0.5, 2.0, 1.0],
+            [("a", [0.2, 0.3, 0.4]), ("b", [0.9, 0.6, 0.5]), ("c", [-0.1, 0.1, 0.1])],
+        );
+        let orders = [1.0, 2.0];
+        let paths = vec!["a".to_string(), "b".to_string()];
+        let f = orders_figure("orders.1".into(), "v", "", &base, &concept, &orders, &paths);
+        assert_eq!(f.groups.len(), 2);
+        assert_eq!((f.groups[0].0.as_str(), f.groups[1].0.as_str()), ("1×", "2×"));
+        assert!(
+            f.groups[0].1.starts_with("40") && f.groups[1].1.starts_with("80"),
+            "{:?}",
+            f.groups
+        );
+        assert_eq!(f.parts, ["a", "b", "other paths"]);
+        assert_eq!(f.slots, [None, None, None]);
+        assert_eq!(f.bars, ["B", "C"]);
+        for (g, o) in orders.iter().enumerate() {
+            for (b, m) in [&base, &concept].into_iter().enumerate() {
+                let sum: f64 = f.values[g][b].iter().sum();
+                assert!((sum - at(m, *o)).abs() < 1e-12, "{g} {b}: {sum}");
+                assert_eq!(f.totals[g][b], at(m, *o));
+            }
+        }
+        // the concept's path a at 1×: its share × a_hv; the rest is path c's
+        assert!((f.values[0][1][0] - 0.3 * 2.0).abs() < 1e-12);
+        assert!((f.values[0][1][2] - 0.1 * 2.0).abs() < 1e-12);
+        // the baseline's other paths at 2×: path c's negative share
+        assert!((f.values[1][0][2] + 0.1 * 2.0).abs() < 1e-12);
+        assert!(!f.title.contains('`') && f.caption.starts_with("`v`") && f.groups[0].1 == "40 Hz");
+        // a decomposition that does not close shows its miss: the parts are the stored paths'
+        let mut open = concept.clone();
+        open.path_shares[2].1[1] = 0.5;
+        let g = orders_figure("orders.2".into(), "v", "", &base, &open, &orders, &paths);
+        let sum: f64 = g.values[0][1].iter().sum();
+        assert!((sum - 1.4 * 2.0).abs() < 1e-12 && g.totals[0][1] == 2.0, "{sum}");
+        // the paths keep their colour slots; a long label is cut in the title only
+        let named = vec!["bearings".to_string(), "cam".to_string()];
+        let long = "k".repeat(100);
+        let h = orders_figure(
+            "orders.3".into(),
+            &long,
+            "floating-anvil",
+            &base,
+            &concept,
+            &orders,
+            &named,
+        );
+        assert_eq!(h.slots, [Some(0), Some(2), None]);
+        assert!(h.title.chars().count() <= TITLE_CHARS, "{}", h.title);
+        assert!(h.title.contains('…') && h.title.contains(", floating-anvil (") && h.caption.contains(&long));
+        // the baseline's frequency beside the concept's where the blow rates differ
+        let mut slower = concept.clone();
+        slower.blow_rate_hz = 30.0;
+        let k = orders_figure("orders.4".into(), "v", "", &base, &slower, &orders, &paths);
+        assert_eq!(k.groups[0].1, "40 | 30 Hz");
+    }
 }

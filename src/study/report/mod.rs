@@ -305,7 +305,7 @@ fn ranking_report(
         out,
     )?;
     insert_declaration(&mut doc, declared);
-    insert_paths(&mut doc, plan, results, &|_| true, None);
+    insert_paths(&mut doc, plan, results, &|_| true, None, dir)?;
     // the answer first, for a study that compares concepts (a sensitivity study's design points are not concepts)
     if plan.design.is_none() && plan.variants.len() > 1 {
         let model = forms::Part {
@@ -350,7 +350,8 @@ fn insert_paths(
     results: &[RunResult],
     shown: &dyn Fn(&str) -> bool,
     note: Option<&str>,
-) {
+    dir: &Path,
+) -> Result<(), StudyError> {
     if let Some(mut s) = transfer::section(plan, results, shown) {
         if let Some(n) = note {
             s.blocks.insert(0, Block::Paragraph(Text::from(n)));
@@ -361,10 +362,26 @@ fn insert_paths(
             .map_or(0, |i| i + 1);
         doc.sections.insert(at, s);
         // why the concepts work, right after where the vibration comes from
-        if let Some(m) = mechanism::section(results, shown) {
+        if let Some((m, figures)) = mechanism::section(results, shown) {
+            for f in &figures {
+                plots::stacked(
+                    &dir.join(&f.stem),
+                    &f.title,
+                    &f.y_desc,
+                    &plots::Stacks {
+                        groups: &f.groups,
+                        bars: &f.bars,
+                        parts: &f.parts,
+                        slots: &f.slots,
+                        values: &f.values,
+                        totals: &f.totals,
+                    },
+                )?;
+            }
             doc.sections.insert(at + 1, m);
         }
     }
+    Ok(())
 }
 
 /// The declaration goes right after the baseline (first when there is none).
@@ -469,7 +486,8 @@ fn forms_report(
             "No form of the model is supported by the measurements: the paths of every form are shown for \
              orientation only; none of them is validated.",
         ),
-    );
+        dir,
+    )?;
     figure_to_answer(&mut doc, names::FORMS_FIGURE);
     let answer = write_documents(&doc, dir)?;
     let mut top = vec![];

@@ -87,9 +87,21 @@ pub const BANDS_FIGURE: &str = "bands";
 pub const PARETO_FIGURE: &str = "pareto";
 /// A design's sensitivity indices.
 pub const SENSITIVITY_FIGURE: &str = "sensitivity";
+/// The transfer paths' contributions by order of the blow rate, baseline
+/// against one concept (`orders.<n>`, n counting the report's concepts
+/// from 1, at most [`MAX_ORDERS_FIGURES`]).
+pub const ORDERS_FIGURE: &str = "orders";
+/// Most figures of the paths by order in a report (the concepts after them
+/// have their tables only): a report embeds every figure.
+pub const MAX_ORDERS_FIGURES: usize = 16;
+
+/// The stem of the `n`-th figure of the paths by order (n from 1).
+pub fn orders_figure(n: usize) -> String {
+    format!("{ORDERS_FIGURE}.{n}")
+}
 
 /// The stems of the figures; each is written as `<stem>.png` and `<stem>.svg`.
-pub const FIGURE_STEMS: [&str; 12] = [
+pub const FIGURE_STEMS: [&str; 13] = [
     CONVERGENCE_FIGURE,
     TRADE_FIGURE,
     MAP_FIGURE,
@@ -102,6 +114,7 @@ pub const FIGURE_STEMS: [&str; 12] = [
     BANDS_FIGURE,
     PARETO_FIGURE,
     SENSITIVITY_FIGURE,
+    ORDERS_FIGURE,
 ];
 
 /// The extensions of a figure's files.
@@ -133,7 +146,11 @@ const MAX_SUFFIX: usize = 40;
 /// suffix (`<stem>.<suffix>`, of letters, digits, `-` and `_`).
 fn is_figure_stem(s: &str) -> bool {
     match s.split_once('.') {
-        None => FIGURE_STEMS.contains(&s) && s != TRADE_FIGURE,
+        None => FIGURE_STEMS.contains(&s) && s != TRADE_FIGURE && s != ORDERS_FIGURE,
+        // the figures of the paths by order are numbered: `orders.<n>`
+        Some((ORDERS_FIGURE, n)) => n
+            .parse::<usize>()
+            .is_ok_and(|k| (1..=MAX_ORDERS_FIGURES).contains(&k) && orders_figure(k) == s),
         Some((stem, suffix)) => {
             SUFFIXED_STEMS.contains(&stem)
                 && !suffix.is_empty()
@@ -178,5 +195,18 @@ mod tests {
         assert!(!is_report_file("convergence.x.png") && !is_report_file("forms.x.svg"));
         assert!(!is_report_file("objective_vs.png") && is_report_file("objective_vs.margin_blow_rate_hz.svg"));
         assert!(!is_report_file(&format!("bands.{}.png", "a".repeat(41))));
+        // the paths-by-order figures are numbered, and only numbered
+        assert!(is_report_file("orders.1.png") && is_report_file("orders.12.svg"));
+        assert!(!is_report_file("orders.png") && !is_report_file("orders.x.svg") && !is_report_file("orders..png"));
+        // exactly the names the writer writes: from 1, no sign, no leading zero, at most the cap
+        assert!(
+            !is_report_file("orders.0.png") && !is_report_file("orders.01.png") && !is_report_file("orders.+1.png")
+        );
+        assert!(is_report_file(&format!("{}.png", orders_figure(MAX_ORDERS_FIGURES))));
+        assert!(!is_report_file(&format!(
+            "{}.png",
+            orders_figure(MAX_ORDERS_FIGURES + 1)
+        )));
+        assert!(is_report_file(ORDERS_CSV));
     }
 }

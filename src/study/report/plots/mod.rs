@@ -1,8 +1,8 @@
 //! Figures with plotters, each written as PNG and SVG: amplitude spectra of
 //! the baseline and the best variants per axis (the article's Figs. 16-18),
 //! band spectra and convergence lines ([`lines`]), grouped bars of changes,
-//! errors and indices ([`bars`]), scatter figures ([`scatter`]) and the
-//! design map ([`map`]). This
+//! errors and indices ([`bars`]), scatter figures ([`scatter`]), stacked
+//! contributions ([`stacked`]) and the design map ([`map`]). This
 //! module holds what they share: the embedded font, the palette, the legend
 //! strip, the frame and the PNG/SVG writer. Text is drawn with the DejaVu
 //! Sans font shipped in `assets/fonts` and embedded in the binary, so plots
@@ -19,11 +19,13 @@ pub mod bars;
 pub mod lines;
 pub mod map;
 pub mod scatter;
+pub mod stacked;
 
 pub use bars::{changes, form_changes, sensitivity, validation_errors, AxisChanges, IndexSeries};
 pub use lines::{bands, spectra, step_convergence, BandSeries, Series, StepSeries, SPECTRA_MIN_HZ};
 pub use map::{design_map, MapGrid, MapMark};
 pub use scatter::{pareto, xy_points, Marked, TradeOff};
+pub use stacked::{stacked, Stacks};
 
 static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
