@@ -151,6 +151,32 @@ pub struct OrdersFigure {
     pub totals: Vec<Vec<f64>>,
 }
 
+/// Most figures of the paths by order per form: the concepts whose a_hv
+/// over the orders changes most (the others have their tables only).
+pub const ORDERS_FIGURES_PER_FORM: usize = 8;
+
+/// Which concepts get a figure of the paths by order: per form (each
+/// concept given as its form and the size of its change) the
+/// [`ORDERS_FIGURES_PER_FORM`] largest changes; a NaN change counts as none.
+fn figure_choice(concepts: &[(&str, f64)]) -> Vec<bool> {
+    let mut drawn = vec![false; concepts.len()];
+    let mut forms: Vec<&str> = vec![];
+    for (f, _) in concepts {
+        if !forms.contains(f) {
+            forms.push(f);
+        }
+    }
+    let size = |i: usize| if concepts[i].1.is_nan() { 0.0 } else { concepts[i].1 };
+    for form in forms {
+        let mut idx: Vec<usize> = (0..concepts.len()).filter(|i| concepts[*i].0 == form).collect();
+        idx.sort_by(|i, j| size(*j).total_cmp(&size(*i)).then(i.cmp(j)));
+        for i in idx.into_iter().take(ORDERS_FIGURES_PER_FORM) {
+            drawn[i] = true;
+        }
+    }
+    drawn
+}
+
 /// A concept's name in the section's prose (a swept point's variant name
 /// holds its values).
 fn concept_label(variant: &str, form: &str) -> String {
@@ -509,9 +535,8 @@ pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<(S
         closure,
         format::trimmed(crate::mechanism::LINE_HALF_WIDTH_HZ, 2),
     ))));
-    let mut figures: Vec<OrdersFigure> = vec![];
-    // the concepts with orders to draw (a figure each, up to the cap)
-    let mut with_orders = 0usize;
+    // every concept with its baseline's and its own orders, in the study's order
+    let mut concepts = vec![];
     for c in &configs {
         if c.variant == BASELINE {
             continue;
@@ -526,34 +551,53 @@ pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<(S
         let Some(concept) = order_means(&c.runs) else {
             continue;
         };
+        concepts.push((c, base, concept));
+    }
+    // the figures: per form the concepts whose a_hv over the orders changes most
+    let change = |base: &OrderMeans, concept: &OrderMeans| {
+        let sum = |m: &OrderMeans| m.a_hv.iter().map(|a| a * a).sum::<f64>();
+        (0.5 * (sum(concept) / sum(base)).ln()).abs()
+    };
+    let drawn = figure_choice(
+        &concepts
+            .iter()
+            .map(|(c, base, concept)| (c.form, change(base, concept)))
+            .collect::<Vec<_>>(),
+    );
+    let mut figures: Vec<OrdersFigure> = vec![];
+    let mut undrawn = 0usize;
+    for ((c, base, concept), draw) in concepts.iter().zip(drawn) {
         let label = concept_label(c.variant, c.form);
-        let orders = shown_orders(&base, &concept);
-        let paths = main_paths(&base, &concept, &orders);
+        let orders = shown_orders(base, concept);
+        let paths = main_paths(base, concept, &orders);
         sec.push(Block::Paragraph(Text::from(sensor_paragraph(
-            &label, &base, &concept, &orders, &paths,
+            &label, base, concept, &orders, &paths,
         ))));
-        sec.push(Block::Table(orders_table(&base, &concept, &orders, &paths)));
-        with_orders += usize::from(!orders.is_empty());
-        if !orders.is_empty() && figures.len() < names::MAX_ORDERS_FIGURES {
-            let stem = names::orders_figure(figures.len() + 1);
-            let f = orders_figure(stem, c.variant, c.form, &base, &concept, &orders, &paths);
-            sec.push(Block::Figure {
-                stem: f.stem.clone(),
-                caption: f.caption.clone(),
-            });
-            figures.push(f);
+        sec.push(Block::Table(orders_table(base, concept, &orders, &paths)));
+        if !orders.is_empty() {
+            if draw && figures.len() < names::MAX_ORDERS_FIGURES {
+                let stem = names::orders_figure(figures.len() + 1);
+                let f = orders_figure(stem, c.variant, c.form, base, concept, &orders, &paths);
+                sec.push(Block::Figure {
+                    stem: f.stem.clone(),
+                    caption: f.caption.clone(),
+                });
+                figures.push(f);
+            } else {
+                undrawn += 1;
+            }
         }
         for m in mount_means(&c.runs) {
-            sec.push(Block::Paragraph(Text::from(mount_paragraph(&m, &base, &concept))));
+            sec.push(Block::Paragraph(Text::from(mount_paragraph(&m, base, concept))));
             sec.push(Block::Table(mount_table(&m, &orders)));
         }
     }
-    if with_orders > figures.len() {
+    if undrawn > 0 {
         sec.push(Block::Paragraph(Text::from(format!(
-            "The figures of the paths by order are drawn for the first {} concepts; the other {} have their \
+            "The figures of the paths by order are drawn, in each form, for the {ORDERS_FIGURES_PER_FORM} \
+             concepts whose a_hv over the orders changes most ({} figures); the other {undrawn} have their \
              tables in this section, and every run's orders are in `{}`.",
             figures.len(),
-            with_orders - figures.len(),
             names::ORDERS_CSV
         ))));
     }
@@ -572,6 +616,19 @@ mod tests {
             a_hv,
             path_shares: shares.into_iter().map(|(p, s)| (p.to_string(), s.to_vec())).collect(),
         }
+    }
+
+    #[test]
+    fn each_form_draws_its_largest_changes_and_no_more() {
+        let mut concepts: Vec<(&str, f64)> = (0..12).map(|i| ("a", i as f64 * 0.01)).collect();
+        concepts.push(("b", 0.5));
+        concepts.push(("b", f64::NAN));
+        let d = figure_choice(&concepts);
+        let a: Vec<usize> = (0..12).filter(|i| d[*i]).collect();
+        assert_eq!(a, (12 - ORDERS_FIGURES_PER_FORM..12).collect::<Vec<_>>());
+        // a form with fewer concepts than the cap draws them all
+        assert!(d[12] && d[13]);
+        assert!(figure_choice(&[]).is_empty());
     }
 
     #[test]

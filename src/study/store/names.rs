@@ -91,9 +91,10 @@ pub const SENSITIVITY_FIGURE: &str = "sensitivity";
 /// against one concept (`orders.<n>`, n counting the report's concepts
 /// from 1, at most [`MAX_ORDERS_FIGURES`]).
 pub const ORDERS_FIGURE: &str = "orders";
-/// Most figures of the paths by order in a report (the concepts after them
-/// have their tables only): a report embeds every figure.
-pub const MAX_ORDERS_FIGURES: usize = 16;
+/// Most figures of the paths by order in a report (the writer draws no more;
+/// `study::report::mechanism` chooses which, per form): a report embeds
+/// every figure.
+pub const MAX_ORDERS_FIGURES: usize = 48;
 
 /// The stem of the `n`-th figure of the paths by order (n from 1).
 pub fn orders_figure(n: usize) -> String {

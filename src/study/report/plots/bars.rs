@@ -3,7 +3,7 @@
 //! sensitivity indices by parameter, each bar with its whisker where it has
 //! an interval.
 
-use super::{both_sized, frame, Key, Mark, PALETTE, SIZE};
+use super::{both_sized, frame, group_chart, Key, Mark, PALETTE, SIZE};
 use crate::metrics::AXIS_NAMES;
 use crate::study::StudyError;
 use plotters::coord::Shift;
@@ -148,21 +148,7 @@ impl BarsDraw<'_> {
     fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let area = frame(root, self.title, &self.keys)?;
         let n = self.labels.len().max(1);
-        let mut chart = ChartBuilder::on(&area)
-            .margin(12)
-            .x_label_area_size(self.label_area)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..n as f64, self.lo..self.hi)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(0)
-            .y_desc(self.y_desc)
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 15))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let mut chart = group_chart(&area, n, self.label_area, self.lo, self.hi, self.y_desc)?;
         let w = 0.8 / self.series.len().max(1) as f64;
         for (s, ((_, vals), key)) in self.series.iter().zip(&self.keys).enumerate() {
             let color = key.color;

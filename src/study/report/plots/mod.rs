@@ -183,6 +183,39 @@ fn frame<DB: DrawingBackend>(
     with_legend(&titled, keys)
 }
 
+/// A chart of `groups` side by side (x from 0 to `groups`, one unit each,
+/// no x labels: the caller writes its own under the groups) over `lo..hi`,
+/// with its y mesh described by `y_desc` and `label_area` pixels below it.
+#[allow(clippy::type_complexity)]
+fn group_chart<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    groups: usize,
+    label_area: u32,
+    lo: f64,
+    hi: f64,
+    y_desc: &str,
+) -> Result<
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    String,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .x_label_area_size(label_area)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..groups.max(1) as f64, lo..hi)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
 /// A linear x/y chart on `area` with its labelled mesh.
 #[allow(clippy::type_complexity)]
 fn xy_chart<'a, DB: DrawingBackend + 'a>(

@@ -4,7 +4,7 @@
 //! one colour per part, with a black tick at the bar's total — the view of
 //! transfer path analysis by order.
 
-use super::{both_sized, frame, Key, Mark, PALETTE, SIZE};
+use super::{both_sized, frame, group_chart, Key, Mark, PALETTE, SIZE};
 use crate::study::StudyError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -86,21 +86,7 @@ impl StackDraw<'_> {
     fn go<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let area = frame(root, self.title, &self.keys)?;
         let n = self.s.groups.len().max(1);
-        let mut chart = ChartBuilder::on(&area)
-            .margin(12)
-            .x_label_area_size(64)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..n as f64, self.lo..self.hi)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(0)
-            .y_desc(self.y_desc)
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 15))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let mut chart = group_chart(&area, n, 64, self.lo, self.hi, self.y_desc)?;
         let per = self.s.bars.len().max(1);
         let w = 0.8 / per as f64;
         let x0 = |g: usize, b: usize| g as f64 + 0.1 + b as f64 * w;
