@@ -183,10 +183,13 @@ fn frame<DB: DrawingBackend>(
     with_legend(&titled, keys)
 }
 
+/// A chart with linear axes in f64 on both.
+type Chart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
 /// A chart of `groups` side by side (x from 0 to `groups`, one unit each,
 /// no x labels: the caller writes its own under the groups) over `lo..hi`,
 /// with its y mesh described by `y_desc` and `label_area` pixels below it.
-#[allow(clippy::type_complexity)]
 fn group_chart<'a, DB: DrawingBackend + 'a>(
     area: &'a DrawingArea<DB, Shift>,
     groups: usize,
@@ -194,10 +197,7 @@ fn group_chart<'a, DB: DrawingBackend + 'a>(
     lo: f64,
     hi: f64,
     y_desc: &str,
-) -> Result<
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
-    String,
-> {
+) -> Result<Chart<'a, DB>, String> {
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .x_label_area_size(label_area)
@@ -217,17 +217,13 @@ fn group_chart<'a, DB: DrawingBackend + 'a>(
 }
 
 /// A linear x/y chart on `area` with its labelled mesh.
-#[allow(clippy::type_complexity)]
 fn xy_chart<'a, DB: DrawingBackend + 'a>(
     area: &'a DrawingArea<DB, Shift>,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
     x_desc: &str,
     y_desc: &str,
-) -> Result<
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
-    String,
-> {
+) -> Result<Chart<'a, DB>, String> {
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .margin_right(24)
