@@ -439,9 +439,13 @@ fn mount_paragraph(m: &MountMeans, base: &OrderMeans, concept: &OrderMeans) -> S
     s
 }
 
+/// The sensor's a_hv over all the orders, m/s².
+fn over_orders(m: &OrderMeans) -> f64 {
+    m.a_hv.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
 /// What the sensor's orders show, in a paragraph.
 fn sensor_paragraph(label: &str, base: &OrderMeans, concept: &OrderMeans, orders: &[f64], paths: &[String]) -> String {
-    let total = |m: &OrderMeans| m.a_hv.iter().map(|a| a * a).sum::<f64>().sqrt();
     let half = |m: &OrderMeans| {
         let all: f64 = m.a_hv.iter().map(|a| a * a).sum();
         let h: f64 = m
@@ -457,7 +461,7 @@ fn sensor_paragraph(label: &str, base: &OrderMeans, concept: &OrderMeans, orders
             0.0
         }
     };
-    let (tb, tc) = (total(base), total(concept));
+    let (tb, tc) = (over_orders(base), over_orders(concept));
     let mut s = format!(
         "{label}: over the orders from 0.5× to {} Hz the sensor's a_hv is {} m/s² in the baseline and {} m/s² with the \
          concept ({}); {} % and {} % of a_hv² lie at the half orders (where every second blow differs).",
@@ -554,10 +558,7 @@ pub fn section(results: &[RunResult], shown: &dyn Fn(&str) -> bool) -> Option<(S
         concepts.push((c, base, concept));
     }
     // the figures: per form the concepts whose a_hv over the orders changes most
-    let change = |base: &OrderMeans, concept: &OrderMeans| {
-        let sum = |m: &OrderMeans| m.a_hv.iter().map(|a| a * a).sum::<f64>();
-        (0.5 * (sum(concept) / sum(base)).ln()).abs()
-    };
+    let change = |base: &OrderMeans, concept: &OrderMeans| (over_orders(concept) / over_orders(base)).ln().abs();
     let drawn = figure_choice(
         &concepts
             .iter()
