@@ -296,10 +296,13 @@ impl<T: Real> Model<T> {
         // xyz restraints at the handle (the spring hand, or a person's arm),
         // torsional restraints and the tip
         let [dq_tran, dq_vert, dq_long] = self.grip_point_velocity(&v);
-        let arm = self
-            .arm
-            .as_ref()
-            .map(|a| a.links.forces(s, &s.q_grip, &[dq_tran, dq_vert, dq_long]));
+        // (a match, not `Option::map`: its closure was compiled out of line,
+        // a call per step that made a person's step 1.5× a spring hand's)
+        #[allow(clippy::manual_map)]
+        let arm = match &self.arm {
+            Some(a) => Some(a.links.forces(s, &s.q_grip, &[dq_tran, dq_vert, dq_long])),
+            None => None,
+        };
         let [f_tran, f_vert, f_long] = match &arm {
             Some(f) => f.hand,
             None => self.hand_forces(&s.q_grip, &[dq_tran, dq_vert, dq_long]),

@@ -150,6 +150,106 @@ impl Params {
 mod tests {
     use super::*;
 
+    /// Neither a spring nor the shipped hold behind a second-order low-pass
+    /// can both carry the reaction torque and stay below 2 % of the hand's
+    /// own roll torsion (RZ's spring-damper fit, 10–500 Hz) about the
+    /// spindle. A one-degree-of-freedom reduction: the default person's
+    /// tool roll inertia and RZ under the main job's mean reaction torque,
+    /// about 1.8 N m (`mitigate simulate --preset fixed-anvil --operator
+    /// 80,50 --mechanism floating-anvil --orientation spindle-down`), built
+    /// up over 0.1 s (an assumption); the model's roll also moves the yaw and
+    /// the pinned tip, which lowers its mode. Carrying is what
+    /// `tests/operators.rs` asks of the median person: after 0.5 s the mean
+    /// roll within 5° and the roll within 10° of its mean. A spring that
+    /// small holds the torque only at about 58°. The shipped gains (k, with
+    /// or without c, and the re-levelling K) behind a Butterworth build-up
+    /// stay below 2 % only for corners up to 0.8 Hz (1.2 Hz without c); for
+    /// every corner from 0.03 to 2 Hz that does, the loop is unstable or too
+    /// slow to stop the start-up roll. Other controllers (a tuned lead and a
+    /// steep elliptic low-pass) are not covered; see
+    /// docs/forms-and-validation.md.
+    #[test]
+    fn neither_a_spring_nor_the_low_passed_hold_below_two_percent_of_rz_carries_the_reaction() {
+        use nalgebra::Complex;
+        use std::f64::consts::PI;
+        let mut p = Params::default();
+        p.operator.hand_arm = HandArmModel::Kit;
+        let a = p.hand_arm().unwrap();
+        let (rz, h, j) = (a.torsional[2], a.hold, p.body.roll_inertia_kgm2);
+        let torque = 1.8;
+        let bands = crate::arm::impedance_bands_hz();
+        let jw = |f: f64| Complex::new(0.0, 2.0 * PI * f);
+        let rz_stiffness = |f: f64| (rz.k + jw(f) * rz.c).norm();
+        // as shipped: the hold changes the roll by more than the chains' 2 %
+        let shipped = bands
+            .iter()
+            .map(|&f| (jw(f) * h.roll_impedance(f)).norm() / rz_stiffness(f))
+            .fold(0.0, f64::max);
+        assert!(shipped > 1.0, "{shipped}");
+        // passive: a spring below 2 % of RZ's dynamic stiffness everywhere in the band
+        let k_small = 0.02 * bands.iter().map(|&f| rz_stiffness(f)).fold(f64::INFINITY, f64::min);
+        let roll = torque / (rz.k + k_small);
+        assert!(roll.to_degrees() > 50.0, "{}°", roll.to_degrees());
+        // active: the hold's command k·θ + c·θ̇ + K·∫θ built up through a low-pass
+        let corners = [
+            0.03, 0.05, 0.07, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0, 1.2, 1.5, 2.0,
+        ];
+        for damped in [true, false] {
+            let mut small = 0;
+            for fc in corners {
+                let (wc, zc) = (2.0 * PI * fc, std::f64::consts::FRAC_1_SQRT_2);
+                let c = if damped { h.c_roll } else { 0.0 };
+                let command = |f: f64| h.k_roll + jw(f) * c + h.ki_roll / jw(f);
+                let build_up = |f: f64| wc * wc / (wc * wc + jw(f) * jw(f) + jw(f) * 2.0 * zc * wc);
+                let change = bands
+                    .iter()
+                    .map(|&f| (command(f) * build_up(f)).norm() / rz_stiffness(f))
+                    .fold(0.0, f64::max);
+                if change >= 0.02 {
+                    continue;
+                }
+                small += 1;
+                // roll, rate, ∫roll, hold torque, its rate: RK4 at 1 ms over 5.5 s
+                let rate = |t: f64, y: [f64; 5]| {
+                    let m = torque * (t / 0.1).min(1.0);
+                    let u = h.k_roll * y[0] + c * y[1] + h.ki_roll * y[2];
+                    [
+                        y[1],
+                        (m - rz.c * y[1] - rz.k * y[0] - y[3]) / j,
+                        y[0],
+                        y[4],
+                        wc * wc * (u - y[3]) - 2.0 * zc * wc * y[4],
+                    ]
+                };
+                let (dt, mut y, mut rolls) = (1e-3, [0.0; 5], Vec::new());
+                for i in 0..5500 {
+                    let t = i as f64 * dt;
+                    let add = |y: [f64; 5], k: [f64; 5], s: f64| std::array::from_fn(|n| y[n] + s * k[n]);
+                    let k1 = rate(t, y);
+                    let k2 = rate(t + dt / 2.0, add(y, k1, dt / 2.0));
+                    let k3 = rate(t + dt / 2.0, add(y, k2, dt / 2.0));
+                    let k4 = rate(t + dt, add(y, k3, dt));
+                    y = std::array::from_fn(|n| y[n] + dt / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n]));
+                    if t >= 0.5 {
+                        rolls.push(y[0]);
+                    }
+                }
+                let mean = rolls.iter().sum::<f64>() / rolls.len() as f64;
+                let swing = rolls.iter().map(|r| (r - mean).abs()).fold(0.0, f64::max);
+                let carries = mean.abs().to_degrees() <= 5.0 && swing.to_degrees() <= 10.0;
+                assert!(
+                    !carries,
+                    "damped {damped}, {fc} Hz: change {:.2} %, mean {}°, swing {}°",
+                    100.0 * change,
+                    mean.to_degrees(),
+                    swing.to_degrees()
+                );
+            }
+            // the low corners stay below 2 %: the statement is not empty
+            assert!(small >= 12, "damped {damped}: {small} corners below 2 %");
+        }
+    }
+
     #[test]
     fn defaults_are_the_appendix_values() {
         let p = Params::default();
