@@ -178,16 +178,24 @@ mod tests {
         let (rz, h, j) = (a.torsional[2], a.hold, p.body.roll_inertia_kgm2);
         let torque = 1.8;
         let bands = crate::arm::impedance_bands_hz();
+        let limit = crate::arm::HOLD_MAX_IMPEDANCE_CHANGE;
         let jw = |f: f64| Complex::new(0.0, 2.0 * PI * f);
-        let rz_stiffness = |f: f64| (rz.k + jw(f) * rz.c).norm();
+        // the largest change a hold makes to RZ's impedance in the band
+        let change = |hold_at: &dyn Fn(f64) -> Complex<f64>| {
+            bands
+                .iter()
+                .map(|&f| hold_at(f).norm() / rz.impedance(f).norm())
+                .fold(0.0, f64::max)
+        };
         // as shipped: the hold changes the roll by more than the chains' 2 %
-        let shipped = bands
-            .iter()
-            .map(|&f| (jw(f) * h.roll_impedance(f)).norm() / rz_stiffness(f))
-            .fold(0.0, f64::max);
+        let shipped = change(&|f| h.roll_impedance(f));
         assert!(shipped > 1.0, "{shipped}");
         // passive: a spring below 2 % of RZ's dynamic stiffness everywhere in the band
-        let k_small = 0.02 * bands.iter().map(|&f| rz_stiffness(f)).fold(f64::INFINITY, f64::min);
+        let k_small = limit
+            * bands
+                .iter()
+                .map(|&f| (jw(f) * rz.impedance(f)).norm())
+                .fold(f64::INFINITY, f64::min);
         let roll = torque / (rz.k + k_small);
         assert!(roll.to_degrees() > 50.0, "{}°", roll.to_degrees());
         // active: the hold's command k·θ + c·θ̇ + K·∫θ built up through a low-pass
@@ -199,13 +207,10 @@ mod tests {
             for fc in corners {
                 let (wc, zc) = (2.0 * PI * fc, std::f64::consts::FRAC_1_SQRT_2);
                 let c = if damped { h.c_roll } else { 0.0 };
-                let command = |f: f64| h.k_roll + jw(f) * c + h.ki_roll / jw(f);
+                let command = crate::arm::Hold { c_roll: c, ..h };
                 let build_up = |f: f64| wc * wc / (wc * wc + jw(f) * jw(f) + jw(f) * 2.0 * zc * wc);
-                let change = bands
-                    .iter()
-                    .map(|&f| (command(f) * build_up(f)).norm() / rz_stiffness(f))
-                    .fold(0.0, f64::max);
-                if change >= 0.02 {
+                let worst = change(&|f| command.roll_impedance(f) * build_up(f));
+                if worst >= limit {
                     continue;
                 }
                 small += 1;
@@ -240,7 +245,7 @@ mod tests {
                 assert!(
                     !carries,
                     "damped {damped}, {fc} Hz: change {:.2} %, mean {}°, swing {}°",
-                    100.0 * change,
+                    100.0 * worst,
                     mean.to_degrees(),
                     swing.to_degrees()
                 );
